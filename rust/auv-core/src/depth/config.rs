@@ -1,0 +1,507 @@
+//! `AUVDepth-v0` configuration: every physical and task parameter, with units and
+//! defaults, and the two scenario presets.
+
+use serde::{Deserialize, Serialize};
+
+use crate::actuator::{DeadZone, Saturation};
+use crate::config::{check_non_negative, check_positive, check_range};
+use crate::disturbance::{DisturbanceConfig, DisturbanceKind};
+use crate::error::{CoreError, CoreResult};
+use crate::reference::{ReferenceConfig, ReferenceProfile};
+use crate::remus::params::is_hydrodynamic;
+use crate::remus::{PlantScales, RemusModel, RemusParams};
+
+/// Named presets of [`DepthConfig`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scenario {
+    /// Paper A's case: fixed initial state, +20 % plant, narrow dead zone, sinusoid.
+    Paper,
+    /// Initial offset, reference profile, plant, dead zone and disturbance drawn per episode.
+    Randomized,
+}
+
+impl Scenario {
+    /// Parses `"paper"` or `"randomized"`.
+    pub fn from_name(name: &str) -> CoreResult<Self> {
+        match name {
+            "paper" => Ok(Scenario::Paper),
+            "randomized" => Ok(Scenario::Randomized),
+            other => Err(CoreError::config("scenario", format!("must be \"paper\" or \"randomized\", got {other:?}"))),
+        }
+    }
+}
+
+/// How the simulated plant departs from the nominal model (`plant`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UncertaintyConfig {
+    /// Fixed per-coefficient multipliers of the plant relative to the nominal model.
+    pub scale: PlantScales,
+    /// Draw extra multipliers per episode (on top of `scale`).
+    pub randomize: bool,
+    /// Relative half-width of the per-episode multiplier of each added-mass and
+    /// hydrodynamic coefficient: U(1 - r, 1 + r). In [0, 1).
+    pub hydro_range: f64,
+    /// Relative half-width for the rigid-body mass and inertia. In [0, 1).
+    pub rigid_range: f64,
+}
+
+impl Default for UncertaintyConfig {
+    fn default() -> Self {
+        Self {
+            scale: PlantScales::default(),
+            randomize: false,
+            hydro_range: 0.25,
+            rigid_range: 0.1,
+        }
+    }
+}
+
+/// The actuator dead zone and its per-episode randomization.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DeadZoneConfig {
+    /// Lower break points b- [N, N, N m], each <= 0.
+    pub b_minus: [f64; 3],
+    /// Upper break points b+ [N, N, N m], each >= 0.
+    pub b_plus: [f64; 3],
+    /// Multiply each of the six break points by U(scale_range) per episode.
+    pub randomize: bool,
+    /// Range of the break-point multiplier; [0.5, 2.5] spans Paper A's narrow and wide zones.
+    pub scale_range: [f64; 2],
+}
+
+impl Default for DeadZoneConfig {
+    fn default() -> Self {
+        let dz = DeadZone::default();
+        Self {
+            b_minus: dz.b_minus,
+            b_plus: dz.b_plus,
+            randomize: false,
+            scale_range: [0.5, 2.5],
+        }
+    }
+}
+
+impl DeadZoneConfig {
+    /// The nominal (not randomized) dead zone.
+    pub fn nominal(&self) -> DeadZone {
+        DeadZone {
+            b_minus: self.b_minus,
+            b_plus: self.b_plus,
+        }
+    }
+}
+
+/// Initial state of an episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InitialConfig {
+    /// z(0) - z_d(0) [m]. Paper A: 2 (starts 2 m below the target).
+    pub depth_offset: f64,
+    /// Pitch theta(0) [rad].
+    pub pitch: f64,
+    /// Surge u(0) [m/s]. Paper A: 2.
+    pub surge: f64,
+    /// Heave w(0) [m/s]. Paper A: 0.02.
+    pub heave: f64,
+    /// Pitch rate q(0) [rad/s]. Paper A: 0.04.
+    pub pitch_rate: f64,
+    /// Draw the initial state per episode instead of using the values above.
+    pub randomize: bool,
+    /// Randomized: depth offset ~ U(-r, r) [m].
+    pub depth_offset_range: f64,
+    /// Randomized: pitch ~ U(-r, r) [rad].
+    pub pitch_range: f64,
+    /// Randomized: surge ~ U(lo, hi) [m/s].
+    pub surge_range: [f64; 2],
+    /// Randomized: heave ~ U(-r, r) [m/s].
+    pub heave_range: f64,
+    /// Randomized: pitch rate ~ U(-r, r) [rad/s].
+    pub pitch_rate_range: f64,
+}
+
+impl Default for InitialConfig {
+    fn default() -> Self {
+        Self {
+            depth_offset: 2.0,
+            pitch: 0.0,
+            surge: 2.0,
+            heave: 0.02,
+            pitch_rate: 0.04,
+            randomize: false,
+            depth_offset_range: 3.0,
+            pitch_range: 0.1,
+            surge_range: [1.5, 2.5],
+            heave_range: 0.05,
+            pitch_rate_range: 0.05,
+        }
+    }
+}
+
+/// Scaling of the normalized action to generalized forces.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ActionConfig {
+    /// Force for action +1 on each channel [N, N, N m]: tau = action * scale.
+    pub scale: [f64; 3],
+}
+
+impl Default for ActionConfig {
+    fn default() -> Self {
+        Self { scale: [20.0, 200.0, 50.0] }
+    }
+}
+
+/// Normalization of the observation vector.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ObservationConfig {
+    /// Depth error and preview scale [m].
+    pub depth_scale: f64,
+    /// Depth-rate error scale [m/s].
+    pub depth_rate_scale: f64,
+    /// Pitch scale [rad].
+    pub pitch_scale: f64,
+    /// Pitch-rate scale [rad/s].
+    pub pitch_rate_scale: f64,
+    /// Surge-speed error scale [m/s].
+    pub surge_scale: f64,
+    /// Heave-velocity scale [m/s].
+    pub heave_scale: f64,
+    /// Look-ahead times of the reference preview [s], each >= 0 (at most 16).
+    pub preview: Vec<f64>,
+    /// Every component is clipped to [-clip, clip] after scaling.
+    pub clip: f64,
+}
+
+impl Default for ObservationConfig {
+    fn default() -> Self {
+        Self {
+            depth_scale: 2.0,
+            depth_rate_scale: 1.0,
+            pitch_scale: 0.5,
+            pitch_rate_scale: 0.5,
+            surge_scale: 1.0,
+            heave_scale: 0.5,
+            preview: vec![0.5, 1.0, 2.0],
+            clip: 5.0,
+        }
+    }
+}
+
+/// Reward weights and scales: `r = 1 - sum_i w_i c_i` with every cost c_i in [0, 1].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RewardConfig {
+    /// Weight of c_depth = min(|z_d - z| / depth_scale, 1).
+    pub depth_weight: f64,
+    /// Depth error at which c_depth saturates [m].
+    pub depth_scale: f64,
+    /// Weight of c_pitch = min(|theta| / pitch_scale, 1).
+    pub pitch_weight: f64,
+    /// [rad].
+    pub pitch_scale: f64,
+    /// Weight of c_surge = min(|u - u_d| / surge_scale, 1).
+    pub surge_weight: f64,
+    /// [m/s].
+    pub surge_scale: f64,
+    /// Weight of c_effort = |a|^2 / 3.
+    pub effort_weight: f64,
+    /// Weight of c_rate = |a - a_prev|^2 / 12.
+    pub rate_weight: f64,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            depth_weight: 0.6,
+            depth_scale: 4.0,
+            pitch_weight: 0.1,
+            pitch_scale: 0.5,
+            surge_weight: 0.1,
+            surge_scale: 1.0,
+            effort_weight: 0.1,
+            rate_weight: 0.1,
+        }
+    }
+}
+
+impl RewardConfig {
+    /// Sum of the weights: the reward lies in [1 - total, 1].
+    pub fn total_weight(&self) -> f64 {
+        self.depth_weight + self.pitch_weight + self.surge_weight + self.effort_weight + self.rate_weight
+    }
+}
+
+/// The safe envelope; leaving it terminates the episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnvelopeConfig {
+    /// |z_d - z| limit [m].
+    pub max_depth_error: f64,
+    /// |theta| limit [rad].
+    pub max_pitch: f64,
+    /// sqrt(u^2 + w^2) limit [m/s].
+    pub max_speed: f64,
+    /// |q| limit [rad/s].
+    pub max_pitch_rate: f64,
+    /// Any state component beyond this magnitude (or non-finite) counts as diverged.
+    pub divergence_limit: f64,
+}
+
+impl Default for EnvelopeConfig {
+    fn default() -> Self {
+        Self {
+            max_depth_error: 10.0,
+            max_pitch: 1.2,
+            max_speed: 10.0,
+            max_pitch_rate: 5.0,
+            divergence_limit: 1e6,
+        }
+    }
+}
+
+/// The complete `AUVDepth-v0` configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DepthConfig {
+    /// Physics (RK4) step [s], > 0. Paper A: 0.001.
+    pub physics_dt: f64,
+    /// Agent step [s]: a whole number of physics steps.
+    pub control_dt: f64,
+    /// Episode length [s]; the episode is truncated when it is reached.
+    pub episode_time: f64,
+    /// Nominal REMUS model (what controllers know).
+    pub plant: RemusParams,
+    /// Plant uncertainty relative to `plant`.
+    pub uncertainty: UncertaintyConfig,
+    /// Actuator dead zone.
+    pub dead_zone: DeadZoneConfig,
+    /// Actuator saturation (before the dead zone).
+    pub saturation: Saturation,
+    /// External disturbance.
+    pub disturbance: DisturbanceConfig,
+    /// Depth reference.
+    pub reference: ReferenceConfig,
+    /// Initial state.
+    pub initial: InitialConfig,
+    /// Action scaling.
+    pub action: ActionConfig,
+    /// Observation scaling.
+    pub observation: ObservationConfig,
+    /// Reward shaping.
+    pub reward: RewardConfig,
+    /// Termination envelope.
+    pub envelope: EnvelopeConfig,
+}
+
+impl Default for DepthConfig {
+    fn default() -> Self {
+        Self::preset(Scenario::Randomized)
+    }
+}
+
+impl DepthConfig {
+    /// The defaults of a scenario.
+    pub fn preset(scenario: Scenario) -> Self {
+        let mut cfg = DepthConfig {
+            physics_dt: 0.001,
+            control_dt: 0.05,
+            episode_time: 20.0,
+            plant: RemusParams::default(),
+            uncertainty: UncertaintyConfig::default(),
+            dead_zone: DeadZoneConfig::default(),
+            saturation: Saturation::default(),
+            disturbance: DisturbanceConfig::default(),
+            reference: ReferenceConfig::default(),
+            initial: InitialConfig::default(),
+            action: ActionConfig::default(),
+            observation: ObservationConfig::default(),
+            reward: RewardConfig::default(),
+            envelope: EnvelopeConfig::default(),
+        };
+        match scenario {
+            Scenario::Paper => {
+                // A.3: every added-mass and hydrodynamic coefficient +20 %.
+                for (name, s) in cfg.uncertainty.scale.entries_mut() {
+                    if is_hydrodynamic(name) {
+                        *s = 1.2;
+                    }
+                }
+                cfg.reference.profile = ReferenceProfile::Constant;
+            }
+            Scenario::Randomized => {
+                cfg.uncertainty.randomize = true;
+                cfg.dead_zone.randomize = true;
+                cfg.disturbance.kind = DisturbanceKind::GaussMarkov;
+                cfg.disturbance.randomize = true;
+                cfg.initial.randomize = true;
+            }
+        }
+        cfg
+    }
+
+    /// Physics steps per agent step (validated to be a whole number).
+    pub fn substeps(&self) -> usize {
+        (self.control_dt / self.physics_dt).round().max(1.0) as usize
+    }
+
+    /// Agent steps per episode.
+    pub fn max_steps(&self) -> u64 {
+        (self.episode_time / self.control_dt - 1e-9).ceil().max(1.0) as u64
+    }
+
+    /// Checks every value; the error names the first offending field.
+    pub fn validate(&self) -> CoreResult<()> {
+        check_positive("physics_dt", &[self.physics_dt])?;
+        check_positive("control_dt", &[self.control_dt])?;
+        check_positive("episode_time", &[self.episode_time])?;
+        let ratio = self.control_dt / self.physics_dt;
+        if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) || ratio.round() < 1.0 {
+            return Err(CoreError::config(
+                "control_dt",
+                format!("must be a whole number of physics steps (physics_dt = {}), got {}", self.physics_dt, self.control_dt),
+            ));
+        }
+        if ratio.round() > 1e6 || self.episode_time / self.control_dt > 1e9 {
+            return Err(CoreError::config("control_dt", "too many physics steps per agent step or per episode"));
+        }
+        RemusModel::new(&self.plant, "plant.")?;
+        self.validate_uncertainty()?;
+        self.nominal_dead_zone_checked()?;
+        check_range("dead_zone.scale_range", self.dead_zone.scale_range, 0.0)?;
+        if self.saturation.enabled {
+            self.saturation.validate("saturation.")?;
+        }
+        self.disturbance.validate("disturbance.")?;
+        self.reference.validate("reference.")?;
+        self.validate_initial()?;
+        check_positive("action.scale", &self.action.scale)?;
+        let o = &self.observation;
+        check_positive("observation.depth_scale", &[o.depth_scale])?;
+        check_positive("observation.depth_rate_scale", &[o.depth_rate_scale])?;
+        check_positive("observation.pitch_scale", &[o.pitch_scale])?;
+        check_positive("observation.pitch_rate_scale", &[o.pitch_rate_scale])?;
+        check_positive("observation.surge_scale", &[o.surge_scale])?;
+        check_positive("observation.heave_scale", &[o.heave_scale])?;
+        check_positive("observation.clip", &[o.clip])?;
+        check_non_negative("observation.preview", &o.preview)?;
+        if o.preview.len() > 16 {
+            return Err(CoreError::config("observation.preview", format!("at most 16 look-ahead times, got {}", o.preview.len())));
+        }
+        let r = &self.reward;
+        check_non_negative("reward.depth_weight", &[r.depth_weight])?;
+        check_non_negative("reward.pitch_weight", &[r.pitch_weight])?;
+        check_non_negative("reward.surge_weight", &[r.surge_weight])?;
+        check_non_negative("reward.effort_weight", &[r.effort_weight])?;
+        check_non_negative("reward.rate_weight", &[r.rate_weight])?;
+        check_positive("reward.depth_scale", &[r.depth_scale])?;
+        check_positive("reward.pitch_scale", &[r.pitch_scale])?;
+        check_positive("reward.surge_scale", &[r.surge_scale])?;
+        let e = &self.envelope;
+        check_positive("envelope.max_depth_error", &[e.max_depth_error])?;
+        check_positive("envelope.max_pitch", &[e.max_pitch])?;
+        check_positive("envelope.max_speed", &[e.max_speed])?;
+        check_positive("envelope.max_pitch_rate", &[e.max_pitch_rate])?;
+        check_positive("envelope.divergence_limit", &[e.divergence_limit])?;
+        Ok(())
+    }
+
+    fn nominal_dead_zone_checked(&self) -> CoreResult<DeadZone> {
+        let dz = self.dead_zone.nominal();
+        dz.validate("dead_zone.")?;
+        Ok(dz)
+    }
+
+    /// The fixed plant and, when randomized, its most extreme corners must all be valid.
+    fn validate_uncertainty(&self) -> CoreResult<()> {
+        let u = &self.uncertainty;
+        for (name, s) in u.scale.entries() {
+            check_positive(&format!("uncertainty.scale.{name}"), &[s])?;
+        }
+        for (name, r) in [("hydro_range", u.hydro_range), ("rigid_range", u.rigid_range)] {
+            if !(r.is_finite() && (0.0..1.0).contains(&r)) {
+                return Err(CoreError::config(format!("uncertainty.{name}"), format!("must be in [0, 1), got {r}")));
+            }
+        }
+        let plant = self.plant.scaled(&u.scale);
+        RemusModel::new(&plant, "uncertainty.scale.").map_err(|e| reword(e, "the scaled plant"))?;
+        if u.randomize {
+            // Diagonal entries m - X_udot etc. are smallest at the low corner and the
+            // coupling is largest at the high corner: the worst case for definiteness.
+            let (h, g) = (u.hydro_range, u.rigid_range);
+            let mut worst = plant;
+            worst.mass *= 1.0 - g;
+            worst.iy *= 1.0 - g;
+            worst.x_udot *= 1.0 - h;
+            worst.z_wdot *= 1.0 - h;
+            worst.m_qdot *= 1.0 - h;
+            worst.z_qdot *= 1.0 + h;
+            RemusModel::new(&worst, "uncertainty.").map_err(|e| reword(e, "the most extreme randomized plant"))?;
+        }
+        Ok(())
+    }
+
+    fn validate_initial(&self) -> CoreResult<()> {
+        let i = &self.initial;
+        for (name, v) in [
+            ("depth_offset", i.depth_offset),
+            ("pitch", i.pitch),
+            ("surge", i.surge),
+            ("heave", i.heave),
+            ("pitch_rate", i.pitch_rate),
+        ] {
+            if !v.is_finite() {
+                return Err(CoreError::config(format!("initial.{name}"), format!("must be finite, got {v}")));
+            }
+        }
+        check_non_negative("initial.depth_offset_range", &[i.depth_offset_range])?;
+        check_non_negative("initial.pitch_range", &[i.pitch_range])?;
+        check_non_negative("initial.heave_range", &[i.heave_range])?;
+        check_non_negative("initial.pitch_rate_range", &[i.pitch_rate_range])?;
+        check_range("initial.surge_range", i.surge_range, f64::MIN)?;
+        Ok(())
+    }
+}
+
+fn reword(err: CoreError, what: &str) -> CoreError {
+    match err {
+        CoreError::Config { field, reason } => CoreError::Config {
+            field,
+            reason: format!("{what} is invalid: {reason}"),
+        },
+        other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate() {
+        DepthConfig::preset(Scenario::Paper).validate().unwrap();
+        DepthConfig::preset(Scenario::Randomized).validate().unwrap();
+        assert_eq!(DepthConfig::default().substeps(), 50);
+        assert_eq!(DepthConfig::default().max_steps(), 400);
+    }
+
+    #[test]
+    fn control_dt_must_be_a_whole_number_of_physics_steps() {
+        let cfg = DepthConfig { control_dt: 0.0505, ..DepthConfig::default() };
+        let err = cfg.validate().unwrap_err();
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "control_dt"));
+        let cfg = DepthConfig { physics_dt: 0.0, ..DepthConfig::default() };
+        assert!(matches!(cfg.validate().unwrap_err(), CoreError::Config { ref field, .. } if field == "physics_dt"));
+    }
+
+    #[test]
+    fn a_randomized_range_that_breaks_definiteness_is_rejected() {
+        let mut cfg = DepthConfig::default();
+        cfg.plant.z_qdot = -15.0;
+        cfg.uncertainty.hydro_range = 0.9;
+        cfg.uncertainty.rigid_range = 0.9;
+        assert!(cfg.validate().is_err());
+    }
+}

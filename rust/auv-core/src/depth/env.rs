@@ -1,0 +1,309 @@
+//! `AUVDepth-v0` bookkeeping: seeding, reset, the agent step with its physics
+//! substeps, truncation and termination.
+
+use super::config::DepthConfig;
+use super::episode::EpisodeDraw;
+use super::plant::{ActuatedPlant, Diverged};
+use super::task::{self, Termination};
+use crate::error::{CoreError, CoreResult};
+use crate::reference::DepthReference;
+use crate::rng::SeedSequence;
+
+/// Physical quantities of the latest reset or step (the Python `info`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DepthInfo {
+    /// Simulated time [s].
+    pub time: f64,
+    /// z [m].
+    pub depth: f64,
+    /// z_d [m].
+    pub depth_ref: f64,
+    /// theta [rad].
+    pub pitch: f64,
+    /// [x, z, theta, u, w, q].
+    pub state: [f64; 6],
+    /// Commanded force of the last step [N, N, N m] (zeros after reset).
+    pub tau_command: [f64; 3],
+    /// Force after saturation and the dead zone [N, N, N m].
+    pub tau_applied: [f64; 3],
+    /// Disturbance averaged over the last step's physics steps [N, N, N m].
+    pub disturbance: [f64; 3],
+    /// Why the episode terminated, if it did.
+    pub termination: Option<Termination>,
+    /// The episode seed that determined this episode.
+    pub episode_seed: u64,
+}
+
+/// The outcome of one agent step (the observation is written separately).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    /// Reward of the step.
+    pub reward: f64,
+    /// The episode ended inside the MDP (envelope left or diverged).
+    pub terminated: bool,
+    /// The episode reached `episode_time`.
+    pub truncated: bool,
+}
+
+#[derive(Debug, Clone)]
+struct Episode {
+    plant: ActuatedPlant,
+    reference: DepthReference,
+    prev_action: [f64; 3],
+    steps: u64,
+    done: bool,
+    info: DepthInfo,
+}
+
+/// One depth-control environment.
+#[derive(Debug, Clone)]
+pub struct DepthEnv {
+    cfg: DepthConfig,
+    substeps: usize,
+    max_steps: u64,
+    seeds: SeedSequence,
+    episode: Option<Episode>,
+}
+
+impl DepthEnv {
+    /// Validates `cfg` and builds an env that must be reset before stepping.
+    pub fn new(cfg: DepthConfig) -> CoreResult<Self> {
+        cfg.validate()?;
+        Ok(Self {
+            substeps: cfg.substeps(),
+            max_steps: cfg.max_steps(),
+            cfg,
+            seeds: SeedSequence::new(0),
+            episode: None,
+        })
+    }
+
+    /// The validated configuration.
+    pub fn config(&self) -> &DepthConfig {
+        &self.cfg
+    }
+
+    /// Observation length.
+    pub fn observation_dim(&self) -> usize {
+        task::observation_dim(&self.cfg)
+    }
+
+    /// Starts a new episode. `Some(seed)` restarts the seed sequence first; either
+    /// way the episode uses the sequence's next seed. Writes the first observation.
+    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&DepthInfo> {
+        self.check_obs_len(obs)?;
+        if let Some(s) = seed {
+            self.seeds = SeedSequence::new(s);
+        }
+        let episode_seed = self.seeds.next_episode_seed();
+        let draw = EpisodeDraw::new(&self.cfg, episode_seed)?;
+        let plant = ActuatedPlant::new(
+            draw.plant,
+            draw.dead_zone,
+            self.cfg.saturation,
+            draw.disturbance,
+            draw.initial_state,
+            self.cfg.physics_dt,
+            self.cfg.envelope.divergence_limit,
+        );
+        let state = *plant.state();
+        let info = DepthInfo {
+            time: 0.0,
+            depth: state[1],
+            depth_ref: draw.reference.at(0.0).z,
+            pitch: state[2],
+            state,
+            tau_command: [0.0; 3],
+            tau_applied: [0.0; 3],
+            disturbance: [0.0; 3],
+            termination: None,
+            episode_seed,
+        };
+        let episode = Episode {
+            plant,
+            reference: draw.reference,
+            prev_action: [0.0; 3],
+            steps: 0,
+            done: false,
+            info,
+        };
+        task::observe(&self.cfg, &state, &episode.reference, 0.0, &episode.prev_action, obs);
+        Ok(&self.episode.insert(episode).info)
+    }
+
+    /// One agent step with a normalized action in [-1, 1]^3 (finite values outside
+    /// are clipped). Writes the next observation into `obs`.
+    pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &DepthInfo)> {
+        self.check_obs_len(obs)?;
+        let action = parse_action(action)?;
+        let cfg = &self.cfg;
+        let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
+        if ep.done {
+            return Err(CoreError::ResetNeeded);
+        }
+        let tau_command: [f64; 3] = std::array::from_fn(|i| action[i] * cfg.action.scale[i]);
+        let mut tau_applied = [0.0; 3];
+        let mut dist_sum = [0.0; 3];
+        let mut done_substeps = 0usize;
+        let mut diverged = false;
+        for _ in 0..self.substeps {
+            match ep.plant.substep(&tau_command) {
+                Ok(sub) => {
+                    tau_applied = sub.tau_applied;
+                    for i in 0..3 {
+                        dist_sum[i] += sub.disturbance[i];
+                    }
+                    done_substeps += 1;
+                }
+                Err(Diverged) => {
+                    diverged = true;
+                    break;
+                }
+            }
+        }
+        ep.steps += 1;
+        let state = *ep.plant.state();
+        let t = ep.plant.time();
+        let r = ep.reference.at(t);
+        let (_, u_ref) = ep.reference.along_track(t);
+        let termination = if diverged {
+            Some(Termination::Diverged)
+        } else {
+            task::check_envelope(cfg, &state, r.z)
+        };
+        let reward = if diverged {
+            1.0 - cfg.reward.total_weight()
+        } else {
+            task::reward(cfg, &state, r.z, u_ref, &action, &ep.prev_action)
+        };
+        let terminated = termination.is_some();
+        let truncated = !terminated && ep.steps >= self.max_steps;
+        ep.done = terminated || truncated;
+        ep.prev_action = action;
+        let n = done_substeps.max(1) as f64;
+        ep.info = DepthInfo {
+            time: t,
+            depth: state[1],
+            depth_ref: r.z,
+            pitch: state[2],
+            state,
+            tau_command,
+            tau_applied,
+            disturbance: dist_sum.map(|d| d / n),
+            termination,
+            episode_seed: ep.info.episode_seed,
+        };
+        task::observe(cfg, &state, &ep.reference, t, &ep.prev_action, obs);
+        Ok((StepOutcome { reward, terminated, truncated }, &ep.info))
+    }
+
+    /// The plant of the current episode, if one has started.
+    pub fn plant(&self) -> Option<&ActuatedPlant> {
+        self.episode.as_ref().map(|e| &e.plant)
+    }
+
+    fn check_obs_len(&self, obs: &[f64]) -> CoreResult<()> {
+        let n = self.observation_dim();
+        if obs.len() != n {
+            return Err(CoreError::config("observation", format!("buffer must have length {n}, got {}", obs.len())));
+        }
+        Ok(())
+    }
+}
+
+/// Checks length and finiteness, then clips to [-1, 1].
+fn parse_action(action: &[f64]) -> CoreResult<[f64; 3]> {
+    if action.len() != 3 {
+        return Err(CoreError::Action {
+            reason: format!("expected 3 components [tau1, tau2, tau3], got {}", action.len()),
+        });
+    }
+    let mut out = [0.0; 3];
+    for (i, &a) in action.iter().enumerate() {
+        if !a.is_finite() {
+            return Err(CoreError::Action {
+                reason: format!("action[{i}] is {a}; actions must be finite"),
+            });
+        }
+        out[i] = a.clamp(-1.0, 1.0);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::depth::config::Scenario;
+
+    fn run(seed: u64, actions: &[[f64; 3]]) -> Vec<(Vec<f64>, StepOutcome, DepthInfo)> {
+        let mut env = DepthEnv::new(DepthConfig::preset(Scenario::Randomized)).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(seed), &mut obs).unwrap();
+        actions
+            .iter()
+            .map(|a| {
+                let (o, i) = env.step(a, &mut obs).unwrap();
+                (obs.clone(), o, *i)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn same_seed_same_episode_bit_for_bit() {
+        let actions: Vec<[f64; 3]> = (0..40).map(|k| [0.1, (k as f64 * 0.3).sin(), -0.2]).collect();
+        let a = run(11, &actions);
+        let b = run(11, &actions);
+        let c = run(12, &actions);
+        assert_eq!(a, b);
+        assert_ne!(a[5].0, c[5].0);
+    }
+
+    #[test]
+    fn step_before_reset_and_bad_actions_are_errors() {
+        let mut env = DepthEnv::new(DepthConfig::default()).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        assert_eq!(env.step(&[0.0; 3], &mut obs).unwrap_err(), CoreError::ResetNeeded);
+        env.reset(Some(0), &mut obs).unwrap();
+        assert!(matches!(env.step(&[0.0, f64::NAN, 0.0], &mut obs), Err(CoreError::Action { .. })));
+        assert!(matches!(env.step(&[0.0; 2], &mut obs), Err(CoreError::Action { .. })));
+    }
+
+    #[test]
+    fn episode_truncates_at_episode_time() {
+        let mut cfg = DepthConfig::preset(Scenario::Paper);
+        // Open loop the Munk moment pitches the vehicle away: widen the envelope.
+        cfg.envelope.max_depth_error = 1e3;
+        cfg.envelope.max_pitch = 1e3;
+        cfg.envelope.max_pitch_rate = 1e3;
+        let mut env = DepthEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(0), &mut obs).unwrap();
+        let mut steps = 0;
+        loop {
+            let (out, info) = env.step(&[0.3, 0.0, 0.0], &mut obs).unwrap();
+            steps += 1;
+            assert!(obs.iter().all(|v| v.is_finite()));
+            if out.terminated || out.truncated {
+                assert!(out.truncated, "terminated early: {:?}", info.termination);
+                assert!((info.time - 20.0).abs() < 1e-9);
+                break;
+            }
+        }
+        assert_eq!(steps, 400);
+        assert_eq!(env.step(&[0.0; 3], &mut obs).unwrap_err(), CoreError::ResetNeeded);
+    }
+
+    #[test]
+    fn divergence_terminates_with_finite_observations() {
+        let mut cfg = DepthConfig::default();
+        cfg.action.scale = [1e300; 3];
+        let mut env = DepthEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(0), &mut obs).unwrap();
+        let (out, info) = env.step(&[1.0, 1.0, 1.0], &mut obs).unwrap();
+        assert!(out.terminated);
+        assert_eq!(info.termination, Some(Termination::Diverged));
+        assert!(obs.iter().all(|v| v.is_finite()));
+        assert!(out.reward.is_finite());
+    }
+}

@@ -1,0 +1,82 @@
+//! What one episode draws from its seed: the plant, the dead zone, the disturbance
+//! process, the reference and the initial state.
+
+use super::config::DepthConfig;
+use crate::actuator::DeadZone;
+use crate::disturbance::Disturbance;
+use crate::error::CoreResult;
+use crate::reference::DepthReference;
+use crate::remus::{RemusModel, RemusState};
+use crate::rng::{self, Stream};
+
+/// The random draws of one episode.
+#[derive(Debug, Clone)]
+pub struct EpisodeDraw {
+    /// The simulated plant.
+    pub plant: RemusModel,
+    /// The dead zone of this episode.
+    pub dead_zone: DeadZone,
+    /// The disturbance process.
+    pub disturbance: Disturbance,
+    /// The depth reference.
+    pub reference: DepthReference,
+    /// [x, z, theta, u, w, q] at t = 0.
+    pub initial_state: RemusState,
+}
+
+impl EpisodeDraw {
+    /// Draws everything for episode seed `seed`; each part uses its own stream.
+    pub fn new(cfg: &DepthConfig, seed: u64) -> CoreResult<Self> {
+        Ok(Self {
+            plant: draw_plant(cfg, seed)?,
+            dead_zone: draw_dead_zone(cfg, seed),
+            disturbance: Disturbance::new(&cfg.disturbance, seed, cfg.physics_dt),
+            reference: DepthReference::new(&cfg.reference, seed, cfg.episode_time + 60.0),
+            initial_state: [0.0; 6],
+        }
+        .with_initial_state(cfg, seed))
+    }
+
+    fn with_initial_state(mut self, cfg: &DepthConfig, seed: u64) -> Self {
+        let i = &cfg.initial;
+        let z_ref = self.reference.at(0.0).z;
+        self.initial_state = if i.randomize {
+            let mut r = rng::stream(seed, Stream::Initial);
+            let offset = rng::symmetric(&mut r, i.depth_offset_range);
+            let pitch = rng::symmetric(&mut r, i.pitch_range);
+            let surge = rng::uniform(&mut r, i.surge_range[0], i.surge_range[1]);
+            let heave = rng::symmetric(&mut r, i.heave_range);
+            let pitch_rate = rng::symmetric(&mut r, i.pitch_rate_range);
+            [0.0, z_ref + offset, pitch, surge, heave, pitch_rate]
+        } else {
+            [0.0, z_ref + i.depth_offset, i.pitch, i.surge, i.heave, i.pitch_rate]
+        };
+        self
+    }
+}
+
+fn draw_plant(cfg: &DepthConfig, seed: u64) -> CoreResult<RemusModel> {
+    let u = &cfg.uncertainty;
+    let mut scales = u.scale;
+    if u.randomize {
+        let mut r = rng::stream(seed, Stream::Plant);
+        for (name, s) in scales.entries_mut() {
+            let half = if crate::remus::params::is_hydrodynamic(name) { u.hydro_range } else { u.rigid_range };
+            *s *= rng::uniform(&mut r, 1.0 - half, 1.0 + half);
+        }
+    }
+    // Validation checked the extreme corners, so this cannot fail for a validated config.
+    RemusModel::new(&cfg.plant.scaled(&scales), "uncertainty.")
+}
+
+fn draw_dead_zone(cfg: &DepthConfig, seed: u64) -> DeadZone {
+    let mut dz = cfg.dead_zone.nominal();
+    if cfg.dead_zone.randomize {
+        let mut r = rng::stream(seed, Stream::DeadZone);
+        let [lo, hi] = cfg.dead_zone.scale_range;
+        for b in dz.b_minus.iter_mut().chain(dz.b_plus.iter_mut()) {
+            *b *= rng::uniform(&mut r, lo, hi);
+        }
+    }
+    dz
+}

@@ -1,0 +1,11 @@
+//! `AUVDepth-v0`: REMUS depth tracking with dead zones and disturbances.
+
+pub mod config;
+pub mod env;
+pub mod episode;
+pub mod plant;
+pub mod task;
+
+pub use config::{DepthConfig, Scenario};
+pub use env::{DepthEnv, DepthInfo, StepOutcome};
+pub use task::Termination;

@@ -1,0 +1,103 @@
+//! The actuated plant of one episode: command -> saturation -> dead zone ->
+//! (+ disturbance) -> RK4 substep. No task logic lives here.
+
+use nalgebra::Vector3;
+
+use crate::actuator::{DeadZone, Saturation};
+use crate::disturbance::Disturbance;
+use crate::integrate::rk4_step;
+use crate::remus::{RemusModel, RemusState};
+
+/// One physics step's actuator and disturbance values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Substep {
+    /// Force after saturation and the dead zone [N, N, N m].
+    pub tau_applied: [f64; 3],
+    /// Disturbance force held over the step [N, N, N m].
+    pub disturbance: [f64; 3],
+}
+
+/// The state left the finite range; the plant keeps its last finite state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Diverged;
+
+/// The simulated vehicle with its actuators and disturbance.
+#[derive(Debug, Clone)]
+pub struct ActuatedPlant {
+    model: RemusModel,
+    dead_zone: DeadZone,
+    saturation: Saturation,
+    disturbance: Disturbance,
+    state: RemusState,
+    dt: f64,
+    steps: u64,
+    divergence_limit: f64,
+}
+
+impl ActuatedPlant {
+    /// A plant at `state`, t = 0.
+    pub fn new(
+        model: RemusModel,
+        dead_zone: DeadZone,
+        saturation: Saturation,
+        disturbance: Disturbance,
+        state: RemusState,
+        dt: f64,
+        divergence_limit: f64,
+    ) -> Self {
+        Self {
+            model,
+            dead_zone,
+            saturation,
+            disturbance,
+            state,
+            dt,
+            steps: 0,
+            divergence_limit,
+        }
+    }
+
+    /// Advances one physics step under command `tau_command` (held over the step).
+    pub fn substep(&mut self, tau_command: &[f64; 3]) -> Result<Substep, Diverged> {
+        let tau_applied = self.dead_zone.apply(&self.saturation.apply(tau_command));
+        let disturbance = self.disturbance.sample(self.time());
+        let force = Vector3::new(
+            tau_applied[0] + disturbance[0],
+            tau_applied[1] + disturbance[1],
+            tau_applied[2] + disturbance[2],
+        );
+        let model = &self.model;
+        let next = rk4_step(&self.state, self.dt, |s| model.derivative(s, &force));
+        if next.iter().any(|v| !(v.abs() <= self.divergence_limit)) {
+            return Err(Diverged);
+        }
+        self.state = next;
+        self.steps += 1;
+        Ok(Substep { tau_applied, disturbance })
+    }
+
+    /// [x, z, theta, u, w, q].
+    pub fn state(&self) -> &RemusState {
+        &self.state
+    }
+
+    /// Simulated time [s], counted in whole physics steps so it never drifts.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt
+    }
+
+    /// The episode's dead zone.
+    pub fn dead_zone(&self) -> &DeadZone {
+        &self.dead_zone
+    }
+
+    /// The simulated (true) model.
+    pub fn model(&self) -> &RemusModel {
+        &self.model
+    }
+
+    /// The disturbance process (its drawn parameters).
+    pub fn disturbance(&self) -> &Disturbance {
+        &self.disturbance
+    }
+}

@@ -1,0 +1,37 @@
+//! The core's single error type. The binding crate maps each variant to one Python
+//! exception class, so variants carry the offending field or value as data.
+
+use thiserror::Error;
+
+/// Every failure a caller of the core can see.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CoreError {
+    /// A configuration key that no parameter struct knows.
+    #[error("unknown configuration key `{field}`: {reason}")]
+    UnknownKey { field: String, reason: String },
+    /// A configuration value of the wrong JSON type (a string for a number, ...).
+    #[error("configuration key `{field}` has the wrong type: {reason}")]
+    ConfigType { field: String, reason: String },
+    /// A well-typed value that is physically or logically invalid.
+    #[error("invalid configuration value for `{field}`: {reason}")]
+    Config { field: String, reason: String },
+    /// An action that cannot be applied (wrong length, NaN or inf).
+    #[error("invalid action: {reason}")]
+    Action { reason: String },
+    /// `step` was called before the first `reset`.
+    #[error("step() called before reset(): call reset() first")]
+    ResetNeeded,
+}
+
+impl CoreError {
+    /// Shorthand for a [`CoreError::Config`].
+    pub fn config(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        CoreError::Config {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// Result alias used across the core.
+pub type CoreResult<T> = Result<T, CoreError>;
