@@ -38,10 +38,16 @@ impl DeadZone {
         for i in 0..3 {
             let (lo, hi) = (self.b_minus[i], self.b_plus[i]);
             if !(lo.is_finite() && lo <= 0.0) {
-                return Err(CoreError::config(format!("{prefix}b_minus[{i}]"), format!("must be finite and <= 0, got {lo}")));
+                return Err(CoreError::config(
+                    format!("{prefix}b_minus[{i}]"),
+                    format!("must be finite and <= 0, got {lo}"),
+                ));
             }
             if !(hi.is_finite() && hi >= 0.0) {
-                return Err(CoreError::config(format!("{prefix}b_plus[{i}]"), format!("must be finite and >= 0, got {hi}")));
+                return Err(CoreError::config(
+                    format!("{prefix}b_plus[{i}]"),
+                    format!("must be finite and >= 0, got {hi}"),
+                ));
             }
         }
         Ok(())
@@ -91,7 +97,10 @@ impl Saturation {
     pub fn validate(&self, prefix: &str) -> CoreResult<()> {
         for (i, &l) in self.limit.iter().enumerate() {
             if !(l.is_finite() && l > 0.0) {
-                return Err(CoreError::config(format!("{prefix}limit[{i}]"), format!("must be finite and > 0, got {l}")));
+                return Err(CoreError::config(
+                    format!("{prefix}limit[{i}]"),
+                    format!("must be finite and > 0, got {l}"),
+                ));
             }
         }
         Ok(())
@@ -140,16 +149,27 @@ mod tests {
 
     #[test]
     fn dead_zone_validation_names_the_channel() {
-        let dz = DeadZone { b_minus: [-1.0, 0.5, -1.0], ..DeadZone::default() };
+        let dz = DeadZone {
+            b_minus: [-1.0, 0.5, -1.0],
+            ..DeadZone::default()
+        };
         let err = dz.validate("dead_zone.").unwrap_err();
-        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "dead_zone.b_minus[1]"));
-        let dz = DeadZone { b_plus: [1.0, 1.0, -0.1], ..DeadZone::default() };
+        assert!(
+            matches!(err, CoreError::Config { ref field, .. } if field == "dead_zone.b_minus[1]")
+        );
+        let dz = DeadZone {
+            b_plus: [1.0, 1.0, -0.1],
+            ..DeadZone::default()
+        };
         assert!(dz.validate("").is_err());
     }
 
     #[test]
     fn saturation_clips_only_when_enabled() {
-        let mut s = Saturation { enabled: false, limit: [1.0, 1.0, 1.0] };
+        let mut s = Saturation {
+            enabled: false,
+            limit: [1.0, 1.0, 1.0],
+        };
         assert_eq!(s.apply(&[5.0, -5.0, 0.5]), [5.0, -5.0, 0.5]);
         s.enabled = true;
         assert_eq!(s.apply(&[5.0, -5.0, 0.5]), [1.0, -1.0, 0.5]);

@@ -68,16 +68,25 @@ impl DisturbanceConfig {
     pub fn validate(&self, prefix: &str) -> CoreResult<()> {
         for (i, &a) in self.amplitude.iter().enumerate() {
             if !(a.is_finite() && a >= 0.0) {
-                return Err(CoreError::config(format!("{prefix}amplitude[{i}]"), format!("must be finite and >= 0, got {a}")));
+                return Err(CoreError::config(
+                    format!("{prefix}amplitude[{i}]"),
+                    format!("must be finite and >= 0, got {a}"),
+                ));
             }
         }
         for (i, &p) in self.phase.iter().enumerate() {
             if !p.is_finite() {
-                return Err(CoreError::config(format!("{prefix}phase[{i}]"), format!("must be finite, got {p}")));
+                return Err(CoreError::config(
+                    format!("{prefix}phase[{i}]"),
+                    format!("must be finite, got {p}"),
+                ));
             }
         }
         if !(self.frequency.is_finite() && self.frequency >= 0.0) {
-            return Err(CoreError::config(format!("{prefix}frequency"), format!("must be finite and >= 0, got {}", self.frequency)));
+            return Err(CoreError::config(
+                format!("{prefix}frequency"),
+                format!("must be finite and >= 0, got {}", self.frequency),
+            ));
         }
         if !(self.time_constant.is_finite() && self.time_constant > 0.0) {
             return Err(CoreError::config(
@@ -85,8 +94,16 @@ impl DisturbanceConfig {
                 format!("must be finite and > 0, got {}", self.time_constant),
             ));
         }
-        crate::config::check_range(&format!("{prefix}amplitude_scale_range"), self.amplitude_scale_range, 0.0)?;
-        crate::config::check_range(&format!("{prefix}frequency_scale_range"), self.frequency_scale_range, 0.0)?;
+        crate::config::check_range(
+            &format!("{prefix}amplitude_scale_range"),
+            self.amplitude_scale_range,
+            0.0,
+        )?;
+        crate::config::check_range(
+            &format!("{prefix}frequency_scale_range"),
+            self.frequency_scale_range,
+            0.0,
+        )?;
         Ok(())
     }
 }
@@ -143,13 +160,18 @@ impl Disturbance {
     pub fn sample(&mut self, t: f64) -> [f64; 3] {
         match self.kind {
             DisturbanceKind::None => [0.0; 3],
-            DisturbanceKind::Sinusoid => std::array::from_fn(|i| self.amplitude[i] * (self.frequency * t + self.phase[i]).sin()),
-            DisturbanceKind::Uniform => std::array::from_fn(|i| rng::symmetric(&mut self.rng, self.amplitude[i])),
+            DisturbanceKind::Sinusoid => std::array::from_fn(|i| {
+                self.amplitude[i] * (self.frequency * t + self.phase[i]).sin()
+            }),
+            DisturbanceKind::Uniform => {
+                std::array::from_fn(|i| rng::symmetric(&mut self.rng, self.amplitude[i]))
+            }
             DisturbanceKind::GaussMarkov => {
                 let out = self.state;
                 let gain = (1.0 - self.decay * self.decay).sqrt();
                 for i in 0..3 {
-                    self.state[i] = self.decay * self.state[i] + self.amplitude[i] * gain * normal(&mut self.rng);
+                    self.state[i] = self.decay * self.state[i]
+                        + self.amplitude[i] * gain * normal(&mut self.rng);
                 }
                 out
             }
@@ -171,7 +193,10 @@ mod tests {
     use super::*;
 
     fn cfg(kind: DisturbanceKind) -> DisturbanceConfig {
-        DisturbanceConfig { kind, ..DisturbanceConfig::default() }
+        DisturbanceConfig {
+            kind,
+            ..DisturbanceConfig::default()
+        }
     }
 
     #[test]
@@ -184,7 +209,10 @@ mod tests {
 
     #[test]
     fn uniform_is_bounded_seeded_and_roughly_centered() {
-        let c = DisturbanceConfig { amplitude: [3.0; 3], ..cfg(DisturbanceKind::Uniform) };
+        let c = DisturbanceConfig {
+            amplitude: [3.0; 3],
+            ..cfg(DisturbanceKind::Uniform)
+        };
         let mut a = Disturbance::new(&c, 42, 1e-3);
         let mut b = Disturbance::new(&c, 42, 1e-3);
         let mut sum = 0.0;
@@ -199,7 +227,11 @@ mod tests {
 
     #[test]
     fn gauss_markov_has_the_configured_variance_and_correlation() {
-        let c = DisturbanceConfig { amplitude: [2.0, 0.0, 0.0], time_constant: 0.05, ..cfg(DisturbanceKind::GaussMarkov) };
+        let c = DisturbanceConfig {
+            amplitude: [2.0, 0.0, 0.0],
+            time_constant: 0.05,
+            ..cfg(DisturbanceKind::GaussMarkov)
+        };
         let dt = 1e-3;
         let mut d = Disturbance::new(&c, 3, dt);
         let n = 400_000;
@@ -209,13 +241,22 @@ mod tests {
         // Autocorrelation at one time constant is about exp(-1).
         let lag = 50;
         let cov = xs.windows(lag + 1).map(|w| w[0] * w[lag]).sum::<f64>() / (n - lag) as f64;
-        assert!((cov / var - (-1.0_f64).exp()).abs() < 0.08, "rho {}", cov / var);
+        assert!(
+            (cov / var - (-1.0_f64).exp()).abs() < 0.08,
+            "rho {}",
+            cov / var
+        );
     }
 
     #[test]
     fn negative_amplitude_is_rejected_by_name() {
-        let c = DisturbanceConfig { amplitude: [1.0, -1.0, 0.0], ..DisturbanceConfig::default() };
+        let c = DisturbanceConfig {
+            amplitude: [1.0, -1.0, 0.0],
+            ..DisturbanceConfig::default()
+        };
         let err = c.validate("disturbance.").unwrap_err();
-        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "disturbance.amplitude[1]"));
+        assert!(
+            matches!(err, CoreError::Config { ref field, .. } if field == "disturbance.amplitude[1]")
+        );
     }
 }

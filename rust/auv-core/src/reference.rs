@@ -62,23 +62,42 @@ impl ReferenceConfig {
         let finite = [("depth", self.depth), ("surge_speed", self.surge_speed)];
         for (name, v) in finite {
             if !v.is_finite() {
-                return Err(CoreError::config(format!("{prefix}{name}"), format!("must be finite, got {v}")));
+                return Err(CoreError::config(
+                    format!("{prefix}{name}"),
+                    format!("must be finite, got {v}"),
+                ));
             }
         }
-        for (name, v) in [("step_range", self.step_range), ("amplitude", self.amplitude)] {
+        for (name, v) in [
+            ("step_range", self.step_range),
+            ("amplitude", self.amplitude),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(CoreError::config(format!("{prefix}{name}"), format!("must be finite and >= 0, got {v}")));
+                return Err(CoreError::config(
+                    format!("{prefix}{name}"),
+                    format!("must be finite and >= 0, got {v}"),
+                ));
             }
         }
-        for (name, v) in [("step_interval", self.step_interval), ("period", self.period), ("blend_time", self.blend_time)] {
+        for (name, v) in [
+            ("step_interval", self.step_interval),
+            ("period", self.period),
+            ("blend_time", self.blend_time),
+        ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(CoreError::config(format!("{prefix}{name}"), format!("must be finite and > 0, got {v}")));
+                return Err(CoreError::config(
+                    format!("{prefix}{name}"),
+                    format!("must be finite and > 0, got {v}"),
+                ));
             }
         }
         if self.blend_time > self.step_interval {
             return Err(CoreError::config(
                 format!("{prefix}blend_time"),
-                format!("must not exceed step_interval ({}), got {}", self.step_interval, self.blend_time),
+                format!(
+                    "must not exceed step_interval ({}), got {}",
+                    self.step_interval, self.blend_time
+                ),
             ));
         }
         Ok(())
@@ -111,16 +130,24 @@ impl DepthReference {
         if cfg.profile == ReferenceProfile::Steps {
             let mut r = rng::stream(seed, Stream::Reference);
             let segments = (horizon / cfg.step_interval).ceil().clamp(0.0, 1e5) as usize + 1;
-            targets.extend((0..segments).map(|_| cfg.depth + rng::symmetric(&mut r, cfg.step_range)));
+            targets
+                .extend((0..segments).map(|_| cfg.depth + rng::symmetric(&mut r, cfg.step_range)));
         }
-        Self { cfg: cfg.clone(), targets }
+        Self {
+            cfg: cfg.clone(),
+            targets,
+        }
     }
 
     /// z_d and its derivatives at time `t` [s].
     pub fn at(&self, t: f64) -> RefPoint {
         let c = &self.cfg;
         match c.profile {
-            ReferenceProfile::Constant => RefPoint { z: c.depth, z_dot: 0.0, z_ddot: 0.0 },
+            ReferenceProfile::Constant => RefPoint {
+                z: c.depth,
+                z_dot: 0.0,
+                z_ddot: 0.0,
+            },
             ReferenceProfile::Sine => {
                 let w = std::f64::consts::TAU / c.period;
                 let (s, co) = (w * t).sin_cos();
@@ -134,7 +161,11 @@ impl DepthReference {
                 let last = self.targets.len() - 1;
                 let k = ((t.max(0.0) / c.step_interval).floor() as usize).min(last);
                 if k == 0 {
-                    return RefPoint { z: self.targets[0], z_dot: 0.0, z_ddot: 0.0 };
+                    return RefPoint {
+                        z: self.targets[0],
+                        z_dot: 0.0,
+                        z_ddot: 0.0,
+                    };
                 }
                 let (from, to) = (self.targets[k - 1], self.targets[k]);
                 let tau = ((t - k as f64 * c.step_interval) / c.blend_time).clamp(0.0, 1.0);
@@ -190,7 +221,10 @@ mod tests {
 
     #[test]
     fn sine_derivatives_are_analytic() {
-        let cfg = ReferenceConfig { profile: ReferenceProfile::Sine, ..ReferenceConfig::default() };
+        let cfg = ReferenceConfig {
+            profile: ReferenceProfile::Sine,
+            ..ReferenceConfig::default()
+        };
         let r = DepthReference::new(&cfg, 0, 20.0);
         let (t, h) = (3.1, 1e-6);
         let fd = (r.at(t + h).z - r.at(t - h).z) / (2.0 * h);
@@ -199,7 +233,10 @@ mod tests {
 
     #[test]
     fn blend_longer_than_interval_is_rejected() {
-        let cfg = ReferenceConfig { blend_time: 6.0, ..ReferenceConfig::default() };
+        let cfg = ReferenceConfig {
+            blend_time: 6.0,
+            ..ReferenceConfig::default()
+        };
         assert!(cfg.validate("reference.").is_err());
     }
 }

@@ -26,7 +26,10 @@ impl Scenario {
         match name {
             "paper" => Ok(Scenario::Paper),
             "randomized" => Ok(Scenario::Randomized),
-            other => Err(CoreError::config("scenario", format!("must be \"paper\" or \"randomized\", got {other:?}"))),
+            other => Err(CoreError::config(
+                "scenario",
+                format!("must be \"paper\" or \"randomized\", got {other:?}"),
+            )),
         }
     }
 }
@@ -149,7 +152,9 @@ pub struct ActionConfig {
 
 impl Default for ActionConfig {
     fn default() -> Self {
-        Self { scale: [20.0, 200.0, 50.0] }
+        Self {
+            scale: [20.0, 200.0, 50.0],
+        }
     }
 }
 
@@ -230,7 +235,11 @@ impl Default for RewardConfig {
 impl RewardConfig {
     /// Sum of the weights: the reward lies in [1 - total, 1].
     pub fn total_weight(&self) -> f64 {
-        self.depth_weight + self.pitch_weight + self.surge_weight + self.effort_weight + self.rate_weight
+        self.depth_weight
+            + self.pitch_weight
+            + self.surge_weight
+            + self.effort_weight
+            + self.rate_weight
     }
 }
 
@@ -361,11 +370,17 @@ impl DepthConfig {
         if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) || ratio.round() < 1.0 {
             return Err(CoreError::config(
                 "control_dt",
-                format!("must be a whole number of physics steps (physics_dt = {}), got {}", self.physics_dt, self.control_dt),
+                format!(
+                    "must be a whole number of physics steps (physics_dt = {}), got {}",
+                    self.physics_dt, self.control_dt
+                ),
             ));
         }
         if ratio.round() > 1e6 || self.episode_time / self.control_dt > 1e9 {
-            return Err(CoreError::config("control_dt", "too many physics steps per agent step or per episode"));
+            return Err(CoreError::config(
+                "control_dt",
+                "too many physics steps per agent step or per episode",
+            ));
         }
         RemusModel::new(&self.plant, "plant.")?;
         self.validate_uncertainty()?;
@@ -388,7 +403,10 @@ impl DepthConfig {
         check_positive("observation.clip", &[o.clip])?;
         check_non_negative("observation.preview", &o.preview)?;
         if o.preview.len() > 16 {
-            return Err(CoreError::config("observation.preview", format!("at most 16 look-ahead times, got {}", o.preview.len())));
+            return Err(CoreError::config(
+                "observation.preview",
+                format!("at most 16 look-ahead times, got {}", o.preview.len()),
+            ));
         }
         let r = &self.reward;
         check_non_negative("reward.depth_weight", &[r.depth_weight])?;
@@ -420,9 +438,15 @@ impl DepthConfig {
         for (name, s) in u.scale.entries() {
             check_positive(&format!("uncertainty.scale.{name}"), &[s])?;
         }
-        for (name, r) in [("hydro_range", u.hydro_range), ("rigid_range", u.rigid_range)] {
+        for (name, r) in [
+            ("hydro_range", u.hydro_range),
+            ("rigid_range", u.rigid_range),
+        ] {
             if !(r.is_finite() && (0.0..1.0).contains(&r)) {
-                return Err(CoreError::config(format!("uncertainty.{name}"), format!("must be in [0, 1), got {r}")));
+                return Err(CoreError::config(
+                    format!("uncertainty.{name}"),
+                    format!("must be in [0, 1), got {r}"),
+                ));
             }
         }
         let plant = self.plant.scaled(&u.scale);
@@ -438,7 +462,8 @@ impl DepthConfig {
             worst.z_wdot *= 1.0 - h;
             worst.m_qdot *= 1.0 - h;
             worst.z_qdot *= 1.0 + h;
-            RemusModel::new(&worst, "uncertainty.").map_err(|e| reword(e, "the most extreme randomized plant"))?;
+            RemusModel::new(&worst, "uncertainty.")
+                .map_err(|e| reword(e, "the most extreme randomized plant"))?;
         }
         Ok(())
     }
@@ -453,7 +478,10 @@ impl DepthConfig {
             ("pitch_rate", i.pitch_rate),
         ] {
             if !v.is_finite() {
-                return Err(CoreError::config(format!("initial.{name}"), format!("must be finite, got {v}")));
+                return Err(CoreError::config(
+                    format!("initial.{name}"),
+                    format!("must be finite, got {v}"),
+                ));
             }
         }
         check_non_negative("initial.depth_offset_range", &[i.depth_offset_range])?;
@@ -463,6 +491,17 @@ impl DepthConfig {
         check_range("initial.surge_range", i.surge_range, f64::MIN)?;
         Ok(())
     }
+}
+
+/// The configuration of `scenario` with the JSON object `overrides` merged in,
+/// parsed with unknown keys rejected and validated.
+pub fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<DepthConfig> {
+    let cfg: DepthConfig = crate::config::resolve(
+        &DepthConfig::preset(Scenario::from_name(scenario)?),
+        overrides,
+    )?;
+    cfg.validate()?;
+    Ok(cfg)
 }
 
 fn reword(err: CoreError, what: &str) -> CoreError {
@@ -480,20 +519,50 @@ mod tests {
     use super::*;
 
     #[test]
+    fn overrides_reach_nested_parameters() {
+        let cfg = resolve_config(
+            "paper",
+            r#"{"plant": {"mass": 40}, "disturbance": {"kind": "uniform"}}"#,
+        )
+        .unwrap();
+        assert_eq!(cfg.plant.mass, 40.0);
+        assert_eq!(cfg.disturbance.kind, DisturbanceKind::Uniform);
+        assert_eq!(cfg.uncertainty.scale.z_ww, 1.2);
+        let err = resolve_config("paper", r#"{"plant": {"mass": -3}}"#).unwrap_err();
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "plant.mass"));
+        let err = resolve_config("paper", r#"{"disturbance": {"kind": "storm"}}"#).unwrap_err();
+        assert!(
+            matches!(err, CoreError::Config { ref field, .. } if field == "disturbance.kind"),
+            "{err:?}"
+        );
+        assert!(resolve_config("calm", "{}").is_err());
+    }
+
+    #[test]
     fn presets_validate() {
         DepthConfig::preset(Scenario::Paper).validate().unwrap();
-        DepthConfig::preset(Scenario::Randomized).validate().unwrap();
+        DepthConfig::preset(Scenario::Randomized)
+            .validate()
+            .unwrap();
         assert_eq!(DepthConfig::default().substeps(), 50);
         assert_eq!(DepthConfig::default().max_steps(), 400);
     }
 
     #[test]
     fn control_dt_must_be_a_whole_number_of_physics_steps() {
-        let cfg = DepthConfig { control_dt: 0.0505, ..DepthConfig::default() };
+        let cfg = DepthConfig {
+            control_dt: 0.0505,
+            ..DepthConfig::default()
+        };
         let err = cfg.validate().unwrap_err();
         assert!(matches!(err, CoreError::Config { ref field, .. } if field == "control_dt"));
-        let cfg = DepthConfig { physics_dt: 0.0, ..DepthConfig::default() };
-        assert!(matches!(cfg.validate().unwrap_err(), CoreError::Config { ref field, .. } if field == "physics_dt"));
+        let cfg = DepthConfig {
+            physics_dt: 0.0,
+            ..DepthConfig::default()
+        };
+        assert!(
+            matches!(cfg.validate().unwrap_err(), CoreError::Config { ref field, .. } if field == "physics_dt")
+        );
     }
 
     #[test]

@@ -127,13 +127,24 @@ impl DepthEnv {
             done: false,
             info,
         };
-        task::observe(&self.cfg, &state, &episode.reference, 0.0, &episode.prev_action, obs);
+        task::observe(
+            &self.cfg,
+            &state,
+            &episode.reference,
+            0.0,
+            &episode.prev_action,
+            obs,
+        );
         Ok(&self.episode.insert(episode).info)
     }
 
     /// One agent step with a normalized action in [-1, 1]^3 (finite values outside
     /// are clipped). Writes the next observation into `obs`.
-    pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &DepthInfo)> {
+    pub fn step(
+        &mut self,
+        action: &[f64],
+        obs: &mut [f64],
+    ) -> CoreResult<(StepOutcome, &DepthInfo)> {
         self.check_obs_len(obs)?;
         let action = parse_action(action)?;
         let cfg = &self.cfg;
@@ -194,7 +205,14 @@ impl DepthEnv {
             episode_seed: ep.info.episode_seed,
         };
         task::observe(cfg, &state, &ep.reference, t, &ep.prev_action, obs);
-        Ok((StepOutcome { reward, terminated, truncated }, &ep.info))
+        Ok((
+            StepOutcome {
+                reward,
+                terminated,
+                truncated,
+            },
+            &ep.info,
+        ))
     }
 
     /// The plant of the current episode, if one has started.
@@ -205,7 +223,10 @@ impl DepthEnv {
     fn check_obs_len(&self, obs: &[f64]) -> CoreResult<()> {
         let n = self.observation_dim();
         if obs.len() != n {
-            return Err(CoreError::config("observation", format!("buffer must have length {n}, got {}", obs.len())));
+            return Err(CoreError::config(
+                "observation",
+                format!("buffer must have length {n}, got {}", obs.len()),
+            ));
         }
         Ok(())
     }
@@ -215,7 +236,10 @@ impl DepthEnv {
 fn parse_action(action: &[f64]) -> CoreResult<[f64; 3]> {
     if action.len() != 3 {
         return Err(CoreError::Action {
-            reason: format!("expected 3 components [tau1, tau2, tau3], got {}", action.len()),
+            reason: format!(
+                "expected 3 components [tau1, tau2, tau3], got {}",
+                action.len()
+            ),
         });
     }
     let mut out = [0.0; 3];
@@ -250,7 +274,9 @@ mod tests {
 
     #[test]
     fn same_seed_same_episode_bit_for_bit() {
-        let actions: Vec<[f64; 3]> = (0..40).map(|k| [0.1, (k as f64 * 0.3).sin(), -0.2]).collect();
+        let actions: Vec<[f64; 3]> = (0..40)
+            .map(|k| [0.1, (k as f64 * 0.3).sin(), -0.2])
+            .collect();
         let a = run(11, &actions);
         let b = run(11, &actions);
         let c = run(12, &actions);
@@ -262,10 +288,19 @@ mod tests {
     fn step_before_reset_and_bad_actions_are_errors() {
         let mut env = DepthEnv::new(DepthConfig::default()).unwrap();
         let mut obs = vec![0.0; env.observation_dim()];
-        assert_eq!(env.step(&[0.0; 3], &mut obs).unwrap_err(), CoreError::ResetNeeded);
+        assert_eq!(
+            env.step(&[0.0; 3], &mut obs).unwrap_err(),
+            CoreError::ResetNeeded
+        );
         env.reset(Some(0), &mut obs).unwrap();
-        assert!(matches!(env.step(&[0.0, f64::NAN, 0.0], &mut obs), Err(CoreError::Action { .. })));
-        assert!(matches!(env.step(&[0.0; 2], &mut obs), Err(CoreError::Action { .. })));
+        assert!(matches!(
+            env.step(&[0.0, f64::NAN, 0.0], &mut obs),
+            Err(CoreError::Action { .. })
+        ));
+        assert!(matches!(
+            env.step(&[0.0; 2], &mut obs),
+            Err(CoreError::Action { .. })
+        ));
     }
 
     #[test]
@@ -290,7 +325,10 @@ mod tests {
             }
         }
         assert_eq!(steps, 400);
-        assert_eq!(env.step(&[0.0; 3], &mut obs).unwrap_err(), CoreError::ResetNeeded);
+        assert_eq!(
+            env.step(&[0.0; 3], &mut obs).unwrap_err(),
+            CoreError::ResetNeeded
+        );
     }
 
     #[test]

@@ -49,7 +49,14 @@ impl EpisodeDraw {
             let pitch_rate = rng::symmetric(&mut r, i.pitch_rate_range);
             [0.0, z_ref + offset, pitch, surge, heave, pitch_rate]
         } else {
-            [0.0, z_ref + i.depth_offset, i.pitch, i.surge, i.heave, i.pitch_rate]
+            [
+                0.0,
+                z_ref + i.depth_offset,
+                i.pitch,
+                i.surge,
+                i.heave,
+                i.pitch_rate,
+            ]
         };
         self
     }
@@ -61,7 +68,11 @@ fn draw_plant(cfg: &DepthConfig, seed: u64) -> CoreResult<RemusModel> {
     if u.randomize {
         let mut r = rng::stream(seed, Stream::Plant);
         for (name, s) in scales.entries_mut() {
-            let half = if crate::remus::params::is_hydrodynamic(name) { u.hydro_range } else { u.rigid_range };
+            let half = if crate::remus::params::is_hydrodynamic(name) {
+                u.hydro_range
+            } else {
+                u.rigid_range
+            };
             *s *= rng::uniform(&mut r, 1.0 - half, 1.0 + half);
         }
     }

@@ -6,6 +6,6 @@ pub mod episode;
 pub mod plant;
 pub mod task;
 
-pub use config::{DepthConfig, Scenario};
+pub use config::{resolve_config, DepthConfig, Scenario};
 pub use env::{DepthEnv, DepthInfo, StepOutcome};
 pub use task::Termination;

@@ -73,7 +73,10 @@ impl ActuatedPlant {
         }
         self.state = next;
         self.steps += 1;
-        Ok(Substep { tau_applied, disturbance })
+        Ok(Substep {
+            tau_applied,
+            disturbance,
+        })
     }
 
     /// [x, z, theta, u, w, q].

@@ -46,7 +46,14 @@ pub fn observation_dim(cfg: &DepthConfig) -> usize {
 
 /// Writes the normalized observation into `out` (length [`observation_dim`]):
 /// [e_z, e_z', theta, q, u - u_d, w, preview..., previous action (3)], each clipped.
-pub fn observe(cfg: &DepthConfig, s: &RemusState, reference: &DepthReference, t: f64, prev_action: &[f64; 3], out: &mut [f64]) {
+pub fn observe(
+    cfg: &DepthConfig,
+    s: &RemusState,
+    reference: &DepthReference,
+    t: f64,
+    prev_action: &[f64; 3],
+    out: &mut [f64],
+) {
     let o = &cfg.observation;
     let r = reference.at(t);
     let (_, u_d) = reference.along_track(t);
@@ -67,11 +74,23 @@ pub fn observe(cfg: &DepthConfig, s: &RemusState, reference: &DepthReference, t:
 }
 
 /// `1 - sum_i w_i c_i` with each cost in [0, 1] (see `RewardConfig`).
-pub fn reward(cfg: &DepthConfig, s: &RemusState, z_ref: f64, u_ref: f64, action: &[f64; 3], prev_action: &[f64; 3]) -> f64 {
+pub fn reward(
+    cfg: &DepthConfig,
+    s: &RemusState,
+    z_ref: f64,
+    u_ref: f64,
+    action: &[f64; 3],
+    prev_action: &[f64; 3],
+) -> f64 {
     let w = &cfg.reward;
     let unit = |x: f64, scale: f64| (x.abs() / scale).min(1.0);
     let effort = action.iter().map(|a| a * a).sum::<f64>() / 3.0;
-    let rate = action.iter().zip(prev_action).map(|(a, p)| (a - p) * (a - p)).sum::<f64>() / 12.0;
+    let rate = action
+        .iter()
+        .zip(prev_action)
+        .map(|(a, p)| (a - p) * (a - p))
+        .sum::<f64>()
+        / 12.0;
     1.0 - w.depth_weight * unit(z_ref - s[1], w.depth_scale)
         - w.pitch_weight * unit(s[2], w.pitch_scale)
         - w.surge_weight * unit(s[3] - u_ref, w.surge_scale)

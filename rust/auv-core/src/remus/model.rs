@@ -48,9 +48,9 @@ impl RemusModel {
                 ),
             ));
         }
-        let mass_inv = mass
-            .try_inverse()
-            .ok_or_else(|| CoreError::config(format!("{field_prefix}mass"), "the mass matrix is singular"))?;
+        let mass_inv = mass.try_inverse().ok_or_else(|| {
+            CoreError::config(format!("{field_prefix}mass"), "the mass matrix is singular")
+        })?;
         Ok(Self {
             params: *params,
             mass,
@@ -92,7 +92,11 @@ impl RemusModel {
             return Vector3::zeros();
         }
         let (u, w, q) = (nu[0], nu[1], nu[2]);
-        Vector3::new((p.x_wq - p.mass) * w * q + p.x_qq * q * q, p.mass * u * q, 0.0)
+        Vector3::new(
+            (p.x_wq - p.mass) * w * q + p.x_qq * q * q,
+            p.mass * u * q,
+            0.0,
+        )
     }
 
     /// Body-frame acceleration v' for the total external force `force` (tau + tau_d).
@@ -105,7 +109,9 @@ impl RemusModel {
         let nu = Vector3::new(state[3], state[4], state[5]);
         let eta_dot = kinematics(state[2]) * nu;
         let nu_dot = self.acceleration(&nu, force);
-        [eta_dot[0], eta_dot[1], eta_dot[2], nu_dot[0], nu_dot[1], nu_dot[2]]
+        [
+            eta_dot[0], eta_dot[1], eta_dot[2], nu_dot[0], nu_dot[1], nu_dot[2],
+        ]
     }
 
     /// Kinetic energy 1/2 v^T M v [J].
@@ -174,12 +180,24 @@ mod tests {
 
     #[test]
     fn invalid_mass_properties_are_rejected_with_field_names() {
-        let p = RemusParams { mass: -1.0, ..RemusParams::default() };
+        let p = RemusParams {
+            mass: -1.0,
+            ..RemusParams::default()
+        };
         let err = RemusModel::new(&p, "plant.").unwrap_err();
         assert!(matches!(err, CoreError::Config { ref field, .. } if field == "plant.mass"));
-        let p = RemusParams { z_qdot: -200.0, ..RemusParams::default() };
-        assert!(RemusModel::new(&p, "plant.").is_err(), "huge coupling makes M indefinite");
-        let p = RemusParams { m_uw: f64::NAN, ..RemusParams::default() };
+        let p = RemusParams {
+            z_qdot: -200.0,
+            ..RemusParams::default()
+        };
+        assert!(
+            RemusModel::new(&p, "plant.").is_err(),
+            "huge coupling makes M indefinite"
+        );
+        let p = RemusParams {
+            m_uw: f64::NAN,
+            ..RemusParams::default()
+        };
         let err = RemusModel::new(&p, "plant.").unwrap_err();
         assert!(matches!(err, CoreError::Config { ref field, .. } if field == "plant.m_uw"));
     }
@@ -207,7 +225,11 @@ mod tests {
     fn kinematics_is_a_rotation_and_its_rate_is_the_derivative() {
         let theta = 0.37;
         let j = kinematics(theta);
-        assert_relative_eq!(j * kinematics_inverse(theta), Matrix3::identity(), epsilon = 1e-14);
+        assert_relative_eq!(
+            j * kinematics_inverse(theta),
+            Matrix3::identity(),
+            epsilon = 1e-14
+        );
         assert_relative_eq!(j.determinant(), 1.0, epsilon = 1e-14);
         // Level flight at u sinks nothing; pitched nose-up at u it climbs (z decreases).
         let rates = j * Vector3::new(2.0, 0.0, 0.0);

@@ -1,0 +1,62 @@
+"""auv-gym: Gymnasium environments for underwater-vehicle control with a Rust core.
+
+``import auv_gym`` registers the environments with Gymnasium::
+
+    import gymnasium as gym
+    import auv_gym
+
+    env = gym.make("AUVDepth-v0")
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+
+from auv_gym import _core
+from auv_gym._config import from_json
+from auv_gym.errors import (
+    ActionError,
+    ActionTypeError,
+    AuvGymError,
+    ConfigError,
+    ConfigTypeError,
+    ResetNeededError,
+    UnknownConfigKeyError,
+)
+
+__version__: str = _core.__version__
+
+ENV_IDS = ("AUVDepth-v0",)
+
+
+def default_config(env_id: str = "AUVDepth-v0", scenario: str = "randomized") -> dict[str, Any]:
+    """The complete default configuration of ``env_id`` for ``scenario`` as a plain dict.
+
+    Edit it and pass it back: ``gymnasium.make(env_id, scenario=scenario, **cfg)``.
+    """
+    return from_json(_core.default_config(env_id, scenario))
+
+
+def _register() -> None:
+    if "AUVDepth-v0" not in gymnasium.registry:
+        # Truncation is the env's own (``episode_time``) so a changed control_dt or
+        # episode_time can never disagree with a registered step count.
+        gymnasium.register(id="AUVDepth-v0", entry_point="auv_gym.envs.depth:AUVDepthEnv")
+
+
+_register()
+
+__all__ = [
+    "ENV_IDS",
+    "ActionError",
+    "ActionTypeError",
+    "AuvGymError",
+    "ConfigError",
+    "ConfigTypeError",
+    "ResetNeededError",
+    "UnknownConfigKeyError",
+    "__version__",
+    "default_config",
+]

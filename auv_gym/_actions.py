@@ -1,0 +1,31 @@
+"""Validation of agent actions at the Python boundary (dtype and shape).
+
+Finiteness and clipping are checked again in Rust, which owns the semantics.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from auv_gym.errors import ActionError, ActionTypeError
+
+
+def as_action(action: Any, dim: int) -> np.ndarray:
+    """A contiguous float64 copy of ``action``, which must be real and of shape ``(dim,)``."""
+    if isinstance(action, (str, bytes)):
+        raise ActionTypeError(f"action must be a numeric array of shape ({dim},), got {type(action).__name__}")
+    try:
+        arr = np.asarray(action)
+    except (TypeError, ValueError) as exc:
+        raise ActionTypeError(f"action cannot be converted to a numeric array: {exc}") from None
+    if arr.dtype.kind not in "fiu":
+        raise ActionTypeError(f"action must be a real numeric array (float or int), got dtype {arr.dtype}")
+    if arr.shape != (dim,):
+        raise ActionError(f"action must have shape ({dim},), got {arr.shape}")
+    out = np.array(arr, dtype=np.float64, copy=True)
+    bad = np.flatnonzero(~np.isfinite(out))
+    if bad.size:
+        raise ActionError(f"action[{bad[0]}] is {out[bad[0]]}; actions must be finite")
+    return out

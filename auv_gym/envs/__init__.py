@@ -1,0 +1,5 @@
+"""Environment classes."""
+
+from auv_gym.envs.depth import AUVDepthEnv
+
+__all__ = ["AUVDepthEnv"]

@@ -1,0 +1,183 @@
+"""``AUVDepth-v0``: depth tracking of a REMUS 100 AUV in the vertical plane."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from auv_gym import _core
+from auv_gym._actions import as_action
+from auv_gym._config import from_json, to_json
+
+
+class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
+    r"""Depth tracking of a REMUS 100 AUV with actuator dead zones and disturbances.
+
+    ## Description
+
+    The vertical-plane REMUS model of Paper A (Prestero 2001 coefficients, see
+    ``EQUATIONS.md`` A.1-A.3): state :math:`\eta = [x, z, \theta]` (NED, z positive
+    down, pitch positive nose-up) and :math:`v = [u, w, q]`,
+
+    .. math:: M \dot v + D(v) v = \tau_{ol} + \tau_d + c(v), \quad \dot\eta = J(\theta) v
+
+    with the full 3x3 mass matrix (rigid body + added mass), quadratic drag with the
+    lift and Munk terms in :math:`D(v)`, and the Coriolis terms :math:`c(v)` that
+    Paper A's design model drops (``plant.coriolis``). The simulated plant differs
+    from the nominal model (``plant``) by per-coefficient multipliers
+    (``uncertainty``). The commanded generalized force passes an optional
+    saturation and a per-channel asymmetric dead zone
+    :math:`\tau_{ol} = \tau - \mathrm{clip}(\tau, b^-, b^+)` before it reaches the
+    vehicle. The physics integrates with fixed-step RK4 at ``physics_dt`` (1 ms)
+    inside Rust; the agent acts every ``control_dt`` (0.05 s) with a zero-order hold.
+
+    ## Action Space
+
+    ``Box(-1, 1, (3,), float32)``: normalized generalized forces, scaled by
+    ``action.scale`` (default ``[20 N, 200 N, 50 N m]``). Finite values outside
+    [-1, 1] are clipped; NaN/inf raise :class:`auv_gym.errors.ActionError`.
+
+    | Num | Action | Unit at +1 |
+    |-----|--------|------------|
+    | 0 | surge force tau1 | ``action.scale[0]`` N |
+    | 1 | heave force tau2 (positive down) | ``action.scale[1]`` N |
+    | 2 | pitch moment tau3 (positive nose-up) | ``action.scale[2]`` N m |
+
+    ## Observation Space
+
+    ``Box(-clip, clip, (9 + P,), float32)`` with ``clip = observation.clip`` (5) and
+    P look-ahead times in ``observation.preview`` (default 3, so 12 components).
+    Every component is scaled, then clipped.
+
+    | Num | Observation | Scale |
+    |-----|-------------|-------|
+    | 0 | depth error :math:`e_z = z_d - z` | ``observation.depth_scale`` (2 m) |
+    | 1 | depth-rate error :math:`\dot z_d - \dot z` | ``depth_rate_scale`` (1 m/s) |
+    | 2 | pitch :math:`\theta` | ``pitch_scale`` (0.5 rad) |
+    | 3 | pitch rate q | ``pitch_rate_scale`` (0.5 rad/s) |
+    | 4 | surge error :math:`u - u_d` | ``surge_scale`` (1 m/s) |
+    | 5 | heave velocity w | ``heave_scale`` (0.5 m/s) |
+    | 6 .. 5+P | reference ahead :math:`z_d(t + h_k) - z` | ``depth_scale`` |
+    | 6+P .. 8+P | previous action | 1 |
+
+    ## Rewards
+
+    :math:`r = 1 - \sum_i w_i c_i`, each cost in [0, 1], so with the default weights
+    (summing to 1) every reward lies in [0, 1] and ending early never pays:
+
+    - :math:`c_{depth} = \min(|z_d - z| / 4\,\mathrm{m}, 1)`, weight 0.6
+    - :math:`c_{pitch} = \min(|\theta| / 0.5, 1)`, weight 0.1
+    - :math:`c_{surge} = \min(|u - u_d| / 1, 1)`, weight 0.1
+    - :math:`c_{effort} = \|a\|^2 / 3`, weight 0.1
+    - :math:`c_{rate} = \|a - a_{prev}\|^2 / 12`, weight 0.1
+
+    Weights and scales are in ``reward``. A diverged step gets the minimum,
+    :math:`1 - \sum_i w_i`.
+
+    ## Starting State
+
+    ``scenario="paper"``: Paper A's case, :math:`u_0 = 2` m/s, :math:`w_0 = 0.02` m/s,
+    :math:`q_0 = 0.04` rad/s, :math:`z_0 = 2` m, :math:`z_d = 0`, the +20 % plant of
+    A.3, the narrow dead zone of A.2 and the disturbance
+    :math:`\tau_d = [1, 5, 1] \sin(0.5 t)`.
+
+    ``scenario="randomized"`` (default): per episode, the depth offset
+    U(-3, 3) m, pitch U(-0.1, 0.1) rad, surge U(1.5, 2.5) m/s, heave and pitch rate
+    near zero; a "steps" reference (a new target U(-2, 2) m about ``reference.depth``
+    every 5 s, blended over 2 s); every hydrodynamic coefficient times U(0.75, 1.25)
+    and mass and inertia times U(0.9, 1.1); each dead-zone break point times
+    U(0.5, 2.5); a Gauss-Markov disturbance with amplitude times U(0, 1.5).
+
+    ## Episode End
+
+    - Truncation: after ``episode_time`` (20 s, 400 steps).
+    - Termination, with the reason in ``info["termination"]``: ``"depth_error"``
+      (:math:`|z_d - z| > 10` m), ``"pitch"`` (:math:`|\theta| > 1.2` rad),
+      ``"speed"`` (:math:`\sqrt{u^2 + w^2} > 10` m/s), ``"pitch_rate"``
+      (:math:`|q| > 5` rad/s), ``"diverged"`` (a non-finite state or one beyond
+      ``envelope.divergence_limit``; the observation then shows the last finite state).
+    - Stepping after the end raises :class:`auv_gym.errors.ResetNeededError`.
+
+    ## Arguments
+
+    ``gymnasium.make("AUVDepth-v0", scenario="randomized", **config)``: every key of
+    ``auv_gym.default_config("AUVDepth-v0")`` can be overridden, nested dicts merge
+    key by key, for example ``plant={"mass": 32.0}`` or
+    ``disturbance={"kind": "uniform", "amplitude": [3, 3, 1]}``. Unknown keys raise
+    :class:`~auv_gym.errors.UnknownConfigKeyError`, ill-typed values
+    :class:`~auv_gym.errors.ConfigTypeError`, invalid values
+    :class:`~auv_gym.errors.ConfigError`; each names the key path in ``field``.
+
+    | Key | Default | Meaning |
+    |-----|---------|---------|
+    | ``physics_dt`` | 0.001 s | RK4 step |
+    | ``control_dt`` | 0.05 s | agent step, a whole number of physics steps |
+    | ``episode_time`` | 20 s | truncation time |
+    | ``plant`` | Prestero / Paper A | nominal coefficients, ``coriolis`` switch |
+    | ``uncertainty`` | see scenario | ``scale`` multipliers, ``randomize``, ``hydro_range``, ``rigid_range`` |
+    | ``dead_zone`` | b- = [-2.5, -2.5, -1.2], b+ = [2, 2, 1] | break points, ``randomize``, ``scale_range`` |
+    | ``saturation`` | off | ``enabled``, ``limit`` |
+    | ``disturbance`` | see scenario | ``kind`` (none, sinusoid, uniform, gauss_markov), ``amplitude``, ``frequency``, ``phase``, ``time_constant``, randomization ranges |
+    | ``reference`` | see scenario | ``profile`` (constant, steps, sine), ``depth``, step and sine parameters, ``surge_speed`` |
+    | ``initial`` | see scenario | initial state and its ranges |
+    | ``action``, ``observation``, ``reward``, ``envelope`` | as above | scaling, shaping, limits |
+
+    ## Info
+
+    The same keys after ``reset`` and ``step`` (float64): ``time`` [s], ``depth``
+    [m], ``depth_ref`` [m], ``pitch`` [rad], ``state`` (x, z, theta, u, w, q),
+    ``tau_command`` (3, what the actuators were asked for), ``tau_applied`` (3,
+    after saturation and dead zone), ``disturbance`` (3, mean over the step),
+    ``termination`` (None or the reason) and ``episode_seed``.
+
+    ## Seeding
+
+    ``reset(seed=s)`` determines the whole episode: a 63-bit seed drawn from
+    ``self.np_random`` restarts the Rust seed sequence, and each episode draws its
+    plant, dead zone, disturbance, reference and initial state from separate ChaCha8
+    streams of its episode seed. Later resets without a seed continue the sequence.
+
+    ## Version History
+
+    - v0: initial release.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 20}
+
+    def __init__(self, scenario: str = "randomized", render_mode: str | None = None, **config: Any) -> None:
+        EzPickle.__init__(self, scenario=scenario, render_mode=render_mode, **config)
+        if render_mode is not None:
+            from auv_gym.errors import ConfigError
+
+            raise ConfigError(f"render_mode {render_mode!r} is not supported; AUVDepth-v0 has no renderer")
+        self.render_mode = render_mode
+        self._core = _core.DepthEnv(scenario, to_json(config))
+        clip = np.float32(self._core.observation_clip)
+        self.observation_space = spaces.Box(-clip, clip, (self._core.observation_dim,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self._rust_seeded = False
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The resolved configuration (a fresh dict)."""
+        return from_json(self._core.config_json())
+
+    @property
+    def control_dt(self) -> float:
+        """Agent step [s]."""
+        return self._core.control_dt
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        rust_seed = None
+        if seed is not None or not self._rust_seeded:
+            rust_seed = int(self.np_random.integers(0, 2**63))
+            self._rust_seeded = True
+        return self._core.reset(rust_seed)
+
+    def step(self, action):
+        return self._core.step(as_action(action, 3))
