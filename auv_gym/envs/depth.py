@@ -37,7 +37,7 @@ class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     ## Action Space
 
-    ``Box(-1, 1, (3,), float32)``: normalized generalized forces, scaled by
+    ``Box(-1, 1, (3,), float32)`` (without a base controller): normalized generalized forces, scaled by
     ``action.scale`` (default ``[20 N, 200 N, 50 N m]``). Finite values outside
     [-1, 1] are clipped; NaN/inf raise :class:`auv_gym.errors.ActionError`.
 
@@ -50,8 +50,9 @@ class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ## Observation Space
 
     ``Box(-clip, clip, (9 + P,), float32)`` with ``clip = observation.clip`` (5) and
-    P look-ahead times in ``observation.preview`` (default 3, so 12 components).
-    Every component is scaled, then clipped.
+    P look-ahead times in ``observation.preview`` (default 3, so 12 components);
+    with a base controller the previous action has the residual's length and three
+    base-command components follow. Every component is scaled, then clipped.
 
     | Num | Observation | Scale |
     |-----|-------------|-------|
@@ -63,6 +64,7 @@ class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | 5 | heave velocity w | ``heave_scale`` (0.5 m/s) |
     | 6 .. 5+P | reference ahead :math:`z_d(t + h_k) - z` | ``depth_scale`` |
     | 6+P .. 8+P | previous action | 1 |
+    | 9+P .. 11+P | base command (with ``base_controller``) | ``action.scale`` |
 
     ## Rewards
 
@@ -126,12 +128,38 @@ class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | ``initial`` | see scenario | initial state and its ranges |
     | ``action``, ``observation``, ``reward``, ``envelope`` | as above | scaling, shaping, limits |
 
+    ## Base controller and residual RL
+
+    ``base_controller`` runs one of Paper A's controllers inside the physics loop,
+    at ``controller.period`` (1 ms, zero-order hold), on the nominal model while the
+    plant keeps its own parameters: ``"ct"`` (Example 1, computed torque),
+    ``"ct-aftc"`` (Example 2, + adaptive fuzzy trajectory compensator), ``"ct-dzc"``
+    (Example 3, + adaptive fuzzy dead-zone compensator), ``"ct-aftc-dzc"`` (Example
+    4, both). Its adaptive states reset with the episode. The action then becomes a
+    residual:
+
+    - ``residual_mode="force"`` (default): ``Box(-1, 1, (3,))``, the command is
+      :math:`\tau_{base} + a \cdot` ``residual.force_scale`` (default
+      [10 N, 50 N, 10 N m]) at every physics step;
+    - ``residual_mode="reference"``: ``Box(-1, 1, (1,))``, the base tracks
+      :math:`z_d + a \cdot` ``residual.reference_scale`` (1 m) instead of :math:`z_d`.
+
+    A zero residual reproduces the controller alone bit for bit. The observation
+    gains three components, the base command divided by ``action.scale`` (clipped),
+    and ``info`` gains ``base_command``, ``base_computed_torque``, ``base_y_f``,
+    ``base_tau_f``, ``base_b_minus_hat`` and ``base_b_plus_hat``. Effort and rate
+    costs apply to the residual.
+
     ## Info
 
     The same keys after ``reset`` and ``step`` (float64): ``time`` [s], ``depth``
     [m], ``depth_ref`` [m], ``pitch`` [rad], ``state`` (x, z, theta, u, w, q),
     ``tau_command`` (3, what the actuators were asked for), ``tau_applied`` (3,
     after saturation and dead zone), ``disturbance`` (3, mean over the step),
+    ``command_tv`` (the step's share of the command's total variation,
+    :math:`\sum \|\tau_k - \tau_{k-1}\|_1` over its physics steps),
+    ``dead_band_fraction`` (share of physics steps and channels with the command
+    inside the dead band),
     ``termination`` (None or the reason) and ``episode_seed``.
 
     ## Seeding
@@ -158,7 +186,7 @@ class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._core = _core.DepthEnv(scenario, to_json(config))
         clip = np.float32(self._core.observation_clip)
         self.observation_space = spaces.Box(-clip, clip, (self._core.observation_dim,), np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_dim,), np.float32)
         self._rust_seeded = False
 
     @property
@@ -180,4 +208,4 @@ class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         return self._core.reset(rust_seed)
 
     def step(self, action):
-        return self._core.step(as_action(action, 3))
+        return self._core.step(as_action(action, self._core.action_dim))

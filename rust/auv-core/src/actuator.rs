@@ -154,9 +154,7 @@ mod tests {
             ..DeadZone::default()
         };
         let err = dz.validate("dead_zone.").unwrap_err();
-        assert!(
-            matches!(err, CoreError::Config { ref field, .. } if field == "dead_zone.b_minus[1]")
-        );
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "dead_zone.b_minus[1]"));
         let dz = DeadZone {
             b_plus: [1.0, 1.0, -0.1],
             ..DeadZone::default()

@@ -21,8 +21,7 @@ pub fn resolve<T: Serialize + DeserializeOwned>(defaults: &T, overrides: &str) -
             reason: "overrides must be a mapping of keys to values".into(),
         });
     }
-    let mut merged = serde_json::to_value(defaults)
-        .map_err(|e| CoreError::config("<defaults>", e.to_string()))?;
+    let mut merged = serde_json::to_value(defaults).map_err(|e| CoreError::config("<defaults>", e.to_string()))?;
     merge(&mut merged, overrides);
     parse(merged)
 }
@@ -42,11 +41,7 @@ fn classify(field: String, reason: String) -> CoreError {
     if let Some(rest) = reason.strip_prefix("unknown field ") {
         let key = rest.split('`').nth(1).unwrap_or(rest).to_string();
         // serde_path_to_error's path already ends with the unknown key.
-        let field = if field == "." || field.is_empty() {
-            key
-        } else {
-            field
-        };
+        let field = if field == "." || field.is_empty() { key } else { field };
         CoreError::UnknownKey { field, reason }
     } else if reason.starts_with("invalid type") || reason.starts_with("invalid length") {
         CoreError::ConfigType { field, reason }
@@ -75,10 +70,7 @@ fn merge(base: &mut Value, overrides: Value) {
 pub fn check_range(field: &str, range: [f64; 2], min: f64) -> CoreResult<()> {
     let [lo, hi] = range;
     if !(lo.is_finite() && hi.is_finite()) {
-        return Err(CoreError::config(
-            field,
-            format!("must be finite, got [{lo}, {hi}]"),
-        ));
+        return Err(CoreError::config(field, format!("must be finite, got [{lo}, {hi}]")));
     }
     if lo > hi {
         return Err(CoreError::config(
@@ -104,10 +96,7 @@ pub fn check_positive(field: &str, values: &[f64]) -> CoreResult<()> {
             } else {
                 format!("{field}[{i}]")
             };
-            return Err(CoreError::config(
-                name,
-                format!("must be finite and > 0, got {v}"),
-            ));
+            return Err(CoreError::config(name, format!("must be finite and > 0, got {v}")));
         }
     }
     Ok(())
@@ -122,10 +111,7 @@ pub fn check_non_negative(field: &str, values: &[f64]) -> CoreResult<()> {
             } else {
                 format!("{field}[{i}]")
             };
-            return Err(CoreError::config(
-                name,
-                format!("must be finite and >= 0, got {v}"),
-            ));
+            return Err(CoreError::config(name, format!("must be finite and >= 0, got {v}")));
         }
     }
     Ok(())
@@ -144,10 +130,7 @@ mod tests {
     }
     impl Default for Inner {
         fn default() -> Self {
-            Self {
-                a: 1.0,
-                b: [2.0, 3.0],
-            }
+            Self { a: 1.0, b: [2.0, 3.0] }
         }
     }
     #[derive(Debug, Serialize, Deserialize, PartialEq, Default)]
@@ -160,13 +143,7 @@ mod tests {
     #[test]
     fn nested_overrides_merge_key_by_key() {
         let out: Outer = resolve(&Outer::default(), r#"{"inner": {"a": 5}}"#).unwrap();
-        assert_eq!(
-            out.inner,
-            Inner {
-                a: 5.0,
-                b: [2.0, 3.0]
-            }
-        );
+        assert_eq!(out.inner, Inner { a: 5.0, b: [2.0, 3.0] });
     }
 
     #[test]

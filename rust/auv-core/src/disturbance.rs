@@ -160,18 +160,15 @@ impl Disturbance {
     pub fn sample(&mut self, t: f64) -> [f64; 3] {
         match self.kind {
             DisturbanceKind::None => [0.0; 3],
-            DisturbanceKind::Sinusoid => std::array::from_fn(|i| {
-                self.amplitude[i] * (self.frequency * t + self.phase[i]).sin()
-            }),
-            DisturbanceKind::Uniform => {
-                std::array::from_fn(|i| rng::symmetric(&mut self.rng, self.amplitude[i]))
+            DisturbanceKind::Sinusoid => {
+                std::array::from_fn(|i| self.amplitude[i] * (self.frequency * t + self.phase[i]).sin())
             }
+            DisturbanceKind::Uniform => std::array::from_fn(|i| rng::symmetric(&mut self.rng, self.amplitude[i])),
             DisturbanceKind::GaussMarkov => {
                 let out = self.state;
                 let gain = (1.0 - self.decay * self.decay).sqrt();
                 for i in 0..3 {
-                    self.state[i] = self.decay * self.state[i]
-                        + self.amplitude[i] * gain * normal(&mut self.rng);
+                    self.state[i] = self.decay * self.state[i] + self.amplitude[i] * gain * normal(&mut self.rng);
                 }
                 out
             }
@@ -241,11 +238,7 @@ mod tests {
         // Autocorrelation at one time constant is about exp(-1).
         let lag = 50;
         let cov = xs.windows(lag + 1).map(|w| w[0] * w[lag]).sum::<f64>() / (n - lag) as f64;
-        assert!(
-            (cov / var - (-1.0_f64).exp()).abs() < 0.08,
-            "rho {}",
-            cov / var
-        );
+        assert!((cov / var - (-1.0_f64).exp()).abs() < 0.08, "rho {}", cov / var);
     }
 
     #[test]
@@ -255,8 +248,6 @@ mod tests {
             ..DisturbanceConfig::default()
         };
         let err = c.validate("disturbance.").unwrap_err();
-        assert!(
-            matches!(err, CoreError::Config { ref field, .. } if field == "disturbance.amplitude[1]")
-        );
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "disturbance.amplitude[1]"));
     }
 }

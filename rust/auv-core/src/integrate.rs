@@ -5,11 +5,7 @@
 /// The right-hand side is autonomous on purpose: callers hold time-varying inputs
 /// (zero-order-held forces, a disturbance sample) constant over the step, which is
 /// exactly how the papers integrate their plants.
-pub fn rk4_step<const N: usize>(
-    x: &[f64; N],
-    h: f64,
-    mut f: impl FnMut(&[f64; N]) -> [f64; N],
-) -> [f64; N] {
+pub fn rk4_step<const N: usize>(x: &[f64; N], h: f64, mut f: impl FnMut(&[f64; N]) -> [f64; N]) -> [f64; N] {
     let k1 = f(x);
     let k2 = f(&axpy(x, 0.5 * h, &k1));
     let k3 = f(&axpy(x, 0.5 * h, &k2));

@@ -6,6 +6,7 @@
 
 pub mod actuator;
 pub mod config;
+pub mod control;
 pub mod depth;
 pub mod disturbance;
 pub mod error;

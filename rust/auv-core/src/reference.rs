@@ -68,10 +68,7 @@ impl ReferenceConfig {
                 ));
             }
         }
-        for (name, v) in [
-            ("step_range", self.step_range),
-            ("amplitude", self.amplitude),
-        ] {
+        for (name, v) in [("step_range", self.step_range), ("amplitude", self.amplitude)] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(CoreError::config(
                     format!("{prefix}{name}"),
@@ -130,8 +127,7 @@ impl DepthReference {
         if cfg.profile == ReferenceProfile::Steps {
             let mut r = rng::stream(seed, Stream::Reference);
             let segments = (horizon / cfg.step_interval).ceil().clamp(0.0, 1e5) as usize + 1;
-            targets
-                .extend((0..segments).map(|_| cfg.depth + rng::symmetric(&mut r, cfg.step_range)));
+            targets.extend((0..segments).map(|_| cfg.depth + rng::symmetric(&mut r, cfg.step_range)));
         }
         Self {
             cfg: cfg.clone(),

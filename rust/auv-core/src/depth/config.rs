@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuator::{DeadZone, Saturation};
 use crate::config::{check_non_negative, check_positive, check_range};
+use crate::control::{BaseController, PaperAConfig};
 use crate::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::error::{CoreError, CoreResult};
 use crate::reference::{ReferenceConfig, ReferenceProfile};
@@ -235,11 +236,7 @@ impl Default for RewardConfig {
 impl RewardConfig {
     /// Sum of the weights: the reward lies in [1 - total, 1].
     pub fn total_weight(&self) -> f64 {
-        self.depth_weight
-            + self.pitch_weight
-            + self.surge_weight
-            + self.effort_weight
-            + self.rate_weight
+        self.depth_weight + self.pitch_weight + self.surge_weight + self.effort_weight + self.rate_weight
     }
 }
 
@@ -267,6 +264,35 @@ impl Default for EnvelopeConfig {
             max_speed: 10.0,
             max_pitch_rate: 5.0,
             divergence_limit: 1e6,
+        }
+    }
+}
+
+/// What the agent's action means when a base controller runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResidualMode {
+    /// The action (3) is a force added to the base command: tau = tau_base + a * residual.force_scale.
+    Force,
+    /// The action (1) shifts the depth reference the base tracks: z_r = z_d + a * residual.reference_scale.
+    Reference,
+}
+
+/// Scaling of the residual action.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ResidualConfig {
+    /// Force for residual +1 [N, N, N m] (`residual_mode = "force"`).
+    pub force_scale: [f64; 3],
+    /// Reference shift for residual +1 [m] (`residual_mode = "reference"`).
+    pub reference_scale: f64,
+}
+
+impl Default for ResidualConfig {
+    fn default() -> Self {
+        Self {
+            force_scale: [10.0, 50.0, 10.0],
+            reference_scale: 1.0,
         }
     }
 }
@@ -303,6 +329,15 @@ pub struct DepthConfig {
     pub reward: RewardConfig,
     /// Termination envelope.
     pub envelope: EnvelopeConfig,
+    /// Paper A controller running inside the physics loop under the agent ("none",
+    /// "ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc").
+    pub base_controller: BaseController,
+    /// Meaning of the action when `base_controller` is set.
+    pub residual_mode: ResidualMode,
+    /// Residual action scaling.
+    pub residual: ResidualConfig,
+    /// Gains and options of the base controller.
+    pub controller: PaperAConfig,
 }
 
 impl Default for DepthConfig {
@@ -329,6 +364,10 @@ impl DepthConfig {
             observation: ObservationConfig::default(),
             reward: RewardConfig::default(),
             envelope: EnvelopeConfig::default(),
+            base_controller: BaseController::None,
+            residual_mode: ResidualMode::Force,
+            residual: ResidualConfig::default(),
+            controller: PaperAConfig::default(),
         };
         match scenario {
             Scenario::Paper => {
@@ -359,6 +398,20 @@ impl DepthConfig {
     /// Agent steps per episode.
     pub fn max_steps(&self) -> u64 {
         (self.episode_time / self.control_dt - 1e-9).ceil().max(1.0) as u64
+    }
+
+    /// Length of the action: 1 in reference-residual mode, else 3.
+    pub fn action_dim(&self) -> usize {
+        if self.base_controller != BaseController::None && self.residual_mode == ResidualMode::Reference {
+            1
+        } else {
+            3
+        }
+    }
+
+    /// Whether a base controller runs under the agent.
+    pub fn has_base(&self) -> bool {
+        self.base_controller != BaseController::None
     }
 
     /// Checks every value; the error names the first offending field.
@@ -423,6 +476,9 @@ impl DepthConfig {
         check_positive("envelope.max_speed", &[e.max_speed])?;
         check_positive("envelope.max_pitch_rate", &[e.max_pitch_rate])?;
         check_positive("envelope.divergence_limit", &[e.divergence_limit])?;
+        check_positive("residual.force_scale", &self.residual.force_scale)?;
+        check_positive("residual.reference_scale", &[self.residual.reference_scale])?;
+        self.controller.validate("controller.", self.physics_dt)?;
         Ok(())
     }
 
@@ -438,10 +494,7 @@ impl DepthConfig {
         for (name, s) in u.scale.entries() {
             check_positive(&format!("uncertainty.scale.{name}"), &[s])?;
         }
-        for (name, r) in [
-            ("hydro_range", u.hydro_range),
-            ("rigid_range", u.rigid_range),
-        ] {
+        for (name, r) in [("hydro_range", u.hydro_range), ("rigid_range", u.rigid_range)] {
             if !(r.is_finite() && (0.0..1.0).contains(&r)) {
                 return Err(CoreError::config(
                     format!("uncertainty.{name}"),
@@ -462,8 +515,7 @@ impl DepthConfig {
             worst.z_wdot *= 1.0 - h;
             worst.m_qdot *= 1.0 - h;
             worst.z_qdot *= 1.0 + h;
-            RemusModel::new(&worst, "uncertainty.")
-                .map_err(|e| reword(e, "the most extreme randomized plant"))?;
+            RemusModel::new(&worst, "uncertainty.").map_err(|e| reword(e, "the most extreme randomized plant"))?;
         }
         Ok(())
     }
@@ -496,10 +548,7 @@ impl DepthConfig {
 /// The configuration of `scenario` with the JSON object `overrides` merged in,
 /// parsed with unknown keys rejected and validated.
 pub fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<DepthConfig> {
-    let cfg: DepthConfig = crate::config::resolve(
-        &DepthConfig::preset(Scenario::from_name(scenario)?),
-        overrides,
-    )?;
+    let cfg: DepthConfig = crate::config::resolve(&DepthConfig::preset(Scenario::from_name(scenario)?), overrides)?;
     cfg.validate()?;
     Ok(cfg)
 }
@@ -541,9 +590,7 @@ mod tests {
     #[test]
     fn presets_validate() {
         DepthConfig::preset(Scenario::Paper).validate().unwrap();
-        DepthConfig::preset(Scenario::Randomized)
-            .validate()
-            .unwrap();
+        DepthConfig::preset(Scenario::Randomized).validate().unwrap();
         assert_eq!(DepthConfig::default().substeps(), 50);
         assert_eq!(DepthConfig::default().max_steps(), 400);
     }
@@ -560,9 +607,7 @@ mod tests {
             physics_dt: 0.0,
             ..DepthConfig::default()
         };
-        assert!(
-            matches!(cfg.validate().unwrap_err(), CoreError::Config { ref field, .. } if field == "physics_dt")
-        );
+        assert!(matches!(cfg.validate().unwrap_err(), CoreError::Config { ref field, .. } if field == "physics_dt"));
     }
 
     #[test]

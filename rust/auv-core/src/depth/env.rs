@@ -1,12 +1,12 @@
 //! `AUVDepth-v0` bookkeeping: seeding, reset, the agent step with its physics
 //! substeps, truncation and termination.
 
-use super::config::DepthConfig;
+use super::closed_loop::ClosedLoop;
+use super::config::{DepthConfig, ResidualMode};
 use super::episode::EpisodeDraw;
-use super::plant::{ActuatedPlant, Diverged};
 use super::task::{self, Termination};
+use crate::control::ControlTerms;
 use crate::error::{CoreError, CoreResult};
-use crate::reference::DepthReference;
 use crate::rng::SeedSequence;
 
 /// Physical quantities of the latest reset or step (the Python `info`).
@@ -16,18 +16,24 @@ pub struct DepthInfo {
     pub time: f64,
     /// z [m].
     pub depth: f64,
-    /// z_d [m].
+    /// z_d [m] (without any residual reference shift).
     pub depth_ref: f64,
     /// theta [rad].
     pub pitch: f64,
     /// [x, z, theta, u, w, q].
     pub state: [f64; 6],
-    /// Commanded force of the last step [N, N, N m] (zeros after reset).
+    /// Command entering the actuators at the last physics step [N, N, N m] (zeros after reset).
     pub tau_command: [f64; 3],
-    /// Force after saturation and the dead zone [N, N, N m].
+    /// Force after saturation and the dead zone at the last physics step [N, N, N m].
     pub tau_applied: [f64; 3],
     /// Disturbance averaged over the last step's physics steps [N, N, N m].
     pub disturbance: [f64; 3],
+    /// Sum over the step's physics steps of |command change|_1 [N]: its share of the total variation.
+    pub command_tv: f64,
+    /// Fraction of (physics step, channel) pairs of the step whose command sat inside the dead band.
+    pub dead_band_fraction: f64,
+    /// Base-controller terms at the last physics step (zeros without a base).
+    pub base: ControlTerms,
     /// Why the episode terminated, if it did.
     pub termination: Option<Termination>,
     /// The episode seed that determined this episode.
@@ -47,8 +53,7 @@ pub struct StepOutcome {
 
 #[derive(Debug, Clone)]
 struct Episode {
-    plant: ActuatedPlant,
-    reference: DepthReference,
+    lp: ClosedLoop,
     prev_action: [f64; 3],
     steps: u64,
     done: bool,
@@ -61,6 +66,7 @@ pub struct DepthEnv {
     cfg: DepthConfig,
     substeps: usize,
     max_steps: u64,
+    action_dim: usize,
     seeds: SeedSequence,
     episode: Option<Episode>,
 }
@@ -72,6 +78,7 @@ impl DepthEnv {
         Ok(Self {
             substeps: cfg.substeps(),
             max_steps: cfg.max_steps(),
+            action_dim: cfg.action_dim(),
             cfg,
             seeds: SeedSequence::new(0),
             episode: None,
@@ -88,6 +95,11 @@ impl DepthEnv {
         task::observation_dim(&self.cfg)
     }
 
+    /// Action length (1 in reference-residual mode, else 3).
+    pub fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+
     /// Starts a new episode. `Some(seed)` restarts the seed sequence first; either
     /// way the episode uses the sequence's next seed. Writes the first observation.
     pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&DepthInfo> {
@@ -96,87 +108,82 @@ impl DepthEnv {
             self.seeds = SeedSequence::new(s);
         }
         let episode_seed = self.seeds.next_episode_seed();
-        let draw = EpisodeDraw::new(&self.cfg, episode_seed)?;
-        let plant = ActuatedPlant::new(
-            draw.plant,
-            draw.dead_zone,
-            self.cfg.saturation,
-            draw.disturbance,
-            draw.initial_state,
-            self.cfg.physics_dt,
-            self.cfg.envelope.divergence_limit,
-        );
-        let state = *plant.state();
+        let lp = ClosedLoop::new(&self.cfg, EpisodeDraw::new(&self.cfg, episode_seed)?)?;
+        let state = *lp.plant().state();
         let info = DepthInfo {
             time: 0.0,
             depth: state[1],
-            depth_ref: draw.reference.at(0.0).z,
+            depth_ref: lp.reference().at(0.0).z,
             pitch: state[2],
             state,
             tau_command: [0.0; 3],
             tau_applied: [0.0; 3],
             disturbance: [0.0; 3],
+            command_tv: 0.0,
+            dead_band_fraction: 0.0,
+            base: ControlTerms::default(),
             termination: None,
             episode_seed,
         };
         let episode = Episode {
-            plant,
-            reference: draw.reference,
+            lp,
             prev_action: [0.0; 3],
             steps: 0,
             done: false,
             info,
         };
+        let ep = self.episode.insert(episode);
+        let base = self.cfg.has_base().then_some(&ep.info.base.total);
         task::observe(
             &self.cfg,
             &state,
-            &episode.reference,
+            ep.lp.reference(),
             0.0,
-            &episode.prev_action,
+            &ep.prev_action[..self.action_dim],
+            base,
             obs,
         );
-        Ok(&self.episode.insert(episode).info)
+        Ok(&ep.info)
     }
 
-    /// One agent step with a normalized action in [-1, 1]^3 (finite values outside
+    /// One agent step with a normalized action in [-1, 1]^n (finite values outside
     /// are clipped). Writes the next observation into `obs`.
-    pub fn step(
-        &mut self,
-        action: &[f64],
-        obs: &mut [f64],
-    ) -> CoreResult<(StepOutcome, &DepthInfo)> {
+    pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &DepthInfo)> {
         self.check_obs_len(obs)?;
-        let action = parse_action(action)?;
+        let n = self.action_dim;
+        let action = parse_action(action, n)?;
         let cfg = &self.cfg;
         let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
         if ep.done {
             return Err(CoreError::ResetNeeded);
         }
-        let tau_command: [f64; 3] = std::array::from_fn(|i| action[i] * cfg.action.scale[i]);
-        let mut tau_applied = [0.0; 3];
+        let (force, shift) = action_effect(cfg, &action);
+        let mut last = None;
         let mut dist_sum = [0.0; 3];
-        let mut done_substeps = 0usize;
+        let (mut tv, mut in_band, mut done_substeps) = (0.0, 0u32, 0u32);
         let mut diverged = false;
         for _ in 0..self.substeps {
-            match ep.plant.substep(&tau_command) {
-                Ok(sub) => {
-                    tau_applied = sub.tau_applied;
+            match ep.lp.substep(&force, shift) {
+                Ok(rec) => {
                     for i in 0..3 {
-                        dist_sum[i] += sub.disturbance[i];
+                        dist_sum[i] += rec.disturbance[i];
                     }
+                    tv += rec.command_change;
+                    in_band += rec.channels_in_band;
                     done_substeps += 1;
+                    last = Some(rec);
                 }
-                Err(Diverged) => {
+                Err(_) => {
                     diverged = true;
                     break;
                 }
             }
         }
         ep.steps += 1;
-        let state = *ep.plant.state();
-        let t = ep.plant.time();
-        let r = ep.reference.at(t);
-        let (_, u_ref) = ep.reference.along_track(t);
+        let state = *ep.lp.plant().state();
+        let t = ep.lp.plant().time();
+        let r = ep.lp.reference().at(t);
+        let (_, u_ref) = ep.lp.reference().along_track(t);
         let termination = if diverged {
             Some(Termination::Diverged)
         } else {
@@ -185,26 +192,30 @@ impl DepthEnv {
         let reward = if diverged {
             1.0 - cfg.reward.total_weight()
         } else {
-            task::reward(cfg, &state, r.z, u_ref, &action, &ep.prev_action)
+            task::reward(cfg, &state, r.z, u_ref, &action[..n], &ep.prev_action[..n])
         };
         let terminated = termination.is_some();
         let truncated = !terminated && ep.steps >= self.max_steps;
         ep.done = terminated || truncated;
         ep.prev_action = action;
-        let n = done_substeps.max(1) as f64;
+        let count = f64::from(done_substeps.max(1));
         ep.info = DepthInfo {
             time: t,
             depth: state[1],
             depth_ref: r.z,
             pitch: state[2],
             state,
-            tau_command,
-            tau_applied,
-            disturbance: dist_sum.map(|d| d / n),
+            tau_command: last.map_or(ep.info.tau_command, |l| l.command),
+            tau_applied: last.map_or(ep.info.tau_applied, |l| l.tau_applied),
+            disturbance: dist_sum.map(|d| d / count),
+            command_tv: tv,
+            dead_band_fraction: f64::from(in_band) / (3.0 * count),
+            base: *ep.lp.terms(),
             termination,
             episode_seed: ep.info.episode_seed,
         };
-        task::observe(cfg, &state, &ep.reference, t, &ep.prev_action, obs);
+        let base = cfg.has_base().then_some(&ep.info.base.total);
+        task::observe(cfg, &state, ep.lp.reference(), t, &ep.prev_action[..n], base, obs);
         Ok((
             StepOutcome {
                 reward,
@@ -215,9 +226,9 @@ impl DepthEnv {
         ))
     }
 
-    /// The plant of the current episode, if one has started.
-    pub fn plant(&self) -> Option<&ActuatedPlant> {
-        self.episode.as_ref().map(|e| &e.plant)
+    /// The closed loop of the current episode, if one has started.
+    pub fn closed_loop(&self) -> Option<&ClosedLoop> {
+        self.episode.as_ref().map(|e| &e.lp)
     }
 
     fn check_obs_len(&self, obs: &[f64]) -> CoreResult<()> {
@@ -232,14 +243,22 @@ impl DepthEnv {
     }
 }
 
-/// Checks length and finiteness, then clips to [-1, 1].
-fn parse_action(action: &[f64]) -> CoreResult<[f64; 3]> {
-    if action.len() != 3 {
+/// The force added at every physics step and the depth-reference shift for `action`.
+fn action_effect(cfg: &DepthConfig, action: &[f64; 3]) -> ([f64; 3], f64) {
+    if !cfg.has_base() {
+        return (std::array::from_fn(|i| action[i] * cfg.action.scale[i]), 0.0);
+    }
+    match cfg.residual_mode {
+        ResidualMode::Force => (std::array::from_fn(|i| action[i] * cfg.residual.force_scale[i]), 0.0),
+        ResidualMode::Reference => ([0.0; 3], action[0] * cfg.residual.reference_scale),
+    }
+}
+
+/// Checks length and finiteness, then clips to [-1, 1]; unused slots stay 0.
+fn parse_action(action: &[f64], n: usize) -> CoreResult<[f64; 3]> {
+    if action.len() != n {
         return Err(CoreError::Action {
-            reason: format!(
-                "expected 3 components [tau1, tau2, tau3], got {}",
-                action.len()
-            ),
+            reason: format!("expected {n} components, got {}", action.len()),
         });
     }
     let mut out = [0.0; 3];
@@ -274,9 +293,7 @@ mod tests {
 
     #[test]
     fn same_seed_same_episode_bit_for_bit() {
-        let actions: Vec<[f64; 3]> = (0..40)
-            .map(|k| [0.1, (k as f64 * 0.3).sin(), -0.2])
-            .collect();
+        let actions: Vec<[f64; 3]> = (0..40).map(|k| [0.1, (k as f64 * 0.3).sin(), -0.2]).collect();
         let a = run(11, &actions);
         let b = run(11, &actions);
         let c = run(12, &actions);
@@ -288,19 +305,13 @@ mod tests {
     fn step_before_reset_and_bad_actions_are_errors() {
         let mut env = DepthEnv::new(DepthConfig::default()).unwrap();
         let mut obs = vec![0.0; env.observation_dim()];
-        assert_eq!(
-            env.step(&[0.0; 3], &mut obs).unwrap_err(),
-            CoreError::ResetNeeded
-        );
+        assert_eq!(env.step(&[0.0; 3], &mut obs).unwrap_err(), CoreError::ResetNeeded);
         env.reset(Some(0), &mut obs).unwrap();
         assert!(matches!(
             env.step(&[0.0, f64::NAN, 0.0], &mut obs),
             Err(CoreError::Action { .. })
         ));
-        assert!(matches!(
-            env.step(&[0.0; 2], &mut obs),
-            Err(CoreError::Action { .. })
-        ));
+        assert!(matches!(env.step(&[0.0; 2], &mut obs), Err(CoreError::Action { .. })));
     }
 
     #[test]
@@ -325,10 +336,7 @@ mod tests {
             }
         }
         assert_eq!(steps, 400);
-        assert_eq!(
-            env.step(&[0.0; 3], &mut obs).unwrap_err(),
-            CoreError::ResetNeeded
-        );
+        assert_eq!(env.step(&[0.0; 3], &mut obs).unwrap_err(), CoreError::ResetNeeded);
     }
 
     #[test]

@@ -49,14 +49,7 @@ impl EpisodeDraw {
             let pitch_rate = rng::symmetric(&mut r, i.pitch_rate_range);
             [0.0, z_ref + offset, pitch, surge, heave, pitch_rate]
         } else {
-            [
-                0.0,
-                z_ref + i.depth_offset,
-                i.pitch,
-                i.surge,
-                i.heave,
-                i.pitch_rate,
-            ]
+            [0.0, z_ref + i.depth_offset, i.pitch, i.surge, i.heave, i.pitch_rate]
         };
         self
     }

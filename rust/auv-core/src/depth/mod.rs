@@ -1,11 +1,13 @@
 //! `AUVDepth-v0`: REMUS depth tracking with dead zones and disturbances.
 
+pub mod closed_loop;
 pub mod config;
 pub mod env;
 pub mod episode;
 pub mod plant;
 pub mod task;
 
-pub use config::{resolve_config, DepthConfig, Scenario};
+pub use closed_loop::{simulate, ClosedLoop, Sample};
+pub use config::{resolve_config, DepthConfig, ResidualMode, Scenario};
 pub use env::{DepthEnv, DepthInfo, StepOutcome};
 pub use task::Termination;

@@ -84,6 +84,11 @@ impl ActuatedPlant {
         &self.state
     }
 
+    /// Physics steps taken since the episode started.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
     /// Simulated time [s], counted in whole physics steps so it never drifts.
     pub fn time(&self) -> f64 {
         self.steps as f64 * self.dt

@@ -41,17 +41,19 @@ pub fn depth_rate(s: &RemusState) -> f64 {
 
 /// Number of observation components for `cfg`.
 pub fn observation_dim(cfg: &DepthConfig) -> usize {
-    6 + cfg.observation.preview.len() + 3
+    6 + cfg.observation.preview.len() + cfg.action_dim() + if cfg.has_base() { 3 } else { 0 }
 }
 
 /// Writes the normalized observation into `out` (length [`observation_dim`]):
-/// [e_z, e_z', theta, q, u - u_d, w, preview..., previous action (3)], each clipped.
+/// [e_z, e_z', theta, q, u - u_d, w, preview..., previous action, base command / action.scale
+/// (with a base controller)], each clipped.
 pub fn observe(
     cfg: &DepthConfig,
     s: &RemusState,
     reference: &DepthReference,
     t: f64,
-    prev_action: &[f64; 3],
+    prev_action: &[f64],
+    base_command: Option<&[f64; 3]>,
     out: &mut [f64],
 ) {
     let o = &cfg.observation;
@@ -66,31 +68,32 @@ pub fn observe(
     for (k, h) in o.preview.iter().enumerate() {
         out[6 + k] = (reference.at(t + h).z - s[1]) / o.depth_scale;
     }
-    let n = o.preview.len();
-    out[6 + n..9 + n].copy_from_slice(prev_action);
+    let mut k = 6 + o.preview.len();
+    out[k..k + prev_action.len()].copy_from_slice(prev_action);
+    k += prev_action.len();
+    if let Some(base) = base_command {
+        for i in 0..3 {
+            out[k + i] = base[i] / cfg.action.scale[i];
+        }
+    }
     for v in out.iter_mut() {
         *v = v.clamp(-o.clip, o.clip);
     }
 }
 
-/// `1 - sum_i w_i c_i` with each cost in [0, 1] (see `RewardConfig`).
-pub fn reward(
-    cfg: &DepthConfig,
-    s: &RemusState,
-    z_ref: f64,
-    u_ref: f64,
-    action: &[f64; 3],
-    prev_action: &[f64; 3],
-) -> f64 {
+/// `1 - sum_i w_i c_i` with each cost in [0, 1] (see `RewardConfig`); effort and
+/// rate are means over the action's n components: |a|^2 / n and |a - a_prev|^2 / 4n.
+pub fn reward(cfg: &DepthConfig, s: &RemusState, z_ref: f64, u_ref: f64, action: &[f64], prev_action: &[f64]) -> f64 {
     let w = &cfg.reward;
     let unit = |x: f64, scale: f64| (x.abs() / scale).min(1.0);
-    let effort = action.iter().map(|a| a * a).sum::<f64>() / 3.0;
+    let n = action.len().max(1) as f64;
+    let effort = action.iter().map(|a| a * a).sum::<f64>() / n;
     let rate = action
         .iter()
         .zip(prev_action)
         .map(|(a, p)| (a - p) * (a - p))
         .sum::<f64>()
-        / 12.0;
+        / (4.0 * n);
     1.0 - w.depth_weight * unit(z_ref - s[1], w.depth_scale)
         - w.pitch_weight * unit(s[2], w.pitch_scale)
         - w.surge_weight * unit(s[3] - u_ref, w.surge_scale)

@@ -48,9 +48,9 @@ impl RemusModel {
                 ),
             ));
         }
-        let mass_inv = mass.try_inverse().ok_or_else(|| {
-            CoreError::config(format!("{field_prefix}mass"), "the mass matrix is singular")
-        })?;
+        let mass_inv = mass
+            .try_inverse()
+            .ok_or_else(|| CoreError::config(format!("{field_prefix}mass"), "the mass matrix is singular"))?;
         Ok(Self {
             params: *params,
             mass,
@@ -92,11 +92,7 @@ impl RemusModel {
             return Vector3::zeros();
         }
         let (u, w, q) = (nu[0], nu[1], nu[2]);
-        Vector3::new(
-            (p.x_wq - p.mass) * w * q + p.x_qq * q * q,
-            p.mass * u * q,
-            0.0,
-        )
+        Vector3::new((p.x_wq - p.mass) * w * q + p.x_qq * q * q, p.mass * u * q, 0.0)
     }
 
     /// Body-frame acceleration v' for the total external force `force` (tau + tau_d).
@@ -109,9 +105,7 @@ impl RemusModel {
         let nu = Vector3::new(state[3], state[4], state[5]);
         let eta_dot = kinematics(state[2]) * nu;
         let nu_dot = self.acceleration(&nu, force);
-        [
-            eta_dot[0], eta_dot[1], eta_dot[2], nu_dot[0], nu_dot[1], nu_dot[2],
-        ]
+        [eta_dot[0], eta_dot[1], eta_dot[2], nu_dot[0], nu_dot[1], nu_dot[2]]
     }
 
     /// Kinetic energy 1/2 v^T M v [J].
@@ -225,11 +219,7 @@ mod tests {
     fn kinematics_is_a_rotation_and_its_rate_is_the_derivative() {
         let theta = 0.37;
         let j = kinematics(theta);
-        assert_relative_eq!(
-            j * kinematics_inverse(theta),
-            Matrix3::identity(),
-            epsilon = 1e-14
-        );
+        assert_relative_eq!(j * kinematics_inverse(theta), Matrix3::identity(), epsilon = 1e-14);
         assert_relative_eq!(j.determinant(), 1.0, epsilon = 1e-14);
         // Level flight at u sinks nothing; pitched nose-up at u it climbs (z decreases).
         let rates = j * Vector3::new(2.0, 0.0, 0.0);

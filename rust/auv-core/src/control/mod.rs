@@ -1,0 +1,10 @@
+//! Classical controllers: baselines and the base of residual RL.
+
+pub mod computed_torque;
+pub mod dead_zone_compensator;
+pub mod fuzzy;
+pub mod lyapunov;
+pub mod paper_a;
+pub mod trajectory_compensator;
+
+pub use paper_a::{BaseController, ControlTerms, DepthTarget, PaperAConfig, PaperAController};

@@ -1,0 +1,333 @@
+//! Paper A's four controllers (Examples 1-4): computed torque, optionally with the
+//! adaptive fuzzy trajectory compensator (AFTC) and/or the adaptive fuzzy dead-zone
+//! compensator (DZC). They use the nominal model; the plant keeps its own.
+
+use nalgebra::{Matrix2, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::computed_torque::{computed_torque, EtaReference, TrackingError};
+use super::dead_zone_compensator::DeadZoneCompensator;
+use super::fuzzy::GaussianGrid;
+use super::lyapunov;
+use super::trajectory_compensator::TrajectoryCompensator;
+use crate::config::{check_non_negative, check_positive};
+use crate::error::{CoreError, CoreResult};
+use crate::remus::{kinematics, RemusModel, RemusParams, RemusState};
+
+/// Which of Paper A's controllers (or none) runs as the base.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BaseController {
+    /// No base controller: the agent commands the forces directly.
+    None,
+    /// Example 1: conventional computed torque.
+    Ct,
+    /// Example 2: computed torque + trajectory compensator.
+    CtAftc,
+    /// Example 3: computed torque + dead-zone compensator.
+    CtDzc,
+    /// Example 4: both compensators.
+    CtAftcDzc,
+}
+
+impl BaseController {
+    /// All four controllers, in example order.
+    pub const PAPER_A: [BaseController; 4] = [
+        BaseController::Ct,
+        BaseController::CtAftc,
+        BaseController::CtDzc,
+        BaseController::CtAftcDzc,
+    ];
+
+    /// The user-facing name (`"ct-aftc-dzc"`, ...).
+    pub fn name(&self) -> &'static str {
+        match self {
+            BaseController::None => "none",
+            BaseController::Ct => "ct",
+            BaseController::CtAftc => "ct-aftc",
+            BaseController::CtDzc => "ct-dzc",
+            BaseController::CtAftcDzc => "ct-aftc-dzc",
+        }
+    }
+
+    fn has_aftc(&self) -> bool {
+        matches!(self, BaseController::CtAftc | BaseController::CtAftcDzc)
+    }
+
+    fn has_dzc(&self) -> bool {
+        matches!(self, BaseController::CtDzc | BaseController::CtAftcDzc)
+    }
+}
+
+/// Trajectory-compensator parameters (A.4 Example 2, A.5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrajectoryCompensatorConfig {
+    /// Adaptation gain Gamma1 (Eq. 17). Paper A: 20.
+    pub gamma: f64,
+    /// Centres of the Gaussian sets on e1 = z_d - z [m], ascending (NB..PB).
+    pub centers_e: Vec<f64>,
+    /// Centres on e1' [m/s], ascending.
+    pub centers_e_dot: Vec<f64>,
+    /// Widths sigma of the sets on e1 and e1' (mu = exp(-((x - c)/sigma)^2)).
+    pub sigma: [f64; 2],
+}
+
+impl Default for TrajectoryCompensatorConfig {
+    fn default() -> Self {
+        let c = vec![-1.0, -0.5, 0.0, 0.5, 1.0];
+        Self {
+            gamma: 20.0,
+            centers_e: c.clone(),
+            centers_e_dot: c,
+            sigma: [0.5, 0.5],
+        }
+    }
+}
+
+/// Dead-zone-compensator parameters (A.4 Example 3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DeadZoneCompensatorConfig {
+    /// Adaptation gain Gamma2 (Eq. 19). Paper A: 250.
+    pub gamma: f64,
+    /// e-modification leakage kappa (Eq. 19). Paper A: 0.2; 0 lets the estimates converge.
+    pub kappa: f64,
+    /// Width sigma_dz of the memberships X+- = 1 - exp(-+tau/sigma_dz) [N or N m].
+    pub sigma: f64,
+    /// Use sigma_i = R_i instead of sigma = (J M^-1)^T R (valid for small pitch).
+    pub channelwise: bool,
+}
+
+impl Default for DeadZoneCompensatorConfig {
+    fn default() -> Self {
+        Self {
+            gamma: 250.0,
+            kappa: 0.2,
+            sigma: 0.1,
+            channelwise: false,
+        }
+    }
+}
+
+/// Gains and options shared by the four controllers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PaperAConfig {
+    /// Proportional gain kp (all three DOF). Paper A: 10.
+    pub kp: f64,
+    /// Derivative gain kv. Paper A: 10.
+    pub kv: f64,
+    /// diag(Q) of the Lyapunov equation A^T P + P A = -Q. Paper A: [500, 500].
+    pub q: [f64; 2],
+    /// Controller period [s]: a whole number of physics steps (zero-order hold).
+    pub period: f64,
+    /// Desired pitch theta_d [rad].
+    pub pitch_ref: f64,
+    /// Include the plant's Coriolis terms in the controller's model (Paper A drops them).
+    pub model_coriolis: bool,
+    /// The trajectory compensator.
+    pub trajectory: TrajectoryCompensatorConfig,
+    /// The dead-zone compensator.
+    pub dead_zone: DeadZoneCompensatorConfig,
+}
+
+impl Default for PaperAConfig {
+    fn default() -> Self {
+        Self {
+            kp: 10.0,
+            kv: 10.0,
+            q: [500.0, 500.0],
+            period: 0.001,
+            pitch_ref: 0.0,
+            model_coriolis: false,
+            trajectory: TrajectoryCompensatorConfig::default(),
+            dead_zone: DeadZoneCompensatorConfig::default(),
+        }
+    }
+}
+
+impl PaperAConfig {
+    /// Checks gains, memberships and the period (relative to `physics_dt`).
+    pub fn validate(&self, prefix: &str, physics_dt: f64) -> CoreResult<()> {
+        check_positive(&format!("{prefix}kp"), &[self.kp])?;
+        check_positive(&format!("{prefix}kv"), &[self.kv])?;
+        check_positive(&format!("{prefix}q"), &self.q)?;
+        check_positive(&format!("{prefix}period"), &[self.period])?;
+        let ratio = self.period / physics_dt;
+        if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) || ratio.round() < 1.0 {
+            return Err(CoreError::config(
+                format!("{prefix}period"),
+                format!(
+                    "must be a whole number of physics steps (physics_dt = {physics_dt}), got {}",
+                    self.period
+                ),
+            ));
+        }
+        if !self.pitch_ref.is_finite() {
+            return Err(CoreError::config(format!("{prefix}pitch_ref"), "must be finite"));
+        }
+        let t = &self.trajectory;
+        check_non_negative(&format!("{prefix}trajectory.gamma"), &[t.gamma])?;
+        check_positive(&format!("{prefix}trajectory.sigma"), &t.sigma)?;
+        for (name, c) in [("centers_e", &t.centers_e), ("centers_e_dot", &t.centers_e_dot)] {
+            let field = format!("{prefix}trajectory.{name}");
+            if c.is_empty() || c.len() > 15 {
+                return Err(CoreError::config(
+                    field,
+                    format!("needs 1 to 15 centres, got {}", c.len()),
+                ));
+            }
+            if c.iter().any(|v| !v.is_finite()) || c.windows(2).any(|w| w[0] >= w[1]) {
+                return Err(CoreError::config(
+                    field,
+                    "centres must be finite and strictly ascending",
+                ));
+            }
+        }
+        let d = &self.dead_zone;
+        check_non_negative(&format!("{prefix}dead_zone.gamma"), &[d.gamma])?;
+        check_non_negative(&format!("{prefix}dead_zone.kappa"), &[d.kappa])?;
+        check_positive(&format!("{prefix}dead_zone.sigma"), &[d.sigma])?;
+        Ok(())
+    }
+
+    /// Physics steps per controller update.
+    pub fn steps_per_update(&self, physics_dt: f64) -> u64 {
+        (self.period / physics_dt).round().max(1.0) as u64
+    }
+}
+
+/// What the base tracks at one instant: x_d = u_d t, z_d and derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DepthTarget {
+    /// x_d [m].
+    pub x: f64,
+    /// x_d' [m/s].
+    pub x_dot: f64,
+    /// z_d [m].
+    pub z: f64,
+    /// z_d' [m/s].
+    pub z_dot: f64,
+    /// z_d'' [m/s^2].
+    pub z_ddot: f64,
+}
+
+/// A controller's command and each of its terms.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlTerms {
+    /// The command sent to the actuators [N, N, N m].
+    pub total: [f64; 3],
+    /// The computed-torque part.
+    pub computed_torque: [f64; 3],
+    /// Trajectory-compensator output y_f [m] (0 without AFTC).
+    pub y_f: f64,
+    /// Dead-zone compensation tau_f [N, N, N m] (0 without DZC).
+    pub tau_f: [f64; 3],
+    /// Dead-zone estimates b^- (0 without DZC).
+    pub b_minus_hat: [f64; 3],
+    /// Dead-zone estimates b^+ (0 without DZC).
+    pub b_plus_hat: [f64; 3],
+}
+
+/// One of Paper A's Examples 1-4.
+#[derive(Debug, Clone)]
+pub struct PaperAController {
+    kind: BaseController,
+    model: RemusModel,
+    kp: f64,
+    kv: f64,
+    pitch_ref: f64,
+    dt: f64,
+    aftc: Option<TrajectoryCompensator>,
+    dzc: Option<DeadZoneCompensator>,
+}
+
+impl PaperAController {
+    /// Builds `kind` around the nominal coefficients `nominal`. `kind` must not be `None`.
+    pub fn new(kind: BaseController, cfg: &PaperAConfig, nominal: &RemusParams) -> CoreResult<Self> {
+        if kind == BaseController::None {
+            return Err(CoreError::config(
+                "base_controller",
+                "\"none\" has no controller to build",
+            ));
+        }
+        let params = RemusParams {
+            coriolis: cfg.model_coriolis,
+            ..*nominal
+        };
+        let model = RemusModel::new(&params, "plant.")?;
+        let a = lyapunov::error_dynamics(cfg.kp, cfg.kv);
+        let p = lyapunov::solve(&a, &Matrix2::new(cfg.q[0], 0.0, 0.0, cfg.q[1]))?;
+        let t = &cfg.trajectory;
+        let aftc = kind.has_aftc().then(|| {
+            let grid = GaussianGrid::new([t.centers_e.clone(), t.centers_e_dot.clone()], t.sigma);
+            TrajectoryCompensator::new(grid, t.gamma, cfg.kp, cfg.kv, &p)
+        });
+        let d = &cfg.dead_zone;
+        let dzc = kind
+            .has_dzc()
+            .then(|| DeadZoneCompensator::new(d.gamma, d.kappa, d.sigma, d.channelwise, &p));
+        Ok(Self {
+            kind,
+            model,
+            kp: cfg.kp,
+            kv: cfg.kv,
+            pitch_ref: cfg.pitch_ref,
+            dt: cfg.period,
+            aftc,
+            dzc,
+        })
+    }
+
+    /// Which example this is.
+    pub fn kind(&self) -> BaseController {
+        self.kind
+    }
+
+    /// Zeroes every adaptive and filter state (at episode start).
+    pub fn reset(&mut self) {
+        if let Some(a) = self.aftc.as_mut() {
+            a.reset();
+        }
+        if let Some(d) = self.dzc.as_mut() {
+            d.reset();
+        }
+    }
+
+    /// The command for `state` tracking `target`; advances the adaptive states by one period.
+    pub fn compute(&mut self, state: &RemusState, target: &DepthTarget) -> ControlTerms {
+        let (sin, cos) = state[2].sin_cos();
+        let z_dot = -state[3] * sin + state[4] * cos;
+        let filter = match self.aftc.as_mut() {
+            Some(a) => a.update(target.z - state[1], target.z_dot - z_dot, self.dt),
+            None => super::trajectory_compensator::FilterOutput {
+                y: 0.0,
+                y_dot: 0.0,
+                y_ddot: 0.0,
+            },
+        };
+        let r = EtaReference {
+            eta: Vector3::new(target.x, target.z - filter.y, self.pitch_ref),
+            eta_dot: Vector3::new(target.x_dot, target.z_dot - filter.y_dot, 0.0),
+            eta_ddot: Vector3::new(0.0, target.z_ddot - filter.y_ddot, 0.0),
+        };
+        let tau_ct = computed_torque(&self.model, self.kp, self.kv, state, &r);
+        let mut terms = ControlTerms {
+            computed_torque: tau_ct.into(),
+            y_f: filter.y,
+            ..ControlTerms::default()
+        };
+        let mut total = tau_ct;
+        if let Some(d) = self.dzc.as_mut() {
+            let err = TrackingError::of(state, &r);
+            let jm = kinematics(state[2]) * self.model.mass_inverse();
+            let tau_f = d.update(&tau_ct, &err.e, &err.e_dot, err.norm(), &jm, self.dt);
+            total += tau_f;
+            terms.tau_f = tau_f.into();
+            (terms.b_minus_hat, terms.b_plus_hat) = d.estimates();
+        }
+        terms.total = total.into();
+        terms
+    }
+}

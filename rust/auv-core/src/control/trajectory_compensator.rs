@@ -1,0 +1,83 @@
+//! Paper A's adaptive fuzzy trajectory feed-forward compensator (EQUATIONS.md
+//! A.4 Example 2, paper Eqs. 10-17): a second-order low-pass filter
+//! `y_f'' + kv y_f' + kp y_f = theta^T xi(E1)` whose output shifts the depth
+//! reference to `z_r = z_d - y_f`, with `theta' = -Gamma1 (E1^T P b) xi(E1)`.
+
+use nalgebra::Matrix2;
+
+use super::fuzzy::GaussianGrid;
+
+/// Filter and adaptive-parameter state of the compensator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectoryCompensator {
+    grid: GaussianGrid,
+    gamma: f64,
+    kp: f64,
+    kv: f64,
+    /// Row b^T P of the Lyapunov solution: E1^T P b = pb[0] e1 + pb[1] e1'.
+    pb: [f64; 2],
+    theta: Vec<f64>,
+    xi: Vec<f64>,
+    y: f64,
+    y_dot: f64,
+}
+
+/// The compensator's outputs at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterOutput {
+    /// y_f [m].
+    pub y: f64,
+    /// y_f' [m/s].
+    pub y_dot: f64,
+    /// y_f'' [m/s^2].
+    pub y_ddot: f64,
+}
+
+impl TrajectoryCompensator {
+    /// A compensator at rest (theta = 0, y_f = 0).
+    pub fn new(grid: GaussianGrid, gamma: f64, kp: f64, kv: f64, p: &Matrix2<f64>) -> Self {
+        let n = grid.len();
+        Self {
+            grid,
+            gamma,
+            kp,
+            kv,
+            pb: [p[(0, 1)], p[(1, 1)]],
+            theta: vec![0.0; n],
+            xi: vec![0.0; n],
+            y: 0.0,
+            y_dot: 0.0,
+        }
+    }
+
+    /// Resets the filter and the adaptive parameters.
+    pub fn reset(&mut self) {
+        self.theta.iter_mut().for_each(|t| *t = 0.0);
+        self.y = 0.0;
+        self.y_dot = 0.0;
+    }
+
+    /// The filter output for the actual depth error E1 = [e1, e1'] (e1 = z_d - z),
+    /// then one forward-Euler step of `dt` of the filter and the adaptive law.
+    pub fn update(&mut self, e1: f64, e1_dot: f64, dt: f64) -> FilterOutput {
+        self.grid.basis([e1, e1_dot], &mut self.xi);
+        let u_f: f64 = self.theta.iter().zip(&self.xi).map(|(t, x)| t * x).sum();
+        let out = FilterOutput {
+            y: self.y,
+            y_dot: self.y_dot,
+            y_ddot: u_f - self.kv * self.y_dot - self.kp * self.y,
+        };
+        let s = self.pb[0] * e1 + self.pb[1] * e1_dot;
+        for (t, x) in self.theta.iter_mut().zip(&self.xi) {
+            *t -= dt * self.gamma * s * x;
+        }
+        self.y += dt * out.y_dot;
+        self.y_dot += dt * out.y_ddot;
+        out
+    }
+
+    /// The adaptive parameters theta^ (one per rule).
+    pub fn parameters(&self) -> &[f64] {
+        &self.theta
+    }
+}

@@ -1,0 +1,154 @@
+//! The plant under its optional base controller, one physics step at a time.
+//! The env's agent step and the standalone [`simulate`] both drive this type, so a
+//! zero residual reproduces the controller alone exactly.
+
+use super::config::DepthConfig;
+use super::episode::EpisodeDraw;
+use super::plant::{ActuatedPlant, Diverged};
+use crate::control::{ControlTerms, DepthTarget, PaperAController};
+use crate::error::CoreResult;
+use crate::reference::DepthReference;
+use crate::rng::SeedSequence;
+
+/// What one physics step commanded and applied.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SubstepRecord {
+    /// Command entering the actuators [N, N, N m].
+    pub command: [f64; 3],
+    /// Force after saturation and dead zone.
+    pub tau_applied: [f64; 3],
+    /// Disturbance held over the step.
+    pub disturbance: [f64; 3],
+    /// |command - previous command|_1: this step's share of the total variation.
+    pub command_change: f64,
+    /// Channels whose command sat strictly inside the dead band (0 to 3).
+    pub channels_in_band: u32,
+}
+
+/// Plant, reference and base controller of one episode.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    plant: ActuatedPlant,
+    reference: DepthReference,
+    controller: Option<PaperAController>,
+    steps_per_update: u64,
+    terms: ControlTerms,
+    last_command: [f64; 3],
+}
+
+impl ClosedLoop {
+    /// Builds the episode `draw` with the base controller of `cfg` (if any), reset.
+    pub fn new(cfg: &DepthConfig, draw: EpisodeDraw) -> CoreResult<Self> {
+        let controller = if cfg.has_base() {
+            let mut c = PaperAController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?;
+            c.reset();
+            Some(c)
+        } else {
+            None
+        };
+        let plant = ActuatedPlant::new(
+            draw.plant,
+            draw.dead_zone,
+            cfg.saturation,
+            draw.disturbance,
+            draw.initial_state,
+            cfg.physics_dt,
+            cfg.envelope.divergence_limit,
+        );
+        Ok(Self {
+            plant,
+            reference: draw.reference,
+            controller,
+            steps_per_update: cfg.controller.steps_per_update(cfg.physics_dt),
+            terms: ControlTerms::default(),
+            last_command: [0.0; 3],
+        })
+    }
+
+    /// One physics step. `extra_force` is added to the base command (or is the
+    /// whole command without a base); `ref_shift` [m] moves the depth the base tracks.
+    pub fn substep(&mut self, extra_force: &[f64; 3], ref_shift: f64) -> Result<SubstepRecord, Diverged> {
+        let command = match self.controller.as_mut() {
+            Some(ctrl) => {
+                if self.plant.steps() % self.steps_per_update == 0 {
+                    let t = self.plant.time();
+                    let r = self.reference.at(t);
+                    let (x, x_dot) = self.reference.along_track(t);
+                    let target = DepthTarget {
+                        x,
+                        x_dot,
+                        z: r.z + ref_shift,
+                        z_dot: r.z_dot,
+                        z_ddot: r.z_ddot,
+                    };
+                    self.terms = ctrl.compute(self.plant.state(), &target);
+                }
+                std::array::from_fn(|i| self.terms.total[i] + extra_force[i])
+            }
+            None => *extra_force,
+        };
+        let sub = self.plant.substep(&command)?;
+        let command_change = (0..3).map(|i| (command[i] - self.last_command[i]).abs()).sum();
+        self.last_command = command;
+        let channels_in_band = (0..3).filter(|&i| self.plant.dead_zone().in_band(&command, i)).count() as u32;
+        Ok(SubstepRecord {
+            command,
+            tau_applied: sub.tau_applied,
+            disturbance: sub.disturbance,
+            command_change,
+            channels_in_band,
+        })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &ActuatedPlant {
+        &self.plant
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> &DepthReference {
+        &self.reference
+    }
+
+    /// The latest base-controller terms (zeros without a base or before the first step).
+    pub fn terms(&self) -> &ControlTerms {
+        &self.terms
+    }
+}
+
+/// One physics step of a standalone closed-loop run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time at the end of the step [s].
+    pub time: f64,
+    /// State at the end of the step.
+    pub state: [f64; 6],
+    /// Depth reference at the end of the step [m].
+    pub depth_ref: f64,
+    /// What the step commanded and applied.
+    pub record: SubstepRecord,
+    /// Base-controller terms in force during the step.
+    pub terms: ControlTerms,
+}
+
+/// Runs the base controller of `cfg` alone (zero residual) for `steps` physics
+/// steps of the first episode of master seed `seed`, exactly as the env seeds it.
+/// Stops early if the plant diverges.
+pub fn simulate(cfg: &DepthConfig, seed: u64, steps: u64) -> CoreResult<Vec<Sample>> {
+    cfg.validate()?;
+    let episode_seed = SeedSequence::new(seed).next_episode_seed();
+    let mut lp = ClosedLoop::new(cfg, EpisodeDraw::new(cfg, episode_seed)?)?;
+    let mut out = Vec::with_capacity(steps.min(10_000_000) as usize);
+    for _ in 0..steps {
+        let Ok(record) = lp.substep(&[0.0; 3], 0.0) else { break };
+        let t = lp.plant.time();
+        out.push(Sample {
+            time: t,
+            state: *lp.plant.state(),
+            depth_ref: lp.reference.at(t).z,
+            record,
+            terms: lp.terms,
+        });
+    }
+    Ok(out)
+}
