@@ -27,7 +27,9 @@ def _plain(value: Any, path: str) -> Any:
         out = {}
         for key, item in value.items():
             if not isinstance(key, str):
-                raise ConfigTypeError(f"configuration keys must be strings, got {key!r} under {path or '<root>'}")
+                err = ConfigTypeError(f"configuration keys must be strings, got {key!r} under {path or '<root>'}")
+                err.field = path or "<root>"
+                raise err
             out[key] = _plain(item, f"{path}.{key}" if path else key)
         return out
     if isinstance(value, np.ndarray):

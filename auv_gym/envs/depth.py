@@ -181,7 +181,9 @@ class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         if render_mode is not None:
             from auv_gym.errors import ConfigError
 
-            raise ConfigError(f"render_mode {render_mode!r} is not supported; AUVDepth-v0 has no renderer")
+            err = ConfigError(f"render_mode {render_mode!r} is not supported; AUVDepth-v0 has no renderer")
+            err.field = "render_mode"
+            raise err
         self.render_mode = render_mode
         self._core = _core.DepthEnv(scenario, to_json(config))
         clip = np.float32(self._core.observation_clip)

@@ -22,7 +22,7 @@ pub fn resolve<T: Serialize + DeserializeOwned>(defaults: &T, overrides: &str) -
         });
     }
     let mut merged = serde_json::to_value(defaults).map_err(|e| CoreError::config("<defaults>", e.to_string()))?;
-    merge(&mut merged, overrides);
+    merge(&mut merged, overrides, "")?;
     parse(merged)
 }
 
@@ -50,19 +50,34 @@ fn classify(field: String, reason: String) -> CoreError {
     }
 }
 
-fn merge(base: &mut Value, overrides: Value) {
+/// Merges `overrides` into `base`. A section (a JSON object in the defaults) only
+/// takes a mapping: serde would otherwise fill a struct from a list by position.
+fn merge(base: &mut Value, overrides: Value, path: &str) -> CoreResult<()> {
     match (base, overrides) {
         (Value::Object(base), Value::Object(over)) => {
             for (key, value) in over {
+                let child = if path.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{path}.{key}")
+                };
                 match base.get_mut(&key) {
-                    Some(slot) => merge(slot, value),
+                    Some(slot) => merge(slot, value, &child)?,
                     None => {
                         base.insert(key, value);
                     }
                 }
             }
+            Ok(())
         }
-        (slot, value) => *slot = value,
+        (Value::Object(_), other) => Err(CoreError::ConfigType {
+            field: path.to_string(),
+            reason: format!("is a section and takes a mapping of its keys, got {other}"),
+        }),
+        (slot, value) => {
+            *slot = value;
+            Ok(())
+        }
     }
 }
 
@@ -163,6 +178,11 @@ mod tests {
         let err = resolve(&Outer::default(), r#"{"inner": {"b": [1, 2, 3]}}"#).unwrap_err();
         assert!(matches!(err, CoreError::ConfigType { ref field, .. } if field == "inner.b"));
         assert!(resolve(&Outer::default(), "[1]").is_err());
+        let err = resolve(&Outer::default(), r#"{"inner": [1, [2, 3]]}"#).unwrap_err();
+        assert!(
+            matches!(err, CoreError::ConfigType { ref field, .. } if field == "inner"),
+            "{err:?}"
+        );
     }
 
     fn err_reason(e: &CoreError) -> String {

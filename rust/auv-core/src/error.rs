@@ -21,6 +21,9 @@ pub enum CoreError {
     /// `step` was called before the first `reset`.
     #[error("step() called before reset(): call reset() first")]
     ResetNeeded,
+    /// `step` was called after the episode terminated or was truncated.
+    #[error("the episode has ended (terminated or truncated): call reset() before stepping again")]
+    EpisodeOver,
 }
 
 impl CoreError {

@@ -54,7 +54,8 @@ impl SeedSequence {
 pub fn uniform(rng: &mut impl Rng, lo: f64, hi: f64) -> f64 {
     let unit = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
     if hi > lo {
-        lo + (hi - lo) * unit
+        // Convex combination: cannot overflow for finite bounds, unlike lo + (hi - lo) * unit.
+        (lo * (1.0 - unit) + hi * unit).min(hi)
     } else {
         lo
     }

@@ -12,7 +12,7 @@ pub fn to_py_err(err: CoreError) -> PyErr {
         CoreError::ConfigType { field, .. } => ("ConfigTypeError", Some(field.clone())),
         CoreError::Config { field, .. } => ("ConfigError", Some(field.clone())),
         CoreError::Action { .. } => ("ActionError", None),
-        CoreError::ResetNeeded => ("ResetNeededError", None),
+        CoreError::ResetNeeded | CoreError::EpisodeOver => ("ResetNeededError", None),
     };
     let message = err.to_string();
     Python::attach(|py| build(py, class, &message, field.as_deref()).unwrap_or_else(|e| e))

@@ -444,7 +444,6 @@ impl DepthConfig {
         }
         self.disturbance.validate("disturbance.")?;
         self.reference.validate("reference.")?;
-        self.validate_initial()?;
         check_positive("action.scale", &self.action.scale)?;
         let o = &self.observation;
         check_positive("observation.depth_scale", &[o.depth_scale])?;
@@ -454,6 +453,12 @@ impl DepthConfig {
         check_positive("observation.surge_scale", &[o.surge_scale])?;
         check_positive("observation.heave_scale", &[o.heave_scale])?;
         check_positive("observation.clip", &[o.clip])?;
+        if o.clip > 1e6 {
+            return Err(CoreError::config(
+                "observation.clip",
+                format!("must be <= 1e6 (float32 bounds), got {}", o.clip),
+            ));
+        }
         check_non_negative("observation.preview", &o.preview)?;
         if o.preview.len() > 16 {
             return Err(CoreError::config(
@@ -479,6 +484,7 @@ impl DepthConfig {
         check_positive("residual.force_scale", &self.residual.force_scale)?;
         check_positive("residual.reference_scale", &[self.residual.reference_scale])?;
         self.controller.validate("controller.", self.physics_dt)?;
+        self.validate_initial()?;
         Ok(())
     }
 
@@ -541,6 +547,28 @@ impl DepthConfig {
         check_non_negative("initial.heave_range", &[i.heave_range])?;
         check_non_negative("initial.pitch_rate_range", &[i.pitch_rate_range])?;
         check_range("initial.surge_range", i.surge_range, f64::MIN)?;
+        // An initial state beyond the divergence limit could never be simulated.
+        let limit = self.envelope.divergence_limit;
+        for (name, v) in [
+            ("depth_offset", i.depth_offset),
+            ("pitch", i.pitch),
+            ("surge", i.surge),
+            ("heave", i.heave),
+            ("pitch_rate", i.pitch_rate),
+            ("depth_offset_range", i.depth_offset_range),
+            ("pitch_range", i.pitch_range),
+            ("surge_range[0]", i.surge_range[0]),
+            ("surge_range[1]", i.surge_range[1]),
+            ("heave_range", i.heave_range),
+            ("pitch_rate_range", i.pitch_rate_range),
+        ] {
+            if !(v.abs() <= limit / 4.0) {
+                return Err(CoreError::config(
+                    format!("initial.{name}"),
+                    format!("must stay within a quarter of envelope.divergence_limit ({limit}), got {v}"),
+                ));
+            }
+        }
         Ok(())
     }
 }

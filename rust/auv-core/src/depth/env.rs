@@ -155,7 +155,7 @@ impl DepthEnv {
         let cfg = &self.cfg;
         let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
         if ep.done {
-            return Err(CoreError::ResetNeeded);
+            return Err(CoreError::EpisodeOver);
         }
         let (force, shift) = action_effect(cfg, &action);
         let mut last = None;
@@ -336,7 +336,7 @@ mod tests {
             }
         }
         assert_eq!(steps, 400);
-        assert_eq!(env.step(&[0.0; 3], &mut obs).unwrap_err(), CoreError::ResetNeeded);
+        assert_eq!(env.step(&[0.0; 3], &mut obs).unwrap_err(), CoreError::EpisodeOver);
     }
 
     #[test]

@@ -39,18 +39,20 @@ impl RemusModel {
             }
         }
         let mass = mass_matrix(params);
+        let section = field_prefix.trim_end_matches('.');
         if mass.cholesky().is_none() {
             return Err(CoreError::config(
-                format!("{field_prefix}mass"),
+                section,
                 format!(
-                    "the mass matrix M = M_RB + M_A is not positive definite with these added masses: {:?}",
+                    "the mass matrix M = M_RB + M_A built from mass, iy, x_udot, z_wdot, z_qdot and m_qdot \
+                     is not positive definite: {:?}",
                     mass.as_slice()
                 ),
             ));
         }
         let mass_inv = mass
             .try_inverse()
-            .ok_or_else(|| CoreError::config(format!("{field_prefix}mass"), "the mass matrix is singular"))?;
+            .ok_or_else(|| CoreError::config(section, "the mass matrix is singular"))?;
         Ok(Self {
             params: *params,
             mass,

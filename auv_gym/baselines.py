@@ -1,0 +1,98 @@
+"""Paper A's classical controllers as baselines: a standalone closed-loop run and
+an SB3-style policy object.
+
+A classical controller runs inside Rust at the physics rate. As a policy it is the
+residual env (``base_controller=name``) driven by a zero residual, which
+reproduces :func:`simulate_base` bit for bit (tested), so
+``stable_baselines3.common.evaluation.evaluate_policy`` and any SB3-style loop
+can evaluate it alongside learned agents on exactly the same cases.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from auv_gym import _core
+from auv_gym._config import to_json
+from auv_gym.errors import ConfigError
+
+PAPER_A_CONTROLLERS = ("ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc")
+"""Paper A's Examples 1-4, in order."""
+
+PAPER_A_LABELS = {
+    "ct": "Example 1: CT",
+    "ct-aftc": "Example 2: CT + AFTC",
+    "ct-dzc": "Example 3: CT + DZC",
+    "ct-aftc-dzc": "Example 4: CT + AFTC + DZC",
+}
+
+
+def simulate_base(
+    controller: str, scenario: str = "paper", seed: int = 0, duration: float = 20.0, **config: Any
+) -> dict[str, np.ndarray]:
+    """Run ``controller`` alone for ``duration`` seconds of the first episode of ``seed``.
+
+    Returns float64 arrays sampled at every physics step: ``time``, ``x``, ``depth``,
+    ``pitch``, ``u``, ``w``, ``q``, ``depth_ref``, ``tau1..3`` (command),
+    ``tau_applied1..3``, ``disturbance1..3``, ``tau_ct1..3``, ``y_f``, ``tau_f1..3``,
+    ``b_minus_hat1..3``, ``b_plus_hat1..3``, ``command_change`` and
+    ``channels_in_band``. ``config`` takes the same keys as ``gymnasium.make``.
+    """
+    if controller not in PAPER_A_CONTROLLERS:
+        err = ConfigError(f"unknown controller {controller!r}; choose one of {PAPER_A_CONTROLLERS}")
+        err.field = "base_controller"
+        raise err
+    overrides = dict(config, base_controller=controller)
+    physics_dt = float(overrides.get("physics_dt", 0.001))
+    steps = int(round(duration / physics_dt))
+    if not (np.isfinite(duration) and duration > 0):
+        err = ConfigError(f"duration must be finite and > 0, got {duration}")
+        err.field = "duration"
+        raise err
+    return _core.simulate_base(scenario, to_json(overrides), int(seed), steps)
+
+
+class BaseControllerPolicy:
+    """A classical controller with stable-baselines3's ``predict`` interface.
+
+    It outputs the zero residual, so it must be used with an env made with
+    ``base_controller=controller`` (use :meth:`make_env`). ``action_dim`` is 3 for
+    ``residual_mode="force"`` and 1 for ``"reference"``.
+    """
+
+    def __init__(self, controller: str, action_dim: int = 3) -> None:
+        if controller not in PAPER_A_CONTROLLERS:
+            err = ConfigError(f"unknown controller {controller!r}; choose one of {PAPER_A_CONTROLLERS}")
+            err.field = "base_controller"
+            raise err
+        self.controller = controller
+        self.action_dim = action_dim
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """The ``gymnasium.make`` keywords the policy's env needs."""
+        kwargs: dict[str, Any] = {"base_controller": self.controller}
+        if self.action_dim == 1:
+            kwargs["residual_mode"] = "reference"
+        return kwargs
+
+    def make_env(self, env_id: str = "AUVDepth-v0", **kwargs: Any) -> gym.Env:
+        """``gymnasium.make(env_id, **kwargs)`` with this controller as the base."""
+        return gym.make(env_id, **{**kwargs, **self.env_kwargs()})
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, Any]:
+        """Zero residual for a single observation (1-D) or a batch (2-D)."""
+        obs = np.asarray(observation)
+        shape = (obs.shape[0], self.action_dim) if obs.ndim == 2 else (self.action_dim,)
+        return np.zeros(shape, dtype=np.float32), state
+
+    def __repr__(self) -> str:
+        return f"BaseControllerPolicy({self.controller!r}, action_dim={self.action_dim})"

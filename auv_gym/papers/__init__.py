@@ -1,0 +1,1 @@
+"""Reproductions of the source papers' examples: ``python -m auv_gym.papers a --out DIR``."""
