@@ -17,6 +17,7 @@ import numpy as np
 
 from auv_gym import _core
 from auv_gym._config import to_json
+from auv_gym._seeding import master_seed_of
 from auv_gym.errors import ConfigError
 
 PAPER_A_CONTROLLERS = ("ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc")
@@ -31,9 +32,10 @@ PAPER_A_LABELS = {
 
 
 def simulate_base(
-    controller: str, scenario: str = "paper", seed: int = 0, duration: float = 20.0, **config: Any
+    name: str, /, scenario: str = "paper", seed: int = 0, duration: float = 20.0, **config: Any
 ) -> dict[str, np.ndarray]:
-    """Run ``controller`` alone for ``duration`` seconds of the first episode of ``seed``.
+    """Run controller ``name`` alone for ``duration`` seconds of the episode that
+    ``env.reset(seed=seed)`` starts (the same plant, dead zone, disturbance and reference).
 
     Returns float64 arrays sampled at every physics step: ``time``, ``x``, ``depth``,
     ``pitch``, ``u``, ``w``, ``q``, ``depth_ref``, ``tau1..3`` (command),
@@ -41,18 +43,18 @@ def simulate_base(
     ``b_minus_hat1..3``, ``b_plus_hat1..3``, ``command_change`` and
     ``channels_in_band``. ``config`` takes the same keys as ``gymnasium.make``.
     """
-    if controller not in PAPER_A_CONTROLLERS:
-        err = ConfigError(f"unknown controller {controller!r}; choose one of {PAPER_A_CONTROLLERS}")
+    if name not in PAPER_A_CONTROLLERS:
+        err = ConfigError(f"unknown controller {name!r}; choose one of {PAPER_A_CONTROLLERS}")
         err.field = "base_controller"
         raise err
-    overrides = dict(config, base_controller=controller)
+    overrides = dict(config, base_controller=name)
     physics_dt = float(overrides.get("physics_dt", 0.001))
     steps = int(round(duration / physics_dt))
     if not (np.isfinite(duration) and duration > 0):
         err = ConfigError(f"duration must be finite and > 0, got {duration}")
         err.field = "duration"
         raise err
-    return _core.simulate_base(scenario, to_json(overrides), int(seed), steps)
+    return _core.simulate_base(scenario, to_json(overrides), master_seed_of(int(seed)), steps)
 
 
 class BaseControllerPolicy:

@@ -12,6 +12,7 @@ from gymnasium.utils import EzPickle
 from auv_gym import _core
 from auv_gym._actions import as_action
 from auv_gym._config import from_json, to_json
+from auv_gym._seeding import master_seed
 
 
 class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
@@ -205,7 +206,7 @@ class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         super().reset(seed=seed)
         rust_seed = None
         if seed is not None or not self._rust_seeded:
-            rust_seed = int(self.np_random.integers(0, 2**63))
+            rust_seed = master_seed(self.np_random)
             self._rust_seeded = True
         return self._core.reset(rust_seed)
 
