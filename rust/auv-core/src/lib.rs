@@ -9,10 +9,13 @@ pub mod config;
 pub mod control;
 pub mod depth;
 pub mod disturbance;
+pub mod env;
 pub mod error;
 pub mod integrate;
 pub mod reference;
 pub mod remus;
 pub mod rng;
+pub mod rov;
 
+pub use env::{EnvCore, StepOutcome};
 pub use error::{CoreError, CoreResult};

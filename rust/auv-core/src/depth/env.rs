@@ -6,6 +6,7 @@ use super::config::{DepthConfig, ResidualMode};
 use super::episode::EpisodeDraw;
 use super::task::{self, Termination};
 use crate::control::ControlTerms;
+use crate::env::{EnvCore, StepOutcome};
 use crate::error::{CoreError, CoreResult};
 use crate::rng::SeedSequence;
 
@@ -38,17 +39,6 @@ pub struct DepthInfo {
     pub termination: Option<Termination>,
     /// The episode seed that determined this episode.
     pub episode_seed: u64,
-}
-
-/// The outcome of one agent step (the observation is written separately).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepOutcome {
-    /// Reward of the step.
-    pub reward: f64,
-    /// The episode ended inside the MDP (envelope left or diverged).
-    pub terminated: bool,
-    /// The episode reached `episode_time`.
-    pub truncated: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -240,6 +230,26 @@ impl DepthEnv {
             ));
         }
         Ok(())
+    }
+}
+
+impl EnvCore for DepthEnv {
+    type Info = DepthInfo;
+
+    fn observation_dim(&self) -> usize {
+        DepthEnv::observation_dim(self)
+    }
+
+    fn action_dim(&self) -> usize {
+        DepthEnv::action_dim(self)
+    }
+
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&DepthInfo> {
+        DepthEnv::reset(self, seed, obs)
+    }
+
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &DepthInfo)> {
+        DepthEnv::step(self, action, obs)
     }
 }
 

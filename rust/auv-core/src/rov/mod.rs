@@ -1,0 +1,1 @@
+//! The 4-DOF ROV of Paper B (under construction).
