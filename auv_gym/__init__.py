@@ -43,7 +43,11 @@ def _register() -> None:
     if "AUVDepth-v0" not in gymnasium.registry:
         # Truncation is the env's own (``episode_time``) so a changed control_dt or
         # episode_time can never disagree with a registered step count.
-        gymnasium.register(id="AUVDepth-v0", entry_point="auv_gym.envs.depth:AUVDepthEnv")
+        gymnasium.register(
+            id="AUVDepth-v0",
+            entry_point="auv_gym.envs.depth:AUVDepthEnv",
+            vector_entry_point="auv_gym.vector:AUVDepthVectorEnv",
+        )
 
 
 _register()

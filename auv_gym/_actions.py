@@ -29,3 +29,20 @@ def as_action(action: Any, dim: int) -> np.ndarray:
     if bad.size:
         raise ActionError(f"action[{bad[0]}] is {out[bad[0]]}; actions must be finite")
     return out
+
+
+def as_batch_actions(actions: Any, num_envs: int, dim: int) -> np.ndarray:
+    """A contiguous float64 copy of a batch of actions of shape ``(num_envs, dim)``."""
+    if isinstance(actions, (str, bytes)):
+        raise ActionTypeError(f"actions must be a numeric array of shape ({num_envs}, {dim}), got {type(actions).__name__}")
+    try:
+        arr = np.asarray(actions)
+    except (TypeError, ValueError) as exc:
+        raise ActionTypeError(f"actions cannot be converted to a numeric array: {exc}") from None
+    if arr.dtype.kind not in "fiu":
+        raise ActionTypeError(f"actions must be a real numeric array (float or int), got dtype {arr.dtype}")
+    if arr.shape == (num_envs * dim,) and dim == 1:
+        arr = arr.reshape(num_envs, 1)
+    if arr.shape != (num_envs, dim):
+        raise ActionError(f"actions must have shape ({num_envs}, {dim}), got {arr.shape}")
+    return np.array(arr, dtype=np.float64, copy=True)

@@ -5,6 +5,7 @@
 //! bookkeeping). Nothing here knows about Python.
 
 pub mod actuator;
+pub mod batch;
 pub mod config;
 pub mod control;
 pub mod depth;

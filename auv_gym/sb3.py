@@ -1,0 +1,151 @@
+"""A stable-baselines3 ``VecEnv`` on the native Rust batch.
+
+SB3 does not accept Gymnasium vector envs, so this adapter speaks SB3's protocol
+directly: ``reset()`` returns observations only, ``step_wait()`` returns
+``(obs, rewards, dones, infos)`` with ``dones = terminated | truncated``, an env
+that finishes is reset at once and its true final observation is in
+``infos[i]["terminal_observation"]`` with ``infos[i]["TimeLimit.truncated"]``.
+Seeds given to :meth:`seed` apply at the next :meth:`reset`. Every array handed
+out is fresh, so SB3 may keep references to it.
+
+Importing this module imports stable-baselines3 (the ``train`` extra).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+except ImportError as exc:  # pragma: no cover - exercised only without the extra
+    raise ImportError("auv_gym.sb3 needs stable-baselines3: pip install 'auv-gym[train]'") from exc
+
+from auv_gym import _core
+from auv_gym._actions import as_batch_actions
+from auv_gym._config import to_json
+from auv_gym.envs.depth import AUVDepthEnv
+from auv_gym.vector import NativeBatch
+
+
+def info_rows(info: dict[str, Any], num_envs: int) -> list[dict[str, Any]]:
+    """Split a dict of per-env arrays into one dict per env (fresh copies)."""
+    rows: list[dict[str, Any]] = [{} for _ in range(num_envs)]
+    for key, values in info.items():
+        for i in range(num_envs):
+            v = values[i]
+            rows[i][key] = v.copy() if isinstance(v, np.ndarray) else (v.item() if isinstance(v, np.generic) else v)
+    return rows
+
+
+class _EnvHandle:
+    """What ``get_attr``/``set_attr``/``env_method`` see for env i: attributes set on
+    it, else those of a prototype single env with the same configuration."""
+
+    def __init__(self, prototype: AUVDepthEnv) -> None:
+        object.__setattr__(self, "_prototype", prototype)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(object.__getattribute__(self, "_prototype"), name)
+
+
+class AUVDepthSB3VecEnv(VecEnv):
+    """N ``AUVDepth-v0`` envs in one Rust batch, for stable-baselines3.
+
+    Args:
+        num_envs: number of envs.
+        scenario: ``"randomized"`` or ``"paper"``.
+        seed: if given, seeds the first reset (env i gets ``seed + i``, as SB3 does).
+        threads: worker threads across envs.
+        max_episode_steps: extra truncation after this many steps.
+        **config: the same keys as ``gymnasium.make("AUVDepth-v0", ...)``.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 8,
+        scenario: str = "randomized",
+        seed: int | None = None,
+        threads: int = 1,
+        max_episode_steps: int | None = None,
+        **config: Any,
+    ) -> None:
+        self._init_kwargs = dict(
+            num_envs=num_envs, scenario=scenario, seed=seed, threads=threads, max_episode_steps=max_episode_steps, **config
+        )
+        core = _core.DepthBatch(scenario, to_json(config), int(num_envs), True, max_episode_steps, int(threads))
+        self._batch = NativeBatch(core, int(num_envs))
+        prototype = AUVDepthEnv(scenario=scenario, **config)
+        self._handles = [_EnvHandle(prototype) for _ in range(int(num_envs))]
+        self._actions: np.ndarray | None = None
+        super().__init__(int(num_envs), prototype.observation_space, prototype.action_space)
+        if seed is not None:
+            self.seed(seed)
+
+    # -- the SB3 protocol ------------------------------------------------------------
+    def reset(self) -> np.ndarray:
+        seeds = self._batch.rust_seeds(list(self._seeds))
+        obs, info = self._batch.core.reset(seeds)
+        self.reset_infos = info_rows(info, self.num_envs)
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = as_batch_actions(actions, self.num_envs, self.action_space.shape[0])
+
+    def step_wait(self):
+        if self._actions is None:
+            raise RuntimeError("step_wait() called without step_async()")
+        obs, rewards, terminated, truncated, info = self._batch.core.step(self._actions)
+        self._actions = None
+        final_mask = info.pop("final_mask")
+        final_obs = info.pop("final_obs")
+        final_info = info.pop("final_info")
+        infos = info_rows(info, self.num_envs)
+        if final_mask.any():
+            finals = info_rows(final_info, self.num_envs)
+            for i in np.flatnonzero(final_mask):
+                self.reset_infos[i] = infos[i]
+                infos[i] = finals[i]
+                infos[i]["terminal_observation"] = final_obs[i].copy()
+                infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        dones = np.logical_or(terminated, truncated)
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        pass
+
+    # -- attributes -------------------------------------------------------------------
+    def _targets(self, indices: None | int | Iterable[int]) -> list[_EnvHandle]:
+        if indices is None:
+            return self._handles
+        if isinstance(indices, int):
+            return [self._handles[indices]]
+        return [self._handles[i] for i in indices]
+
+    def get_attr(self, attr_name: str, indices: None | int | Iterable[int] = None) -> list[Any]:
+        return [getattr(h, attr_name) for h in self._targets(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: None | int | Iterable[int] = None) -> None:
+        for h in self._targets(indices):
+            object.__setattr__(h, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: None | int | Iterable[int] = None, **method_kwargs: Any
+    ) -> list[Any]:
+        return [getattr(h, method_name)(*method_args, **method_kwargs) for h in self._targets(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: None | int | Iterable[int] = None) -> list[bool]:
+        return [False for _ in self._targets(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None for _ in range(self.num_envs)]
+
+    def __getstate__(self):
+        return self._init_kwargs
+
+    def __setstate__(self, state):
+        self.__init__(**state)

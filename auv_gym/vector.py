@@ -1,0 +1,177 @@
+"""Native batched ``gymnasium.vector.VectorEnv`` for every auv-gym env.
+
+``gymnasium.make_vec("AUVDepth-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+builds :class:`AUVDepthVectorEnv`: the N envs live in one Rust batch stepped in a
+single call with the GIL released, with autoreset inside Rust. Env ``i`` seeded
+with ``s`` walks through exactly the episodes of ``gymnasium.make("AUVDepth-v0")``
+reset with ``seed=s`` (tested bit for bit).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from auv_gym import _core
+from auv_gym._actions import as_batch_actions
+from auv_gym._config import to_json
+from auv_gym._seeding import master_seed, master_seed_of
+from auv_gym.errors import ConfigError
+
+
+def normalize_seeds(seed: int | list[int | None] | None, num_envs: int) -> list[int | None]:
+    """Gymnasium's convention: an int s seeds env i with s + i; a list gives one seed per env."""
+    if seed is None:
+        return [None] * num_envs
+    if isinstance(seed, (int, np.integer)):
+        return [int(seed) + i for i in range(num_envs)]
+    seeds = list(seed)
+    if len(seeds) != num_envs:
+        err = ConfigError(f"seed list must have num_envs={num_envs} entries, got {len(seeds)}")
+        err.field = "seed"
+        raise err
+    return [None if s is None else int(s) for s in seeds]
+
+
+def with_masks(info: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
+    """Gymnasium's vector info layout: every key gets a ``_key`` boolean mask."""
+    out: dict[str, Any] = {}
+    for key, value in info.items():
+        if isinstance(value, dict):
+            value = with_masks(value, mask)
+        elif isinstance(value, list):
+            value = np.array(value, dtype=object)
+        out[key] = value
+        out[f"_{key}"] = mask.copy()
+    return out
+
+
+class NativeBatch:
+    """Seeding and bookkeeping shared by the Gymnasium and SB3 adapters."""
+
+    def __init__(self, core: Any, num_envs: int) -> None:
+        self.core = core
+        self.num_envs = num_envs
+        self.seeded = np.zeros(num_envs, dtype=bool)
+        self.entropy = np.random.default_rng()
+
+    def rust_seeds(self, seeds: list[int | None], mask: np.ndarray | None = None) -> list[int | None]:
+        """Master seeds for the Rust batch: a given seed maps exactly as ``env.reset(seed)``
+        does; a never-seeded env gets fresh entropy; otherwise its sequence continues."""
+        out: list[int | None] = []
+        for i, s in enumerate(seeds):
+            if mask is not None and not mask[i]:
+                out.append(None)
+            elif s is not None:
+                out.append(master_seed_of(s))
+            elif not self.seeded[i]:
+                out.append(master_seed(self.entropy))
+            else:
+                out.append(None)
+        chosen = np.ones(self.num_envs, dtype=bool) if mask is None else mask
+        self.seeded |= chosen
+        return out
+
+
+class AUVDepthVectorEnv(gym.vector.VectorEnv):
+    """N ``AUVDepth-v0`` envs in one Rust batch (see :class:`auv_gym.envs.AUVDepthEnv`).
+
+    Args:
+        num_envs: number of envs.
+        scenario: ``"randomized"`` or ``"paper"``.
+        autoreset_mode: ``NEXT_STEP`` (default) or ``SAME_STEP`` (final data in
+            ``info["final_obs"]`` / ``info["final_info"]``).
+        max_episode_steps: extra truncation after this many steps (as ``TimeLimit``).
+        threads: worker threads across envs (1 = the calling thread only).
+        **config: the same keys as ``gymnasium.make("AUVDepth-v0", ...)``.
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario: str = "randomized",
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
+        threads: int = 1,
+        render_mode: str | None = None,
+        **config: Any,
+    ) -> None:
+        if render_mode is not None:
+            err = ConfigError(f"render_mode {render_mode!r} is not supported")
+            err.field = "render_mode"
+            raise err
+        mode = AutoresetMode(autoreset_mode)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            err = ConfigError(f"autoreset_mode {mode} is not supported; use NEXT_STEP or SAME_STEP")
+            err.field = "autoreset_mode"
+            raise err
+        self._init_kwargs = dict(
+            num_envs=num_envs,
+            scenario=scenario,
+            autoreset_mode=mode,
+            max_episode_steps=max_episode_steps,
+            threads=threads,
+            **config,
+        )
+        core = _core.DepthBatch(
+            scenario, to_json(config), int(num_envs), mode == AutoresetMode.SAME_STEP, max_episode_steps, int(threads)
+        )
+        self._batch = NativeBatch(core, int(num_envs))
+        self.num_envs = int(num_envs)
+        self.autoreset_mode = mode
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.render_mode = None
+        clip = np.float32(core.observation_clip)
+        self.single_observation_space = spaces.Box(-clip, clip, (core.observation_dim,), np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (core.action_dim,), np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        mask = None
+        if options is not None and "reset_mask" in options:
+            mask = np.asarray(options["reset_mask"])
+            if mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
+                err = ConfigError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)")
+                err.field = "reset_mask"
+                raise err
+        seeds = self._batch.rust_seeds(normalize_seeds(seed, self.num_envs), mask)
+        obs, info = self._batch.core.reset(seeds, None if mask is None else mask.tolist())
+        return obs, with_masks(info, np.ones(self.num_envs, dtype=bool) if mask is None else mask)
+
+    def step(self, actions):
+        actions = as_batch_actions(actions, self.num_envs, self.single_action_space.shape[0])
+        obs, rewards, terminated, truncated, info = self._batch.core.step(actions)
+        everyone = np.ones(self.num_envs, dtype=bool)
+        if self.autoreset_mode == AutoresetMode.SAME_STEP:
+            final_mask = info.pop("final_mask")
+            final_obs_rows = info.pop("final_obs")
+            final_info = info.pop("final_info")
+            out = with_masks(info, everyone)
+            if final_mask.any():
+                final_obs = np.full(self.num_envs, None, dtype=object)
+                for i in np.flatnonzero(final_mask):
+                    final_obs[i] = final_obs_rows[i]
+                out["final_obs"], out["_final_obs"] = final_obs, final_mask
+                out["final_info"], out["_final_info"] = with_masks(final_info, final_mask), final_mask
+            return obs, rewards, terminated, truncated, out
+        info.pop("was_reset")
+        return obs, rewards, terminated, truncated, with_masks(info, everyone)
+
+    def time_native_steps(self, steps: int) -> float:
+        """Seconds for ``steps`` zero-action batch steps inside Rust (benchmark reference)."""
+        return self._batch.core.time_native_steps(int(steps))
+
+    def __getstate__(self):
+        return self._init_kwargs
+
+    def __setstate__(self, state):
+        self.__init__(**state)

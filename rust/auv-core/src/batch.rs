@@ -1,0 +1,346 @@
+//! N environments of one kind stepped together, with autoreset and optional worker
+//! threads. Env i of a batch is the same object a single env is, seeded the same way,
+//! so it walks through bit-identical episodes.
+
+use rayon::prelude::*;
+
+use crate::env::EnvCore;
+use crate::error::{CoreError, CoreResult};
+
+/// When an ended episode is reset (Gymnasium's `AutoresetMode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AutoresetMode {
+    /// The step after the end resets the env and ignores its action (Gymnasium's default).
+    NextStep,
+    /// The ending step resets at once; the final observation and info are kept aside.
+    SameStep,
+}
+
+/// Results of env i for the latest reset or step.
+#[derive(Debug, Clone)]
+pub struct Slot<I> {
+    /// Observation.
+    pub obs: Vec<f64>,
+    /// Reward (0 on a reset).
+    pub reward: f64,
+    /// Terminated flag.
+    pub terminated: bool,
+    /// Truncated flag (the env's own limit or the batch's `max_episode_steps`).
+    pub truncated: bool,
+    /// Info of the latest reset or step.
+    pub info: Option<I>,
+    /// `NextStep`: whether this step was an autoreset.
+    pub was_reset: bool,
+    /// `SameStep`: the final observation and info of an episode that ended this step.
+    pub final_obs: Vec<f64>,
+    /// See `final_obs`.
+    pub final_info: Option<I>,
+    /// `SameStep`: whether `final_obs`/`final_info` belong to this step.
+    pub has_final: bool,
+    steps: u64,
+    needs_reset: bool,
+}
+
+impl<I> Slot<I> {
+    fn new(obs_dim: usize) -> Self {
+        Self {
+            obs: vec![0.0; obs_dim],
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+            info: None,
+            was_reset: false,
+            final_obs: vec![0.0; obs_dim],
+            final_info: None,
+            has_final: false,
+            steps: 0,
+            needs_reset: true,
+        }
+    }
+}
+
+/// A batch of environments.
+pub struct Batch<E: EnvCore> {
+    envs: Vec<(E, Slot<E::Info>)>,
+    obs_dim: usize,
+    action_dim: usize,
+    mode: AutoresetMode,
+    max_episode_steps: Option<u64>,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl<E: EnvCore> Batch<E> {
+    /// `num_envs` copies of `prototype`. `threads > 1` steps them on that many workers.
+    pub fn new(
+        prototype: E,
+        num_envs: usize,
+        mode: AutoresetMode,
+        max_episode_steps: Option<u64>,
+        threads: usize,
+    ) -> CoreResult<Self> {
+        if num_envs == 0 {
+            return Err(CoreError::config("num_envs", "must be at least 1"));
+        }
+        if max_episode_steps == Some(0) {
+            return Err(CoreError::config("max_episode_steps", "must be at least 1"));
+        }
+        let pool = if threads > 1 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .map_err(|e| CoreError::config("threads", format!("cannot start {threads} worker threads: {e}")))?;
+            Some(pool)
+        } else {
+            None
+        };
+        let (obs_dim, action_dim) = (prototype.observation_dim(), prototype.action_dim());
+        let envs = (0..num_envs).map(|_| (prototype.clone(), Slot::new(obs_dim))).collect();
+        Ok(Self {
+            envs,
+            obs_dim,
+            action_dim,
+            mode,
+            max_episode_steps,
+            pool,
+        })
+    }
+
+    /// Number of envs.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Always false: a batch has at least one env.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// Observation length of one env.
+    pub fn observation_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// Action length of one env.
+    pub fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+
+    /// The autoreset mode.
+    pub fn mode(&self) -> AutoresetMode {
+        self.mode
+    }
+
+    /// The per-env results of the latest call.
+    pub fn slots(&self) -> impl ExactSizeIterator<Item = &Slot<E::Info>> {
+        self.envs.iter().map(|(_, s)| s)
+    }
+
+    /// Env `i` itself (for inspection).
+    pub fn env(&self, i: usize) -> Option<&E> {
+        self.envs.get(i).map(|(e, _)| e)
+    }
+
+    /// Resets the envs where `mask[i]` holds (all when `mask` is `None`); `seeds[i]`
+    /// restarts env i's seed sequence, `None` continues it.
+    pub fn reset(&mut self, seeds: &[Option<u64>], mask: Option<&[bool]>) -> CoreResult<()> {
+        if seeds.len() != self.envs.len() {
+            return Err(CoreError::config(
+                "seed",
+                format!("expected {} seeds, got {}", self.envs.len(), seeds.len()),
+            ));
+        }
+        if let Some(m) = mask {
+            if m.len() != self.envs.len() {
+                return Err(CoreError::config(
+                    "reset_mask",
+                    format!("expected {} entries, got {}", self.envs.len(), m.len()),
+                ));
+            }
+        }
+        let work = |(i, (env, slot)): (usize, &mut (E, Slot<E::Info>))| -> CoreResult<()> {
+            if mask.is_some_and(|m| !m[i]) {
+                return Ok(());
+            }
+            reset_slot(env, slot, seeds[i])
+        };
+        self.run(work)
+    }
+
+    /// Steps every env with its row of `actions` (row-major, `len * action_dim`).
+    /// All actions are checked before any env moves, so an error leaves the batch as it was.
+    pub fn step(&mut self, actions: &[f64]) -> CoreResult<()> {
+        let (n, a) = (self.envs.len(), self.action_dim);
+        if actions.len() != n * a {
+            return Err(CoreError::Action {
+                reason: format!("expected actions of shape ({n}, {a}), got {} values", actions.len()),
+            });
+        }
+        if let Some(k) = actions.iter().position(|v| !v.is_finite()) {
+            return Err(CoreError::Action {
+                reason: format!(
+                    "actions[{}, {}] is {}; actions must be finite",
+                    k / a,
+                    k % a,
+                    actions[k]
+                ),
+            });
+        }
+        let (mode, limit) = (self.mode, self.max_episode_steps);
+        let work = move |(i, (env, slot)): (usize, &mut (E, Slot<E::Info>))| -> CoreResult<()> {
+            step_slot(env, slot, &actions[i * a..(i + 1) * a], mode, limit)
+        };
+        self.run(work)
+    }
+
+    fn run(
+        &mut self,
+        work: impl Fn((usize, &mut (E, Slot<E::Info>))) -> CoreResult<()> + Send + Sync,
+    ) -> CoreResult<()> {
+        let envs = &mut self.envs;
+        match &self.pool {
+            Some(pool) => pool.install(|| envs.par_iter_mut().enumerate().map(&work).collect::<CoreResult<()>>()),
+            None => envs.iter_mut().enumerate().try_for_each(work),
+        }
+    }
+}
+
+fn reset_slot<E: EnvCore>(env: &mut E, slot: &mut Slot<E::Info>, seed: Option<u64>) -> CoreResult<()> {
+    let info = *env.reset(seed, &mut slot.obs)?;
+    slot.info = Some(info);
+    slot.reward = 0.0;
+    slot.terminated = false;
+    slot.truncated = false;
+    slot.was_reset = true;
+    slot.has_final = false;
+    slot.steps = 0;
+    slot.needs_reset = false;
+    Ok(())
+}
+
+fn step_slot<E: EnvCore>(
+    env: &mut E,
+    slot: &mut Slot<E::Info>,
+    action: &[f64],
+    mode: AutoresetMode,
+    limit: Option<u64>,
+) -> CoreResult<()> {
+    if mode == AutoresetMode::NextStep && slot.needs_reset {
+        return reset_slot(env, slot, None);
+    }
+    if slot.needs_reset {
+        return Err(CoreError::ResetNeeded);
+    }
+    let (out, info) = env.step(action, &mut slot.obs)?;
+    let info = *info;
+    slot.steps += 1;
+    slot.reward = out.reward;
+    slot.terminated = out.terminated;
+    slot.truncated = out.truncated || limit.is_some_and(|m| slot.steps >= m);
+    slot.info = Some(info);
+    slot.was_reset = false;
+    slot.has_final = false;
+    let ended = slot.terminated || slot.truncated;
+    match mode {
+        AutoresetMode::NextStep => slot.needs_reset = ended,
+        AutoresetMode::SameStep if ended => {
+            slot.final_obs.copy_from_slice(&slot.obs);
+            slot.final_info = Some(info);
+            let reset_info = *env.reset(None, &mut slot.obs)?;
+            slot.info = Some(reset_info);
+            slot.steps = 0;
+            slot.has_final = true;
+        }
+        AutoresetMode::SameStep => {}
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::depth::{DepthConfig, DepthEnv, Scenario};
+
+    fn single_run(seed: u64, steps: usize) -> Vec<(Vec<f64>, f64, bool, bool)> {
+        let mut env = DepthEnv::new(DepthConfig::preset(Scenario::Randomized)).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(seed), &mut obs).unwrap();
+        let mut out = vec![(obs.clone(), 0.0, false, false)];
+        let mut needs_reset = false;
+        for k in 0..steps {
+            if needs_reset {
+                env.reset(None, &mut obs).unwrap();
+                out.push((obs.clone(), 0.0, false, false));
+                needs_reset = false;
+                continue;
+            }
+            let a = [0.9, (k as f64 * 0.7).sin(), -0.8];
+            let (o, _) = env.step(&a, &mut obs).unwrap();
+            out.push((obs.clone(), o.reward, o.terminated, o.truncated));
+            needs_reset = o.terminated || o.truncated;
+        }
+        out
+    }
+
+    #[test]
+    fn env_i_matches_a_single_env_across_autoresets_for_any_thread_count() {
+        let steps = 450;
+        let proto = DepthEnv::new(DepthConfig::preset(Scenario::Randomized)).unwrap();
+        for threads in [1, 3] {
+            let mut batch = Batch::new(proto.clone(), 4, AutoresetMode::NextStep, None, threads).unwrap();
+            let seeds: Vec<Option<u64>> = (0..4).map(|i| Some(100 + i)).collect();
+            batch.reset(&seeds, None).unwrap();
+            let mut got: Vec<Vec<(Vec<f64>, f64, bool, bool)>> = batch
+                .slots()
+                .map(|s| vec![(s.obs.clone(), 0.0, false, false)])
+                .collect();
+            for k in 0..steps {
+                let a = [0.9, (k as f64 * 0.7).sin(), -0.8];
+                let actions: Vec<f64> = (0..4).flat_map(|_| a).collect();
+                batch.step(&actions).unwrap();
+                for (g, s) in got.iter_mut().zip(batch.slots()) {
+                    g.push((s.obs.clone(), s.reward, s.terminated, s.truncated));
+                }
+            }
+            for (i, g) in got.iter().enumerate() {
+                assert_eq!(g, &single_run(100 + i as u64, steps), "env {i}, threads {threads}");
+            }
+            assert!(got.iter().flatten().any(|t| t.2 || t.3), "no episode ended");
+        }
+    }
+
+    #[test]
+    fn same_step_keeps_the_final_observation_and_resets_at_once() {
+        let mut cfg = DepthConfig::preset(Scenario::Paper);
+        cfg.episode_time = 0.1; // two steps
+        let mut batch = Batch::new(DepthEnv::new(cfg).unwrap(), 2, AutoresetMode::SameStep, None, 1).unwrap();
+        batch.reset(&[Some(1), Some(2)], None).unwrap();
+        batch.step(&[0.0; 6]).unwrap();
+        assert!(batch.slots().all(|s| !s.has_final));
+        batch.step(&[0.0; 6]).unwrap();
+        for s in batch.slots() {
+            assert!(s.truncated && s.has_final);
+            assert_eq!(s.info.map(|i| i.time), Some(0.0), "obs/info are the reset's");
+            assert!((s.final_info.map_or(0.0, |i| i.time) - 0.1).abs() < 1e-12);
+            assert_ne!(s.final_obs, s.obs);
+        }
+    }
+
+    #[test]
+    fn max_episode_steps_truncates_and_bad_actions_leave_the_batch_untouched() {
+        let proto = DepthEnv::new(DepthConfig::default()).unwrap();
+        let mut batch = Batch::new(proto, 2, AutoresetMode::NextStep, Some(3), 1).unwrap();
+        batch.reset(&[Some(0), Some(1)], None).unwrap();
+        for _ in 0..3 {
+            batch.step(&[0.0; 6]).unwrap();
+        }
+        assert!(batch.slots().all(|s| s.truncated));
+        let before: Vec<Vec<f64>> = batch.slots().map(|s| s.obs.clone()).collect();
+        let mut bad = [0.0; 6];
+        bad[4] = f64::NAN;
+        let err = batch.step(&bad).unwrap_err();
+        assert!(matches!(err, CoreError::Action { ref reason } if reason.contains("actions[1, 1]")));
+        assert_eq!(before, batch.slots().map(|s| s.obs.clone()).collect::<Vec<_>>());
+        batch.step(&[0.0; 6]).unwrap();
+        assert!(batch.slots().all(|s| s.was_reset));
+    }
+}
