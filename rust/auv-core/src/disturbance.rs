@@ -114,7 +114,14 @@ pub struct Disturbance {
     kind: DisturbanceKind,
     amplitude: [f64; 3],
     frequency: f64,
-    phase: [f64; 3],
+    /// sin and cos of each phase, so a sample needs one sin_cos instead of three sines.
+    phase_trig: [(f64, f64); 3],
+    /// sin and cos of frequency * dt: the rotation that advances sin(w t) by one step.
+    step_trig: (f64, f64),
+    /// sin and cos of frequency * t at the next sample, advanced by `step_trig`.
+    carrier: (f64, f64),
+    /// Samples taken so far (the carrier is recomputed exactly every 1024).
+    samples: u64,
     /// exp(-dt / time_constant) for the exact Gauss-Markov discretization.
     decay: f64,
     /// Gauss-Markov state.
@@ -149,19 +156,38 @@ impl Disturbance {
             kind: cfg.kind,
             amplitude,
             frequency,
-            phase,
+
+            phase_trig: phase.map(f64::sin_cos),
+            step_trig: (frequency * dt).sin_cos(),
+            carrier: (0.0, 1.0),
+            samples: 0,
             decay: (-dt / cfg.time_constant).exp(),
             state,
             rng,
         }
     }
 
-    /// The force held over the physics step that starts at time `t`; advances the process.
+    /// The force held over the physics step that starts at time `t`; advances the
+    /// process. Samples must come once per physics step, in order (t = k dt).
     pub fn sample(&mut self, t: f64) -> [f64; 3] {
         match self.kind {
             DisturbanceKind::None => [0.0; 3],
             DisturbanceKind::Sinusoid => {
-                std::array::from_fn(|i| self.amplitude[i] * (self.frequency * t + self.phase[i]).sin())
+                // sin(w t) advances by a fixed rotation per step; an exact evaluation every
+                // 1024 steps keeps rounding from accumulating.
+                let (s, c) = if self.samples % 1024 == 0 {
+                    (self.frequency * t).sin_cos()
+                } else {
+                    self.carrier
+                };
+                let (sh, ch) = self.step_trig;
+                self.carrier = (s * ch + c * sh, c * ch - s * sh);
+                self.samples += 1;
+                // sin(w t + phi) = sin(w t) cos(phi) + cos(w t) sin(phi)
+                std::array::from_fn(|i| {
+                    let (sp, cp) = self.phase_trig[i];
+                    self.amplitude[i] * (s * cp + c * sp)
+                })
             }
             DisturbanceKind::Uniform => std::array::from_fn(|i| rng::symmetric(&mut self.rng, self.amplitude[i])),
             DisturbanceKind::GaussMarkov => {
@@ -202,6 +228,14 @@ mod tests {
         let t = 1.3_f64;
         let f = d.sample(t);
         assert_eq!(f, [(0.5 * t).sin(), 5.0 * (0.5 * t).sin(), (0.5 * t).sin()]);
+        let c = DisturbanceConfig {
+            phase: [0.3, -1.0, 2.0],
+            ..cfg(DisturbanceKind::Sinusoid)
+        };
+        let f = Disturbance::new(&c, 0, 1e-3).sample(t);
+        for i in 0..3 {
+            assert!((f[i] - c.amplitude[i] * (0.5 * t + c.phase[i]).sin()).abs() < 1e-14);
+        }
     }
 
     #[test]

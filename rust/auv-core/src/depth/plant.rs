@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use crate::actuator::{DeadZone, Saturation};
 use crate::disturbance::Disturbance;
 use crate::integrate::rk4_step;
-use crate::remus::{RemusModel, RemusState};
+use crate::remus::{rotate_trig, RemusModel, RemusState};
 
 /// One physics step's actuator and disturbance values.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,7 +32,12 @@ pub struct ActuatedPlant {
     dt: f64,
     steps: u64,
     divergence_limit: f64,
+    /// sin and cos of the current pitch, carried from step to step (see [`ActuatedPlant::substep`]).
+    pitch_trig: (f64, f64),
 }
+
+/// Physics steps between exact re-evaluations of the carried sin/cos of the pitch.
+const TRIG_REANCHOR_STEPS: u64 = 1024;
 
 impl ActuatedPlant {
     /// A plant at `state`, t = 0.
@@ -54,6 +59,7 @@ impl ActuatedPlant {
             dt,
             steps: 0,
             divergence_limit,
+            pitch_trig: state[2].sin_cos(),
         }
     }
 
@@ -67,10 +73,23 @@ impl ActuatedPlant {
             tau_applied[2] + disturbance[2],
         );
         let model = &self.model;
-        let next = rk4_step(&self.state, self.dt, |s| model.derivative(s, &force));
+        let theta0 = self.state[2];
+        // The pitch moves by about q h per step, so every sin/cos the four RK4 stages and
+        // the next step need follows from the carried pair by angle addition; an exact
+        // libm evaluation every TRIG_REANCHOR_STEPS keeps rounding from accumulating.
+        let (sin0, cos0) = if self.steps % TRIG_REANCHOR_STEPS == 0 {
+            theta0.sin_cos()
+        } else {
+            self.pitch_trig
+        };
+        let next = rk4_step(&self.state, self.dt, |s| {
+            let (sin, cos) = rotate_trig(sin0, cos0, theta0, s[2]);
+            model.derivative_with_trig(s, &force, sin, cos)
+        });
         if next.iter().any(|v| !(v.abs() <= self.divergence_limit)) {
             return Err(Diverged);
         }
+        self.pitch_trig = rotate_trig(sin0, cos0, theta0, next[2]);
         self.state = next;
         self.steps += 1;
         Ok(Substep {

@@ -3,5 +3,5 @@
 pub mod model;
 pub mod params;
 
-pub use model::{kinematics, kinematics_inverse, kinematics_rate, RemusModel, RemusState};
+pub use model::{kinematics, kinematics_inverse, kinematics_rate, rotate_trig, RemusModel, RemusState};
 pub use params::{PlantScales, RemusParams};

@@ -16,6 +16,24 @@ pub struct RemusModel {
     params: RemusParams,
     mass: Matrix3<f64>,
     mass_inv: Matrix3<f64>,
+    fast: FastCoefficients,
+}
+
+/// The model flattened for the physics hot path: M^-1 keeps M's block structure
+/// (surge decoupled), and the Coriolis terms are zero coefficients when switched off.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FastCoefficients {
+    i11: f64,
+    i22: f64,
+    i23: f64,
+    i32: f64,
+    i33: f64,
+    /// X_wq - m, or 0 without Coriolis.
+    cor_wq: f64,
+    /// X_qq, or 0 without Coriolis.
+    cor_qq: f64,
+    /// m, or 0 without Coriolis.
+    cor_uq: f64,
 }
 
 impl RemusModel {
@@ -53,10 +71,22 @@ impl RemusModel {
         let mass_inv = mass
             .try_inverse()
             .ok_or_else(|| CoreError::config(section, "the mass matrix is singular"))?;
+        let on = if params.coriolis { 1.0 } else { 0.0 };
+        let fast = FastCoefficients {
+            i11: mass_inv[(0, 0)],
+            i22: mass_inv[(1, 1)],
+            i23: mass_inv[(1, 2)],
+            i32: mass_inv[(2, 1)],
+            i33: mass_inv[(2, 2)],
+            cor_wq: on * (params.x_wq - params.mass),
+            cor_qq: on * params.x_qq,
+            cor_uq: on * params.mass,
+        };
         Ok(Self {
             params: *params,
             mass,
             mass_inv,
+            fast,
         })
     }
 
@@ -104,10 +134,28 @@ impl RemusModel {
 
     /// Time derivative of the full state for a force held constant over the step.
     pub fn derivative(&self, state: &RemusState, force: &Vector3<f64>) -> RemusState {
-        let nu = Vector3::new(state[3], state[4], state[5]);
-        let eta_dot = kinematics(state[2]) * nu;
-        let nu_dot = self.acceleration(&nu, force);
-        [eta_dot[0], eta_dot[1], eta_dot[2], nu_dot[0], nu_dot[1], nu_dot[2]]
+        let (sin, cos) = state[2].sin_cos();
+        self.derivative_with_trig(state, force, sin, cos)
+    }
+
+    /// [`derivative`](Self::derivative) with sin(theta) and cos(theta) supplied by the
+    /// caller; written out in scalars because it is the innermost loop of every step.
+    pub fn derivative_with_trig(&self, state: &RemusState, force: &Vector3<f64>, sin: f64, cos: f64) -> RemusState {
+        let (p, k) = (&self.params, &self.fast);
+        let (u, w, q) = (state[3], state[4], state[5]);
+        let (uu, ww, qq) = (u.abs() * u, w.abs() * w, q.abs() * q);
+        // Right-hand side: force - D(v) v + c(v).
+        let f1 = force[0] + p.x_uu * uu + k.cor_wq * w * q + k.cor_qq * q * q;
+        let f2 = force[1] + p.z_ww * ww + p.z_qq * qq + p.z_uw * u * w + p.z_uq * u * q + k.cor_uq * u * q;
+        let f3 = force[2] + p.m_ww * ww + p.m_qq * qq + p.m_uw * u * w + p.m_uq * u * q;
+        [
+            cos * u + sin * w,
+            -sin * u + cos * w,
+            q,
+            k.i11 * f1,
+            k.i22 * f2 + k.i23 * f3,
+            k.i32 * f2 + k.i33 * f3,
+        ]
     }
 
     /// Kinetic energy 1/2 v^T M v [J].
@@ -130,6 +178,24 @@ fn mass_matrix(p: &RemusParams) -> Matrix3<f64> {
         -p.z_qdot,
         p.iy - p.m_qdot,
     )
+}
+
+/// sin and cos of `theta0 + delta` from those of `theta0`. An RK4 stage moves theta
+/// by q h / 2 (about 1e-5 rad at 1 ms), where the angle-addition formula with short
+/// Taylor series is exact to rounding and about 10x cheaper than libm's sin and cos.
+pub fn rotate_trig(sin0: f64, cos0: f64, theta0: f64, theta: f64) -> (f64, f64) {
+    let d = theta - theta0;
+    if d == 0.0 {
+        return (sin0, cos0);
+    }
+    if d.abs() > 1e-3 {
+        return theta.sin_cos();
+    }
+    // Truncation errors below d^7 / 5040 < 2e-25.
+    let d2 = d * d;
+    let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
+    let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+    (sin0 * cd + cos0 * sd, cos0 * cd - sin0 * sd)
 }
 
 /// J(theta): body velocities [u, w, q] to inertial rates [x', z', theta'].
@@ -254,6 +320,45 @@ mod tests {
             energy = e;
         }
         assert!(energy < 0.5 * m.kinetic_energy(&[0.0, 0.0, 0.0, 2.0, 0.5, 0.3]));
+    }
+
+    #[test]
+    fn scalar_hot_path_matches_the_matrix_form() {
+        for coriolis in [false, true] {
+            let m = RemusModel::new(
+                &RemusParams {
+                    coriolis,
+                    ..RemusParams::default()
+                },
+                "",
+            )
+            .unwrap();
+            let s = [1.0, 2.0, 0.3, 1.7, -0.4, 0.25];
+            let f = Vector3::new(3.0, -20.0, 4.0);
+            let nu = Vector3::new(s[3], s[4], s[5]);
+            let acc = m.mass_inverse() * (f - m.damping_force(&nu) + m.coriolis_force(&nu));
+            let eta = kinematics(s[2]) * nu;
+            let d = m.derivative(&s, &f);
+            for i in 0..3 {
+                assert_relative_eq!(d[i], eta[i], epsilon = 1e-14);
+                assert_relative_eq!(d[3 + i], acc[i], epsilon = 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn rotated_trig_matches_libm_to_rounding() {
+        for &theta0 in &[0.0, 0.3, -1.1, 3.0] {
+            let (s0, c0) = f64::sin_cos(theta0);
+            for &d in &[1e-9, -3e-6, 2e-5, 9e-4, -9.9e-4, 0.5] {
+                let (s, c) = rotate_trig(s0, c0, theta0, theta0 + d);
+                let (se, ce) = (theta0 + d).sin_cos();
+                assert!(
+                    (s - se).abs() < 4e-16 && (c - ce).abs() < 4e-16,
+                    "theta0 {theta0} d {d}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -1,0 +1,1 @@
+"""Benchmarks: ``python -m auv_gym.bench`` (see BENCHMARKS.md)."""

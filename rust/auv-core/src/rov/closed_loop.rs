@@ -1,0 +1,206 @@
+//! The ROV under its optional base controller, one physics step at a time. The env's
+//! agent step and the standalone [`simulate`] both drive this type, so a zero
+//! residual reproduces the controller alone bit for bit.
+
+use super::allocation::{Allocation, THRUSTERS};
+use super::config::RovConfig;
+use super::control::{RovControlTerms, RovController};
+use super::episode::EpisodeDraw;
+use super::model::{inertial_to_body, RovState};
+use super::plant::{Diverged, RovPlant};
+use super::reference::RovReference;
+use super::thrusters::CommandConversion;
+use crate::error::CoreResult;
+use crate::rng::SeedSequence;
+
+/// What the agent adds at every physics step (the whole command without a base).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Residual {
+    /// Body-frame force [N, N, N, N m], added to the base force before allocation.
+    Force([f64; 4]),
+    /// Thruster commands [units], added to the base commands after allocation.
+    Thrusters([f64; THRUSTERS]),
+}
+
+impl Residual {
+    /// The zero residual of an action mode with `n` components (4 = force, else thrusters).
+    pub fn zero(n: usize) -> Self {
+        if n == 4 {
+            Residual::Force([0.0; 4])
+        } else {
+            Residual::Thrusters([0.0; THRUSTERS])
+        }
+    }
+}
+
+/// What one physics step commanded and applied.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SubstepRecord {
+    /// Requested body-frame force [N, N, N, N m]: base + residual in force mode; in
+    /// thruster mode B (m_hat u), the force the commands ask for under the controller's slopes.
+    pub tau_command: [f64; 4],
+    /// Thruster commands u = Omega|Omega| sent (before any command limit) [units].
+    pub thrust_command: [f64; THRUSTERS],
+    /// Thrust after the limit and dead zone [N].
+    pub thrust_applied: [f64; THRUSTERS],
+    /// Body-frame force B T that reached the vehicle [N, N, N, N m].
+    pub tau_applied: [f64; 4],
+    /// Disturbance held over the step [N, N, N, N m].
+    pub disturbance: [f64; 4],
+    /// |u - u_previous|_1: this step's share of the command total variation [units].
+    pub command_change: f64,
+    /// Thrusters whose command sat strictly inside the dead band (0 to 8).
+    pub channels_in_band: u32,
+}
+
+/// Plant, reference, allocation and base controller of one episode.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    plant: RovPlant,
+    reference: RovReference,
+    controller: Option<RovController>,
+    allocation: Allocation,
+    conversion: CommandConversion,
+    steps_per_update: u64,
+    terms: RovControlTerms,
+    base_force: [f64; 4],
+    last_command: [f64; THRUSTERS],
+}
+
+impl ClosedLoop {
+    /// Builds the episode `draw` with the base controller of `cfg` (if any), reset.
+    pub fn new(cfg: &RovConfig, draw: EpisodeDraw) -> CoreResult<Self> {
+        let controller = if cfg.has_base() {
+            let mut c = RovController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?;
+            c.reset();
+            Some(c)
+        } else {
+            None
+        };
+        let allocation = Allocation::new(&cfg.thrusters.allocation, "thrusters.allocation")?;
+        let plant = RovPlant::new(
+            draw.plant,
+            allocation.clone(),
+            draw.dead_zone,
+            cfg.thrusters.limit(),
+            draw.disturbance,
+            draw.initial_state,
+            cfg.physics_dt,
+            cfg.envelope.divergence_limit,
+        );
+        Ok(Self {
+            plant,
+            reference: draw.reference,
+            controller,
+            allocation,
+            conversion: cfg.thrusters.conversion(),
+            steps_per_update: cfg.controller.steps_per_update(cfg.physics_dt),
+            terms: RovControlTerms::default(),
+            base_force: [0.0; 4],
+            last_command: [0.0; THRUSTERS],
+        })
+    }
+
+    /// One physics step with the agent's `residual` held over it.
+    pub fn substep(&mut self, residual: &Residual) -> Result<SubstepRecord, Diverged> {
+        if let Some(ctrl) = self.controller.as_mut() {
+            if self.plant.steps() % self.steps_per_update == 0 {
+                let state = self.plant.state();
+                self.terms = ctrl.compute(state, &self.reference.at(self.plant.time()));
+                // tau = J^T tau_bar (Eq. 17), held with the controller's zero-order hold.
+                self.base_force = inertial_to_body(state[3], &self.terms.total);
+            }
+        }
+        let (tau_command, u) = match residual {
+            Residual::Force(f) => {
+                let tau: [f64; 4] = std::array::from_fn(|i| self.base_force[i] + f[i]);
+                (tau, self.conversion.commands(&self.allocation.thrusts(&tau)))
+            }
+            Residual::Thrusters(du) => {
+                let base = self.conversion.commands(&self.allocation.thrusts(&self.base_force));
+                let u: [f64; THRUSTERS] = std::array::from_fn(|j| base[j] + du[j]);
+                (self.allocation.force(&self.conversion.thrusts(&u)), u)
+            }
+        };
+        let step = self.plant.substep(&u)?;
+        let command_change = (0..THRUSTERS).map(|j| (u[j] - self.last_command[j]).abs()).sum();
+        self.last_command = u;
+        Ok(SubstepRecord {
+            tau_command,
+            thrust_command: u,
+            thrust_applied: step.thrust_applied,
+            tau_applied: step.tau_applied,
+            disturbance: step.disturbance,
+            command_change,
+            channels_in_band: step.in_band,
+        })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &RovPlant {
+        &self.plant
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> &RovReference {
+        &self.reference
+    }
+
+    /// The base controller, if any.
+    pub fn controller(&self) -> Option<&RovController> {
+        self.controller.as_ref()
+    }
+
+    /// The latest base-controller terms (zeros without a base or before the first step).
+    pub fn terms(&self) -> &RovControlTerms {
+        &self.terms
+    }
+
+    /// The base controller's held body-frame force J^T tau_bar (zeros without a base).
+    pub fn base_force(&self) -> &[f64; 4] {
+        &self.base_force
+    }
+
+    /// The base controller's thruster commands for the held force (zeros without a base).
+    pub fn base_commands(&self) -> [f64; THRUSTERS] {
+        self.conversion.commands(&self.allocation.thrusts(&self.base_force))
+    }
+}
+
+/// One physics step of a standalone closed-loop run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time at the end of the step [s].
+    pub time: f64,
+    /// State at the end of the step.
+    pub state: RovState,
+    /// Reference pose at the end of the step [m, m, m, rad].
+    pub pose_ref: [f64; 4],
+    /// What the step commanded and applied.
+    pub record: SubstepRecord,
+    /// Base-controller terms in force during the step.
+    pub terms: RovControlTerms,
+}
+
+/// Runs the base controller of `cfg` alone (zero residual) for `steps` physics steps
+/// of the first episode of master seed `seed`, exactly as the env seeds it. Stops
+/// early if the plant diverges.
+pub fn simulate(cfg: &RovConfig, seed: u64, steps: u64) -> CoreResult<Vec<Sample>> {
+    cfg.validate()?;
+    let episode_seed = SeedSequence::new(seed).next_episode_seed();
+    let mut lp = ClosedLoop::new(cfg, EpisodeDraw::new(cfg, episode_seed)?)?;
+    let zero = Residual::zero(cfg.action_dim());
+    let mut out = Vec::with_capacity(steps.min(10_000_000) as usize);
+    for _ in 0..steps {
+        let Ok(record) = lp.substep(&zero) else { break };
+        let t = lp.plant.time();
+        out.push(Sample {
+            time: t,
+            state: *lp.plant.state(),
+            pose_ref: lp.reference.at(t).pose,
+            record,
+            terms: lp.terms,
+        });
+    }
+    Ok(out)
+}

@@ -1,0 +1,346 @@
+//! `ROVPositioning` configuration: every physical and task parameter with units and
+//! defaults, and the three scenario presets (Paper B's Case 1 and Case 2, randomized).
+
+use serde::{Deserialize, Serialize};
+
+use super::control::{RovBaseController, RovControllerConfig};
+use super::disturbance::RovDisturbanceConfig;
+use super::model::RovModel;
+use super::params::{RovParams, RovScales};
+use super::reference::{RovReferenceConfig, RovReferenceKind};
+use super::task_config::{
+    validate_task, ActionConfig, ActionMode, EnvelopeConfig, ObservationConfig, ResidualConfig, RewardConfig,
+};
+use super::thrusters::ThrusterConfig;
+use crate::config::{check_non_negative, check_positive};
+use crate::error::{CoreError, CoreResult};
+
+/// Named presets of [`RovConfig`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scenario {
+    /// B.7 Case 1: regulation to (2.5 m, 2 m, 0 m, pi/2) from rest at the origin, 60 s.
+    Case1,
+    /// B.7 Case 2: five waypoints, quintic blends over 30 s segments, 180 s.
+    Case2,
+    /// Random waypoint path, plant, dead zones, disturbance and initial state, 30 s.
+    Randomized,
+}
+
+impl Scenario {
+    /// Parses `"case1"`, `"case2"` or `"randomized"`.
+    pub fn from_name(name: &str) -> CoreResult<Self> {
+        match name {
+            "case1" => Ok(Scenario::Case1),
+            "case2" => Ok(Scenario::Case2),
+            "randomized" => Ok(Scenario::Randomized),
+            other => Err(CoreError::config(
+                "scenario",
+                format!("must be \"case1\", \"case2\" or \"randomized\", got {other:?}"),
+            )),
+        }
+    }
+}
+
+/// How the simulated plant departs from the nominal model (`plant`); the controllers
+/// keep their own estimates (`controller.mass_*_scale`, `controller.damping_scale`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UncertaintyConfig {
+    /// Fixed per-coefficient multipliers of the plant relative to `plant`. Default 1.
+    pub scale: RovScales,
+    /// Draw extra multipliers per episode (stream Plant), on top of `scale`. Default false.
+    pub randomize: bool,
+    /// Half-width r of the mass multiplier U(1 - r, 1 + r), in [0, 1). Default 0.25 (B.6).
+    pub mass_range: f64,
+    /// Half-width of the linear and quadratic damping multipliers, in [0, 1). Default 0.25.
+    pub damping_range: f64,
+}
+
+impl Default for UncertaintyConfig {
+    fn default() -> Self {
+        Self {
+            scale: RovScales::default(),
+            randomize: false,
+            mass_range: 0.25,
+            damping_range: 0.25,
+        }
+    }
+}
+
+/// Initial state of an episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InitialConfig {
+    /// Pose [x, y, z, psi] at t = 0 [m, m, m, rad]. Default 0 (B.7).
+    pub pose: [f64; 4],
+    /// Body velocity [v_x, v_y, v_z, w_z] at t = 0 [m/s, m/s, m/s, rad/s]. Default 0 (at rest).
+    pub velocity: [f64; 4],
+    /// Add U(-range, range) per component per episode (stream Initial). Default false.
+    pub randomize: bool,
+    /// Randomized: pose offset half-widths [m, m, m, rad], >= 0. Default (0.5, 0.5, 0.5, 0.3).
+    pub pose_range: [f64; 4],
+    /// Randomized: velocity half-widths [m/s, m/s, m/s, rad/s], >= 0. Default 0.1.
+    pub velocity_range: [f64; 4],
+}
+
+impl Default for InitialConfig {
+    fn default() -> Self {
+        Self {
+            pose: [0.0; 4],
+            velocity: [0.0; 4],
+            randomize: false,
+            pose_range: [0.5, 0.5, 0.5, 0.3],
+            velocity_range: [0.1; 4],
+        }
+    }
+}
+
+/// The complete `ROVPositioning` configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RovConfig {
+    /// Physics (RK4) step [s], > 0. Default 0.001 (B.7).
+    pub physics_dt: f64,
+    /// Agent step [s]: a whole number of physics steps. Default 0.05.
+    pub control_dt: f64,
+    /// Episode length [s]; truncation when reached. Default per scenario: 60, 180, 30.
+    pub episode_time: f64,
+    /// Nominal ROV model (what the controllers' estimates derive from).
+    pub plant: RovParams,
+    /// Plant uncertainty relative to `plant`.
+    pub uncertainty: UncertaintyConfig,
+    /// Thruster geometry, dead zones and command conversion.
+    pub thrusters: ThrusterConfig,
+    /// External disturbance d.
+    pub disturbance: RovDisturbanceConfig,
+    /// Pose reference.
+    pub reference: RovReferenceConfig,
+    /// Initial state.
+    pub initial: InitialConfig,
+    /// What the action commands: "force" (4) or "thrusters" (8). Default "force".
+    pub action_mode: ActionMode,
+    /// Action scaling without a base controller.
+    pub action: ActionConfig,
+    /// Observation scaling.
+    pub observation: ObservationConfig,
+    /// Reward shaping.
+    pub reward: RewardConfig,
+    /// Termination envelope.
+    pub envelope: EnvelopeConfig,
+    /// Paper B controller running under the agent: "none", "smc" or "afsmc". Default "none".
+    pub base_controller: RovBaseController,
+    /// Residual scaling when `base_controller` is set.
+    pub residual: ResidualConfig,
+    /// Gains and design model of the base controller.
+    pub controller: RovControllerConfig,
+}
+
+impl Default for RovConfig {
+    fn default() -> Self {
+        Self::preset(Scenario::Randomized)
+    }
+}
+
+impl RovConfig {
+    /// The defaults of a scenario.
+    pub fn preset(scenario: Scenario) -> Self {
+        let mut cfg = RovConfig {
+            physics_dt: 0.001,
+            control_dt: 0.05,
+            episode_time: 60.0,
+            plant: RovParams::default(),
+            uncertainty: UncertaintyConfig::default(),
+            thrusters: ThrusterConfig::default(),
+            disturbance: RovDisturbanceConfig::default(),
+            reference: RovReferenceConfig::default(),
+            initial: InitialConfig::default(),
+            action_mode: ActionMode::Force,
+            action: ActionConfig::default(),
+            observation: ObservationConfig::default(),
+            reward: RewardConfig::default(),
+            envelope: EnvelopeConfig::default(),
+            base_controller: RovBaseController::None,
+            residual: ResidualConfig::default(),
+            controller: RovControllerConfig::default(),
+        };
+        match scenario {
+            Scenario::Case1 => {}
+            Scenario::Case2 => {
+                cfg.reference.kind = RovReferenceKind::Waypoints;
+                cfg.episode_time = 180.0;
+            }
+            Scenario::Randomized => {
+                cfg.episode_time = 30.0;
+                cfg.reference.kind = RovReferenceKind::Waypoints;
+                cfg.reference.randomize = true;
+                cfg.reference.waypoint_count = 3;
+                cfg.reference.segment_time = 8.0;
+                cfg.uncertainty.randomize = true;
+                cfg.thrusters.dead_zone.randomize = true;
+                cfg.disturbance.randomize = true;
+                cfg.disturbance.bias_range = [2.0, 2.0, 2.0, 0.5];
+                cfg.initial.randomize = true;
+            }
+        }
+        cfg
+    }
+
+    /// Physics steps per agent step (validated to be a whole number).
+    pub fn substeps(&self) -> usize {
+        (self.control_dt / self.physics_dt).round().max(1.0) as usize
+    }
+
+    /// Agent steps per episode.
+    pub fn max_steps(&self) -> u64 {
+        (self.episode_time / self.control_dt - 1e-9).ceil().max(1.0) as u64
+    }
+
+    /// Action length: 4 forces or 8 thruster commands.
+    pub fn action_dim(&self) -> usize {
+        match self.action_mode {
+            ActionMode::Force => 4,
+            ActionMode::Thrusters => 8,
+        }
+    }
+
+    /// Whether a base controller runs under the agent.
+    pub fn has_base(&self) -> bool {
+        self.base_controller != RovBaseController::None
+    }
+
+    /// Checks every value; the error names the first offending field.
+    pub fn validate(&self) -> CoreResult<()> {
+        check_positive("physics_dt", &[self.physics_dt])?;
+        check_positive("control_dt", &[self.control_dt])?;
+        check_positive("episode_time", &[self.episode_time])?;
+        let ratio = self.control_dt / self.physics_dt;
+        if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) || ratio.round() < 1.0 {
+            return Err(CoreError::config(
+                "control_dt",
+                format!(
+                    "must be a whole number of physics steps (physics_dt = {}), got {}",
+                    self.physics_dt, self.control_dt
+                ),
+            ));
+        }
+        if ratio.round() > 1e6 || self.episode_time / self.control_dt > 1e9 {
+            return Err(CoreError::config(
+                "control_dt",
+                "too many physics steps per agent step or per episode",
+            ));
+        }
+        RovModel::new(&self.plant, "plant.")?;
+        self.validate_uncertainty()?;
+        self.thrusters.validate("thrusters.")?;
+        self.disturbance.validate("disturbance.")?;
+        self.reference.validate("reference.")?;
+        validate_task(
+            &self.action,
+            &self.residual,
+            &self.observation,
+            &self.reward,
+            &self.envelope,
+        )?;
+        self.controller.validate("controller.", self.physics_dt)?;
+        self.validate_initial()
+    }
+
+    fn validate_uncertainty(&self) -> CoreResult<()> {
+        let u = &self.uncertainty;
+        for (name, s) in u.scale.groups() {
+            check_positive(&format!("uncertainty.scale.{name}"), s)?;
+        }
+        for (name, r) in [("mass_range", u.mass_range), ("damping_range", u.damping_range)] {
+            if !(r.is_finite() && (0.0..1.0).contains(&r)) {
+                return Err(CoreError::config(
+                    format!("uncertainty.{name}"),
+                    format!("must be in [0, 1), got {r}"),
+                ));
+            }
+        }
+        // Multipliers in (0, 2) keep a valid plant valid; only overflow could break it.
+        RovModel::new(&self.plant.scaled(&u.scale), "uncertainty.scale.")?;
+        Ok(())
+    }
+
+    fn validate_initial(&self) -> CoreResult<()> {
+        let i = &self.initial;
+        let limit = self.envelope.divergence_limit;
+        for (name, a) in [("pose", &i.pose), ("velocity", &i.velocity)] {
+            if let Some(k) = a.iter().position(|v| !(v.abs() <= limit / 4.0)) {
+                return Err(CoreError::config(
+                    format!("initial.{name}[{k}]"),
+                    format!("must be finite and within a quarter of envelope.divergence_limit ({limit})"),
+                ));
+            }
+        }
+        check_non_negative("initial.pose_range", &i.pose_range)?;
+        check_non_negative("initial.velocity_range", &i.velocity_range)?;
+        for (name, a) in [("pose_range", &i.pose_range), ("velocity_range", &i.velocity_range)] {
+            if let Some(k) = a.iter().position(|v| *v > limit / 4.0) {
+                return Err(CoreError::config(
+                    format!("initial.{name}[{k}]"),
+                    format!("must stay within a quarter of envelope.divergence_limit ({limit})"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The configuration of `scenario` with the JSON object `overrides` merged in,
+/// parsed with unknown keys rejected and validated.
+pub fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<RovConfig> {
+    let cfg: RovConfig = crate::config::resolve(&RovConfig::preset(Scenario::from_name(scenario)?), overrides)?;
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rov::reference::Blend;
+
+    #[test]
+    fn presets_validate_and_have_the_documented_sizes() {
+        for s in [Scenario::Case1, Scenario::Case2, Scenario::Randomized] {
+            RovConfig::preset(s).validate().unwrap();
+        }
+        let c = RovConfig::default();
+        assert_eq!((c.substeps(), c.max_steps(), c.action_dim()), (50, 600, 4));
+        assert_eq!(RovConfig::preset(Scenario::Case2).max_steps(), 3600);
+    }
+
+    #[test]
+    fn overrides_reach_nested_parameters_and_errors_name_the_key() {
+        let cfg = resolve_config(
+            "case2",
+            r#"{"reference": {"blend": "steps"}, "base_controller": "afsmc", "action_mode": "thrusters",
+                "thrusters": {"dead_zone": {"m_l": [1, 1, 1, 1, 1, 1, 1, 0.5]}}}"#,
+        )
+        .unwrap();
+        assert_eq!(cfg.reference.blend, Blend::Steps);
+        assert_eq!(cfg.base_controller, RovBaseController::Afsmc);
+        assert_eq!(cfg.action_dim(), 8);
+        assert_eq!(cfg.thrusters.dead_zone.m_l[7], 0.5);
+        let err = resolve_config("case1", r#"{"thrusters": {"dead_zone": {"delta_l": [0, 0, 0, 1, 0, 0, 0, 0]}}}"#)
+            .unwrap_err();
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "thrusters.dead_zone.delta_l[3]"));
+        let err = resolve_config("case1", r#"{"plant": {"mass": [80, 80, 100, -1]}}"#).unwrap_err();
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "plant.mass[3]"));
+        let err = resolve_config("case1", r#"{"controller": {"lamda": 1}}"#).unwrap_err();
+        assert!(matches!(err, CoreError::UnknownKey { ref field, .. } if field == "controller.lamda"));
+        let err = resolve_config("case1", r#"{"base_controller": "pid"}"#).unwrap_err();
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "base_controller"), "{err:?}");
+        assert!(resolve_config("case3", "{}").is_err());
+    }
+
+    #[test]
+    fn control_dt_must_be_a_whole_number_of_physics_steps() {
+        let cfg = RovConfig {
+            control_dt: 0.0505,
+            ..RovConfig::default()
+        };
+        assert!(matches!(cfg.validate().unwrap_err(), CoreError::Config { ref field, .. } if field == "control_dt"));
+    }
+}

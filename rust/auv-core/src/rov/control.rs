@@ -1,0 +1,337 @@
+//! Paper B's decentralized sliding-mode controllers in the inertial frame (B.4):
+//! the boundary-layer SMC (Slotine, d_hat = 0) and the adaptive fuzzy SMC (AFSMC),
+//! tau_bar_i = k_hat_i + h_hat_i + d_hat_i(s_i) + m_hat_i (x''_d,i - lambda_i x~'_i) - K_i sat(s_i / phi_i).
+
+use serde::{Deserialize, Serialize};
+
+use super::fuzzy::{check_centers, AdaptiveTsk};
+use super::model::{body_to_inertial, body_velocity, wrap_angle, InertialForm, RovState};
+use super::params::RovParams;
+use super::reference::RovRefPoint;
+use crate::config::{check_non_negative, check_positive};
+use crate::error::{CoreError, CoreResult};
+
+/// Which controller (or none) runs as the base.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RovBaseController {
+    /// No base controller: the agent commands forces or thrusters directly.
+    None,
+    /// Boundary-layer sliding mode (Eq. 10 with d_hat = 0, Eq. 11 without |d_hat|).
+    Smc,
+    /// Adaptive fuzzy sliding mode (Eqs. 10, 11, 14-16).
+    Afsmc,
+}
+
+impl RovBaseController {
+    /// The user-facing name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            RovBaseController::None => "none",
+            RovBaseController::Smc => "smc",
+            RovBaseController::Afsmc => "afsmc",
+        }
+    }
+}
+
+/// Gains and design model of both controllers (B.4-B.6); arrays are per DOF (x, y, z, psi).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RovControllerConfig {
+    /// Sliding-surface slope lambda_i [1/s], > 0. Default 0.86 (B-1).
+    pub lambda: [f64; 4],
+    /// Boundary-layer width phi_i [m/s, m/s, m/s, rad/s], > 0. Default 0.05.
+    pub phi: [f64; 4],
+    /// Adaptation gain gamma_i of Eq. 16, >= 0. Default 1000.
+    pub gamma: [f64; 4],
+    /// Reaching constant eta_i of Eq. 11 [m/s^2 or rad/s^2], >= 0. Default 0.1.
+    pub eta: [f64; 4],
+    /// m_min,i / m_i of Eq. 12 relative to the nominal `plant.mass`, > 0. Default 0.75.
+    pub mass_min_scale: [f64; 4],
+    /// m_max,i / m_i relative to the nominal mass, >= mass_min_scale. Default 1.25.
+    pub mass_max_scale: [f64; 4],
+    /// h_hat = damping_scale x nominal damping (both linear and quadratic), >= 0. Default 0.8.
+    pub damping_scale: [f64; 4],
+    /// Build k_hat from m_hat (the B.1 Coriolis term). Default true.
+    pub model_coriolis: bool,
+    /// P_i = p_gain (|k_hat_i| + |h_hat_i|) + p_offset_i, >= 0. Default 0.3.
+    pub p_gain: f64,
+    /// P_i offset [N, N, N, N m], >= 0. Default 5.
+    pub p_offset: [f64; 4],
+    /// Centres of the fuzzy sets on s (same for every DOF) [m/s or rad/s]. Default {-3, -1, -0.5, 0, 0.5, 1, 3}.
+    pub centers: Vec<f64>,
+    /// Controller period [s]: a whole number of physics steps, zero-order hold. Default 0.002 (500 Hz).
+    pub period: f64,
+    /// Wrap the yaw error into [-pi, pi). Default true.
+    pub wrap_yaw: bool,
+}
+
+impl Default for RovControllerConfig {
+    fn default() -> Self {
+        Self {
+            lambda: [0.86; 4],
+            phi: [0.05; 4],
+            gamma: [1000.0; 4],
+            eta: [0.1; 4],
+            mass_min_scale: [0.75; 4],
+            mass_max_scale: [1.25; 4],
+            damping_scale: [0.8; 4],
+            model_coriolis: true,
+            p_gain: 0.3,
+            p_offset: [5.0; 4],
+            centers: vec![-3.0, -1.0, -0.5, 0.0, 0.5, 1.0, 3.0],
+            period: 0.002,
+            wrap_yaw: true,
+        }
+    }
+}
+
+impl RovControllerConfig {
+    /// Checks gains, bounds, centres and the period (relative to `physics_dt`).
+    pub fn validate(&self, prefix: &str, physics_dt: f64) -> CoreResult<()> {
+        check_positive(&format!("{prefix}lambda"), &self.lambda)?;
+        check_positive(&format!("{prefix}phi"), &self.phi)?;
+        check_non_negative(&format!("{prefix}gamma"), &self.gamma)?;
+        check_non_negative(&format!("{prefix}eta"), &self.eta)?;
+        check_positive(&format!("{prefix}mass_min_scale"), &self.mass_min_scale)?;
+        check_positive(&format!("{prefix}mass_max_scale"), &self.mass_max_scale)?;
+        for i in 0..4 {
+            if self.mass_max_scale[i] < self.mass_min_scale[i] {
+                return Err(CoreError::config(
+                    format!("{prefix}mass_max_scale[{i}]"),
+                    format!(
+                        "must be >= mass_min_scale[{i}] ({}), got {}",
+                        self.mass_min_scale[i], self.mass_max_scale[i]
+                    ),
+                ));
+            }
+        }
+        check_non_negative(&format!("{prefix}damping_scale"), &self.damping_scale)?;
+        check_non_negative(&format!("{prefix}p_gain"), &[self.p_gain])?;
+        check_non_negative(&format!("{prefix}p_offset"), &self.p_offset)?;
+        check_centers(&format!("{prefix}centers"), &self.centers)?;
+        check_positive(&format!("{prefix}period"), &[self.period])?;
+        let ratio = self.period / physics_dt;
+        if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) || ratio.round() < 1.0 || ratio > 1e6 {
+            return Err(CoreError::config(
+                format!("{prefix}period"),
+                format!(
+                    "must be a whole number of physics steps (physics_dt = {physics_dt}), got {}",
+                    self.period
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Physics steps per controller update.
+    pub fn steps_per_update(&self, physics_dt: f64) -> u64 {
+        (self.period / physics_dt).round().max(1.0) as u64
+    }
+
+    /// The controller's design model from the nominal parameters: m_hat = sqrt(m_min m_max)
+    /// (Eq. 12), h_hat = damping_scale x nominal, and G_i = sqrt(m_max / m_min).
+    pub fn design_model(&self, nominal: &RovParams) -> (RovParams, [f64; 4]) {
+        let est = RovParams {
+            mass: std::array::from_fn(|i| {
+                nominal.mass[i] * (self.mass_min_scale[i] * self.mass_max_scale[i]).sqrt()
+            }),
+            quadratic_damping: std::array::from_fn(|i| nominal.quadratic_damping[i] * self.damping_scale[i]),
+            linear_damping: std::array::from_fn(|i| nominal.linear_damping[i] * self.damping_scale[i]),
+            coriolis: self.model_coriolis,
+        };
+        let g = std::array::from_fn(|i| (self.mass_max_scale[i] / self.mass_min_scale[i]).sqrt());
+        (est, g)
+    }
+}
+
+/// A controller's command and each of its terms, inertial frame (x, y, z, psi).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RovControlTerms {
+    /// tau_bar = model + fuzzy + switching [N, N, N, N m].
+    pub total: [f64; 4],
+    /// Equivalent (model) part k_hat + h_hat + m_hat (x''_d - lambda x~').
+    pub model: [f64; 4],
+    /// Fuzzy compensation d_hat(s) (0 for the SMC).
+    pub fuzzy: [f64; 4],
+    /// Switching part -K sat(s / phi).
+    pub switching: [f64; 4],
+    /// Gain K of Eq. 11.
+    pub gain: [f64; 4],
+    /// Sliding variable s = x~' + lambda x~ [m/s, m/s, m/s, rad/s].
+    pub s: [f64; 4],
+}
+
+/// The SMC or AFSMC of one episode.
+#[derive(Debug, Clone)]
+pub struct RovController {
+    kind: RovBaseController,
+    est: RovParams,
+    g: [f64; 4],
+    lambda: [f64; 4],
+    phi: [f64; 4],
+    eta: [f64; 4],
+    p_gain: f64,
+    p_offset: [f64; 4],
+    wrap_yaw: bool,
+    dt: f64,
+    fuzzy: Option<[AdaptiveTsk; 4]>,
+}
+
+impl RovController {
+    /// Builds `kind` around the nominal parameters. `kind` must not be `None`.
+    pub fn new(kind: RovBaseController, cfg: &RovControllerConfig, nominal: &RovParams) -> CoreResult<Self> {
+        if kind == RovBaseController::None {
+            return Err(CoreError::config("base_controller", "\"none\" has no controller to build"));
+        }
+        let (est, g) = cfg.design_model(nominal);
+        let fuzzy = (kind == RovBaseController::Afsmc)
+            .then(|| std::array::from_fn(|i| AdaptiveTsk::new(&cfg.centers, cfg.gamma[i])));
+        Ok(Self {
+            kind,
+            est,
+            g,
+            lambda: cfg.lambda,
+            phi: cfg.phi,
+            eta: cfg.eta,
+            p_gain: cfg.p_gain,
+            p_offset: cfg.p_offset,
+            wrap_yaw: cfg.wrap_yaw,
+            dt: cfg.period,
+            fuzzy,
+        })
+    }
+
+    /// Which controller this is.
+    pub fn kind(&self) -> RovBaseController {
+        self.kind
+    }
+
+    /// The design model (m_hat, h_hat, k_hat switch).
+    pub fn design_model(&self) -> &RovParams {
+        &self.est
+    }
+
+    /// D_hat(0) = 0.
+    pub fn reset(&mut self) {
+        if let Some(f) = self.fuzzy.as_mut() {
+            f.iter_mut().for_each(AdaptiveTsk::reset);
+        }
+    }
+
+    /// The fuzzy rule outputs D_hat_i per DOF (`None` for the SMC).
+    pub fn rule_outputs(&self) -> Option<[&[f64]; 4]> {
+        self.fuzzy.as_ref().map(|f| std::array::from_fn(|i| f[i].rule_outputs()))
+    }
+
+    /// tau_bar for `state` tracking `r`; advances the adaptive laws by one period.
+    pub fn compute(&mut self, state: &RovState, r: &RovRefPoint) -> RovControlTerms {
+        let psi = state[3];
+        let v = body_velocity(state);
+        let x_dot = body_to_inertial(psi, &v);
+        let f = InertialForm::of(&self.est, psi, &v);
+        let mut t = RovControlTerms::default();
+        for i in 0..4 {
+            let mut e = state[i] - r.pose[i];
+            if i == 3 && self.wrap_yaw {
+                e = wrap_angle(e);
+            }
+            let e_dot = x_dot[i] - r.velocity[i];
+            let s = e_dot + self.lambda[i] * e;
+            let a = r.acceleration[i] - self.lambda[i] * e_dot;
+            let (k_hat, h_hat, m_hat) = (f.coriolis[i], f.damping[i], f.mass[i]);
+            let d_hat = match self.fuzzy.as_mut() {
+                Some(fz) => fz[i].step(s, self.dt),
+                None => 0.0,
+            };
+            let p = self.p_gain * (k_hat.abs() + h_hat.abs()) + self.p_offset[i];
+            let g = self.g[i];
+            let gain = p + self.eta[i] * g * m_hat + d_hat.abs() + m_hat * (g - 1.0) * a.abs();
+            t.model[i] = k_hat + h_hat + m_hat * a;
+            t.fuzzy[i] = d_hat;
+            t.switching[i] = -gain * sat(s / self.phi[i]);
+            t.gain[i] = gain;
+            t.s[i] = s;
+            t.total[i] = t.model[i] + t.fuzzy[i] + t.switching[i];
+        }
+        t
+    }
+}
+
+/// sat(y) = y for |y| <= 1, sgn(y) otherwise (NaN stays NaN).
+pub fn sat(y: f64) -> f64 {
+    y.clamp(-1.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at_rest(pose: [f64; 4]) -> RovRefPoint {
+        RovRefPoint {
+            pose,
+            velocity: [0.0; 4],
+            acceleration: [0.0; 4],
+        }
+    }
+
+    #[test]
+    fn design_model_follows_b6() {
+        let (est, g) = RovControllerConfig::default().design_model(&RovParams::default());
+        assert!((est.mass[0] - 77.46).abs() < 0.01 && (est.mass[3] - 7.746).abs() < 0.001);
+        assert!((g[0] - 1.291).abs() < 1e-3);
+        assert!((est.quadratic_damping[1] - 140.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn first_command_of_case_1_saturates_the_switching_term() {
+        let mut c = RovController::new(
+            RovBaseController::Smc,
+            &RovControllerConfig::default(),
+            &RovParams::default(),
+        )
+        .unwrap();
+        let t = c.compute(&[0.0; 8], &at_rest([2.5, 2.0, 0.0, std::f64::consts::FRAC_PI_2]));
+        // K = P + eta G m_hat = 5 + 0.1 * 1.291 * 77.46 in x; pushes towards the target.
+        assert!((t.total[0] - (5.0 + 0.1 * 1.2910 * 77.46)).abs() < 0.01, "{:?}", t.total);
+        assert!(t.total[1] > 0.0 && t.total[3] > 0.0 && t.total[2] == 0.0);
+        assert_eq!(t.fuzzy, [0.0; 4]);
+    }
+
+    #[test]
+    fn afsmc_learns_a_constant_offset_inside_the_layer() {
+        let mut c = RovController::new(
+            RovBaseController::Afsmc,
+            &RovControllerConfig::default(),
+            &RovParams::default(),
+        )
+        .unwrap();
+        // A persistent negative s makes d_hat grow (D_hat' = -gamma s Psi).
+        let mut state = [0.0; 8];
+        state[6] = -0.01;
+        let r = at_rest([0.0; 4]);
+        let first = c.compute(&state, &r).fuzzy[2];
+        let mut last = 0.0;
+        for _ in 0..100 {
+            last = c.compute(&state, &r).fuzzy[2];
+        }
+        assert_eq!(first, 0.0);
+        assert!(last > 0.0);
+        c.reset();
+        assert_eq!(c.compute(&state, &r).fuzzy[2], 0.0);
+    }
+
+    #[test]
+    fn validation_names_fields() {
+        let mut cfg = RovControllerConfig::default();
+        cfg.mass_max_scale[2] = 0.5;
+        let err = cfg.validate("controller.", 0.001).unwrap_err();
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "controller.mass_max_scale[2]"));
+        let cfg = RovControllerConfig {
+            period: 0.0025,
+            ..RovControllerConfig::default()
+        };
+        let err = cfg.validate("controller.", 0.001).unwrap_err();
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "controller.period"));
+    }
+}

@@ -1,0 +1,304 @@
+//! `ROVPositioning` bookkeeping: seeding, reset, the agent step with its physics
+//! substeps, truncation and termination (mirrors `depth::env`).
+
+use super::allocation::THRUSTERS;
+use super::closed_loop::{ClosedLoop, Residual};
+use super::config::RovConfig;
+use super::control::RovControlTerms;
+use super::episode::EpisodeDraw;
+use super::model::pose;
+use super::task::{self, Termination};
+use super::task_config::ActionMode;
+use crate::env::{EnvCore, StepOutcome};
+use crate::error::{CoreError, CoreResult};
+use crate::rng::SeedSequence;
+
+/// Physical quantities of the latest reset or step (the Python `info`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RovInfo {
+    /// Simulated time [s].
+    pub time: f64,
+    /// [x, y, z, psi] [m, m, m, rad].
+    pub pose: [f64; 4],
+    /// Reference pose x_d [m, m, m, rad].
+    pub pose_ref: [f64; 4],
+    /// [x, y, z, psi, v_x, v_y, v_z, w_z].
+    pub state: [f64; 8],
+    /// Requested body-frame force at the last physics step [N, N, N, N m] (zeros after reset).
+    pub tau_command: [f64; 4],
+    /// Thruster commands u = Omega|Omega| at the last physics step [units].
+    pub thrust_command: [f64; THRUSTERS],
+    /// Thrust after limit and dead zone at the last physics step [N].
+    pub thrust_applied: [f64; THRUSTERS],
+    /// Disturbance averaged over the step's physics steps [N, N, N, N m].
+    pub disturbance: [f64; 4],
+    /// Sum over the step's physics steps of |u - u_prev|_1 [units].
+    pub command_tv: f64,
+    /// Fraction of (physics step, thruster) pairs of the step whose command sat inside the dead band.
+    pub dead_band_fraction: f64,
+    /// Base-controller terms (inertial frame) at the last update (zeros without a base).
+    pub base: RovControlTerms,
+    /// Why the episode terminated, if it did.
+    pub termination: Option<Termination>,
+    /// The episode seed that determined this episode.
+    pub episode_seed: u64,
+}
+
+#[derive(Debug, Clone)]
+struct Episode {
+    lp: ClosedLoop,
+    prev_action: [f64; THRUSTERS],
+    steps: u64,
+    done: bool,
+    info: RovInfo,
+}
+
+/// One ROV positioning environment.
+#[derive(Debug, Clone)]
+pub struct RovEnv {
+    cfg: RovConfig,
+    substeps: usize,
+    max_steps: u64,
+    action_dim: usize,
+    seeds: SeedSequence,
+    episode: Option<Episode>,
+}
+
+impl RovEnv {
+    /// Validates `cfg` and builds an env that must be reset before stepping.
+    pub fn new(cfg: RovConfig) -> CoreResult<Self> {
+        cfg.validate()?;
+        Ok(Self {
+            substeps: cfg.substeps(),
+            max_steps: cfg.max_steps(),
+            action_dim: cfg.action_dim(),
+            cfg,
+            seeds: SeedSequence::new(0),
+            episode: None,
+        })
+    }
+
+    /// The validated configuration.
+    pub fn config(&self) -> &RovConfig {
+        &self.cfg
+    }
+
+    /// Observation length.
+    pub fn observation_dim(&self) -> usize {
+        task::observation_dim(&self.cfg)
+    }
+
+    /// Action length (4 forces or 8 thruster commands).
+    pub fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+
+    /// Starts a new episode. `Some(seed)` restarts the seed sequence first; either
+    /// way the episode uses the sequence's next seed. Writes the first observation.
+    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&RovInfo> {
+        self.check_obs_len(obs)?;
+        if let Some(s) = seed {
+            self.seeds = SeedSequence::new(s);
+        }
+        let episode_seed = self.seeds.next_episode_seed();
+        let lp = ClosedLoop::new(&self.cfg, EpisodeDraw::new(&self.cfg, episode_seed)?)?;
+        let state = *lp.plant().state();
+        let info = RovInfo {
+            time: 0.0,
+            pose: pose(&state),
+            pose_ref: lp.reference().at(0.0).pose,
+            state,
+            tau_command: [0.0; 4],
+            thrust_command: [0.0; THRUSTERS],
+            thrust_applied: [0.0; THRUSTERS],
+            disturbance: [0.0; 4],
+            command_tv: 0.0,
+            dead_band_fraction: 0.0,
+            base: RovControlTerms::default(),
+            termination: None,
+            episode_seed,
+        };
+        let ep = self.episode.insert(Episode {
+            lp,
+            prev_action: [0.0; THRUSTERS],
+            steps: 0,
+            done: false,
+            info,
+        });
+        write_observation(&self.cfg, ep, self.action_dim, obs);
+        Ok(&ep.info)
+    }
+
+    /// One agent step with a normalized action in [-1, 1]^n (finite values outside
+    /// are clipped). Writes the next observation into `obs`.
+    pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &RovInfo)> {
+        self.check_obs_len(obs)?;
+        let n = self.action_dim;
+        let action = parse_action(action, n)?;
+        let cfg = &self.cfg;
+        let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
+        if ep.done {
+            return Err(CoreError::EpisodeOver);
+        }
+        let residual = action_effect(cfg, &action);
+        let mut last = None;
+        let mut dist_sum = [0.0; 4];
+        let (mut tv, mut in_band, mut done_substeps) = (0.0, 0u32, 0u32);
+        let mut diverged = false;
+        for _ in 0..self.substeps {
+            match ep.lp.substep(&residual) {
+                Ok(rec) => {
+                    for i in 0..4 {
+                        dist_sum[i] += rec.disturbance[i];
+                    }
+                    tv += rec.command_change;
+                    in_band += rec.channels_in_band;
+                    done_substeps += 1;
+                    last = Some(rec);
+                }
+                Err(_) => {
+                    diverged = true;
+                    break;
+                }
+            }
+        }
+        ep.steps += 1;
+        let state = *ep.lp.plant().state();
+        let t = ep.lp.plant().time();
+        let r = ep.lp.reference().at(t);
+        let termination = if diverged {
+            Some(Termination::Diverged)
+        } else {
+            task::check_envelope(cfg, &state, &r)
+        };
+        let reward = if diverged {
+            1.0 - cfg.reward.total_weight()
+        } else {
+            task::reward(cfg, &state, &r, &action[..n], &ep.prev_action[..n])
+        };
+        let terminated = termination.is_some();
+        let truncated = !terminated && ep.steps >= self.max_steps;
+        ep.done = terminated || truncated;
+        ep.prev_action = action;
+        let count = f64::from(done_substeps.max(1));
+        let prev = ep.info;
+        ep.info = RovInfo {
+            time: t,
+            pose: pose(&state),
+            pose_ref: r.pose,
+            state,
+            tau_command: last.map_or(prev.tau_command, |l| l.tau_command),
+            thrust_command: last.map_or(prev.thrust_command, |l| l.thrust_command),
+            thrust_applied: last.map_or(prev.thrust_applied, |l| l.thrust_applied),
+            disturbance: dist_sum.map(|d| d / count),
+            command_tv: tv,
+            dead_band_fraction: f64::from(in_band) / (THRUSTERS as f64 * count),
+            base: *ep.lp.terms(),
+            termination,
+            episode_seed: prev.episode_seed,
+        };
+        write_observation(cfg, ep, n, obs);
+        Ok((
+            StepOutcome {
+                reward,
+                terminated,
+                truncated,
+            },
+            &ep.info,
+        ))
+    }
+
+    /// The closed loop of the current episode, if one has started.
+    pub fn closed_loop(&self) -> Option<&ClosedLoop> {
+        self.episode.as_ref().map(|e| &e.lp)
+    }
+
+    fn check_obs_len(&self, obs: &[f64]) -> CoreResult<()> {
+        let n = self.observation_dim();
+        if obs.len() != n {
+            return Err(CoreError::config(
+                "observation",
+                format!("buffer must have length {n}, got {}", obs.len()),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl EnvCore for RovEnv {
+    type Info = RovInfo;
+
+    fn observation_dim(&self) -> usize {
+        RovEnv::observation_dim(self)
+    }
+
+    fn action_dim(&self) -> usize {
+        RovEnv::action_dim(self)
+    }
+
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&RovInfo> {
+        RovEnv::reset(self, seed, obs)
+    }
+
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &RovInfo)> {
+        RovEnv::step(self, action, obs)
+    }
+}
+
+/// Observation of the episode's current state; the base output is expressed in
+/// action units (force / action.force_scale or command / action.thruster_scale).
+fn write_observation(cfg: &RovConfig, ep: &Episode, n: usize, obs: &mut [f64]) {
+    let lp = &ep.lp;
+    let mut buf = [0.0; THRUSTERS];
+    match cfg.action_mode {
+        ActionMode::Force => {
+            for (b, (f, s)) in buf.iter_mut().zip(lp.base_force().iter().zip(cfg.action.force_scale)) {
+                *b = f / s;
+            }
+        }
+        ActionMode::Thrusters => {
+            for (b, u) in buf.iter_mut().zip(lp.base_commands()) {
+                *b = u / cfg.action.thruster_scale;
+            }
+        }
+    }
+    let base = cfg.has_base().then_some(&buf[..n]);
+    task::observe(
+        cfg,
+        lp.plant().state(),
+        lp.reference(),
+        lp.plant().time(),
+        &ep.prev_action[..n],
+        base,
+        obs,
+    );
+}
+
+/// What the agent adds at every physics step for `action`.
+fn action_effect(cfg: &RovConfig, a: &[f64; THRUSTERS]) -> Residual {
+    match (cfg.action_mode, cfg.has_base()) {
+        (ActionMode::Force, false) => Residual::Force(std::array::from_fn(|i| a[i] * cfg.action.force_scale[i])),
+        (ActionMode::Force, true) => Residual::Force(std::array::from_fn(|i| a[i] * cfg.residual.force_scale[i])),
+        (ActionMode::Thrusters, false) => Residual::Thrusters(a.map(|x| x * cfg.action.thruster_scale)),
+        (ActionMode::Thrusters, true) => Residual::Thrusters(a.map(|x| x * cfg.residual.thruster_scale)),
+    }
+}
+
+/// Checks length and finiteness, then clips to [-1, 1]; unused slots stay 0.
+fn parse_action(action: &[f64], n: usize) -> CoreResult<[f64; THRUSTERS]> {
+    if action.len() != n {
+        return Err(CoreError::Action {
+            reason: format!("expected {n} components, got {}", action.len()),
+        });
+    }
+    let mut out = [0.0; THRUSTERS];
+    for (i, (&a, slot)) in action.iter().zip(out.iter_mut()).enumerate() {
+        if !a.is_finite() {
+            return Err(CoreError::Action {
+                reason: format!("action[{i}] is {a}; actions must be finite"),
+            });
+        }
+        *slot = a.clamp(-1.0, 1.0);
+    }
+    Ok(out)
+}

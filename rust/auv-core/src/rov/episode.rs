@@ -1,0 +1,71 @@
+//! What one episode draws from its seed: the plant, the thruster dead zones, the
+//! disturbance process, the reference and the initial state, each from its own stream.
+
+use super::config::RovConfig;
+use super::disturbance::RovDisturbance;
+use super::model::{RovModel, RovState};
+use super::reference::RovReference;
+use super::thrusters::ThrusterDeadZone;
+use crate::error::CoreResult;
+use crate::rng::{self, Stream};
+
+/// The random draws of one episode.
+#[derive(Debug, Clone)]
+pub struct EpisodeDraw {
+    /// The simulated plant.
+    pub plant: RovModel,
+    /// The true thruster dead zones.
+    pub dead_zone: ThrusterDeadZone,
+    /// The disturbance process.
+    pub disturbance: RovDisturbance,
+    /// The pose reference.
+    pub reference: RovReference,
+    /// [x, y, z, psi, v_x, v_y, v_z, w_z] at t = 0.
+    pub initial_state: RovState,
+}
+
+impl EpisodeDraw {
+    /// Draws everything for episode seed `seed` (a validated config).
+    pub fn new(cfg: &RovConfig, seed: u64) -> CoreResult<Self> {
+        Ok(Self {
+            plant: draw_plant(cfg, seed)?,
+            dead_zone: cfg.thrusters.draw_dead_zone(seed),
+            disturbance: RovDisturbance::new(&cfg.disturbance, seed, cfg.physics_dt),
+            reference: RovReference::new(&cfg.reference, seed),
+            initial_state: draw_initial(cfg, seed),
+        })
+    }
+}
+
+/// Plant = nominal x scale x (randomized) U(1 +- range); draws mass[0..4], then
+/// quadratic_damping[0..4], then linear_damping[0..4].
+fn draw_plant(cfg: &RovConfig, seed: u64) -> CoreResult<RovModel> {
+    let u = &cfg.uncertainty;
+    let mut scales = u.scale;
+    if u.randomize {
+        let mut r = rng::stream(seed, Stream::Plant);
+        for (name, group) in scales.groups_mut() {
+            let half = if name == "mass" { u.mass_range } else { u.damping_range };
+            for s in group.iter_mut() {
+                *s *= rng::uniform(&mut r, 1.0 - half, 1.0 + half);
+            }
+        }
+    }
+    RovModel::new(&cfg.plant.scaled(&scales), "uncertainty.")
+}
+
+/// Initial pose and velocity, plus U(-range, range) offsets when randomized (pose first).
+fn draw_initial(cfg: &RovConfig, seed: u64) -> RovState {
+    let i = &cfg.initial;
+    let (mut pose, mut vel) = (i.pose, i.velocity);
+    if i.randomize {
+        let mut r = rng::stream(seed, Stream::Initial);
+        for (p, h) in pose.iter_mut().zip(i.pose_range) {
+            *p += rng::symmetric(&mut r, h);
+        }
+        for (v, h) in vel.iter_mut().zip(i.velocity_range) {
+            *v += rng::symmetric(&mut r, h);
+        }
+    }
+    [pose[0], pose[1], pose[2], pose[3], vel[0], vel[1], vel[2], vel[3]]
+}

@@ -1,0 +1,206 @@
+//! The 4-DOF ROV equations of motion (EQUATIONS.md B.1): `M v' + k(v) + h(v) + d = tau`,
+//! `x' = J(psi) v`, with x = [x, y, z, psi] (inertial) and v = [v_x, v_y, v_z, w_z] (body).
+//! Also the inertial-frame quantities (B.1 Eq. 8) the decentralized controllers use.
+
+use super::params::RovParams;
+use crate::config::{check_non_negative, check_positive};
+use crate::error::CoreResult;
+
+/// Plant state [x, y, z, psi, v_x, v_y, v_z, w_z] in m, m, m, rad, m/s, m/s, m/s, rad/s.
+pub type RovState = [f64; 8];
+
+/// A validated ROV model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RovModel {
+    params: RovParams,
+}
+
+impl RovModel {
+    /// Builds the model, rejecting non-positive masses, negative damping and non-finite values.
+    pub fn new(params: &RovParams, field_prefix: &str) -> CoreResult<Self> {
+        check_positive(&format!("{field_prefix}mass"), &params.mass)?;
+        check_non_negative(&format!("{field_prefix}quadratic_damping"), &params.quadratic_damping)?;
+        check_non_negative(&format!("{field_prefix}linear_damping"), &params.linear_damping)?;
+        Ok(Self { params: *params })
+    }
+
+    /// The coefficients this model was built from.
+    pub fn params(&self) -> &RovParams {
+        &self.params
+    }
+
+    /// Time derivative of the state under the body-frame force `force` = tau - d,
+    /// held constant over the step.
+    pub fn derivative(&self, s: &RovState, force: &[f64; 4]) -> RovState {
+        let v = body_velocity(s);
+        let xd = body_to_inertial(s[3], &v);
+        let h = damping(&self.params, &v);
+        let k = coriolis(&self.params, &v);
+        let m = &self.params.mass;
+        let a: [f64; 4] = std::array::from_fn(|i| (force[i] - k[i] - h[i]) / m[i]);
+        [xd[0], xd[1], xd[2], xd[3], a[0], a[1], a[2], a[3]]
+    }
+}
+
+/// [v_x, v_y, v_z, w_z] of a state.
+pub fn body_velocity(s: &RovState) -> [f64; 4] {
+    [s[4], s[5], s[6], s[7]]
+}
+
+/// [x, y, z, psi] of a state.
+pub fn pose(s: &RovState) -> [f64; 4] {
+    [s[0], s[1], s[2], s[3]]
+}
+
+/// J(psi) a: body-frame vector to inertial frame (rotation about z; z and yaw pass through).
+pub fn body_to_inertial(psi: f64, a: &[f64; 4]) -> [f64; 4] {
+    let (s, c) = psi.sin_cos();
+    [c * a[0] - s * a[1], s * a[0] + c * a[1], a[2], a[3]]
+}
+
+/// J(psi)^T a = J^-1 a: inertial-frame vector to body frame.
+pub fn inertial_to_body(psi: f64, a: &[f64; 4]) -> [f64; 4] {
+    let (s, c) = psi.sin_cos();
+    [c * a[0] + s * a[1], -s * a[0] + c * a[1], a[2], a[3]]
+}
+
+/// h(v): linear plus quadratic damping, as a left-hand-side force.
+pub fn damping(p: &RovParams, v: &[f64; 4]) -> [f64; 4] {
+    std::array::from_fn(|i| p.linear_damping[i] * v[i] + p.quadratic_damping[i] * v[i] * v[i].abs())
+}
+
+/// k(v) = C(v) v for a diagonal M (B.1), as a left-hand-side force; zero when off.
+pub fn coriolis(p: &RovParams, v: &[f64; 4]) -> [f64; 4] {
+    if !p.coriolis {
+        return [0.0; 4];
+    }
+    let [m1, m2, _, _] = p.mass;
+    [-m2 * v[1] * v[3], m1 * v[0] * v[3], 0.0, (m2 - m1) * v[0] * v[1]]
+}
+
+/// The decentralized inertial-frame model of B.1 Eq. 8-9 at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InertialForm {
+    /// Diagonal of M_bar = J^-T M J^-1 (off-diagonal terms go to the disturbance).
+    pub mass: [f64; 4],
+    /// k_bar = J^-T k + J^-T M (d/dt J^-1) x'.
+    pub coriolis: [f64; 4],
+    /// h_bar = J^-T h.
+    pub damping: [f64; 4],
+}
+
+impl InertialForm {
+    /// The inertial-frame terms of model `p` at heading `psi`, body velocity `v`.
+    pub fn of(p: &RovParams, psi: f64, v: &[f64; 4]) -> Self {
+        let (s, c) = psi.sin_cos();
+        let [m1, m2, m3, m4] = p.mass;
+        // J^-T = J. d/dt J^-1 = (dJ/dt)^T with dJ/dt = w_z dJ/dpsi.
+        let xd = body_to_inertial(psi, v);
+        let r = v[3];
+        let jdot_t_xd = [r * (-s * xd[0] + c * xd[1]), r * (-c * xd[0] - s * xd[1]), 0.0, 0.0];
+        let k = coriolis(p, v);
+        let inner: [f64; 4] = std::array::from_fn(|i| k[i] + p.mass[i] * jdot_t_xd[i]);
+        Self {
+            mass: [m1 * c * c + m2 * s * s, m1 * s * s + m2 * c * c, m3, m4],
+            coriolis: body_to_inertial(psi, &inner),
+            damping: body_to_inertial(psi, &damping(p, v)),
+        }
+    }
+}
+
+/// `angle` wrapped to [-pi, pi).
+pub fn wrap_angle(angle: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    (angle + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::CoreError;
+    use crate::integrate::rk4_step;
+
+    fn model() -> RovModel {
+        RovModel::new(&RovParams::default(), "plant.").unwrap()
+    }
+
+    #[test]
+    fn invalid_parameters_are_rejected_by_key_path() {
+        let mut p = RovParams::default();
+        p.mass[3] = 0.0;
+        let err = RovModel::new(&p, "plant.").unwrap_err();
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "plant.mass[3]"));
+        let mut p = RovParams::default();
+        p.quadratic_damping[1] = f64::NAN;
+        let err = RovModel::new(&p, "plant.").unwrap_err();
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "plant.quadratic_damping[1]"));
+    }
+
+    #[test]
+    fn kinematics_round_trip_and_coriolis_does_no_work() {
+        let a = [0.3, -1.2, 0.5, 0.2];
+        let b = inertial_to_body(0.7, &body_to_inertial(0.7, &a));
+        for i in 0..4 {
+            assert!((a[i] - b[i]).abs() < 1e-15);
+        }
+        let p = RovParams {
+            mass: [80.0, 95.0, 100.0, 8.0],
+            ..RovParams::default()
+        };
+        let v = [0.4, -0.3, 0.1, 0.25];
+        let k = coriolis(&p, &v);
+        let power: f64 = (0..4).map(|i| k[i] * v[i]).sum();
+        assert!(power.abs() < 1e-12);
+    }
+
+    #[test]
+    fn free_motion_conserves_energy_without_damping() {
+        // With h = 0 and a skew-symmetric C, kinetic energy is constant.
+        let p = RovParams {
+            mass: [80.0, 120.0, 100.0, 8.0],
+            quadratic_damping: [0.0; 4],
+            ..RovParams::default()
+        };
+        let m = RovModel::new(&p, "").unwrap();
+        let energy = |s: &RovState| (0..4).map(|i| 0.5 * p.mass[i] * s[4 + i] * s[4 + i]).sum::<f64>();
+        let mut s = [0.0, 0.0, 0.0, 0.3, 0.5, -0.2, 0.1, 0.4];
+        let e0 = energy(&s);
+        for _ in 0..5000 {
+            s = rk4_step(&s, 1e-3, |x| m.derivative(x, &[0.0; 4]));
+        }
+        assert!((energy(&s) - e0).abs() < 1e-9 * e0, "{} vs {e0}", energy(&s));
+    }
+
+    #[test]
+    fn inertial_form_matches_the_body_frame_dynamics() {
+        // M_bar x'' + k_bar + h_bar = J tau must hold exactly when m11 = m22.
+        let m = model();
+        let s = [1.0, 2.0, 0.5, 0.9, 0.4, -0.3, 0.2, 0.35];
+        let tau = [12.0, -7.0, 3.0, 1.5];
+        let ds = m.derivative(&s, &tau);
+        let v = body_velocity(&s);
+        // x'' = J v' + J' v, with J' v = w_z [-(s vx + c vy), c vx - s vy].
+        let (sn, cs) = s[3].sin_cos();
+        let vdot = [ds[4], ds[5], ds[6], ds[7]];
+        let jv = body_to_inertial(s[3], &vdot);
+        let xdd = [
+            jv[0] + v[3] * (-sn * v[0] - cs * v[1]),
+            jv[1] + v[3] * (cs * v[0] - sn * v[1]),
+            jv[2],
+            jv[3],
+        ];
+        let f = InertialForm::of(m.params(), s[3], &v);
+        let tau_bar = body_to_inertial(s[3], &tau);
+        for i in 0..4 {
+            let lhs = f.mass[i] * xdd[i] + f.coriolis[i] + f.damping[i];
+            assert!((lhs - tau_bar[i]).abs() < 1e-12, "dof {i}: {lhs} vs {}", tau_bar[i]);
+        }
+    }
+
+    #[test]
+    fn wrap_angle_maps_into_half_open_range() {
+        assert!((wrap_angle(3.0 * std::f64::consts::PI) + std::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap_angle(0.5) - 0.5).abs() < 1e-15);
+        assert!((wrap_angle(-7.0) - (-7.0 + std::f64::consts::TAU)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,119 @@
+//! The actuated ROV of one episode: thruster commands -> optional limit -> dead
+//! zones -> B T (+ disturbance) -> RK4 substep. No task logic lives here.
+
+use super::allocation::{Allocation, THRUSTERS};
+use super::disturbance::RovDisturbance;
+use super::model::{RovModel, RovState};
+use super::thrusters::{limit_commands, ThrusterDeadZone};
+use crate::integrate::rk4_step;
+
+/// One physics step's actuator and disturbance values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantStep {
+    /// Thrust of every thruster after the limit and the dead zone [N].
+    pub thrust_applied: [f64; THRUSTERS],
+    /// Body-frame force B T [N, N, N, N m].
+    pub tau_applied: [f64; 4],
+    /// Disturbance d held over the step [N, N, N, N m].
+    pub disturbance: [f64; 4],
+    /// Commands strictly inside their dead band (0 to 8).
+    pub in_band: u32,
+}
+
+/// The state left the finite range; the plant keeps its last finite state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Diverged;
+
+/// The simulated vehicle with its thrusters and disturbance.
+#[derive(Debug, Clone)]
+pub struct RovPlant {
+    model: RovModel,
+    allocation: Allocation,
+    dead_zone: ThrusterDeadZone,
+    limit: Option<f64>,
+    disturbance: RovDisturbance,
+    state: RovState,
+    dt: f64,
+    steps: u64,
+    divergence_limit: f64,
+}
+
+impl RovPlant {
+    /// A plant at `state`, t = 0.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        model: RovModel,
+        allocation: Allocation,
+        dead_zone: ThrusterDeadZone,
+        limit: Option<f64>,
+        disturbance: RovDisturbance,
+        state: RovState,
+        dt: f64,
+        divergence_limit: f64,
+    ) -> Self {
+        Self {
+            model,
+            allocation,
+            dead_zone,
+            limit,
+            disturbance,
+            state,
+            dt,
+            steps: 0,
+            divergence_limit,
+        }
+    }
+
+    /// Advances one physics step under thruster commands `u` = Omega|Omega| (held over the step).
+    pub fn substep(&mut self, u: &[f64; THRUSTERS]) -> Result<PlantStep, Diverged> {
+        let u = limit_commands(u, self.limit);
+        let thrust_applied = self.dead_zone.apply(&u);
+        let tau_applied = self.allocation.force(&thrust_applied);
+        let disturbance = self.disturbance.sample();
+        // M v' + k + h + d = tau: d enters with a minus sign (B.1).
+        let force: [f64; 4] = std::array::from_fn(|i| tau_applied[i] - disturbance[i]);
+        let model = &self.model;
+        let next = rk4_step(&self.state, self.dt, |s| model.derivative(s, &force));
+        if next.iter().any(|v| !(v.abs() <= self.divergence_limit)) {
+            return Err(Diverged);
+        }
+        self.state = next;
+        self.steps += 1;
+        Ok(PlantStep {
+            thrust_applied,
+            tau_applied,
+            disturbance,
+            in_band: self.dead_zone.count_in_band(&u),
+        })
+    }
+
+    /// [x, y, z, psi, v_x, v_y, v_z, w_z].
+    pub fn state(&self) -> &RovState {
+        &self.state
+    }
+
+    /// Physics steps taken since the episode started.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Simulated time [s], counted in whole physics steps so it never drifts.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt
+    }
+
+    /// The simulated (true) model.
+    pub fn model(&self) -> &RovModel {
+        &self.model
+    }
+
+    /// The episode's thruster dead zones.
+    pub fn dead_zone(&self) -> &ThrusterDeadZone {
+        &self.dead_zone
+    }
+
+    /// The disturbance process (its drawn parameters).
+    pub fn disturbance(&self) -> &RovDisturbance {
+        &self.disturbance
+    }
+}
