@@ -27,7 +27,7 @@ from auv_gym import _core
 from auv_gym._actions import as_batch_actions
 from auv_gym._config import to_json
 from auv_gym.envs.depth import AUVDepthEnv
-from auv_gym.vector import NativeBatch
+from auv_gym.vector import NativeBatch, check_num_envs
 
 
 def info_rows(info: dict[str, Any], num_envs: int) -> list[dict[str, Any]]:
@@ -72,6 +72,7 @@ class AUVDepthSB3VecEnv(VecEnv):
         max_episode_steps: int | None = None,
         **config: Any,
     ) -> None:
+        num_envs = check_num_envs(num_envs)
         self._init_kwargs = dict(
             num_envs=num_envs, scenario=scenario, seed=seed, threads=threads, max_episode_steps=max_episode_steps, **config
         )
@@ -99,8 +100,8 @@ class AUVDepthSB3VecEnv(VecEnv):
     def step_wait(self):
         if self._actions is None:
             raise RuntimeError("step_wait() called without step_async()")
-        obs, rewards, terminated, truncated, info = self._batch.core.step(self._actions)
-        self._actions = None
+        actions, self._actions = self._actions, None
+        obs, rewards, terminated, truncated, info = self._batch.core.step(actions)
         final_mask = info.pop("final_mask")
         final_obs = info.pop("final_obs")
         final_info = info.pop("final_info")
@@ -111,7 +112,9 @@ class AUVDepthSB3VecEnv(VecEnv):
                 self.reset_infos[i] = infos[i]
                 infos[i] = finals[i]
                 infos[i]["terminal_observation"] = final_obs[i].copy()
-                infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        for i in range(self.num_envs):
+            # As DummyVecEnv does: every info says whether a time limit (not the MDP) ended it.
+            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
         dones = np.logical_or(terminated, truncated)
         return obs, rewards.astype(np.float32), dones, infos
 

@@ -51,6 +51,15 @@ def with_masks(info: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
     return out
 
 
+def check_num_envs(num_envs: Any) -> int:
+    """``num_envs`` as a positive int, or a ConfigError naming it."""
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        err = ConfigError(f"num_envs must be a positive integer, got {num_envs!r}")
+        err.field = "num_envs"
+        raise err
+    return int(num_envs)
+
+
 class NativeBatch:
     """Seeding and bookkeeping shared by the Gymnasium and SB3 adapters."""
 
@@ -107,6 +116,7 @@ class AUVDepthVectorEnv(gym.vector.VectorEnv):
             err = ConfigError(f"render_mode {render_mode!r} is not supported")
             err.field = "render_mode"
             raise err
+        num_envs = check_num_envs(num_envs)
         mode = AutoresetMode(autoreset_mode)
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
             err = ConfigError(f"autoreset_mode {mode} is not supported; use NEXT_STEP or SAME_STEP")
@@ -135,7 +145,10 @@ class AUVDepthVectorEnv(gym.vector.VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
+        if isinstance(seed, np.integer):
+            seed = int(seed)
+        # The vector-level generator takes one int; per-env seeds go to Rust below.
+        super().reset(seed=seed if isinstance(seed, int) else None)
         mask = None
         if options is not None and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])

@@ -39,7 +39,7 @@ fn main() -> Result<(), auv_core::CoreError> {
             "{name} ({} s, seed {seed}): max error over the last 10 s",
             cfg.episode_time
         );
-        println!("controller   x (mm)   y (mm)   z (mm)   psi (rad)   max|psi-psi_d| t>10 s   peak|u| t=0 / after 1 s   TV (units)");
+        println!("controller   x (mm)   y (mm)   z (mm)   psi (rad)   max|psi-psi_d| t>10 s   peak|u| t=0 / t>10 s     TV (units)");
         for kind in [RovBaseController::Afsmc, RovBaseController::Smc] {
             cfg.base_controller = kind;
             let samples = simulate(&cfg, seed, steps)?;
@@ -62,8 +62,8 @@ fn main() -> Result<(), auv_core::CoreError> {
                 m[2] * 1e3,
                 m[3],
                 yaw_after,
-                peak(0.0, 0.01),
-                peak(1.0, f64::INFINITY),
+                peak(0.0, 0.0015),
+                peak(10.0, f64::INFINITY),
                 tv
             );
             if scenario == Scenario::Case1 {

@@ -44,9 +44,10 @@ impl SeedSequence {
         }
     }
 
-    /// The seed of the next episode.
+    /// The seed of the next episode: 63 bits, so it fits a signed 64-bit integer
+    /// (NumPy's default int, which Gymnasium's vector envs store infos in).
     pub fn next_episode_seed(&mut self) -> u64 {
-        self.rng.next_u64()
+        self.rng.next_u64() >> 1
     }
 }
 

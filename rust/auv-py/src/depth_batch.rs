@@ -177,10 +177,9 @@ pub(crate) fn info_arrays<'py>(
     }
     let reasons: Vec<Option<&str>> = infos.iter().map(|i| i.termination.map(|t| t.as_str())).collect();
     d.set_item("termination", PyList::new(py, reasons)?)?;
-    d.set_item(
-        "episode_seed",
-        PyArray1::from_iter(py, infos.iter().map(|i| i.episode_seed)),
-    )?;
+    // Episode seeds are 63-bit: int64 like the arrays Gymnasium builds from single envs.
+    let seeds = infos.iter().map(|i| i64::try_from(i.episode_seed).unwrap_or(i64::MAX));
+    d.set_item("episode_seed", PyArray1::from_iter(py, seeds))?;
     Ok(d)
 }
 

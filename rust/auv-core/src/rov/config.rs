@@ -323,15 +323,21 @@ mod tests {
         assert_eq!(cfg.base_controller, RovBaseController::Afsmc);
         assert_eq!(cfg.action_dim(), 8);
         assert_eq!(cfg.thrusters.dead_zone.m_l[7], 0.5);
-        let err = resolve_config("case1", r#"{"thrusters": {"dead_zone": {"delta_l": [0, 0, 0, 1, 0, 0, 0, 0]}}}"#)
-            .unwrap_err();
+        let err = resolve_config(
+            "case1",
+            r#"{"thrusters": {"dead_zone": {"delta_l": [0, 0, 0, 1, 0, 0, 0, 0]}}}"#,
+        )
+        .unwrap_err();
         assert!(matches!(err, CoreError::Config { ref field, .. } if field == "thrusters.dead_zone.delta_l[3]"));
         let err = resolve_config("case1", r#"{"plant": {"mass": [80, 80, 100, -1]}}"#).unwrap_err();
         assert!(matches!(err, CoreError::Config { ref field, .. } if field == "plant.mass[3]"));
         let err = resolve_config("case1", r#"{"controller": {"lamda": 1}}"#).unwrap_err();
         assert!(matches!(err, CoreError::UnknownKey { ref field, .. } if field == "controller.lamda"));
         let err = resolve_config("case1", r#"{"base_controller": "pid"}"#).unwrap_err();
-        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "base_controller"), "{err:?}");
+        assert!(
+            matches!(err, CoreError::Config { ref field, .. } if field == "base_controller"),
+            "{err:?}"
+        );
         assert!(resolve_config("case3", "{}").is_err());
     }
 

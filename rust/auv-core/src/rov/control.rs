@@ -133,9 +133,7 @@ impl RovControllerConfig {
     /// (Eq. 12), h_hat = damping_scale x nominal, and G_i = sqrt(m_max / m_min).
     pub fn design_model(&self, nominal: &RovParams) -> (RovParams, [f64; 4]) {
         let est = RovParams {
-            mass: std::array::from_fn(|i| {
-                nominal.mass[i] * (self.mass_min_scale[i] * self.mass_max_scale[i]).sqrt()
-            }),
+            mass: std::array::from_fn(|i| nominal.mass[i] * (self.mass_min_scale[i] * self.mass_max_scale[i]).sqrt()),
             quadratic_damping: std::array::from_fn(|i| nominal.quadratic_damping[i] * self.damping_scale[i]),
             linear_damping: std::array::from_fn(|i| nominal.linear_damping[i] * self.damping_scale[i]),
             coriolis: self.model_coriolis,
@@ -182,7 +180,10 @@ impl RovController {
     /// Builds `kind` around the nominal parameters. `kind` must not be `None`.
     pub fn new(kind: RovBaseController, cfg: &RovControllerConfig, nominal: &RovParams) -> CoreResult<Self> {
         if kind == RovBaseController::None {
-            return Err(CoreError::config("base_controller", "\"none\" has no controller to build"));
+            return Err(CoreError::config(
+                "base_controller",
+                "\"none\" has no controller to build",
+            ));
         }
         let (est, g) = cfg.design_model(nominal);
         let fuzzy = (kind == RovBaseController::Afsmc)
@@ -221,7 +222,9 @@ impl RovController {
 
     /// The fuzzy rule outputs D_hat_i per DOF (`None` for the SMC).
     pub fn rule_outputs(&self) -> Option<[&[f64]; 4]> {
-        self.fuzzy.as_ref().map(|f| std::array::from_fn(|i| f[i].rule_outputs()))
+        self.fuzzy
+            .as_ref()
+            .map(|f| std::array::from_fn(|i| f[i].rule_outputs()))
     }
 
     /// tau_bar for `state` tracking `r`; advances the adaptive laws by one period.
@@ -293,7 +296,11 @@ mod tests {
         .unwrap();
         let t = c.compute(&[0.0; 8], &at_rest([2.5, 2.0, 0.0, std::f64::consts::FRAC_PI_2]));
         // K = P + eta G m_hat = 5 + 0.1 * 1.291 * 77.46 in x; pushes towards the target.
-        assert!((t.total[0] - (5.0 + 0.1 * 1.2910 * 77.46)).abs() < 0.01, "{:?}", t.total);
+        assert!(
+            (t.total[0] - (5.0 + 0.1 * 1.2910 * 77.46)).abs() < 0.01,
+            "{:?}",
+            t.total
+        );
         assert!(t.total[1] > 0.0 && t.total[3] > 0.0 && t.total[2] == 0.0);
         assert_eq!(t.fuzzy, [0.0; 4]);
     }

@@ -63,7 +63,11 @@ impl RovDisturbanceConfig {
         if let Some(i) = self.bias.iter().position(|b| !b.is_finite()) {
             return Err(CoreError::config(format!("{prefix}bias[{i}]"), "must be finite"));
         }
-        check_range(&format!("{prefix}amplitude_scale_range"), self.amplitude_scale_range, 0.0)?;
+        check_range(
+            &format!("{prefix}amplitude_scale_range"),
+            self.amplitude_scale_range,
+            0.0,
+        )?;
         check_non_negative(&format!("{prefix}bias_range"), &self.bias_range)?;
         Ok(())
     }

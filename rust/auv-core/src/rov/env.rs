@@ -302,3 +302,142 @@ fn parse_action(action: &[f64], n: usize) -> CoreResult<[f64; THRUSTERS]> {
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rov::closed_loop::simulate;
+    use crate::rov::config::Scenario;
+    use crate::rov::control::RovBaseController;
+
+    fn run(cfg: &RovConfig, seed: u64, actions: &[Vec<f64>]) -> Vec<(Vec<f64>, StepOutcome, RovInfo)> {
+        let mut env = RovEnv::new(cfg.clone()).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(seed), &mut obs).unwrap();
+        actions
+            .iter()
+            .map(|a| {
+                let (o, i) = env.step(a, &mut obs).unwrap();
+                (obs.clone(), o, *i)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn same_seed_same_episode_bit_for_bit() {
+        let cfg = RovConfig::preset(Scenario::Randomized);
+        let actions: Vec<Vec<f64>> = (0..40).map(|k| vec![0.2, (k as f64 * 0.3).sin(), -0.1, 0.05]).collect();
+        let a = run(&cfg, 11, &actions);
+        assert_eq!(a, run(&cfg, 11, &actions));
+        let c = run(&cfg, 12, &actions);
+        assert_ne!(a[5].0, c[5].0);
+        assert_ne!(a[0].2.episode_seed, c[0].2.episode_seed);
+    }
+
+    #[test]
+    fn zero_residual_reproduces_the_controller_alone_bit_for_bit() {
+        for (mode, kind) in [
+            (ActionMode::Force, RovBaseController::Afsmc),
+            (ActionMode::Thrusters, RovBaseController::Smc),
+        ] {
+            let mut cfg = RovConfig::preset(Scenario::Randomized);
+            cfg.action_mode = mode;
+            cfg.base_controller = kind;
+            let steps = 40;
+            let zero = vec![vec![0.0; cfg.action_dim()]; steps];
+            let env = run(&cfg, 3, &zero);
+            let sim = simulate(&cfg, 3, (steps * cfg.substeps()) as u64).unwrap();
+            for (k, (_, _, info)) in env.iter().enumerate() {
+                let s = &sim[(k + 1) * cfg.substeps() - 1];
+                assert_eq!(info.state, s.state, "{mode:?} step {k}");
+                assert_eq!(info.thrust_command, s.record.thrust_command);
+                assert_eq!(info.base, s.terms);
+            }
+        }
+    }
+
+    #[test]
+    fn observation_layout_and_bounds() {
+        let mut cfg = RovConfig::preset(Scenario::Case1);
+        let dims = |c: &RovConfig| RovEnv::new(c.clone()).unwrap().observation_dim();
+        assert_eq!(dims(&cfg), 12 + 8 + 4);
+        cfg.base_controller = RovBaseController::Afsmc;
+        assert_eq!(dims(&cfg), 12 + 8 + 4 + 4);
+        cfg.action_mode = ActionMode::Thrusters;
+        assert_eq!(dims(&cfg), 12 + 8 + 8 + 8);
+        cfg.action_mode = ActionMode::Force;
+        let mut env = RovEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(0), &mut obs).unwrap();
+        // Case 1 at t = 0: body-frame pose error (2.5, 2, 0, pi/2) over the unit scales.
+        assert_eq!(&obs[..2], &[2.5, 2.0]);
+        assert!((obs[3] - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        let info = *env.step(&[0.0; 4], &mut obs).unwrap().1;
+        assert!(obs.iter().all(|v| v.abs() <= 5.0));
+        // The base output (last 4) is the held force over action.force_scale.
+        let base = env.closed_loop().unwrap().base_force()[0] / 40.0;
+        assert_eq!(obs[obs.len() - 4], base);
+        assert!(info.base.total[0] > 0.0 && info.dead_band_fraction <= 1.0);
+    }
+
+    #[test]
+    fn step_before_reset_and_bad_actions_are_errors() {
+        let mut env = RovEnv::new(RovConfig::default()).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        assert_eq!(env.step(&[0.0; 4], &mut obs).unwrap_err(), CoreError::ResetNeeded);
+        env.reset(Some(0), &mut obs).unwrap();
+        assert!(matches!(
+            env.step(&[0.0, f64::NAN, 0.0, 0.0], &mut obs),
+            Err(CoreError::Action { .. })
+        ));
+        assert!(matches!(env.step(&[0.0; 8], &mut obs), Err(CoreError::Action { .. })));
+        let mut short = vec![0.0; 3];
+        assert!(env.reset(None, &mut short).is_err());
+    }
+
+    #[test]
+    fn episode_truncates_at_episode_time() {
+        let mut cfg = RovConfig::preset(Scenario::Case1);
+        cfg.episode_time = 2.0;
+        cfg.base_controller = RovBaseController::Smc;
+        let mut env = RovEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(0), &mut obs).unwrap();
+        let mut steps = 0;
+        loop {
+            let (out, info) = env.step(&[0.0; 4], &mut obs).unwrap();
+            steps += 1;
+            assert!((0.0..=1.0).contains(&out.reward));
+            if out.terminated || out.truncated {
+                assert!(out.truncated, "terminated early: {:?}", info.termination);
+                assert!((info.time - 2.0).abs() < 1e-9);
+                break;
+            }
+        }
+        assert_eq!(steps, 40);
+        assert_eq!(env.step(&[0.0; 4], &mut obs).unwrap_err(), CoreError::EpisodeOver);
+    }
+
+    #[test]
+    fn divergence_and_envelope_terminate_with_finite_observations() {
+        let mut cfg = RovConfig::default();
+        cfg.action.force_scale = [1e300; 4];
+        let mut env = RovEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(0), &mut obs).unwrap();
+        let (out, info) = env.step(&[1.0; 4], &mut obs).unwrap();
+        assert!(out.terminated);
+        assert_eq!(info.termination, Some(Termination::Diverged));
+        assert!(obs.iter().all(|v| v.is_finite()) && out.reward.is_finite());
+
+        let mut cfg = RovConfig::preset(Scenario::Case1);
+        cfg.envelope.max_speed = 0.05;
+        let mut env = RovEnv::new(cfg).unwrap();
+        env.reset(Some(0), &mut obs).unwrap();
+        let end = (0..200).find_map(|_| {
+            let (out, info) = env.step(&[1.0, 0.0, 0.0, 0.0], &mut obs).unwrap();
+            out.terminated.then_some(info.termination)
+        });
+        assert_eq!(end, Some(Some(Termination::Speed)));
+    }
+}

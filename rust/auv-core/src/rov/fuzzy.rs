@@ -15,7 +15,10 @@ pub fn check_centers(field: &str, centers: &[f64]) -> CoreResult<()> {
         ));
     }
     if centers.iter().any(|c| !c.is_finite()) || centers.windows(2).any(|w| !matches!(w, [a, b] if a < b)) {
-        return Err(CoreError::config(field, "centres must be finite and strictly ascending"));
+        return Err(CoreError::config(
+            field,
+            "centres must be finite and strictly ascending",
+        ));
     }
     Ok(())
 }

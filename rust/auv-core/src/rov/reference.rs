@@ -101,7 +101,10 @@ impl RovReferenceConfig {
         }
         for (k, w) in self.waypoints.iter().enumerate() {
             if let Some(i) = w.iter().position(|v| !v.is_finite()) {
-                return Err(CoreError::config(format!("{prefix}waypoints[{k}][{i}]"), "must be finite"));
+                return Err(CoreError::config(
+                    format!("{prefix}waypoints[{k}][{i}]"),
+                    "must be finite",
+                ));
             }
         }
         if !(self.segment_time.is_finite() && self.segment_time > 0.0 && self.segment_time < 1e9) {
@@ -151,7 +154,10 @@ impl RovReference {
         let points = match (cfg.kind, cfg.randomize) {
             (RovReferenceKind::Regulation, false) => vec![o, cfg.target],
             (RovReferenceKind::Regulation, true) => {
-                vec![o, std::array::from_fn(|i| o[i] + rng::symmetric(&mut r, cfg.target_range[i]))]
+                vec![
+                    o,
+                    std::array::from_fn(|i| o[i] + rng::symmetric(&mut r, cfg.target_range[i])),
+                ]
             }
             (RovReferenceKind::Waypoints, false) => std::iter::once(o).chain(cfg.waypoints.iter().copied()).collect(),
             (RovReferenceKind::Waypoints, true) => {
@@ -301,9 +307,13 @@ mod tests {
             waypoints: vec![],
             ..RovReferenceConfig::default()
         };
-        assert!(matches!(cfg.validate("reference.").unwrap_err(), CoreError::Config { ref field, .. } if field == "reference.waypoints"));
+        assert!(
+            matches!(cfg.validate("reference.").unwrap_err(), CoreError::Config { ref field, .. } if field == "reference.waypoints")
+        );
         let mut cfg = RovReferenceConfig::default();
         cfg.waypoints[2][1] = f64::NAN;
-        assert!(matches!(cfg.validate("reference.").unwrap_err(), CoreError::Config { ref field, .. } if field == "reference.waypoints[2][1]"));
+        assert!(
+            matches!(cfg.validate("reference.").unwrap_err(), CoreError::Config { ref field, .. } if field == "reference.waypoints[2][1]")
+        );
     }
 }

@@ -83,7 +83,11 @@ impl ThrusterConfig {
         Allocation::new(&self.allocation, &format!("{prefix}allocation"))?;
         self.nominal_dead_zone().validate(&format!("{prefix}dead_zone."))?;
         let d = &self.dead_zone;
-        check_range(&format!("{prefix}dead_zone.width_scale_range"), d.width_scale_range, 0.0)?;
+        check_range(
+            &format!("{prefix}dead_zone.width_scale_range"),
+            d.width_scale_range,
+            0.0,
+        )?;
         if !(d.slope_range.is_finite() && (0.0..1.0).contains(&d.slope_range)) {
             return Err(CoreError::config(
                 format!("{prefix}dead_zone.slope_range"),
