@@ -260,7 +260,9 @@ mod tests {
     use super::*;
     use crate::depth::{DepthConfig, DepthEnv, Scenario};
 
-    fn single_run(seed: u64, steps: usize) -> Vec<(Vec<f64>, f64, bool, bool)> {
+    type Transition = (Vec<f64>, f64, bool, bool);
+
+    fn single_run(seed: u64, steps: usize) -> Vec<Transition> {
         let mut env = DepthEnv::new(DepthConfig::preset(Scenario::Randomized)).unwrap();
         let mut obs = vec![0.0; env.observation_dim()];
         env.reset(Some(seed), &mut obs).unwrap();
@@ -289,7 +291,7 @@ mod tests {
             let mut batch = Batch::new(proto.clone(), 4, AutoresetMode::NextStep, None, threads).unwrap();
             let seeds: Vec<Option<u64>> = (0..4).map(|i| Some(100 + i)).collect();
             batch.reset(&seeds, None).unwrap();
-            let mut got: Vec<Vec<(Vec<f64>, f64, bool, bool)>> = batch
+            let mut got: Vec<Vec<Transition>> = batch
                 .slots()
                 .map(|s| vec![(s.obs.clone(), 0.0, false, false)])
                 .collect();

@@ -232,9 +232,15 @@ mod tests {
             phase: [0.3, -1.0, 2.0],
             ..cfg(DisturbanceKind::Sinusoid)
         };
-        let f = Disturbance::new(&c, 0, 1e-3).sample(t);
-        for i in 0..3 {
-            assert!((f[i] - c.amplitude[i] * (0.5 * t + c.phase[i]).sin()).abs() < 1e-14);
+        let mut d = Disturbance::new(&c, 0, 1e-3);
+        // The rotated carrier stays within rounding of the direct formula over 30 s.
+        for k in 0..30_000 {
+            let t = k as f64 * 1e-3;
+            let f = d.sample(t);
+            for (i, fi) in f.iter().enumerate() {
+                let exact = c.amplitude[i] * (0.5 * t + c.phase[i]).sin();
+                assert!((fi - exact).abs() < 1e-12 * c.amplitude[i], "step {k}: {fi} vs {exact}");
+            }
         }
     }
 

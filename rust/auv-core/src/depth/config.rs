@@ -562,7 +562,7 @@ impl DepthConfig {
             ("heave_range", i.heave_range),
             ("pitch_rate_range", i.pitch_rate_range),
         ] {
-            if !(v.abs() <= limit / 4.0) {
+            if v.is_nan() || v.abs() > limit / 4.0 {
                 return Err(CoreError::config(
                     format!("initial.{name}"),
                     format!("must stay within a quarter of envelope.divergence_limit ({limit}), got {v}"),

@@ -155,8 +155,8 @@ impl DepthEnv {
         for _ in 0..self.substeps {
             match ep.lp.substep(&force, shift) {
                 Ok(rec) => {
-                    for i in 0..3 {
-                        dist_sum[i] += rec.disturbance[i];
+                    for (sum, d) in dist_sum.iter_mut().zip(rec.disturbance) {
+                        *sum += d;
                     }
                     tv += rec.command_change;
                     in_band += rec.channels_in_band;

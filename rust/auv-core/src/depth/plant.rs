@@ -86,7 +86,7 @@ impl ActuatedPlant {
             let (sin, cos) = rotate_trig(sin0, cos0, theta0, s[2]);
             model.derivative_with_trig(s, &force, sin, cos)
         });
-        if next.iter().any(|v| !(v.abs() <= self.divergence_limit)) {
+        if next.iter().any(|v| v.is_nan() || v.abs() > self.divergence_limit) {
             return Err(Diverged);
         }
         self.pitch_trig = rotate_trig(sin0, cos0, theta0, next[2]);

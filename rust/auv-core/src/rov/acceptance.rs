@@ -43,7 +43,10 @@ fn case1_afsmc_regulates_tighter_than_smc() {
     // Both stay inside the guaranteed-precision band |x~| <= phi / lambda.
     let band = 0.05 / 0.86;
     assert!(a.iter().chain(&b).all(|&e| e < band), "AFSMC {a:?} vs SMC {b:?}");
-    assert!(a[0] < 0.01 && a[1] < 0.01 && a[2] < 0.015 && a[3] < 0.005, "AFSMC {a:?}");
+    assert!(
+        a[0] < 0.01 && a[1] < 0.01 && a[2] < 0.015 && a[3] < 0.005,
+        "AFSMC {a:?}"
+    );
 }
 
 #[test]

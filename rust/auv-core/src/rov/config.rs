@@ -267,7 +267,7 @@ impl RovConfig {
         let i = &self.initial;
         let limit = self.envelope.divergence_limit;
         for (name, a) in [("pose", &i.pose), ("velocity", &i.velocity)] {
-            if let Some(k) = a.iter().position(|v| !(v.abs() <= limit / 4.0)) {
+            if let Some(k) = a.iter().position(|v| v.is_nan() || v.abs() > limit / 4.0) {
                 return Err(CoreError::config(
                     format!("initial.{name}[{k}]"),
                     format!("must be finite and within a quarter of envelope.divergence_limit ({limit})"),

@@ -148,8 +148,8 @@ impl RovEnv {
         for _ in 0..self.substeps {
             match ep.lp.substep(&residual) {
                 Ok(rec) => {
-                    for i in 0..4 {
-                        dist_sum[i] += rec.disturbance[i];
+                    for (sum, d) in dist_sum.iter_mut().zip(rec.disturbance) {
+                        *sum += d;
                     }
                     tv += rec.command_change;
                     in_band += rec.channels_in_band;

@@ -74,7 +74,7 @@ impl RovPlant {
         let force: [f64; 4] = std::array::from_fn(|i| tau_applied[i] - disturbance[i]);
         let model = &self.model;
         let next = rk4_step(&self.state, self.dt, |s| model.derivative(s, &force));
-        if next.iter().any(|v| !(v.abs() <= self.divergence_limit)) {
+        if next.iter().any(|v| v.is_nan() || v.abs() > self.divergence_limit) {
             return Err(Diverged);
         }
         self.state = next;

@@ -192,7 +192,7 @@ impl RovReference {
         let segments = self.points.len().saturating_sub(1);
         let pos = t.max(0.0) / self.segment_time;
         // Beyond the path: hold the last point (a NaN t reads as 0 through max).
-        if !(pos < segments as f64) {
+        if pos.is_nan() || pos >= segments as f64 {
             return hold(last);
         }
         let k = pos.floor() as usize;
