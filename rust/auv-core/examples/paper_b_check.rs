@@ -29,7 +29,7 @@ fn main() -> Result<(), auv_core::CoreError> {
     for (name, scenario) in [("Case 1", Scenario::Case1), ("Case 2", Scenario::Case2)] {
         let mut cfg = RovConfig::preset(scenario);
         if args.iter().any(|a| a == "steps") {
-            cfg.reference.blend = auv_core::rov::reference::Blend::Steps;
+            cfg.reference.blend = auv_core::rov::Blend::Steps;
         }
         if args.iter().any(|a| a == "lambda06") {
             cfg.controller.lambda = [0.6; 4];

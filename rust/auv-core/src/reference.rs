@@ -39,6 +39,9 @@ pub struct ReferenceConfig {
     pub period: f64,
     /// Desired surge speed u_d [m/s]; the along-track reference is x_d = u_d t (A.4).
     pub surge_speed: f64,
+    /// `steps`: explicit targets [m] for segments 0, 1, ... (the last one holds); when
+    /// empty they are drawn (segment 0 at `depth`). Benchmark cases use this.
+    pub targets: Vec<f64>,
 }
 
 impl Default for ReferenceConfig {
@@ -52,6 +55,7 @@ impl Default for ReferenceConfig {
             amplitude: 1.0,
             period: 10.0,
             surge_speed: 2.0,
+            targets: Vec::new(),
         }
     }
 }
@@ -87,6 +91,12 @@ impl ReferenceConfig {
                     format!("must be finite and > 0, got {v}"),
                 ));
             }
+        }
+        if self.targets.len() > 10_000 {
+            return Err(CoreError::config(format!("{prefix}targets"), "at most 10000 targets"));
+        }
+        if let Some(i) = self.targets.iter().position(|t| !t.is_finite()) {
+            return Err(CoreError::config(format!("{prefix}targets[{i}]"), "must be finite"));
         }
         if self.blend_time > self.step_interval {
             return Err(CoreError::config(
@@ -124,7 +134,9 @@ impl DepthReference {
     /// (later times hold the last target).
     pub fn new(cfg: &ReferenceConfig, seed: u64, horizon: f64) -> Self {
         let mut targets = vec![cfg.depth];
-        if cfg.profile == ReferenceProfile::Steps {
+        if cfg.profile == ReferenceProfile::Steps && !cfg.targets.is_empty() {
+            targets = cfg.targets.clone();
+        } else if cfg.profile == ReferenceProfile::Steps {
             let mut r = rng::stream(seed, Stream::Reference);
             let segments = (horizon / cfg.step_interval).ceil().clamp(0.0, 1e5) as usize + 1;
             targets.extend((0..segments).map(|_| cfg.depth + rng::symmetric(&mut r, cfg.step_range)));
@@ -213,6 +225,18 @@ mod tests {
         // Continuous at segment boundaries.
         assert!((r.at(10.0 - 1e-9).z - r.at(10.0).z).abs() < 1e-6);
         assert!(r.at(1e6).z.is_finite());
+    }
+
+    #[test]
+    fn explicit_targets_replace_the_draws_and_the_last_one_holds() {
+        let cfg = ReferenceConfig {
+            targets: vec![1.0, 3.0],
+            ..ReferenceConfig::default()
+        };
+        let r = DepthReference::new(&cfg, 9, 20.0);
+        assert_eq!(r.at(1.0).z, 1.0);
+        assert_eq!(r.at(8.0).z, 3.0);
+        assert_eq!(r.at(19.0).z, 3.0);
     }
 
     #[test]

@@ -66,3 +66,31 @@ fn case2_afsmc_tracks_tighter_than_smc_and_holds_yaw_in_the_layer() {
     let whole = max_error(&afsmc, 0.0, horizon);
     assert!(whole[..3].iter().all(|&e| e < 0.05), "AFSMC tracking error {whole:?}");
 }
+
+#[test]
+fn afsmc_base_alone_completes_randomized_episodes() {
+    let mut cfg = RovConfig::preset(Scenario::Randomized);
+    cfg.base_controller = RovBaseController::Afsmc;
+    for seed in 0..3 {
+        let mut env = super::env::RovEnv::new(cfg.clone()).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(seed), &mut obs).unwrap();
+        let mut worst = 0.0_f64;
+        loop {
+            let (out, info) = env.step(&[0.0; 4], &mut obs).unwrap();
+            assert!(
+                !out.terminated,
+                "seed {seed}: {:?} at {} s",
+                info.termination, info.time
+            );
+            if info.time > 5.0 {
+                let e: f64 = (0..3).map(|i| (info.pose_ref[i] - info.pose[i]).powi(2)).sum();
+                worst = worst.max(e.sqrt());
+            }
+            if out.truncated {
+                break;
+            }
+        }
+        assert!(worst < 0.05, "seed {seed}: position error {worst} m after 5 s");
+    }
+}

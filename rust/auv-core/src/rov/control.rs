@@ -42,7 +42,7 @@ pub struct RovControllerConfig {
     pub lambda: [f64; 4],
     /// Boundary-layer width phi_i [m/s, m/s, m/s, rad/s], > 0. Default 0.05.
     pub phi: [f64; 4],
-    /// Adaptation gain gamma_i of Eq. 16, >= 0. Default 1000.
+    /// Adaptation gain gamma_i of Eq. 16 [N/m; N m/rad for yaw], >= 0. Default 1000.
     pub gamma: [f64; 4],
     /// Reaching constant eta_i of Eq. 11 [m/s^2 or rad/s^2], >= 0. Default 0.1.
     pub eta: [f64; 4],
@@ -54,11 +54,12 @@ pub struct RovControllerConfig {
     pub damping_scale: [f64; 4],
     /// Build k_hat from m_hat (the B.1 Coriolis term). Default true.
     pub model_coriolis: bool,
-    /// P_i = p_gain (|k_hat_i| + |h_hat_i|) + p_offset_i, >= 0. Default 0.3.
+    /// P_i = p_gain (|k_hat_i| + |h_hat_i|) + p_offset_i (dimensionless), >= 0. Default 0.3.
     pub p_gain: f64,
     /// P_i offset [N, N, N, N m], >= 0. Default 5.
     pub p_offset: [f64; 4],
-    /// Centres of the fuzzy sets on s (same for every DOF) [m/s or rad/s]. Default {-3, -1, -0.5, 0, 0.5, 1, 3}.
+    /// Centres of the fuzzy sets on s, same for every DOF [m/s or rad/s]: 2 to 15, strictly
+    /// ascending. Default {-3, -1, -0.5, 0, 0.5, 1, 3} (B.5).
     pub centers: Vec<f64>,
     /// Controller period [s]: a whole number of physics steps, zero-order hold. Default 0.002 (500 Hz).
     pub period: f64,

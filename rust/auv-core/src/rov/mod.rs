@@ -22,11 +22,13 @@ mod acceptance;
 
 pub use allocation::{Allocation, THRUSTERS};
 pub use closed_loop::{simulate, ClosedLoop, Residual, Sample, SubstepRecord};
-pub use config::{resolve_config, RovConfig, Scenario};
+pub use config::{resolve_config, InitialConfig, RovConfig, Scenario, UncertaintyConfig};
 pub use control::{RovBaseController, RovControlTerms, RovController, RovControllerConfig};
+pub use disturbance::{RovDisturbanceConfig, RovDisturbanceKind};
 pub use env::{RovEnv, RovInfo};
 pub use model::{RovModel, RovState};
-pub use params::RovParams;
-pub use reference::{RovRefPoint, RovReference};
+pub use params::{RovParams, RovScales};
+pub use reference::{Blend, RovRefPoint, RovReference, RovReferenceConfig, RovReferenceKind};
 pub use task::Termination;
-pub use task_config::ActionMode;
+pub use task_config::{ActionConfig, ActionMode, EnvelopeConfig, ObservationConfig, ResidualConfig, RewardConfig};
+pub use thrusters::{map_generalized_force, ThrusterConfig, ThrusterDeadZone, ThrusterDeadZoneConfig};

@@ -1,0 +1,156 @@
+"""Benchmark suites: versioned, explicit lists of test cases.
+
+A case pins everything an episode depends on (plant multipliers, dead zone,
+disturbance parameters, initial state, reference targets) as configuration
+overrides with every randomization switched off, plus the seed of the remaining
+stochastic process (disturbance noise). Every policy meets exactly the same case
+(common random numbers). Suites ship in ``auv_gym/suites/`` and users may pass
+their own JSON file of the same form::
+
+    {"name": "...", "version": 1, "env_id": "AUVDepth-v0",
+     "cases": [{"id": "c0", "scenario": "randomized", "seed": 7, "config": {...}}]}
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from auv_gym.errors import ConfigError, ConfigTypeError, UnknownConfigKeyError
+
+SUITES_DIR = Path(__file__).parent / "suites"
+CASE_KEYS = {"id", "scenario", "seed", "config", "tags"}
+SUITE_KEYS = {"name", "version", "env_id", "description", "cases", "checksum", "generator"}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One test case: ``gymnasium.make(env_id, scenario=scenario, **config)`` reset with ``seed``."""
+
+    id: str
+    scenario: str
+    seed: int
+    config: dict[str, Any]
+    tags: tuple[str, ...] = ()
+
+    def make_env(self, env_id: str, **extra: Any) -> gym.Env:
+        """The case's env; ``extra`` (e.g. ``base_controller``) is merged over the case config."""
+        return gym.make(env_id, scenario=self.scenario, **_merge(self.config, extra))
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A named, versioned list of cases for one env."""
+
+    name: str
+    version: int
+    env_id: str
+    cases: tuple[Case, ...]
+    description: str = ""
+    raw: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def checksum(self) -> str:
+        return cases_checksum(self.raw.get("cases", []))
+
+
+def cases_checksum(cases: list[dict[str, Any]]) -> str:
+    """SHA-256 of the canonical JSON of the cases (key order and spacing do not matter)."""
+    canonical = json.dumps(cases, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()
+
+
+def load_suite(name_or_path: str | Path) -> Suite:
+    """A shipped suite by name (``"depth-test-v1"``) or a JSON file of the documented form."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = SUITES_DIR / f"{name_or_path}.json"
+    if not path.exists():
+        known = sorted(p.stem for p in SUITES_DIR.glob("*.json"))
+        err = ConfigError(f"no suite {str(name_or_path)!r}; shipped suites: {known}, or pass a JSON file")
+        err.field = "cases"
+        raise err
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        err = ConfigError(f"{path}: not valid JSON: {exc}")
+        err.field = "cases"
+        raise err from None
+    return parse_suite(data, source=str(path))
+
+
+def parse_suite(data: Any, source: str = "<suite>") -> Suite:
+    """Validate a suite mapping; errors name the offending key (e.g. ``cases[3].sed``)."""
+    if not isinstance(data, dict):
+        _type_error("<suite>", f"{source}: a suite is a JSON object")
+    _check_keys(data, SUITE_KEYS, "", source)
+    for key, kind in (("name", str), ("env_id", str), ("cases", list)):
+        if not isinstance(data.get(key), kind):
+            _type_error(key, f"{source}: `{key}` must be a {kind.__name__}")
+    if "checksum" in data and data["checksum"] != cases_checksum(data["cases"]):
+        err = ConfigError(f"{source}: the cases do not match the recorded checksum; the suite was edited")
+        err.field = "checksum"
+        raise err
+    cases = []
+    seen: set[str] = set()
+    for i, raw in enumerate(data["cases"]):
+        where = f"cases[{i}]"
+        if not isinstance(raw, dict):
+            _type_error(where, f"{source}: {where} must be an object")
+        _check_keys(raw, CASE_KEYS, where + ".", source)
+        if not isinstance(raw.get("id"), str) or raw["id"] in seen:
+            _type_error(f"{where}.id", f"{source}: {where}.id must be a unique string")
+        seen.add(raw["id"])
+        seed = raw.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+            _type_error(f"{where}.seed", f"{source}: {where}.seed must be an integer in [0, 2^63)")
+        config = raw.get("config", {})
+        if not isinstance(config, dict):
+            _type_error(f"{where}.config", f"{source}: {where}.config must be an object")
+        cases.append(
+            Case(raw["id"], str(raw.get("scenario", "randomized")), seed, config, tuple(raw.get("tags", ())))
+        )
+    return Suite(
+        data["name"], int(data.get("version", 1)), data["env_id"], tuple(cases), data.get("description", ""), data
+    )
+
+
+def validate_cases(suite: Suite) -> None:
+    """Build every case's env once, so a bad configuration key fails before any run."""
+    for case in suite.cases:
+        try:
+            case.make_env(suite.env_id).close()
+        except (ConfigError, ConfigTypeError) as exc:
+            field_name = f"{case.id}.config.{exc.field}" if exc.field else case.id
+            new = type(exc)(f"case {case.id!r}: {exc}")
+            new.field = field_name
+            raise new from None
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _check_keys(data: dict[str, Any], allowed: set[str], prefix: str, source: str) -> None:
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        err = UnknownConfigKeyError(f"{source}: unknown key `{prefix}{unknown[0]}`; allowed: {sorted(allowed)}")
+        err.field = prefix + unknown[0]
+        raise err
+
+
+def _type_error(field_name: str, message: str) -> None:
+    err = ConfigTypeError(message)
+    err.field = field_name
+    raise err

@@ -1,0 +1,103 @@
+"""Generate a benchmark suite of explicit cases from the documented randomized
+ranges: ``python -m training.make_suite --name depth-test-v1 --seed 2000000 --cases 40``.
+
+The ranges are read from ``auv_gym.default_config("AUVDepth-v0", "randomized")``,
+so the cases follow the same distribution as training episodes, but every draw is
+written out so the suite does not depend on any RNG implementation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import auv_gym
+from auv_gym.suite import SUITES_DIR, cases_checksum
+
+RIGID = {"mass", "iy"}
+
+
+def draw_case(rng: np.random.Generator, cfg: dict[str, Any], case_id: str, seed: int) -> dict[str, Any]:
+    u = cfg["uncertainty"]
+    scale = {
+        name: float(rng.uniform(1 - (u["rigid_range"] if name in RIGID else u["hydro_range"]),
+                                1 + (u["rigid_range"] if name in RIGID else u["hydro_range"])))
+        for name in u["scale"]
+    }
+    dz = cfg["dead_zone"]
+    lo, hi = dz["scale_range"]
+    b_minus = [float(b * rng.uniform(lo, hi)) for b in dz["b_minus"]]
+    b_plus = [float(b * rng.uniform(lo, hi)) for b in dz["b_plus"]]
+    d = cfg["disturbance"]
+    amplitude = [float(a * rng.uniform(*d["amplitude_scale_range"])) for a in d["amplitude"]]
+    frequency = float(d["frequency"] * rng.uniform(*d["frequency_scale_range"]))
+    phase = [float(rng.uniform(0, 2 * math.pi)) for _ in range(3)]
+    i = cfg["initial"]
+    initial = {
+        "randomize": False,
+        "depth_offset": float(rng.uniform(-i["depth_offset_range"], i["depth_offset_range"])),
+        "pitch": float(rng.uniform(-i["pitch_range"], i["pitch_range"])),
+        "surge": float(rng.uniform(*i["surge_range"])),
+        "heave": float(rng.uniform(-i["heave_range"], i["heave_range"])),
+        "pitch_rate": float(rng.uniform(-i["pitch_rate_range"], i["pitch_rate_range"])),
+    }
+    r = cfg["reference"]
+    segments = math.ceil(cfg["episode_time"] / r["step_interval"]) + 1
+    targets = [r["depth"]] + [float(r["depth"] + rng.uniform(-r["step_range"], r["step_range"])) for _ in range(segments)]
+    return {
+        "id": case_id,
+        "scenario": "randomized",
+        "seed": seed,
+        "config": {
+            "uncertainty": {"randomize": False, "scale": scale},
+            "dead_zone": {"randomize": False, "b_minus": b_minus, "b_plus": b_plus},
+            "disturbance": {"randomize": False, "kind": d["kind"], "amplitude": amplitude, "frequency": frequency,
+                            "phase": phase},
+            "initial": initial,
+            "reference": {"profile": "steps", "targets": targets},
+        },
+    }
+
+
+def make_suite(name: str, seed: int, n: int, with_paper: bool) -> dict[str, Any]:
+    cfg = auv_gym.default_config("AUVDepth-v0", "randomized")
+    rng = np.random.default_rng(seed)
+    cases = []
+    if with_paper:
+        cases.append({"id": "paper-a", "scenario": "paper", "seed": seed, "config": {}, "tags": ["paper"]})
+    cases += [draw_case(rng, cfg, f"{name}-{k:03d}", seed + 1 + k) for k in range(n)]
+    return {
+        "name": name,
+        "version": 1,
+        "env_id": "AUVDepth-v0",
+        "description": f"{n} cases drawn from the AUVDepth-v0 randomized ranges with numpy seed {seed}"
+        + (", plus Paper A's case" if with_paper else ""),
+        "generator": f"python -m training.make_suite --name {name} --seed {seed} --cases {n}"
+        + ("" if with_paper else " --no-paper"),
+        "checksum": cases_checksum(cases),
+        "cases": cases,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m training.make_suite", description=__doc__)
+    p.add_argument("--name", required=True)
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--cases", type=int, default=40)
+    p.add_argument("--no-paper", action="store_true", help="leave Paper A's case out")
+    p.add_argument("--out", type=Path, default=None)
+    args = p.parse_args(argv)
+    suite = make_suite(args.name, args.seed, args.cases, not args.no_paper)
+    out = args.out or SUITES_DIR / f"{args.name}.json"
+    out.write_text(json.dumps(suite, indent=1) + "\n")
+    print(f"wrote {out} ({len(suite['cases'])} cases, checksum {suite['checksum'][:12]})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
