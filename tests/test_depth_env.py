@@ -229,9 +229,11 @@ def test_reward_matches_documented_formula(make_env):
         action = rng.uniform(-0.3, 0.3, 3)
         _, reward, terminated, truncated, info = env.step(action)
         _, z, theta, u, _, _ = info["state"]
+        e = info["depth_ref"] - z
         expected = (
             1.0
-            - 0.6 * min(abs(info["depth_ref"] - z) / 4.0, 1.0)
+            - 0.4 * min(abs(e) / 4.0, 1.0)
+            - 0.2 * (1.0 - np.exp(-((e / 0.1) ** 2)))
             - 0.1 * min(abs(theta) / 0.5, 1.0)
             - 0.1 * min(abs(u - 2.0) / 1.0, 1.0)
             - 0.1 * float(action @ action) / 3.0

@@ -82,7 +82,9 @@ class PythonDepthEnv(gym.Env):
         self.s = s
         r = self.cfg["reward"]
         z_ref = self.cfg["reference"]["depth"]
-        reward = 1.0 - r["depth_weight"] * min(abs(z_ref - s[1]) / r["depth_scale"], 1.0)
+        e = z_ref - s[1]
+        reward = 1.0 - r["depth_weight"] * min(abs(e) / r["depth_scale"], 1.0)
+        reward -= r["precision_weight"] * (1.0 - math.exp(-((e / r["precision_scale"]) ** 2)))
         reward -= r["pitch_weight"] * min(abs(s[2]) / r["pitch_scale"], 1.0)
         reward -= r["surge_weight"] * min(abs(s[3] - self.cfg["reference"]["surge_speed"]) / r["surge_scale"], 1.0)
         reward -= r["effort_weight"] * sum(x * x for x in a) / 3.0

@@ -72,7 +72,8 @@ class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     :math:`r = 1 - \sum_i w_i c_i`, each cost in [0, 1], so with the default weights
     (summing to 1) every reward lies in [0, 1] and ending early never pays:
 
-    - :math:`c_{depth} = \min(|z_d - z| / 4\,\mathrm{m}, 1)`, weight 0.6
+    - :math:`c_{depth} = \min(|z_d - z| / 4\,\mathrm{m}, 1)`, weight 0.4 (a gradient from anywhere)
+    - :math:`c_{precision} = 1 - \exp(-((z_d - z) / 0.1\,\mathrm{m})^2)`, weight 0.2 (rewards millimetres)
     - :math:`c_{pitch} = \min(|\theta| / 0.5, 1)`, weight 0.1
     - :math:`c_{surge} = \min(|u - u_d| / 1, 1)`, weight 0.1
     - :math:`c_{effort} = \|a\|^2 / 3`, weight 0.1

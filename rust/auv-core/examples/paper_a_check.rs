@@ -31,8 +31,6 @@ fn main() -> Result<(), auv_core::CoreError> {
             }
             tv += s.record.command_change;
         }
-        // The first command's jump from zero is not chattering.
-        tv -= samples.first().map_or(0.0, |s| s.record.command_change);
         let last = samples.last().map(|s| s.terms).unwrap_or_default();
         println!(
             "Ex. {}   {:>10.2}            {:>8.3}  {:>7.0}   {:?} / {:?}",

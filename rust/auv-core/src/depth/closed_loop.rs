@@ -19,7 +19,8 @@ pub struct SubstepRecord {
     pub tau_applied: [f64; 3],
     /// Disturbance held over the step.
     pub disturbance: [f64; 3],
-    /// |command - previous command|_1: this step's share of the total variation.
+    /// |command - previous command|_1: this step's share of the total variation
+    /// (0 at the first step of an episode: leaving rest is not chattering).
     pub command_change: f64,
     /// Channels whose command sat strictly inside the dead band (0 to 3).
     pub channels_in_band: u32,
@@ -33,7 +34,7 @@ pub struct ClosedLoop {
     controller: Option<PaperAController>,
     steps_per_update: u64,
     terms: ControlTerms,
-    last_command: [f64; 3],
+    last_command: Option<[f64; 3]>,
 }
 
 impl ClosedLoop {
@@ -61,7 +62,7 @@ impl ClosedLoop {
             controller,
             steps_per_update: cfg.controller.steps_per_update(cfg.physics_dt),
             terms: ControlTerms::default(),
-            last_command: [0.0; 3],
+            last_command: None,
         })
     }
 
@@ -88,8 +89,10 @@ impl ClosedLoop {
             None => *extra_force,
         };
         let sub = self.plant.substep(&command)?;
-        let command_change = (0..3).map(|i| (command[i] - self.last_command[i]).abs()).sum();
-        self.last_command = command;
+        let command_change = self
+            .last_command
+            .map_or(0.0, |last| (0..3).map(|i| (command[i] - last[i]).abs()).sum());
+        self.last_command = Some(command);
         let channels_in_band = (0..3).filter(|&i| self.plant.dead_zone().in_band(&command, i)).count() as u32;
         Ok(SubstepRecord {
             command,

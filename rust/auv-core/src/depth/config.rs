@@ -200,10 +200,14 @@ impl Default for ObservationConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RewardConfig {
-    /// Weight of c_depth = min(|z_d - z| / depth_scale, 1).
+    /// Weight of c_depth = min(|z_d - z| / depth_scale, 1): a gradient from anywhere in the envelope.
     pub depth_weight: f64,
     /// Depth error at which c_depth saturates [m].
     pub depth_scale: f64,
+    /// Weight of c_precision = 1 - exp(-((z_d - z) / precision_scale)^2): rewards millimetres.
+    pub precision_weight: f64,
+    /// Width of the precision term [m].
+    pub precision_scale: f64,
     /// Weight of c_pitch = min(|theta| / pitch_scale, 1).
     pub pitch_weight: f64,
     /// [rad].
@@ -221,8 +225,10 @@ pub struct RewardConfig {
 impl Default for RewardConfig {
     fn default() -> Self {
         Self {
-            depth_weight: 0.6,
+            depth_weight: 0.4,
             depth_scale: 4.0,
+            precision_weight: 0.2,
+            precision_scale: 0.1,
             pitch_weight: 0.1,
             pitch_scale: 0.5,
             surge_weight: 0.1,
@@ -236,7 +242,12 @@ impl Default for RewardConfig {
 impl RewardConfig {
     /// Sum of the weights: the reward lies in [1 - total, 1].
     pub fn total_weight(&self) -> f64 {
-        self.depth_weight + self.pitch_weight + self.surge_weight + self.effort_weight + self.rate_weight
+        self.depth_weight
+            + self.precision_weight
+            + self.pitch_weight
+            + self.surge_weight
+            + self.effort_weight
+            + self.rate_weight
     }
 }
 
@@ -468,6 +479,8 @@ impl DepthConfig {
         }
         let r = &self.reward;
         check_non_negative("reward.depth_weight", &[r.depth_weight])?;
+        check_non_negative("reward.precision_weight", &[r.precision_weight])?;
+        check_positive("reward.precision_scale", &[r.precision_scale])?;
         check_non_negative("reward.pitch_weight", &[r.pitch_weight])?;
         check_non_negative("reward.surge_weight", &[r.surge_weight])?;
         check_non_negative("reward.effort_weight", &[r.effort_weight])?;

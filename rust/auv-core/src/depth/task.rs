@@ -94,7 +94,9 @@ pub fn reward(cfg: &DepthConfig, s: &RemusState, z_ref: f64, u_ref: f64, action:
         .map(|(a, p)| (a - p) * (a - p))
         .sum::<f64>()
         / (4.0 * n);
-    1.0 - w.depth_weight * unit(z_ref - s[1], w.depth_scale)
+    let e = z_ref - s[1];
+    1.0 - w.depth_weight * unit(e, w.depth_scale)
+        - w.precision_weight * (1.0 - (-(e / w.precision_scale).powi(2)).exp())
         - w.pitch_weight * unit(s[2], w.pitch_scale)
         - w.surge_weight * unit(s[3] - u_ref, w.surge_scale)
         - w.effort_weight * effort.min(1.0)

@@ -64,7 +64,8 @@ pub struct ClosedLoop {
     steps_per_update: u64,
     terms: RovControlTerms,
     base_force: [f64; 4],
-    last_command: [f64; THRUSTERS],
+    /// None at the start of an episode: leaving rest is not chattering.
+    last_command: Option<[f64; THRUSTERS]>,
 }
 
 impl ClosedLoop {
@@ -97,7 +98,7 @@ impl ClosedLoop {
             steps_per_update: cfg.controller.steps_per_update(cfg.physics_dt),
             terms: RovControlTerms::default(),
             base_force: [0.0; 4],
-            last_command: [0.0; THRUSTERS],
+            last_command: None,
         })
     }
 
@@ -123,8 +124,10 @@ impl ClosedLoop {
             }
         };
         let step = self.plant.substep(&u)?;
-        let command_change = (0..THRUSTERS).map(|j| (u[j] - self.last_command[j]).abs()).sum();
-        self.last_command = u;
+        let command_change = self
+            .last_command
+            .map_or(0.0, |last| (0..THRUSTERS).map(|j| (u[j] - last[j]).abs()).sum());
+        self.last_command = Some(u);
         Ok(SubstepRecord {
             tau_command,
             thrust_command: u,

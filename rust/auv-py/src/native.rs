@@ -1,0 +1,294 @@
+//! What the binding needs from each env kind, and the two macros that generate the
+//! single-env and batch Python classes from it, so every env gets the same surface.
+
+use auv_core::{CoreResult, EnvCore};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// An env kind exposed to Python.
+pub(crate) trait NativeEnv: EnvCore + Sized + 'static {
+    /// Builds the env from a scenario name and JSON overrides (validated in the core).
+    fn build(scenario: &str, overrides: &str) -> CoreResult<Self>;
+    /// Observation bound.
+    fn clip(&self) -> f64;
+    /// Agent step [s].
+    fn control_dt(&self) -> f64;
+    /// Whether a base controller runs under the agent.
+    fn has_base(&self) -> bool;
+    /// The resolved configuration as JSON.
+    fn config_json(&self) -> CoreResult<String>;
+    /// One info as a dict of Python scalars and float64 arrays.
+    fn info_dict<'py>(py: Python<'py>, info: &Self::Info, has_base: bool) -> PyResult<Bound<'py, PyDict>>;
+    /// Many infos as a dict of arrays with a leading env axis.
+    fn info_arrays<'py>(py: Python<'py>, infos: &[Self::Info], has_base: bool) -> PyResult<Bound<'py, PyDict>>;
+    /// The info of an env that has none yet (zeros).
+    fn empty_info() -> Self::Info;
+}
+
+/// A fresh float32 copy of one observation.
+pub(crate) fn obs_array<'py>(py: Python<'py>, obs: &[f64]) -> Bound<'py, PyArray1<f32>> {
+    PyArray1::from_iter(py, obs.iter().map(|&v| v as f32))
+}
+
+/// A fresh (n, d) float32 matrix from n rows of length d.
+pub(crate) fn obs_matrix<'a, 'py>(
+    py: Python<'py>,
+    rows: impl Iterator<Item = &'a [f64]>,
+    d: usize,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let flat: Vec<f32> = rows.flat_map(|r| r.iter().map(|&v| v as f32)).collect();
+    let n = flat.len() / d.max(1);
+    PyArray1::from_vec(py, flat).reshape([n, d])
+}
+
+/// Writes a scalar column of `infos` into `d`.
+pub(crate) fn column<'py, I>(
+    py: Python<'py>,
+    d: &Bound<'py, PyDict>,
+    name: &str,
+    infos: &[I],
+    f: impl Fn(&I) -> f64,
+) -> PyResult<()> {
+    d.set_item(name, PyArray1::from_iter(py, infos.iter().map(f)))
+}
+
+/// Writes a (n, k) block of `infos` into `d`.
+pub(crate) fn block<'py, I>(
+    py: Python<'py>,
+    d: &Bound<'py, PyDict>,
+    name: &str,
+    infos: &[I],
+    k: usize,
+    f: impl Fn(&I) -> &[f64],
+) -> PyResult<()> {
+    let flat: Vec<f64> = infos.iter().flat_map(|i| f(i).iter().copied()).collect();
+    d.set_item(name, PyArray1::from_vec(py, flat).reshape([infos.len(), k])?)
+}
+
+/// Generates the single-env class `$name` (Python `auv_gym._core.$py`) for `$env`.
+macro_rules! single_env_class {
+    ($name:ident, $py:literal, $env:ty) => {
+        #[pyclass(module = "auv_gym._core", name = $py)]
+        pub(crate) struct $name {
+            env: $env,
+            obs: Vec<f64>,
+        }
+
+        #[pymethods]
+        impl $name {
+            #[new]
+            fn new(scenario: &str, overrides_json: &str) -> PyResult<Self> {
+                let env = <$env as $crate::native::NativeEnv>::build(scenario, overrides_json).map_err(to_py_err)?;
+                let obs = vec![0.0; auv_core::EnvCore::observation_dim(&env)];
+                Ok(Self { env, obs })
+            }
+
+            #[getter]
+            fn observation_dim(&self) -> usize {
+                auv_core::EnvCore::observation_dim(&self.env)
+            }
+
+            #[getter]
+            fn action_dim(&self) -> usize {
+                auv_core::EnvCore::action_dim(&self.env)
+            }
+
+            #[getter]
+            fn observation_clip(&self) -> f64 {
+                $crate::native::NativeEnv::clip(&self.env)
+            }
+
+            #[getter]
+            fn has_base(&self) -> bool {
+                $crate::native::NativeEnv::has_base(&self.env)
+            }
+
+            #[getter]
+            fn control_dt(&self) -> f64 {
+                $crate::native::NativeEnv::control_dt(&self.env)
+            }
+
+            fn config_json(&self) -> PyResult<String> {
+                $crate::native::NativeEnv::config_json(&self.env).map_err(to_py_err)
+            }
+
+            #[pyo3(signature = (seed=None))]
+            fn reset<'py>(
+                &mut self,
+                py: Python<'py>,
+                seed: Option<u64>,
+            ) -> PyResult<(Bound<'py, numpy::PyArray1<f32>>, Bound<'py, pyo3::types::PyDict>)> {
+                let info = *auv_core::EnvCore::reset(&mut self.env, seed, &mut self.obs).map_err(to_py_err)?;
+                let has_base = $crate::native::NativeEnv::has_base(&self.env);
+                let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, has_base)?;
+                Ok(($crate::native::obs_array(py, &self.obs), d))
+            }
+
+            #[allow(clippy::type_complexity)]
+            fn step<'py>(
+                &mut self,
+                py: Python<'py>,
+                action: numpy::PyReadonlyArray1<'py, f64>,
+            ) -> PyResult<(
+                Bound<'py, numpy::PyArray1<f32>>,
+                f64,
+                bool,
+                bool,
+                Bound<'py, pyo3::types::PyDict>,
+            )> {
+                let action = action.as_slice().map_err(|e| {
+                    to_py_err(auv_core::CoreError::Action {
+                        reason: e.to_string(),
+                    })
+                })?;
+                let (out, info) = auv_core::EnvCore::step(&mut self.env, action, &mut self.obs).map_err(to_py_err)?;
+                let info = *info;
+                let has_base = $crate::native::NativeEnv::has_base(&self.env);
+                let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, has_base)?;
+                Ok((
+                    $crate::native::obs_array(py, &self.obs),
+                    out.reward,
+                    out.terminated,
+                    out.truncated,
+                    d,
+                ))
+            }
+        }
+    };
+}
+
+/// Generates the batch class `$name` (Python `auv_gym._core.$py`) for `$env`.
+macro_rules! batch_class {
+    ($name:ident, $py:literal, $env:ty) => {
+        #[pyclass(module = "auv_gym._core", name = $py)]
+        pub(crate) struct $name {
+            batch: auv_core::batch::Batch<$env>,
+            has_base: bool,
+        }
+
+        impl $name {
+            fn infos(&self, finals: bool) -> Vec<<$env as auv_core::EnvCore>::Info> {
+                self.batch
+                    .slots()
+                    .map(|s| {
+                        let info = if finals { if s.has_final { s.final_info } else { None } } else { s.info };
+                        info.unwrap_or_else(<$env as $crate::native::NativeEnv>::empty_info)
+                    })
+                    .collect()
+            }
+        }
+
+        #[pymethods]
+        impl $name {
+            #[new]
+            #[pyo3(signature = (scenario, overrides_json, num_envs, same_step=false, max_episode_steps=None, threads=1))]
+            fn new(
+                scenario: &str,
+                overrides_json: &str,
+                num_envs: usize,
+                same_step: bool,
+                max_episode_steps: Option<u64>,
+                threads: usize,
+            ) -> PyResult<Self> {
+                let env = <$env as $crate::native::NativeEnv>::build(scenario, overrides_json).map_err(to_py_err)?;
+                let has_base = $crate::native::NativeEnv::has_base(&env);
+                let mode = if same_step {
+                    auv_core::batch::AutoresetMode::SameStep
+                } else {
+                    auv_core::batch::AutoresetMode::NextStep
+                };
+                let batch =
+                    auv_core::batch::Batch::new(env, num_envs, mode, max_episode_steps, threads).map_err(to_py_err)?;
+                Ok(Self { batch, has_base })
+            }
+
+            #[getter]
+            fn num_envs(&self) -> usize {
+                self.batch.len()
+            }
+
+            #[getter]
+            fn observation_dim(&self) -> usize {
+                self.batch.observation_dim()
+            }
+
+            #[getter]
+            fn action_dim(&self) -> usize {
+                self.batch.action_dim()
+            }
+
+            #[getter]
+            fn observation_clip(&self) -> f64 {
+                self.batch.env(0).map_or(0.0, $crate::native::NativeEnv::clip)
+            }
+
+            #[pyo3(signature = (seeds, mask=None))]
+            fn reset<'py>(
+                &mut self,
+                py: Python<'py>,
+                seeds: Vec<Option<u64>>,
+                mask: Option<Vec<bool>>,
+            ) -> PyResult<(Bound<'py, numpy::PyArray2<f32>>, Bound<'py, pyo3::types::PyDict>)> {
+                let batch = &mut self.batch;
+                py.detach(|| batch.reset(&seeds, mask.as_deref())).map_err(to_py_err)?;
+                let d = self.batch.observation_dim();
+                let obs = $crate::native::obs_matrix(py, self.batch.slots().map(|s| s.obs.as_slice()), d)?;
+                let infos = <$env as $crate::native::NativeEnv>::info_arrays(py, &self.infos(false), self.has_base)?;
+                Ok((obs, infos))
+            }
+
+            #[allow(clippy::type_complexity)]
+            fn step<'py>(
+                &mut self,
+                py: Python<'py>,
+                actions: numpy::PyReadonlyArray2<'py, f64>,
+            ) -> PyResult<(
+                Bound<'py, numpy::PyArray2<f32>>,
+                Bound<'py, numpy::PyArray1<f64>>,
+                Bound<'py, numpy::PyArray1<bool>>,
+                Bound<'py, numpy::PyArray1<bool>>,
+                Bound<'py, pyo3::types::PyDict>,
+            )> {
+                let actions: Vec<f64> = actions.as_array().iter().copied().collect();
+                let batch = &mut self.batch;
+                py.detach(|| batch.step(&actions)).map_err(to_py_err)?;
+                let d = self.batch.observation_dim();
+                let slots: Vec<_> = self.batch.slots().collect();
+                let obs = $crate::native::obs_matrix(py, slots.iter().map(|s| s.obs.as_slice()), d)?;
+                let rewards = numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.reward));
+                let terminated = numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.terminated));
+                let truncated = numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.truncated));
+                let infos = <$env as $crate::native::NativeEnv>::info_arrays(py, &self.infos(false), self.has_base)?;
+                if self.batch.mode() == auv_core::batch::AutoresetMode::SameStep {
+                    let mask = numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.has_final));
+                    infos.set_item("final_mask", mask)?;
+                    let finals = $crate::native::obs_matrix(py, slots.iter().map(|s| s.final_obs.as_slice()), d)?;
+                    infos.set_item("final_obs", finals)?;
+                    let fi = <$env as $crate::native::NativeEnv>::info_arrays(py, &self.infos(true), self.has_base)?;
+                    infos.set_item("final_info", fi)?;
+                } else {
+                    infos.set_item("was_reset", numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.was_reset)))?;
+                }
+                Ok((obs, rewards, terminated, truncated, infos))
+            }
+
+            /// Seconds for `steps` zero-action batch steps timed inside Rust (no Python in the loop).
+            fn time_native_steps(&mut self, py: Python<'_>, steps: u64) -> PyResult<f64> {
+                let zeros = vec![0.0; self.batch.len() * self.batch.action_dim()];
+                let batch = &mut self.batch;
+                py.detach(|| {
+                    let start = std::time::Instant::now();
+                    for _ in 0..steps {
+                        batch.step(&zeros)?;
+                    }
+                    Ok::<f64, auv_core::CoreError>(start.elapsed().as_secs_f64())
+                })
+                .map_err(to_py_err)
+            }
+        }
+    };
+}
+
+pub(crate) use batch_class;
+pub(crate) use single_env_class;

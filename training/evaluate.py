@@ -1,0 +1,160 @@
+"""Run policies on suite cases and compute per-case metrics.
+
+A policy is either a classical controller (the residual env with a zero residual,
+so the controller runs alone at 1 kHz inside Rust) or a trained PPO run folder
+(its model, its VecNormalize statistics and the env keywords it was trained with).
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auv_gym.baselines import PAPER_A_CONTROLLERS
+from auv_gym.metrics import tracking_metrics
+from auv_gym.suite import Case
+
+STEADY_HOLD_S = 4.0
+"""Samples this long after the latest reference change count as steady state."""
+SUCCESS_ERROR_M = 0.1
+"""Success: no termination and |e| <= this over the last 2 s."""
+
+
+@dataclass
+class Trace:
+    """One episode of a policy on a case, sampled at the agent rate."""
+
+    time: np.ndarray
+    depth: np.ndarray
+    depth_ref: np.ndarray
+    tau: np.ndarray
+    command_tv: np.ndarray
+    dead_band: np.ndarray
+    rewards: np.ndarray
+    termination: str | None
+    dt: float
+
+
+@dataclass
+class Policy:
+    """Something that picks actions for a case env."""
+
+    label: str
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    classical: bool = False
+
+    def start(self) -> None:
+        """Called at the start of every episode."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class ClassicalPolicy(Policy):
+    """Paper A controller ``name``: the residual env with a zero residual."""
+
+    def __init__(self, name: str) -> None:
+        if name not in PAPER_A_CONTROLLERS:
+            raise ValueError(f"unknown classical controller {name!r}; known: {PAPER_A_CONTROLLERS}")
+        super().__init__(label=name, env_kwargs={"base_controller": name}, classical=True)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return np.zeros(3, dtype=np.float32)
+
+
+class PPOPolicy(Policy):
+    """A trained run folder; ``best=True`` uses the validation-selected model."""
+
+    def __init__(self, label: str, run_dir: Path, best: bool = True) -> None:
+        from stable_baselines3 import PPO
+
+        run_dir = Path(run_dir)
+        run = json.loads((run_dir / "run.json").read_text())
+        folder = run_dir / "best" if best and (run_dir / "best" / "best_model.zip").exists() else run_dir
+        model_file = folder / ("best_model.zip" if folder.name == "best" else "model.zip")
+        super().__init__(label=label, env_kwargs=dict(run["env_kwargs"]))
+        self.run_dir = run_dir
+        self.model = PPO.load(str(model_file), device="cpu")
+        self.normalizer = None
+        stats = folder / "vecnormalize.pkl"
+        if stats.exists():
+            with stats.open("rb") as fh:
+                self.normalizer = pickle.load(fh)
+            self.normalizer.training = False
+            self.normalizer.norm_reward = False
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.normalizer is not None:
+            obs = self.normalizer.normalize_obs(obs)
+        action, _ = self.model.predict(obs, deterministic=True)
+        return action
+
+
+def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
+    """One episode of ``policy`` on ``case`` (the same episode for every policy)."""
+    env = case.make_env(env_id, **policy.env_kwargs)
+    obs, info = env.reset(seed=case.seed)
+    policy.start()
+    rows: dict[str, list[Any]] = {k: [] for k in ("time", "depth", "depth_ref", "tau", "tv", "band", "reward")}
+    termination = None
+    dt = env.unwrapped.control_dt
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+        rows["time"].append(info["time"])
+        rows["depth"].append(info["depth"])
+        rows["depth_ref"].append(info["depth_ref"])
+        rows["tau"].append(info["tau_command"])
+        rows["tv"].append(info["command_tv"])
+        rows["band"].append(info["dead_band_fraction"])
+        rows["reward"].append(reward)
+        if terminated or truncated:
+            termination = info["termination"]
+            break
+    env.close()
+    return Trace(
+        time=np.array(rows["time"]), depth=np.array(rows["depth"]), depth_ref=np.array(rows["depth_ref"]),
+        tau=np.array(rows["tau"]), command_tv=np.array(rows["tv"]), dead_band=np.array(rows["band"]),
+        rewards=np.array(rows["reward"]), termination=termination, dt=dt,
+    )
+
+
+def case_metrics(trace: Trace, saturation_limit: np.ndarray | None = None) -> dict[str, float]:
+    """The comparison's metrics of one episode (see the report's definitions)."""
+    e = trace.depth_ref - trace.depth
+    t = trace.time
+    changes = np.flatnonzero(np.abs(np.diff(trace.depth_ref, prepend=trace.depth_ref[0])) > 1e-12)
+    first_change = t[changes[0]] if changes.size else np.inf
+    # Steady state: at least STEADY_HOLD_S after the latest reference change (t = 0 counts).
+    last_change = np.zeros_like(t)
+    for k in changes:
+        last_change[k:] = t[k]
+    steady = (t - last_change) >= STEADY_HOLD_S
+    transient = t < first_change
+    tm = tracking_metrics(t[transient], e[transient], trace.dt, steady_window=(0.0, np.inf))
+    full = tracking_metrics(t, e, trace.dt, steady_window=(0.0, np.inf))
+    tail = t >= t[-1] - 2.0
+    terminated = trace.termination is not None
+    saturated = 0.0
+    if saturation_limit is not None:
+        saturated = float((np.abs(trace.tau) >= saturation_limit * (1 - 1e-12)).mean())
+    return {
+        "iae": full.iae,
+        "ise": full.ise,
+        "itae": full.itae,
+        "rmse": full.rmse,
+        "max_steady_error": float(np.abs(e[steady]).max()) if steady.any() else float("nan"),
+        "settling_time": tm.settling_time,
+        "overshoot": tm.overshoot,
+        "effort": float((trace.tau**2).sum() * trace.dt),
+        "total_variation": float(trace.command_tv.sum()),
+        "dead_band_fraction": float(trace.dead_band.mean()),
+        "saturation_fraction": saturated,
+        "success": float((not terminated) and np.abs(e[tail]).max() <= SUCCESS_ERROR_M),
+        "return": float(trace.rewards.sum()),
+        "terminated": float(terminated),
+    }

@@ -1,0 +1,184 @@
+"""Plots and the markdown report of a comparison."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auv_gym.suite import Suite
+
+BAR_METRICS = (
+    ("iae", "IAE [m s]", 1.0),
+    ("max_steady_error", "max steady error [mm]", 1e3),
+    ("total_variation", "control total variation [N]", 1.0),
+    ("effort", "control effort [N² s]", 1.0),
+    ("dead_band_fraction", "time in dead band [%]", 100.0),
+    ("return", "return", 1.0),
+)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def representative_case(suite: Suite, results: dict[str, Any], best: str | None) -> int:
+    """Paper A's case if the suite has it, else the case of median IAE for the best classical controller."""
+    for i, case in enumerate(suite.cases):
+        if "paper" in case.tags:
+            return i
+    if best is None:
+        return 0
+    iae = results[best]["per_case"]["iae"]
+    return int(np.argsort(iae)[len(iae) // 2])
+
+
+def plots(out: Path, suite: Suite, results: dict[str, Any], summary: dict[str, Any], curves: list[str]) -> list[str]:
+    plt = _pyplot()
+    labels = list(results)
+    names = []
+    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5))
+    for ax, (metric, title, scale) in zip(axes.flat, BAR_METRICS):
+        means = [summary["policies"][k]["metrics"][metric]["mean"] * scale for k in labels]
+        lo = [summary["policies"][k]["metrics"][metric]["ci95"][0] * scale for k in labels]
+        hi = [summary["policies"][k]["metrics"][metric]["ci95"][1] * scale for k in labels]
+        err = np.array([np.subtract(means, lo), np.subtract(hi, means)])
+        colors = ["tab:blue" if results[k]["classical"] else "tab:orange" for k in labels]
+        ax.bar(range(len(labels)), means, yerr=err, color=colors, capsize=3)
+        ax.set_xticks(range(len(labels)), labels, rotation=30, ha="right", fontsize=8)
+        ax.set_title(title, fontsize=10)
+    fig.suptitle(f"{suite.name}: means over {len(suite.cases)} cases with 95 % bootstrap intervals "
+                 "(blue: classical, orange: learned)")
+    fig.tight_layout()
+    fig.savefig(out / "metrics.png", dpi=100)
+    plt.close(fig)
+    names.append("metrics.png")
+
+    idx = representative_case(suite, results, summary.get("best_classical"))
+    case = suite.cases[idx]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(13, 4))
+    ref_drawn = False
+    for label in labels:
+        tr = results[label]["traces"][case.id]
+        if not ref_drawn:
+            a.plot(tr.time, tr.depth_ref, "k--", lw=1, label="$z_d$")
+            ref_drawn = True
+        a.plot(tr.time, tr.depth, lw=1.2, label=label)
+        b.plot(tr.time, (tr.depth_ref - tr.depth) * 1e3, lw=1.0, label=label)
+    a.invert_yaxis()
+    a.set_xlabel("time [s]")
+    a.set_ylabel("depth [m]")
+    a.set_title(f"depth response, case {case.id}")
+    a.legend(fontsize=8)
+    b.set_xlabel("time [s]")
+    b.set_ylabel("$z_d - z$ [mm]")
+    b.set_ylim(-60, 60)
+    b.set_title("depth error (clipped to ±60 mm)")
+    fig.tight_layout()
+    fig.savefig(out / "responses.png", dpi=100)
+    plt.close(fig)
+    names.append("responses.png")
+
+    runs = [Path(c) for c in curves if (Path(c) / "evaluations.npz").exists()]
+    if runs:
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for run in runs:
+            data = np.load(run / "evaluations.npz")
+            ax.plot(data["timesteps"], data["results"].mean(axis=1), marker=".", label=run.name)
+        for label in labels:
+            if results[label]["classical"] and label == summary.get("best_classical"):
+                # Classical return on the test suite for scale (validation cases differ).
+                ax.axhline(summary["policies"][label]["metrics"]["return"]["mean"], color="k", ls=":",
+                           label=f"{label} (test suite)")
+        ax.set_xlabel("timesteps")
+        ax.set_ylabel("mean validation return")
+        ax.set_title("learning curves (validation suite, deterministic policy)")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / "learning_curves.png", dpi=100)
+        plt.close(fig)
+        names.append("learning_curves.png")
+    return names
+
+
+def _fmt(entry: dict[str, Any], scale: float = 1.0, digits: int = 3) -> str:
+    m, (lo, hi) = entry["mean"] * scale, entry["ci95"]
+    return f"{m:.{digits}f} [{lo * scale:.{digits}f}, {hi * scale:.{digits}f}]"
+
+
+def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
+    lines = [
+        f"# Policy comparison on `{suite.name}`",
+        "",
+        f"{summary['cases']} cases (suite checksum `{summary['checksum'][:16]}`), every policy on exactly the same cases. "
+        "Means over cases with 95 % percentile-bootstrap intervals in brackets.",
+        "",
+        "| policy | IAE [m s] | max steady error [mm] | TV [N] | effort [N² s] | dead band [%] | success [%] | return |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for label, entry in summary["policies"].items():
+        m = entry["metrics"]
+        lines.append(
+            f"| {label} | {_fmt(m['iae'])} | {_fmt(m['max_steady_error'], 1e3, 2)} | {_fmt(m['total_variation'], 1, 0)} "
+            f"| {_fmt(m['effort'], 1, 0)} | {_fmt(m['dead_band_fraction'], 100, 1)} | {_fmt(m['success'], 100, 0)} "
+            f"| {_fmt(m['return'], 1, 1)} |"
+        )
+    best = summary["best_classical"]
+    if best is not None:
+        lines += [
+            "",
+            f"## Paired differences against the best classical controller (`{best}`, lowest mean IAE)",
+            "",
+            "Negative is better for IAE, steady error and TV. Intervals are over the same cases.",
+            "",
+            "| policy | Δ IAE [m s] | Δ max steady error [mm] | Δ TV [N] | Δ effort [N² s] |",
+            "|---|---|---|---|---|",
+        ]
+        for label, entry in summary["policies"].items():
+            if label == best:
+                continue
+            v = entry["vs_best_classical"]
+            lines.append(f"| {label} | {_fmt(v['iae'])} | {_fmt(v['max_steady_error'], 1e3, 2)} "
+                         f"| {_fmt(v['total_variation'], 1, 0)} | {_fmt(v['effort'], 1, 0)} |")
+    if summary["claim"]:
+        lines += ["", "## The claim", "",
+                  "Does the learned agent reduce depth-tracking IAE against the best classical controller "
+                  "without raising the control total variation? 'Reduces' means the 95 % interval of the paired "
+                  "IAE difference lies below zero; 'without raising' means the interval of the TV difference "
+                  "reaches zero or below.", ""]
+        for c in summary["claim"]:
+            verdict = "**yes**" if c["holds_pooled"] else "**no**"
+            per_seed = ", ".join("yes" if s else "no" for s in c["holds_per_seed"])
+            lines.append(
+                f"- `{c['policy']}` ({c['seeds']} seed{'s' if c['seeds'] != 1 else ''}): {verdict} pooled "
+                f"(IAE lower: {'yes' if c['iae_lower'] else 'no'}, TV not higher: "
+                f"{'yes' if c['tv_not_higher'] else 'no'}); seed by seed: {per_seed}."
+            )
+        lines += ["", "| policy | seed | mean IAE | Δ IAE vs best [CI] | mean TV | Δ TV vs best [CI] |", "|---|---|---|---|---|---|"]
+        for label, entry in summary["policies"].items():
+            if not entry["runs"]:
+                continue
+            for run, s in zip(entry["runs"], entry["per_seed"]):
+                di, dt = s["iae"]["vs_best"], s["total_variation"]["vs_best"]
+                lines.append(f"| {label} | `{Path(run).name}` | {s['iae']['mean']:.3f} | {di[0]:.3f} [{di[1]:.3f}, {di[2]:.3f}] "
+                             f"| {s['total_variation']['mean']:.0f} | {dt[0]:.0f} [{dt[1]:.0f}, {dt[2]:.0f}] |")
+    lines += [
+        "",
+        "## Definitions",
+        "",
+        "- Errors are e = z_d - z at the agent rate (20 Hz); IAE, ISE, ITAE and effort are rectangle sums.",
+        "- Max steady error: max |e| over samples at least 4 s after the latest reference change (t = 0 counts).",
+        "- Settling time (2 % band of the initial error, at least 1 mm) and overshoot: over the first reference segment.",
+        "- TV: the sum of |tau_k - tau_{k-1}|_1 over every 1 ms physics step (from `info['command_tv']`).",
+        "- Dead band: share of physics steps and channels with the command inside the dead band.",
+        "- Success: no termination and |e| <= 0.1 m over the last 2 s.",
+        "",
+    ]
+    lines += [f"![{f}]({f})" for f in figures]
+    return "\n".join(lines) + "\n"
