@@ -28,7 +28,7 @@ from auv_gym.errors import (
 
 __version__: str = _core.__version__
 
-ENV_IDS = ("AUVDepth-v0",)
+ENV_IDS = ("AUVDepth-v0", "ROVPositioning-v0")
 
 
 def default_config(env_id: str = "AUVDepth-v0", scenario: str = "randomized") -> dict[str, Any]:
@@ -40,14 +40,15 @@ def default_config(env_id: str = "AUVDepth-v0", scenario: str = "randomized") ->
 
 
 def _register() -> None:
-    if "AUVDepth-v0" not in gymnasium.registry:
-        # Truncation is the env's own (``episode_time``) so a changed control_dt or
-        # episode_time can never disagree with a registered step count.
-        gymnasium.register(
-            id="AUVDepth-v0",
-            entry_point="auv_gym.envs.depth:AUVDepthEnv",
-            vector_entry_point="auv_gym.vector:AUVDepthVectorEnv",
-        )
+    # Truncation is each env's own (``episode_time``) so a changed control_dt or
+    # episode_time can never disagree with a registered step count.
+    entries = {
+        "AUVDepth-v0": ("auv_gym.envs.depth:AUVDepthEnv", "auv_gym.vector:AUVDepthVectorEnv"),
+        "ROVPositioning-v0": ("auv_gym.envs.rov:ROVPositioningEnv", "auv_gym.vector:ROVPositioningVectorEnv"),
+    }
+    for env_id, (entry_point, vector_entry_point) in entries.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry_point, vector_entry_point=vector_entry_point)
 
 
 _register()

@@ -23,6 +23,13 @@ from auv_gym.errors import ConfigError
 PAPER_A_CONTROLLERS = ("ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc")
 """Paper A's Examples 1-4, in order."""
 
+PAPER_B_CONTROLLERS = ("smc", "afsmc")
+"""Paper B's boundary-layer sliding-mode controller and its adaptive fuzzy version."""
+
+PAPER_B_LABELS = {"smc": "SMC (boundary layer)", "afsmc": "AFSMC (adaptive fuzzy SMC)"}
+
+CONTROLLERS = {"AUVDepth-v0": PAPER_A_CONTROLLERS, "ROVPositioning-v0": PAPER_B_CONTROLLERS}
+
 PAPER_A_LABELS = {
     "ct": "Example 1: CT",
     "ct-aftc": "Example 2: CT + AFTC",
@@ -57,32 +64,68 @@ def simulate_base(
     return _core.simulate_base(scenario, to_json(overrides), master_seed_of(int(seed)), steps)
 
 
+def simulate_rov(
+    name: str, /, scenario: str = "case1", seed: int = 0, duration: float | None = None, **config: Any
+) -> dict[str, np.ndarray]:
+    """Run ROV controller ``name`` (``"smc"`` or ``"afsmc"``) alone, like :func:`simulate_base`.
+
+    ``duration`` defaults to the scenario's episode time. Returns 1 kHz arrays: ``time``,
+    the state ``x y z psi vx vy vz wz``, ``<axis>_ref``, ``tau_<axis>`` (requested force),
+    ``tau_applied_<axis>``, ``disturbance_<axis>``, ``base_<axis>`` (controller output),
+    ``fuzzy_<axis>``, ``switching_<axis>``, ``s_<axis>``, ``u1..8`` (thruster commands),
+    ``thrust1..8`` (after the dead zones), ``command_change`` and ``channels_in_band``.
+    """
+    if name not in PAPER_B_CONTROLLERS:
+        err = ConfigError(f"unknown ROV controller {name!r}; choose one of {PAPER_B_CONTROLLERS}")
+        err.field = "base_controller"
+        raise err
+    overrides = dict(config, base_controller=name)
+    if duration is None:
+        from auv_gym import default_config
+
+        duration = float(overrides.get("episode_time", default_config("ROVPositioning-v0", scenario)["episode_time"]))
+    if not (np.isfinite(duration) and duration > 0):
+        err = ConfigError(f"duration must be finite and > 0, got {duration}")
+        err.field = "duration"
+        raise err
+    steps = int(round(duration / float(overrides.get("physics_dt", 0.001))))
+    return _core.simulate_rov(scenario, to_json(overrides), master_seed_of(int(seed)), steps)
+
+
 class BaseControllerPolicy:
     """A classical controller with stable-baselines3's ``predict`` interface.
 
     It outputs the zero residual, so it must be used with an env made with
-    ``base_controller=controller`` (use :meth:`make_env`). ``action_dim`` is 3 for
-    ``residual_mode="force"`` and 1 for ``"reference"``.
+    ``base_controller=controller`` (use :meth:`make_env`). Paper A's controllers
+    drive ``AUVDepth-v0`` (``action_dim`` 3 for ``residual_mode="force"``, 1 for
+    ``"reference"``), Paper B's ``ROVPositioning-v0`` (4 in force mode, 8 with
+    thruster commands).
     """
 
-    def __init__(self, controller: str, action_dim: int = 3) -> None:
-        if controller not in PAPER_A_CONTROLLERS:
-            err = ConfigError(f"unknown controller {controller!r}; choose one of {PAPER_A_CONTROLLERS}")
+    def __init__(self, controller: str, action_dim: int | None = None, env_id: str | None = None) -> None:
+        if env_id is None:
+            env_id = "ROVPositioning-v0" if controller in PAPER_B_CONTROLLERS else "AUVDepth-v0"
+        known = CONTROLLERS.get(env_id, ())
+        if controller not in known:
+            err = ConfigError(f"unknown controller {controller!r} for {env_id}; choose one of {known}")
             err.field = "base_controller"
             raise err
         self.controller = controller
-        self.action_dim = action_dim
+        self.env_id = env_id
+        self.action_dim = action_dim if action_dim is not None else (4 if env_id == "ROVPositioning-v0" else 3)
 
     def env_kwargs(self) -> dict[str, Any]:
         """The ``gymnasium.make`` keywords the policy's env needs."""
         kwargs: dict[str, Any] = {"base_controller": self.controller}
-        if self.action_dim == 1:
+        if self.env_id == "AUVDepth-v0" and self.action_dim == 1:
             kwargs["residual_mode"] = "reference"
+        if self.env_id == "ROVPositioning-v0" and self.action_dim == 8:
+            kwargs["action_mode"] = "thrusters"
         return kwargs
 
-    def make_env(self, env_id: str = "AUVDepth-v0", **kwargs: Any) -> gym.Env:
-        """``gymnasium.make(env_id, **kwargs)`` with this controller as the base."""
-        return gym.make(env_id, **{**kwargs, **self.env_kwargs()})
+    def make_env(self, **kwargs: Any) -> gym.Env:
+        """``gymnasium.make(self.env_id, **kwargs)`` with this controller as the base."""
+        return gym.make(self.env_id, **{**kwargs, **self.env_kwargs()})
 
     def predict(
         self,

@@ -26,7 +26,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from auv_gym import _core
 from auv_gym._actions import as_batch_actions
 from auv_gym._config import to_json
-from auv_gym.envs.depth import AUVDepthEnv
+from auv_gym.envs import AUVDepthEnv, ROVPositioningEnv
 from auv_gym.vector import NativeBatch, check_num_envs
 
 
@@ -44,15 +44,15 @@ class _EnvHandle:
     """What ``get_attr``/``set_attr``/``env_method`` see for env i: attributes set on
     it, else those of a prototype single env with the same configuration."""
 
-    def __init__(self, prototype: AUVDepthEnv) -> None:
+    def __init__(self, prototype: Any) -> None:
         object.__setattr__(self, "_prototype", prototype)
 
     def __getattr__(self, name: str) -> Any:
         return getattr(object.__getattribute__(self, "_prototype"), name)
 
 
-class AUVDepthSB3VecEnv(VecEnv):
-    """N ``AUVDepth-v0`` envs in one Rust batch, for stable-baselines3.
+class NativeSB3VecEnv(VecEnv):
+    """N native envs of one kind in one Rust batch, for stable-baselines3.
 
     Args:
         num_envs: number of envs.
@@ -60,8 +60,11 @@ class AUVDepthSB3VecEnv(VecEnv):
         seed: if given, seeds the first reset (env i gets ``seed + i``, as SB3 does).
         threads: worker threads across envs.
         max_episode_steps: extra truncation after this many steps.
-        **config: the same keys as ``gymnasium.make("AUVDepth-v0", ...)``.
+        **config: the same keys as the single env's ``gymnasium.make`` keywords.
     """
+
+    _batch_class: Any = None
+    _env_class: Any = None
 
     def __init__(
         self,
@@ -76,9 +79,9 @@ class AUVDepthSB3VecEnv(VecEnv):
         self._init_kwargs = dict(
             num_envs=num_envs, scenario=scenario, seed=seed, threads=threads, max_episode_steps=max_episode_steps, **config
         )
-        core = _core.DepthBatch(scenario, to_json(config), int(num_envs), True, max_episode_steps, int(threads))
+        core = self._batch_class(scenario, to_json(config), int(num_envs), True, max_episode_steps, int(threads))
         self._batch = NativeBatch(core, int(num_envs))
-        prototype = AUVDepthEnv(scenario=scenario, **config)
+        prototype = self._env_class(scenario=scenario, **config)
         self._handles = [_EnvHandle(prototype) for _ in range(int(num_envs))]
         self._actions: np.ndarray | None = None
         super().__init__(int(num_envs), prototype.observation_space, prototype.action_space)
@@ -152,3 +155,32 @@ class AUVDepthSB3VecEnv(VecEnv):
 
     def __setstate__(self, state):
         self.__init__(**state)
+
+
+class AUVDepthSB3VecEnv(NativeSB3VecEnv):
+    """N ``AUVDepth-v0`` envs in one Rust batch, for stable-baselines3."""
+
+    _batch_class = _core.DepthBatch
+    _env_class = AUVDepthEnv
+
+
+class ROVPositioningSB3VecEnv(NativeSB3VecEnv):
+    """N ``ROVPositioning-v0`` envs in one Rust batch, for stable-baselines3."""
+
+    _batch_class = _core.RovBatch
+    _env_class = ROVPositioningEnv
+
+
+SB3_VEC_ENVS = {"AUVDepth-v0": AUVDepthSB3VecEnv, "ROVPositioning-v0": ROVPositioningSB3VecEnv}
+
+
+def make_sb3_vec_env(env_id: str, num_envs: int = 8, **kwargs: Any) -> NativeSB3VecEnv:
+    """The native SB3 VecEnv of a registered auv-gym env id."""
+    try:
+        return SB3_VEC_ENVS[env_id](num_envs, **kwargs)
+    except KeyError:
+        from auv_gym.errors import ConfigError
+
+        err = ConfigError(f"no native SB3 VecEnv for {env_id!r}; known: {sorted(SB3_VEC_ENVS)}")
+        err.field = "env_id"
+        raise err from None

@@ -1,7 +1,8 @@
 """Native batched ``gymnasium.vector.VectorEnv`` for every auv-gym env.
 
 ``gymnasium.make_vec("AUVDepth-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-builds :class:`AUVDepthVectorEnv`: the N envs live in one Rust batch stepped in a
+builds :class:`AUVDepthVectorEnv` (and ``"ROVPositioning-v0"``
+:class:`ROVPositioningVectorEnv`): the N envs live in one Rust batch stepped in a
 single call with the GIL released, with autoreset inside Rust. Env ``i`` seeded
 with ``s`` walks through exactly the episodes of ``gymnasium.make("AUVDepth-v0")``
 reset with ``seed=s`` (tested bit for bit).
@@ -87,8 +88,8 @@ class NativeBatch:
         return out
 
 
-class AUVDepthVectorEnv(gym.vector.VectorEnv):
-    """N ``AUVDepth-v0`` envs in one Rust batch (see :class:`auv_gym.envs.AUVDepthEnv`).
+class NativeVectorEnv(gym.vector.VectorEnv):
+    """N native envs of one kind in one Rust batch (base of the per-env classes).
 
     Args:
         num_envs: number of envs.
@@ -97,10 +98,11 @@ class AUVDepthVectorEnv(gym.vector.VectorEnv):
             ``info["final_obs"]`` / ``info["final_info"]``).
         max_episode_steps: extra truncation after this many steps (as ``TimeLimit``).
         threads: worker threads across envs (1 = the calling thread only).
-        **config: the same keys as ``gymnasium.make("AUVDepth-v0", ...)``.
+        **config: the same keys as the single env's ``gymnasium.make`` keywords.
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+    _batch_class: Any = None
 
     def __init__(
         self,
@@ -130,7 +132,7 @@ class AUVDepthVectorEnv(gym.vector.VectorEnv):
             threads=threads,
             **config,
         )
-        core = _core.DepthBatch(
+        core = self._batch_class(
             scenario, to_json(config), int(num_envs), mode == AutoresetMode.SAME_STEP, max_episode_steps, int(threads)
         )
         self._batch = NativeBatch(core, int(num_envs))
@@ -188,3 +190,15 @@ class AUVDepthVectorEnv(gym.vector.VectorEnv):
 
     def __setstate__(self, state):
         self.__init__(**state)
+
+
+class AUVDepthVectorEnv(NativeVectorEnv):
+    """N ``AUVDepth-v0`` envs in one Rust batch (see :class:`auv_gym.envs.AUVDepthEnv`)."""
+
+    _batch_class = _core.DepthBatch
+
+
+class ROVPositioningVectorEnv(NativeVectorEnv):
+    """N ``ROVPositioning-v0`` envs in one Rust batch (see :class:`auv_gym.envs.ROVPositioningEnv`)."""
+
+    _batch_class = _core.RovBatch

@@ -53,7 +53,7 @@ def test_sb3_env_checker_passes_without_warnings(scenario):
 
 def test_registered_on_import():
     assert "AUVDepth-v0" in gymnasium.registry
-    assert auv_gym.ENV_IDS == ("AUVDepth-v0",)
+    assert "AUVDepth-v0" in auv_gym.ENV_IDS
     # Truncation is the env's own (episode_time), not a TimeLimit wrapper's.
     assert gymnasium.spec("AUVDepth-v0").max_episode_steps is None
 

@@ -1,5 +1,6 @@
 """Environment classes."""
 
 from auv_gym.envs.depth import AUVDepthEnv
+from auv_gym.envs.rov import ROVPositioningEnv
 
-__all__ = ["AUVDepthEnv"]
+__all__ = ["AUVDepthEnv", "ROVPositioningEnv"]

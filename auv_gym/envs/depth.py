@@ -2,20 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Any
-
-import gymnasium as gym
-import numpy as np
-from gymnasium import spaces
-from gymnasium.utils import EzPickle
-
 from auv_gym import _core
-from auv_gym._actions import as_action
-from auv_gym._config import from_json, to_json
-from auv_gym._seeding import master_seed
+from auv_gym.envs._native import NativeSingleEnv
 
 
-class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
+class AUVDepthEnv(NativeSingleEnv):
     r"""Depth tracking of a REMUS 100 AUV with actuator dead zones and disturbances.
 
     ## Description
@@ -176,40 +167,4 @@ class AUVDepthEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     - v0: initial release.
     """
 
-    metadata = {"render_modes": [], "render_fps": 20}
-
-    def __init__(self, scenario: str = "randomized", render_mode: str | None = None, **config: Any) -> None:
-        EzPickle.__init__(self, scenario=scenario, render_mode=render_mode, **config)
-        if render_mode is not None:
-            from auv_gym.errors import ConfigError
-
-            err = ConfigError(f"render_mode {render_mode!r} is not supported; AUVDepth-v0 has no renderer")
-            err.field = "render_mode"
-            raise err
-        self.render_mode = render_mode
-        self._core = _core.DepthEnv(scenario, to_json(config))
-        clip = np.float32(self._core.observation_clip)
-        self.observation_space = spaces.Box(-clip, clip, (self._core.observation_dim,), np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_dim,), np.float32)
-        self._rust_seeded = False
-
-    @property
-    def config(self) -> dict[str, Any]:
-        """The resolved configuration (a fresh dict)."""
-        return from_json(self._core.config_json())
-
-    @property
-    def control_dt(self) -> float:
-        """Agent step [s]."""
-        return self._core.control_dt
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        rust_seed = None
-        if seed is not None or not self._rust_seeded:
-            rust_seed = master_seed(self.np_random)
-            self._rust_seeded = True
-        return self._core.reset(rust_seed)
-
-    def step(self, action):
-        return self._core.step(as_action(action, self._core.action_dim))
+    _core_class = _core.DepthEnv

@@ -1,4 +1,5 @@
-"""Command line: ``python -m auv_gym.papers a --out DIR [--kappa K] [--dead-zone wide]``."""
+"""Command line: ``python -m auv_gym.papers a --out DIR [--kappa K] [--dead-zone wide]`` and
+``python -m auv_gym.papers b --out DIR``."""
 
 from __future__ import annotations
 
@@ -18,6 +19,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     a.add_argument("--duration", type=float, default=20.0, help="simulated seconds (default 20)")
     a.add_argument("--csv-every", type=int, default=1, help="write every N-th 1 kHz sample to the CSVs")
+    b = sub.add_parser("b", help="Paper B: SMC and AFSMC, 4-DOF ROV with thruster dead zones (Cases 1 and 2)")
+    b.add_argument("--out", type=Path, required=True, help="output folder (created)")
+    b.add_argument("--csv-every", type=int, default=10, help="write every N-th 1 kHz sample to the CSVs")
+    b.add_argument("--duration-scale", type=float, default=1.0, help="shorten the cases (smoke tests)")
     args = parser.parse_args(argv)
     if args.paper == "a":
         from auv_gym.papers.paper_a import reproduce
@@ -26,6 +31,10 @@ def main(argv: list[str] | None = None) -> int:
             args.out, kappa=args.kappa, dead_zone=args.dead_zone, duration=args.duration, csv_every=args.csv_every
         )
         print(report)
+    if args.paper == "b":
+        from auv_gym.papers.paper_b import reproduce as reproduce_b
+
+        print(reproduce_b(args.out, csv_every=args.csv_every, duration_scale=args.duration_scale))
     return 0
 
 

@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 mod depth;
 mod errors;
 mod native;
+mod rov;
 
 use errors::to_py_err;
 
@@ -35,7 +36,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<depth::PyDepthEnv>()?;
     m.add_class::<depth::PyDepthBatch>()?;
+    m.add_class::<rov::PyRovEnv>()?;
+    m.add_class::<rov::PyRovBatch>()?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(depth::simulate_base, m)?)?;
+    m.add_function(wrap_pyfunction!(rov::simulate_rov, m)?)?;
     Ok(())
 }

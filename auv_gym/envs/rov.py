@@ -1,0 +1,102 @@
+"""``ROVPositioning-v0``: dynamic positioning of Paper B's 4-DOF, 8-thruster ROV."""
+
+from __future__ import annotations
+
+from auv_gym import _core
+from auv_gym.envs._native import NativeSingleEnv
+
+
+class ROVPositioningEnv(NativeSingleEnv):
+    r"""Dynamic positioning of a 4-DOF ROV with eight dead-zone thrusters.
+
+    ## Description
+
+    Paper B's TUHH ROV (``EQUATIONS.md`` Part B): pose :math:`x = [x, y, z, \psi]`
+    (NED, yaw about z) and body velocities :math:`v = [v_x, v_y, v_z, \omega_z]`,
+
+    .. math:: M \dot v + k(v) + h(v) + d = \tau = B T, \quad \dot x = J(\psi) v
+
+    with M = diag{80, 80, 100, 8}, quadratic damping h(v) = [125, 175, 250, 12.5]
+    :math:`\cdot v|v|`, the Coriolis term k(v), and eight thrusters (four vectored
+    horizontal, four vertical; B of EQUATIONS.md B.1). Each thruster has its own
+    Bessa dead zone on the command :math:`u = \Omega|\Omega|` (Eq. 3: slopes
+    :math:`m_l, m_r`, break points :math:`\delta_l \le 0 \le \delta_r`). The
+    disturbance d is U(-3, 3) per component, drawn at every 1 ms physics step
+    (body frame). The plant integrates with RK4 at ``physics_dt`` (1 ms) in Rust; the
+    agent acts every ``control_dt`` (0.05 s); a base controller runs at
+    ``controller.period`` (2 ms, 500 Hz, zero-order hold) as in the paper.
+
+    ## Action Space
+
+    ``action_mode="force"`` (default): ``Box(-1, 1, (4,))``, body-frame generalized
+    forces times ``action.force_scale`` ([40, 40, 40 N, 10 N m]), allocated to the
+    thrusters by the pseudo-inverse :math:`T = B^T (B B^T)^{-1} \tau` and converted to
+    commands with the estimated slopes (0.9). ``action_mode="thrusters"``:
+    ``Box(-1, 1, (8,))``, the eight commands times ``action.thruster_scale`` (20).
+    Finite values outside [-1, 1] are clipped.
+
+    ## Observation Space
+
+    ``Box(-5, 5, (n,), float32)``, all in the body frame, scaled and clipped: the pose
+    error (4), the velocity error (4), the body velocity (4), the pose error at each
+    look-ahead time of ``observation.preview`` (4 each; default 1 s and 3 s), the
+    previous action, and, with a base controller, its command in action units. That
+    is 24 components in force mode without a base, 28 with one.
+
+    ## Rewards
+
+    :math:`r = 1 - \sum_i w_i c_i` with each cost in [0, 1]: position error
+    (weight 0.6, saturating at 2 m), yaw error (0.1, 0.5 rad), velocity (0.1,
+    0.5 m/s), effort :math:`|a|^2/n` (0.1) and rate :math:`|a - a_{prev}|^2/4n` (0.1).
+
+    ## Starting State and scenarios
+
+    - ``"case1"``: Paper B's regulation from rest at the origin to
+      [2.5, 2, 0, pi/2], 60 s.
+    - ``"case2"``: the five waypoints of Paper B over 150 s with yaw held at 0
+      (quintic rest-to-rest blends over 30 s segments; ``reference.blend="steps"``
+      for step set-points), 180 s.
+    - ``"randomized"`` (default): a random 3-waypoint path, plant +-25 %, random
+      dead zones and disturbance, random initial state, 30 s.
+
+    ## Episode End
+
+    Truncation at ``episode_time``; termination (reason in ``info["termination"]``)
+    when the position error exceeds 10 m (``"position_error"``), the speed 3 m/s
+    (``"speed"``), the yaw rate 3 rad/s (``"yaw_rate"``), or the state diverges
+    (``"diverged"``).
+
+    ## Base controller and residual RL
+
+    ``base_controller="smc"`` (boundary-layer sliding mode, Slotine) or ``"afsmc"``
+    (Paper B's adaptive fuzzy sliding mode, 7 TSK rules): the action becomes a
+    residual added to the base force before allocation (``residual.force_scale``
+    [10, 10, 10, 2.5]) or, in thruster mode, to the base commands after it. A zero
+    residual reproduces the controller alone bit for bit
+    (``auv_gym.baselines.simulate_rov``).
+
+    ## Arguments
+
+    Every key of ``auv_gym.default_config("ROVPositioning-v0", scenario)``, nested
+    dicts merged key by key (``plant``, ``uncertainty``, ``thrusters``,
+    ``disturbance``, ``reference``, ``initial``, ``action``, ``residual``,
+    ``observation``, ``reward``, ``envelope``, ``controller``, ``physics_dt``,
+    ``control_dt``, ``episode_time``, ``action_mode``, ``base_controller``). Unknown
+    keys, wrong types and invalid values raise the errors of ``auv_gym.errors``
+    naming the key path.
+
+    ## Info
+
+    ``time``, ``pose`` (4), ``pose_ref`` (4), ``state`` (8), ``tau_command`` (4),
+    ``thrust_command`` (8, u), ``thrust_applied`` (8, after the dead zones),
+    ``disturbance`` (4, mean over the step), ``command_tv`` (total variation of the
+    thruster commands over the step's physics steps), ``dead_band_fraction``,
+    ``termination``, ``episode_seed``; with a base controller ``base_command``,
+    ``base_model``, ``base_fuzzy``, ``base_switching``, ``base_gain``, ``base_s``.
+
+    ## Version History
+
+    - v0: initial release.
+    """
+
+    _core_class = _core.RovEnv
