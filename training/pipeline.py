@@ -22,8 +22,8 @@ from pathlib import Path
 BUDGETS = {
     # timesteps per run, validation cases, timesteps between evaluations
     "smoke": (4_096, 2, 2_048),
-    "quick": (400_000, 8, 50_000),
-    "full": (3_000_000, 16, 100_000),
+    "quick": (300_000, 8, 50_000),
+    "full": (1_500_000, 16, 100_000),
 }
 BASE = "ct-aftc-dzc"
 PRETRAINED = Path(__file__).parent / "pretrained"

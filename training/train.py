@@ -139,6 +139,8 @@ def train(
         venv.save(str(out / "vecnormalize.pkl"))
     record["wall_time_s"] = time.perf_counter() - start + (record.get("wall_time_s", 0.0))
     (out / "run.json").write_text(json.dumps(record, indent=2))
+    venv.close()  # flushes and closes monitor.csv
+    eval_env.close()
     return out
 
 

@@ -1,0 +1,169 @@
+"""Tiny-budget smoke runs of the training scripts, model reload reproducibility and
+the benchmark suites. SB3 is required (CI installs the train extra)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")  # CI installs it; skip only where the train extra is absent
+
+from auv_gym.errors import ConfigTypeError, UnknownConfigKeyError  # noqa: E402
+from auv_gym.suite import Suite, cases_checksum, load_suite, parse_suite, validate_cases  # noqa: E402
+
+SHIPPED_CHECKSUMS = {
+    # Changing a shipped suite changes every reported number: make a new version instead.
+    "depth-test-v1": "6f01c59726b8c1c407903c825a5f265723c23e8c08de3fca39120316085b6f71",
+    "depth-val-v1": "0e7779dfaca1",
+}
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    from training.train import train
+
+    out = tmp_path_factory.mktemp("run") / "residual-s0"
+    train(out, base="ct-aftc-dzc", seed=0, timesteps=1024, eval_cases=2, eval_freq=512, checkpoint_freq=1024)
+    return out
+
+
+def test_train_writes_a_complete_run_folder(tiny_run):
+    names = {p.name for p in tiny_run.iterdir()}
+    assert {"run.json", "model.zip", "vecnormalize.pkl", "best", "checkpoints", "evaluations.npz", "tb"} <= names
+    assert (tiny_run / "best" / "best_model.zip").exists() and (tiny_run / "best" / "vecnormalize.pkl").exists()
+    run = json.loads((tiny_run / "run.json").read_text())
+    assert run["base"] == "ct-aftc-dzc" and run["seed"] == 0 and run["train_env_seed"] == 0
+    assert run["env_kwargs"]["base_controller"] == "ct-aftc-dzc"
+    assert "stable_baselines3" in run["versions"] and run["hyperparams"]["n_envs"] == 8
+
+
+def test_resume_continues_the_timestep_count(tiny_run, tmp_path):
+    import shutil
+
+    from stable_baselines3 import PPO
+
+    from training.train import train
+
+    copy = tmp_path / "resumed"
+    shutil.copytree(tiny_run, copy)
+    train(copy, timesteps=1024, resume=True, eval_cases=2, eval_freq=512)
+    assert PPO.load(str(copy / "model.zip"), device="cpu").num_timesteps >= 2048
+    assert json.loads((copy / "run.json").read_text())["timesteps"] == 2048
+
+
+def test_same_seed_same_model(tmp_path):
+    import torch
+    from stable_baselines3 import PPO
+
+    from training.train import train
+
+    params = []
+    for name in ("a", "b"):
+        train(tmp_path / name, seed=3, timesteps=512, eval_cases=1, eval_freq=10_000)
+        model = PPO.load(str(tmp_path / name / "model.zip"), device="cpu")
+        params.append(torch.cat([p.flatten() for p in model.policy.parameters()]))
+    assert torch.equal(params[0], params[1])
+
+
+def test_reloaded_model_reproduces_its_evaluation_exactly(tiny_run):
+    from training.evaluate import PPOPolicy, case_metrics, run_case
+
+    suite = load_suite("depth-val-v1")
+    first = [case_metrics(run_case(PPOPolicy("p", tiny_run), c, suite.env_id)) for c in suite.cases[:2]]
+    again = [case_metrics(run_case(PPOPolicy("p", tiny_run), c, suite.env_id)) for c in suite.cases[:2]]
+    assert first == again
+    # ... and the EvalCallback's numbers for the best model (float32 rewards in SB3's monitor).
+    evals = np.load(tiny_run / "evaluations.npz")
+    best = evals["results"].mean(axis=1).argmax()
+    assert np.allclose(sorted(m["return"] for m in first), sorted(evals["results"][best]), rtol=1e-5)
+
+
+def test_compare_writes_the_report(tiny_run, tmp_path):
+    from training import compare
+
+    assert compare.main(["--out", str(tmp_path), "--limit", "3", "--policy", "ct", "--policy", "ct-aftc-dzc",
+                         "--policy", f"PPO residual={tiny_run}"]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "## The claim" in report and "PPO residual" in report and "ct-aftc-dzc" in report
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert results["cases"] == 3 and results["best_classical"] in ("ct", "ct-aftc-dzc")
+    assert set(results["policies"]["PPO residual"]["metrics"]) >= {"iae", "total_variation", "success", "return"}
+    rows = (tmp_path / "per_case.csv").read_text().splitlines()
+    assert len(rows) == 1 + 3 * 3
+    for png in ("metrics.png", "responses.png", "learning_curves.png"):
+        assert (tmp_path / png).stat().st_size > 10_000
+
+
+def test_common_random_numbers_every_policy_meets_the_same_case():
+    from training.evaluate import ClassicalPolicy, run_case
+
+    case = load_suite("depth-test-v1").cases[1]
+    a = run_case(ClassicalPolicy("ct"), case, "AUVDepth-v0")
+    b = run_case(ClassicalPolicy("ct-aftc-dzc"), case, "AUVDepth-v0")
+    assert np.array_equal(a.depth_ref, b.depth_ref)
+    assert a.depth[0] != b.depth[0] or not np.array_equal(a.depth, b.depth)
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED_CHECKSUMS))
+def test_shipped_suites_are_stable(name):
+    suite = load_suite(name)
+    assert suite.checksum.startswith(SHIPPED_CHECKSUMS[name])
+    validate_cases(suite)
+
+
+def test_checksum_ignores_formatting_but_not_content():
+    cases = [{"id": "a", "seed": 1, "config": {"initial": {"pitch": 0.1}}}]
+    assert cases_checksum(cases) == cases_checksum(json.loads(json.dumps(cases, indent=4)))
+    cases[0]["config"]["initial"]["pitch"] = 0.2
+    assert cases_checksum(cases) != cases_checksum([{"id": "a", "seed": 1, "config": {"initial": {"pitch": 0.1}}}])
+
+
+def test_case_file_with_bad_keys_names_them(tmp_path):
+    bad = {"name": "x", "env_id": "AUVDepth-v0", "cases": [{"id": "c0", "sed": 3}]}
+    with pytest.raises(UnknownConfigKeyError) as err:
+        parse_suite(bad)
+    assert err.value.field == "cases[0].sed"
+    path = tmp_path / "cases.json"
+    path.write_text(json.dumps({"name": "x", "env_id": "AUVDepth-v0",
+                                "cases": [{"id": "c0", "seed": 1, "config": {"plant": {"mas": 3}}}]}))
+    with pytest.raises(UnknownConfigKeyError) as err:
+        validate_cases(load_suite(path))
+    assert "c0" in str(err.value) and err.value.field == "c0.config.plant.mas"
+    with pytest.raises(ConfigTypeError):
+        parse_suite({"name": "x", "env_id": "AUVDepth-v0", "cases": [{"id": "c0", "seed": "one"}]})
+
+
+def test_compare_accepts_a_user_case_file(tmp_path):
+    from training import compare
+
+    suite = load_suite("depth-test-v1")
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"name": "mine", "env_id": "AUVDepth-v0", "cases": suite.raw["cases"][:2]}))
+    assert compare.main(["--cases", str(path), "--out", str(tmp_path / "out"), "--policy", "ct"]) == 0
+    assert json.loads((tmp_path / "out" / "results.json").read_text())["cases"] == 2
+
+
+def test_pipeline_smoke(tmp_path):
+    from training.pipeline import main
+
+    assert main(["--budget", "smoke", "--seeds", "1", "--jobs", "1", "--limit", "2", "--out", str(tmp_path)]) == 0
+    report = (tmp_path / "compare" / "report.md").read_text()
+    assert "PPO residual (ct-aftc-dzc)" in report and "PPO scratch" in report
+
+
+def test_hyperparams_resolve_the_residual_overrides():
+    from training import hyperparams
+
+    scratch = hyperparams.load("AUVDepth-v0", residual=False)
+    residual = hyperparams.load("AUVDepth-v0", residual=True)
+    assert "log_std_init" not in scratch["policy_kwargs"] and residual["policy_kwargs"]["log_std_init"] == -2.0
+    assert "n_envs" not in hyperparams.ppo_kwargs(residual)
+    with pytest.raises(KeyError):
+        hyperparams.load("CartPole-v1", residual=False)
+
+
+def test_suite_type_is_immutable_record():
+    suite = load_suite("depth-val-v1")
+    assert isinstance(suite, Suite) and len(suite.cases) == 16
