@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Sets up everything and runs the main job: reproduce Papers A and B, train residual
+# PPO (over ct-aftc-dzc) and PPO from scratch on AUVDepth-v0 for three seeds, compare
+# them with the classical controllers on the test suite and write the report
+# (runs/main/compare/report.md). About 10-15 minutes on 2 CPU cores.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export MATURIN_NO_INSTALL_RUST=1
+python3 -m pip install --quiet -e ".[train]"
+python3 -m auv_gym.papers a --out runs/main/paper_a --csv-every 10
+python3 -m auv_gym.papers b --out runs/main/paper_b
+python3 -m training.pipeline --budget quick --seeds 3 --out runs/main
