@@ -150,11 +150,23 @@ class NativeSB3VecEnv(VecEnv):
     def get_images(self) -> Sequence[np.ndarray | None]:
         return [None for _ in range(self.num_envs)]
 
+    # Pickling carries every env's mid-episode state and the pending seeds.
     def __getstate__(self):
-        return self._init_kwargs
+        return {
+            "init": self._init_kwargs,
+            "core": self._batch.core.get_state(),
+            "seeded": self._batch.seeded,
+            "seeds": list(self._seeds),
+            "reset_infos": self.reset_infos,
+        }
 
     def __setstate__(self, state):
-        self.__init__(**state)
+        init = dict(state["init"], seed=None)
+        self.__init__(**init)
+        self._batch.core.set_state(state["core"])
+        self._batch.seeded = state["seeded"]
+        self._seeds = state["seeds"]
+        self.reset_infos = state["reset_infos"]
 
 
 class AUVDepthSB3VecEnv(NativeSB3VecEnv):

@@ -185,11 +185,22 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         """Seconds for ``steps`` zero-action batch steps inside Rust (benchmark reference)."""
         return self._batch.core.time_native_steps(int(steps))
 
+    # Pickling and deepcopy carry every env's mid-episode state: the copy continues
+    # the same trajectories bit for bit.
     def __getstate__(self):
-        return self._init_kwargs
+        return {
+            "init": self._init_kwargs,
+            "core": self._batch.core.get_state(),
+            "seeded": self._batch.seeded,
+            "np_random": self._np_random,
+            "np_random_seed": self._np_random_seed,
+        }
 
     def __setstate__(self, state):
-        self.__init__(**state)
+        self.__init__(**state["init"])
+        self._batch.core.set_state(state["core"])
+        self._batch.seeded = state["seeded"]
+        self._np_random, self._np_random_seed = state["np_random"], state["np_random_seed"]
 
 
 class AUVDepthVectorEnv(NativeVectorEnv):

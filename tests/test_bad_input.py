@@ -160,10 +160,12 @@ def test_step_before_reset_on_fresh_copy(make_env):
     import pickle
 
     env = make_env("paper")
-    env.reset(seed=0)
-    clone = pickle.loads(pickle.dumps(env))  # EzPickle rebuilds an env that has not been reset
+    clone = pickle.loads(pickle.dumps(env))  # a copy of an env never reset must be reset too
     with pytest.raises(ResetNeededError):
         clone.step(np.zeros(3))
+    env.reset(seed=0)
+    clone = pickle.loads(pickle.dumps(env))  # a copy mid-episode continues the episode
+    assert np.array_equal(clone.step(np.zeros(3))[0], env.step(np.zeros(3))[0])
 
 
 # --------------------------------------------------------------------------- configuration

@@ -55,3 +55,24 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     def step(self, action):
         return self._core.step(as_action(action, self._core.action_dim))
+
+    # Pickling and deepcopy carry the whole mid-episode state (plant, controller,
+    # RNG positions, np_random), so a copy continues the same trajectory bit for bit.
+    def __getstate__(self) -> dict[str, Any]:
+        state = EzPickle.__getstate__(self)
+        state["_native_state"] = {
+            "core": self._core.get_state(),
+            "np_random": self._np_random,
+            "np_random_seed": self._np_random_seed,
+            "rust_seeded": self._rust_seeded,
+        }
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        native = state.pop("_native_state", None)
+        EzPickle.__setstate__(self, state)
+        if native is not None:
+            self._core.set_state(native["core"])
+            self._np_random = native["np_random"]
+            self._np_random_seed = native["np_random_seed"]
+            self._rust_seeded = native["rust_seeded"]

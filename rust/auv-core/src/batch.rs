@@ -17,7 +17,7 @@ pub enum AutoresetMode {
 }
 
 /// Results of env i for the latest reset or step.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Slot<I> {
     /// Observation.
     pub obs: Vec<f64>,
@@ -133,6 +133,40 @@ impl<E: EnvCore> Batch<E> {
     /// The per-env results of the latest call.
     pub fn slots(&self) -> impl ExactSizeIterator<Item = &Slot<E::Info>> {
         self.envs.iter().map(|(_, s)| s)
+    }
+
+    /// Every env with its latest results, as JSON (for pickling mid-episode).
+    pub fn state_json(&self) -> CoreResult<String>
+    where
+        E: serde::Serialize,
+        E::Info: serde::Serialize,
+    {
+        serde_json::to_string(&self.envs).map_err(|e| CoreError::config("<state>", e.to_string()))
+    }
+
+    /// Restores a state from [`state_json`](Self::state_json) of a batch with the same
+    /// configuration and size; the batch is unchanged on error.
+    pub fn set_state_json(&mut self, state: &str, same_config: impl Fn(&E, &E) -> bool) -> CoreResult<()>
+    where
+        E: serde::de::DeserializeOwned,
+        E::Info: serde::de::DeserializeOwned,
+    {
+        let envs: Vec<(E, Slot<E::Info>)> =
+            serde_json::from_str(state).map_err(|e| CoreError::config("<state>", e.to_string()))?;
+        if envs.len() != self.envs.len() {
+            return Err(CoreError::config(
+                "<state>",
+                format!("holds {} envs, this batch {}", envs.len(), self.envs.len()),
+            ));
+        }
+        if envs.iter().zip(&self.envs).any(|((a, _), (b, _))| !same_config(a, b)) {
+            return Err(CoreError::config(
+                "<state>",
+                "was saved from a batch with another configuration",
+            ));
+        }
+        self.envs = envs;
+        Ok(())
     }
 
     /// Env `i` itself (for inspection).

@@ -109,7 +109,7 @@ impl DisturbanceConfig {
 }
 
 /// One episode's disturbance process.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Disturbance {
     kind: DisturbanceKind,
     amplitude: [f64; 3],

@@ -4,7 +4,7 @@
 use crate::error::CoreResult;
 
 /// The outcome of one agent step (the observation is written separately).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepOutcome {
     /// Reward of the step.
     pub reward: f64,

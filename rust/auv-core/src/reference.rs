@@ -112,7 +112,7 @@ impl ReferenceConfig {
 }
 
 /// Reference value and derivatives at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RefPoint {
     /// z_d [m].
     pub z: f64,
@@ -123,7 +123,7 @@ pub struct RefPoint {
 }
 
 /// One episode's reference, with its step targets drawn at construction.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct DepthReference {
     cfg: ReferenceConfig,
     targets: Vec<f64>,

@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// The independent streams of one episode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[repr(u64)]
 pub enum Stream {
     /// Plant coefficient multipliers.
@@ -31,7 +31,7 @@ pub fn stream(seed: u64, stream: Stream) -> ChaCha8Rng {
 /// The sequence of episode seeds an env (or env i of a batch) walks through:
 /// `reset(seed)` restarts it, every reset takes the next value. Keeping it in Rust
 /// lets a batch autoreset exactly as a single env resets.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SeedSequence {
     rng: ChaCha8Rng,
 }

@@ -1,13 +1,16 @@
 //! What the binding needs from each env kind, and the two macros that generate the
 //! single-env and batch Python classes from it, so every env gets the same surface.
 
-use auv_core::{CoreResult, EnvCore};
+use auv_core::{CoreError, CoreResult, EnvCore};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// An env kind exposed to Python.
-pub(crate) trait NativeEnv: EnvCore + Sized + 'static {
+pub(crate) trait NativeEnv: EnvCore + serde::Serialize + serde::de::DeserializeOwned + Sized + 'static
+where
+    Self::Info: serde::Serialize + serde::de::DeserializeOwned,
+{
     /// Builds the env from a scenario name and JSON overrides (validated in the core).
     fn build(scenario: &str, overrides: &str) -> CoreResult<Self>;
     /// Observation bound.
@@ -24,6 +27,31 @@ pub(crate) trait NativeEnv: EnvCore + Sized + 'static {
     fn info_arrays<'py>(py: Python<'py>, infos: &[Self::Info], has_base: bool) -> PyResult<Bound<'py, PyDict>>;
     /// The info of an env that has none yet (zeros).
     fn empty_info() -> Self::Info;
+    /// Whether two envs were built from the same configuration.
+    fn same_config(&self, other: &Self) -> bool;
+}
+
+/// The whole env, mid-episode state and RNG positions included, as JSON.
+pub(crate) fn env_state<E: NativeEnv>(env: &E) -> CoreResult<String>
+where
+    E::Info: serde::Serialize + serde::de::DeserializeOwned,
+{
+    serde_json::to_string(env).map_err(|e| CoreError::config("<state>", e.to_string()))
+}
+
+/// An env restored from [`env_state`]; it must match `current`'s configuration.
+pub(crate) fn restore_env<E: NativeEnv>(current: &E, state: &str) -> CoreResult<E>
+where
+    E::Info: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let env: E = serde_json::from_str(state).map_err(|e| CoreError::config("<state>", e.to_string()))?;
+    if !env.same_config(current) {
+        return Err(CoreError::config(
+            "<state>",
+            "was saved from an env with another configuration",
+        ));
+    }
+    Ok(env)
 }
 
 /// A fresh float32 copy of one observation.
@@ -111,6 +139,17 @@ macro_rules! single_env_class {
 
             fn config_json(&self) -> PyResult<String> {
                 $crate::native::NativeEnv::config_json(&self.env).map_err(to_py_err)
+            }
+
+            /// The complete env state (mid-episode included) as JSON, for pickling.
+            fn get_state(&self) -> PyResult<String> {
+                $crate::native::env_state(&self.env).map_err(to_py_err)
+            }
+
+            /// Restores a state from `get_state` of an env with the same configuration.
+            fn set_state(&mut self, state: &str) -> PyResult<()> {
+                self.env = $crate::native::restore_env(&self.env, state).map_err(to_py_err)?;
+                Ok(())
             }
 
             #[pyo3(signature = (seed=None))]
@@ -271,6 +310,16 @@ macro_rules! batch_class {
                     infos.set_item("was_reset", numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.was_reset)))?;
                 }
                 Ok((obs, rewards, terminated, truncated, infos))
+            }
+
+            /// Every env's state (mid-episode included) as JSON, for pickling.
+            fn get_state(&self) -> PyResult<String> {
+                self.batch.state_json().map_err(to_py_err)
+            }
+
+            /// Restores a state from `get_state` of a batch with the same configuration and size.
+            fn set_state(&mut self, state: &str) -> PyResult<()> {
+                self.batch.set_state_json(state, $crate::native::NativeEnv::same_config).map_err(to_py_err)
             }
 
             /// Seconds for `steps` zero-action batch steps timed inside Rust (no Python in the loop).

@@ -26,6 +26,10 @@ impl NativeEnv for RovEnv {
         self.config().has_base()
     }
 
+    fn same_config(&self, other: &Self) -> bool {
+        self.config() == other.config()
+    }
+
     fn config_json(&self) -> CoreResult<String> {
         serde_json::to_string(self.config()).map_err(|e| CoreError::config("<config>", e.to_string()))
     }

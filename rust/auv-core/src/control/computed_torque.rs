@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use crate::remus::{kinematics, kinematics_inverse, kinematics_rate, RemusModel, RemusState};
 
 /// A reference in eta-space with its first two derivatives.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EtaReference {
     /// [x_r, z_r, theta_r].
     pub eta: Vector3<f64>,
@@ -17,7 +17,7 @@ pub struct EtaReference {
 }
 
 /// Position and velocity errors e = eta_r - eta and e' = eta_r' - eta', per DOF.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrackingError {
     /// e.
     pub e: Vector3<f64>,

@@ -5,7 +5,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector3};
 
 /// Break-point estimates of the compensator.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DeadZoneCompensator {
     gamma: f64,
     kappa: f64,

@@ -2,7 +2,7 @@
 //! defuzzification (Paper A's trajectory compensator, EQUATIONS.md A.5).
 
 /// Normalized Gaussian basis on a 2-input grid: xi_l = mu_a(x1) mu_b(x2) / sum.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GaussianGrid {
     centers: [Vec<f64>; 2],
     sigma: [f64; 2],

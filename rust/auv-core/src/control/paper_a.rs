@@ -199,7 +199,7 @@ impl PaperAConfig {
 }
 
 /// What the base tracks at one instant: x_d = u_d t, z_d and derivatives.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DepthTarget {
     /// x_d [m].
     pub x: f64,
@@ -214,7 +214,7 @@ pub struct DepthTarget {
 }
 
 /// A controller's command and each of its terms.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ControlTerms {
     /// The command sent to the actuators [N, N, N m].
     pub total: [f64; 3],
@@ -231,7 +231,7 @@ pub struct ControlTerms {
 }
 
 /// One of Paper A's Examples 1-4.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PaperAController {
     kind: BaseController,
     model: RemusModel,

@@ -8,7 +8,7 @@ use nalgebra::Matrix2;
 use super::fuzzy::GaussianGrid;
 
 /// Filter and adaptive-parameter state of the compensator.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrajectoryCompensator {
     grid: GaussianGrid,
     gamma: f64,
@@ -23,7 +23,7 @@ pub struct TrajectoryCompensator {
 }
 
 /// The compensator's outputs at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FilterOutput {
     /// y_f [m].
     pub y: f64,

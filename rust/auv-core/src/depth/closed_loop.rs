@@ -11,7 +11,7 @@ use crate::reference::DepthReference;
 use crate::rng::SeedSequence;
 
 /// What one physics step commanded and applied.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SubstepRecord {
     /// Command entering the actuators [N, N, N m].
     pub command: [f64; 3],
@@ -27,7 +27,7 @@ pub struct SubstepRecord {
 }
 
 /// Plant, reference and base controller of one episode.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ClosedLoop {
     plant: ActuatedPlant,
     reference: DepthReference,
@@ -88,6 +88,11 @@ impl ClosedLoop {
             }
             None => *extra_force,
         };
+        // A non-finite command (e.g. from extreme controller gains) ends the episode as
+        // diverged instead of being silently absorbed by the dead zone.
+        if command.iter().any(|v| !v.is_finite()) {
+            return Err(Diverged);
+        }
         let sub = self.plant.substep(&command)?;
         let command_change = self
             .last_command
@@ -120,7 +125,7 @@ impl ClosedLoop {
 }
 
 /// One physics step of a standalone closed-loop run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sample {
     /// Time at the end of the step [s].
     pub time: f64,

@@ -13,7 +13,7 @@ use crate::remus::params::is_hydrodynamic;
 use crate::remus::{PlantScales, RemusModel, RemusParams};
 
 /// Named presets of [`DepthConfig`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Scenario {
     /// Paper A's case: fixed initial state, +20 % plant, narrow dead zone, sinusoid.
     Paper,

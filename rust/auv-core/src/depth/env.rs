@@ -11,7 +11,7 @@ use crate::error::{CoreError, CoreResult};
 use crate::rng::SeedSequence;
 
 /// Physical quantities of the latest reset or step (the Python `info`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DepthInfo {
     /// Simulated time [s].
     pub time: f64,
@@ -41,7 +41,7 @@ pub struct DepthInfo {
     pub episode_seed: u64,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Episode {
     lp: ClosedLoop,
     prev_action: [f64; 3],
@@ -51,7 +51,7 @@ struct Episode {
 }
 
 /// One depth-control environment.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct DepthEnv {
     cfg: DepthConfig,
     substeps: usize,

@@ -10,7 +10,7 @@ use crate::remus::{RemusModel, RemusState};
 use crate::rng::{self, Stream};
 
 /// The random draws of one episode.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeDraw {
     /// The simulated plant.
     pub plant: RemusModel,

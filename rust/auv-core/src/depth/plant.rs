@@ -9,7 +9,7 @@ use crate::integrate::rk4_step;
 use crate::remus::{rotate_trig, RemusModel, RemusState};
 
 /// One physics step's actuator and disturbance values.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Substep {
     /// Force after saturation and the dead zone [N, N, N m].
     pub tau_applied: [f64; 3],
@@ -18,11 +18,11 @@ pub struct Substep {
 }
 
 /// The state left the finite range; the plant keeps its last finite state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Diverged;
 
 /// The simulated vehicle with its actuators and disturbance.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ActuatedPlant {
     model: RemusModel,
     dead_zone: DeadZone,

@@ -6,7 +6,7 @@ use crate::reference::DepthReference;
 use crate::remus::RemusState;
 
 /// Why an episode terminated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Termination {
     /// |z_d - z| exceeded `envelope.max_depth_error`.
     DepthError,
@@ -77,7 +77,8 @@ pub fn observe(
         }
     }
     for v in out.iter_mut() {
-        *v = v.clamp(-o.clip, o.clip);
+        // NaN (only from a diverging base controller, which ends the episode) reads as 0.
+        *v = if v.is_nan() { 0.0 } else { v.clamp(-o.clip, o.clip) };
     }
 }
 

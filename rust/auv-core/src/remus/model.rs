@@ -11,7 +11,7 @@ use crate::error::{CoreError, CoreResult};
 pub type RemusState = [f64; 6];
 
 /// A validated REMUS model with its mass matrix factored once.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RemusModel {
     params: RemusParams,
     mass: Matrix3<f64>,
@@ -21,7 +21,7 @@ pub struct RemusModel {
 
 /// The model flattened for the physics hot path: M^-1 keeps M's block structure
 /// (surge decoupled), and the Coriolis terms are zero coefficients when switched off.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 struct FastCoefficients {
     i11: f64,
     i22: f64,

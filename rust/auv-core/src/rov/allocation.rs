@@ -21,7 +21,7 @@ pub fn default_matrix() -> [[f64; THRUSTERS]; 4] {
 }
 
 /// B and its pseudo-inverse, factored once.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Allocation {
     b: SMatrix<f64, 4, THRUSTERS>,
     pinv: SMatrix<f64, THRUSTERS, 4>,

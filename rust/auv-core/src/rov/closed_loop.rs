@@ -14,7 +14,7 @@ use crate::error::CoreResult;
 use crate::rng::SeedSequence;
 
 /// What the agent adds at every physics step (the whole command without a base).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Residual {
     /// Body-frame force [N, N, N, N m], added to the base force before allocation.
     Force([f64; 4]),
@@ -34,7 +34,7 @@ impl Residual {
 }
 
 /// What one physics step commanded and applied.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SubstepRecord {
     /// Requested body-frame force [N, N, N, N m]: base + residual in force mode; in
     /// thruster mode B (m_hat u), the force the commands ask for under the controller's slopes.
@@ -54,7 +54,7 @@ pub struct SubstepRecord {
 }
 
 /// Plant, reference, allocation and base controller of one episode.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ClosedLoop {
     plant: RovPlant,
     reference: RovReference,
@@ -123,6 +123,11 @@ impl ClosedLoop {
                 (self.allocation.force(&self.conversion.thrusts(&u)), u)
             }
         };
+        // A non-finite command (e.g. from extreme controller gains) must end the episode as
+        // diverged: the dead zone would otherwise map NaN to zero thrust and hide it.
+        if u.iter().chain(&tau_command).any(|v| !v.is_finite()) {
+            return Err(Diverged);
+        }
         let step = self.plant.substep(&u)?;
         let command_change = self
             .last_command
@@ -171,7 +176,7 @@ impl ClosedLoop {
 }
 
 /// One physics step of a standalone closed-loop run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sample {
     /// Time at the end of the step [s].
     pub time: f64,

@@ -16,7 +16,7 @@ use crate::config::{check_non_negative, check_positive};
 use crate::error::{CoreError, CoreResult};
 
 /// Named presets of [`RovConfig`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Scenario {
     /// B.7 Case 1: regulation to (2.5 m, 2 m, 0 m, pi/2) from rest at the origin, 60 s.
     Case1,

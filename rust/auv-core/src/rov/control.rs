@@ -145,7 +145,7 @@ impl RovControllerConfig {
 }
 
 /// A controller's command and each of its terms, inertial frame (x, y, z, psi).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct RovControlTerms {
     /// tau_bar = model + fuzzy + switching [N, N, N, N m].
     pub total: [f64; 4],
@@ -162,7 +162,7 @@ pub struct RovControlTerms {
 }
 
 /// The SMC or AFSMC of one episode.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RovController {
     kind: RovBaseController,
     est: RovParams,

@@ -74,7 +74,7 @@ impl RovDisturbanceConfig {
 }
 
 /// One episode's disturbance process.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RovDisturbance {
     kind: RovDisturbanceKind,
     amplitude: [f64; 4],

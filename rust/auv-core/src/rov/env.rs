@@ -14,7 +14,7 @@ use crate::error::{CoreError, CoreResult};
 use crate::rng::SeedSequence;
 
 /// Physical quantities of the latest reset or step (the Python `info`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RovInfo {
     /// Simulated time [s].
     pub time: f64,
@@ -44,7 +44,7 @@ pub struct RovInfo {
     pub episode_seed: u64,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Episode {
     lp: ClosedLoop,
     prev_action: [f64; THRUSTERS],
@@ -54,7 +54,7 @@ struct Episode {
 }
 
 /// One ROV positioning environment.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RovEnv {
     cfg: RovConfig,
     substeps: usize,

@@ -60,7 +60,7 @@ pub fn memberships(centers: &[f64], s: f64, psi: &mut [f64]) {
 }
 
 /// One DOF's adaptive TSK system: d_hat(s) = D_hat^T Psi(s), D_hat' = -gamma s Psi(s).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AdaptiveTsk {
     centers: Vec<f64>,
     gamma: f64,

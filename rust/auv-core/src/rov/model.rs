@@ -10,7 +10,7 @@ use crate::error::CoreResult;
 pub type RovState = [f64; 8];
 
 /// A validated ROV model.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RovModel {
     params: RovParams,
 }
@@ -79,7 +79,7 @@ pub fn coriolis(p: &RovParams, v: &[f64; 4]) -> [f64; 4] {
 }
 
 /// The decentralized inertial-frame model of B.1 Eq. 8-9 at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InertialForm {
     /// Diagonal of M_bar = J^-T M J^-1 (off-diagonal terms go to the disturbance).
     pub mass: [f64; 4],

@@ -8,7 +8,7 @@ use super::thrusters::{limit_commands, ThrusterDeadZone};
 use crate::integrate::rk4_step;
 
 /// One physics step's actuator and disturbance values.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PlantStep {
     /// Thrust of every thruster after the limit and the dead zone [N].
     pub thrust_applied: [f64; THRUSTERS],
@@ -21,11 +21,11 @@ pub struct PlantStep {
 }
 
 /// The state left the finite range; the plant keeps its last finite state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Diverged;
 
 /// The simulated vehicle with its thrusters and disturbance.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RovPlant {
     model: RovModel,
     allocation: Allocation,

@@ -126,7 +126,7 @@ impl RovReferenceConfig {
 }
 
 /// Reference pose and derivatives at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RovRefPoint {
     /// x_d [m, m, m, rad].
     pub pose: [f64; 4],
@@ -137,7 +137,7 @@ pub struct RovRefPoint {
 }
 
 /// One episode's reference, with its random draws made at construction.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RovReference {
     /// Path points x_0 (origin), x_1, ...; a regulation holds only points[1].
     points: Vec<[f64; 4]>,

@@ -6,7 +6,7 @@ use super::model::{body_to_inertial, body_velocity, inertial_to_body, wrap_angle
 use super::reference::{RovRefPoint, RovReference};
 
 /// Why an episode terminated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Termination {
     /// |p_d - p| exceeded `envelope.max_position_error`.
     PositionError,
@@ -71,7 +71,8 @@ pub fn observe(
     let mut k = 0;
     let mut put = |v: f64| {
         if let Some(slot) = out.get_mut(k) {
-            *slot = v.clamp(-clip, clip);
+            // NaN (only from a diverging base controller, which ends the episode) reads as 0.
+            *slot = if v.is_nan() { 0.0 } else { v.clamp(-clip, clip) };
         }
         k += 1;
     };

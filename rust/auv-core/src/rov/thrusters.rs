@@ -152,7 +152,7 @@ impl ThrusterConfig {
 }
 
 /// Bessa's dead zone of each thruster (B.2 Eq. 3), the true plant values.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ThrusterDeadZone {
     /// Left slopes m_l.
     pub m_l: [f64; THRUSTERS],
@@ -210,7 +210,7 @@ impl ThrusterDeadZone {
 }
 
 /// u = T / m_hat(T), m_hat = m_hat_r for T > 0 and m_hat_l otherwise (B.4).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CommandConversion {
     m_hat_l: [f64; THRUSTERS],
     m_hat_r: [f64; THRUSTERS],
