@@ -17,6 +17,7 @@ SHIPPED_CHECKSUMS = {
     # Changing a shipped suite changes every reported number: make a new version instead.
     "depth-test-v1": "6f01c59726b8c1c407903c825a5f265723c23e8c08de3fca39120316085b6f71",
     "depth-val-v1": "0e7779dfaca1",
+    "rov-test-v1": "0770f1b06d87",
 }
 
 
@@ -102,8 +103,8 @@ def test_common_random_numbers_every_policy_meets_the_same_case():
     case = load_suite("depth-test-v1").cases[1]
     a = run_case(ClassicalPolicy("ct"), case, "AUVDepth-v0")
     b = run_case(ClassicalPolicy("ct-aftc-dzc"), case, "AUVDepth-v0")
-    assert np.array_equal(a.depth_ref, b.depth_ref)
-    assert a.depth[0] != b.depth[0] or not np.array_equal(a.depth, b.depth)
+    assert np.array_equal(a.reference, b.reference)
+    assert not np.array_equal(a.value, b.value)
 
 
 @pytest.mark.parametrize("name", sorted(SHIPPED_CHECKSUMS))
@@ -151,6 +152,8 @@ def test_pipeline_smoke(tmp_path):
     assert main(["--budget", "smoke", "--seeds", "1", "--jobs", "1", "--limit", "2", "--out", str(tmp_path)]) == 0
     report = (tmp_path / "compare" / "report.md").read_text()
     assert "PPO residual (ct-aftc-dzc)" in report and "PPO scratch" in report
+    rov = (tmp_path / "compare_rov" / "report.md").read_text()
+    assert "ROVPositioning-v0" in rov and "afsmc" in rov
 
 
 def test_hyperparams_resolve_the_residual_overrides():

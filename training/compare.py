@@ -22,14 +22,14 @@ from typing import Any
 
 import numpy as np
 
-from auv_gym.baselines import PAPER_A_CONTROLLERS
+from auv_gym.baselines import CONTROLLERS, PAPER_A_CONTROLLERS
 from auv_gym.suite import Suite, load_suite, validate_cases
 from training.evaluate import ClassicalPolicy, PPOPolicy, Trace, case_metrics, run_case
 from training.stats import bootstrap_ci, paired_difference
 
 METRICS = (
     "iae", "ise", "itae", "rmse", "max_steady_error", "settling_time", "overshoot", "effort",
-    "total_variation", "dead_band_fraction", "saturation_fraction", "success", "return",
+    "total_variation", "dead_band_fraction", "saturation_fraction", "success", "return", "iae_yaw",
 )
 
 
@@ -137,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--suite", default="depth-test-v1", help="shipped suite name")
     p.add_argument("--cases", type=Path, default=None, help="a suite JSON file (overrides --suite)")
     p.add_argument("--policy", action="append", default=None,
-                   help="classical name or 'label=run_dir[,run_dir...]'; default: the four Paper A controllers")
+                   help="classical name or 'label=run_dir[,run_dir...]'; default: the suite env's classical controllers")
     p.add_argument("--limit", type=int, default=None, help="evaluate only the first N cases")
     p.add_argument("--final", action="store_true", help="use each run's final model instead of the best one")
     p.add_argument("--out", type=Path, required=True)
@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.limit:
         suite = Suite(suite.name, suite.version, suite.env_id, suite.cases[: args.limit], suite.description, suite.raw)
     validate_cases(suite)
-    specs = args.policy or list(PAPER_A_CONTROLLERS)
+    specs = args.policy or list(CONTROLLERS.get(suite.env_id, PAPER_A_CONTROLLERS))
     results = evaluate(suite, specs, best=not args.final)
     summary = summarize(suite, results)
     curves = [d for spec in specs for d in parse_policy(spec)[1]]

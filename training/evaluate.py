@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from auv_gym.baselines import PAPER_A_CONTROLLERS
+from auv_gym.baselines import CONTROLLERS, PAPER_A_CONTROLLERS, PAPER_B_CONTROLLERS
 from auv_gym.metrics import tracking_metrics
 from auv_gym.suite import Case
 
@@ -27,11 +27,18 @@ SUCCESS_ERROR_M = 0.1
 
 @dataclass
 class Trace:
-    """One episode of a policy on a case, sampled at the agent rate."""
+    """One episode of a policy on a case, sampled at the agent rate.
+
+    ``value``/``reference`` are the tracked quantity: depth for the AUV, the
+    distance from the origin for the ROV (the tracking error is then the position
+    error norm, ``error``); ``yaw_error`` is zero for the AUV.
+    """
 
     time: np.ndarray
-    depth: np.ndarray
-    depth_ref: np.ndarray
+    value: np.ndarray
+    reference: np.ndarray
+    error: np.ndarray
+    yaw_error: np.ndarray
     tau: np.ndarray
     command_tv: np.ndarray
     dead_band: np.ndarray
@@ -56,15 +63,17 @@ class Policy:
 
 
 class ClassicalPolicy(Policy):
-    """Paper A controller ``name``: the residual env with a zero residual."""
+    """Paper A or B controller ``name``: the residual env with a zero residual."""
 
     def __init__(self, name: str) -> None:
-        if name not in PAPER_A_CONTROLLERS:
-            raise ValueError(f"unknown classical controller {name!r}; known: {PAPER_A_CONTROLLERS}")
+        known = PAPER_A_CONTROLLERS + PAPER_B_CONTROLLERS
+        if name not in known:
+            raise ValueError(f"unknown classical controller {name!r}; known: {known}")
         super().__init__(label=name, env_kwargs={"base_controller": name}, classical=True)
+        self.dim = 4 if name in CONTROLLERS["ROVPositioning-v0"] else 3
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        return np.zeros(3, dtype=np.float32)
+        return np.zeros(self.dim, dtype=np.float32)
 
 
 class PPOPolicy(Policy):
@@ -100,14 +109,23 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
     env = case.make_env(env_id, **policy.env_kwargs)
     obs, info = env.reset(seed=case.seed)
     policy.start()
-    rows: dict[str, list[Any]] = {k: [] for k in ("time", "depth", "depth_ref", "tau", "tv", "band", "reward")}
+    rows: dict[str, list[Any]] = {k: [] for k in ("time", "value", "ref", "err", "yaw", "tau", "tv", "band", "reward")}
     termination = None
     dt = env.unwrapped.control_dt
     while True:
         obs, reward, terminated, truncated, info = env.step(policy.act(obs))
         rows["time"].append(info["time"])
-        rows["depth"].append(info["depth"])
-        rows["depth_ref"].append(info["depth_ref"])
+        if "depth" in info:
+            rows["value"].append(info["depth"])
+            rows["ref"].append(info["depth_ref"])
+            rows["err"].append(info["depth_ref"] - info["depth"])
+            rows["yaw"].append(0.0)
+        else:
+            pose, ref = info["pose"], info["pose_ref"]
+            rows["value"].append(float(np.linalg.norm(pose[:3])))
+            rows["ref"].append(float(np.linalg.norm(ref[:3])))
+            rows["err"].append(float(np.linalg.norm(ref[:3] - pose[:3])))
+            rows["yaw"].append(float((ref[3] - pose[3] + np.pi) % (2 * np.pi) - np.pi))
         rows["tau"].append(info["tau_command"])
         rows["tv"].append(info["command_tv"])
         rows["band"].append(info["dead_band_fraction"])
@@ -117,17 +135,17 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
             break
     env.close()
     return Trace(
-        time=np.array(rows["time"]), depth=np.array(rows["depth"]), depth_ref=np.array(rows["depth_ref"]),
-        tau=np.array(rows["tau"]), command_tv=np.array(rows["tv"]), dead_band=np.array(rows["band"]),
+        time=np.array(rows["time"]), value=np.array(rows["value"]), reference=np.array(rows["ref"]),
+        error=np.array(rows["err"]), yaw_error=np.array(rows["yaw"]), tau=np.array(rows["tau"]), command_tv=np.array(rows["tv"]), dead_band=np.array(rows["band"]),
         rewards=np.array(rows["reward"]), termination=termination, dt=dt,
     )
 
 
 def case_metrics(trace: Trace, saturation_limit: np.ndarray | None = None) -> dict[str, float]:
     """The comparison's metrics of one episode (see the report's definitions)."""
-    e = trace.depth_ref - trace.depth
+    e = trace.error
     t = trace.time
-    changes = np.flatnonzero(np.abs(np.diff(trace.depth_ref, prepend=trace.depth_ref[0])) > 1e-12)
+    changes = np.flatnonzero(np.abs(np.diff(trace.reference, prepend=trace.reference[0])) > 1e-12)
     first_change = t[changes[0]] if changes.size else np.inf
     # Steady state: at least STEADY_HOLD_S after the latest reference change (t = 0 counts).
     last_change = np.zeros_like(t)
@@ -156,5 +174,6 @@ def case_metrics(trace: Trace, saturation_limit: np.ndarray | None = None) -> di
         "saturation_fraction": saturated,
         "success": float((not terminated) and np.abs(e[tail]).max() <= SUCCESS_ERROR_M),
         "return": float(trace.rewards.sum()),
+        "iae_yaw": float(np.abs(trace.yaw_error).sum() * trace.dt),
         "terminated": float(terminated),
     }

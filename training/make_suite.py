@@ -64,6 +64,25 @@ def draw_case(rng: np.random.Generator, cfg: dict[str, Any], case_id: str, seed:
     }
 
 
+def make_rov_suite(name: str, seed: int, n: int) -> dict[str, Any]:
+    """Paper B's two cases plus ``n`` randomized episodes. ROV cases are seeds of the
+    randomized scenario (stable while the Rust streams are), not explicit draws."""
+    cases: list[dict[str, Any]] = [
+        {"id": "paper-b-case1", "scenario": "case1", "seed": seed, "config": {}, "tags": ["paper"]},
+        {"id": "paper-b-case2", "scenario": "case2", "seed": seed, "config": {}, "tags": ["paper"]},
+    ]
+    cases += [{"id": f"{name}-{k:03d}", "scenario": "randomized", "seed": seed + 1 + k, "config": {}} for k in range(n)]
+    return {
+        "name": name,
+        "version": 1,
+        "env_id": "ROVPositioning-v0",
+        "description": f"Paper B's Cases 1 and 2 plus {n} randomized episodes with seeds from {seed + 1}",
+        "generator": f"python -m training.make_suite --env ROVPositioning-v0 --name {name} --seed {seed} --cases {n}",
+        "checksum": cases_checksum(cases),
+        "cases": cases,
+    }
+
+
 def make_suite(name: str, seed: int, n: int, with_paper: bool) -> dict[str, Any]:
     cfg = auv_gym.default_config("AUVDepth-v0", "randomized")
     rng = np.random.default_rng(seed)
@@ -86,13 +105,17 @@ def make_suite(name: str, seed: int, n: int, with_paper: bool) -> dict[str, Any]
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m training.make_suite", description=__doc__)
+    p.add_argument("--env", default="AUVDepth-v0", choices=["AUVDepth-v0", "ROVPositioning-v0"])
     p.add_argument("--name", required=True)
     p.add_argument("--seed", type=int, required=True)
     p.add_argument("--cases", type=int, default=40)
     p.add_argument("--no-paper", action="store_true", help="leave Paper A's case out")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
-    suite = make_suite(args.name, args.seed, args.cases, not args.no_paper)
+    if args.env == "ROVPositioning-v0":
+        suite = make_rov_suite(args.name, args.seed, args.cases)
+    else:
+        suite = make_suite(args.name, args.seed, args.cases, not args.no_paper)
     out = args.out or SUITES_DIR / f"{args.name}.json"
     out.write_text(json.dumps(suite, indent=1) + "\n")
     print(f"wrote {out} ({len(suite['cases'])} cases, checksum {suite['checksum'][:12]})")

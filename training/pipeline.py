@@ -1,6 +1,7 @@
 """The main job: train residual PPO over ct-aftc-dzc and PPO from scratch on
 AUVDepth-v0 for several seeds, then compare both with Paper A's four controllers
-on the test suite and write the report.
+on the test suite and write the report; then Paper B's SMC and AFSMC on the ROV
+suite (``compare_rov/``).
 
     python -m training.pipeline --budget quick --out runs/main     # README's main command (< 15 min on 2 cores)
     python -m training.pipeline --budget full --out runs/full      # RESULTS.md's numbers
@@ -61,6 +62,9 @@ def run(out: Path, budget: str, seeds: list[int], jobs: int, limit: int | None, 
     if limit:
         argv += ["--limit", str(limit)]
     compare.main(argv)
+    # Paper B's controllers on the ROV suite (classical only: no ROV agent is trained here).
+    rov = ["--suite", "rov-test-v1", "--out", str(out / "compare_rov"), "--policy", "smc", "--policy", "afsmc"]
+    compare.main(rov + (["--limit", str(limit)] if limit else []))
     return out / "compare" / "report.md"
 
 

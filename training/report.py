@@ -62,24 +62,26 @@ def plots(out: Path, suite: Suite, results: dict[str, Any], summary: dict[str, A
 
     idx = representative_case(suite, results, summary.get("best_classical"))
     case = suite.cases[idx]
+    auv = suite.env_id == "AUVDepth-v0"
     fig, (a, b) = plt.subplots(1, 2, figsize=(13, 4))
     ref_drawn = False
     for label in labels:
         tr = results[label]["traces"][case.id]
         if not ref_drawn:
-            a.plot(tr.time, tr.depth_ref, "k--", lw=1, label="$z_d$")
+            a.plot(tr.time, tr.reference, "k--", lw=1, label="reference")
             ref_drawn = True
-        a.plot(tr.time, tr.depth, lw=1.2, label=label)
-        b.plot(tr.time, (tr.depth_ref - tr.depth) * 1e3, lw=1.0, label=label)
-    a.invert_yaxis()
+        a.plot(tr.time, tr.value, lw=1.2, label=label)
+        b.plot(tr.time, tr.error * 1e3, lw=1.0, label=label)
+    if auv:
+        a.invert_yaxis()
     a.set_xlabel("time [s]")
-    a.set_ylabel("depth [m]")
-    a.set_title(f"depth response, case {case.id}")
+    a.set_ylabel("depth [m]" if auv else "distance from the origin [m]")
+    a.set_title(f"{'depth' if auv else 'position'} response, case {case.id}")
     a.legend(fontsize=8)
     b.set_xlabel("time [s]")
-    b.set_ylabel("$z_d - z$ [mm]")
-    b.set_ylim(-60, 60)
-    b.set_title("depth error (clipped to ±60 mm)")
+    b.set_ylabel("$z_d - z$ [mm]" if auv else "position error [mm]")
+    b.set_ylim(-60 if auv else 0, 60)
+    b.set_title(("depth error" if auv else "position error norm") + " (clipped to 60 mm)")
     fig.tight_layout()
     fig.savefig(out / "responses.png", dpi=100)
     plt.close(fig)
@@ -113,13 +115,14 @@ def _fmt(entry: dict[str, Any], scale: float = 1.0, digits: int = 3) -> str:
 
 
 def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
+    what = "depth-tracking" if suite.env_id == "AUVDepth-v0" else "position-tracking (error norm)"
     lines = [
-        f"# Policy comparison on `{suite.name}`",
+        f"# Policy comparison on `{suite.name}` ({suite.env_id})",
         "",
         f"{summary['cases']} cases (suite checksum `{summary['checksum'][:16]}`), every policy on exactly the same cases. "
         "Means over cases with 95 % percentile-bootstrap intervals in brackets.",
         "",
-        "| policy | IAE [m s] | max steady error [mm] | TV [N] | effort [N² s] | dead band [%] | success [%] | return |",
+        "| policy | IAE [m s] | max steady error [mm] | TV | effort [N² s] | dead band [%] | success [%] | return |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for label, entry in summary["policies"].items():
@@ -137,7 +140,7 @@ def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
             "",
             "Negative is better for IAE, steady error and TV. Intervals are over the same cases.",
             "",
-            "| policy | Δ IAE [m s] | Δ max steady error [mm] | Δ TV [N] | Δ effort [N² s] |",
+            "| policy | Δ IAE [m s] | Δ max steady error [mm] | Δ TV | Δ effort [N² s] |",
             "|---|---|---|---|---|",
         ]
         for label, entry in summary["policies"].items():
@@ -148,7 +151,7 @@ def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
                          f"| {_fmt(v['total_variation'], 1, 0)} | {_fmt(v['effort'], 1, 0)} |")
     if summary["claim"]:
         lines += ["", "## The claim", "",
-                  "Does the learned agent reduce depth-tracking IAE against the best classical controller "
+                  f"Does the learned agent reduce {what} IAE against the best classical controller "
                   "without raising the control total variation? 'Reduces' means the 95 % interval of the paired "
                   "IAE difference lies below zero; 'without raising' means the interval of the TV difference "
                   "reaches zero or below.", ""]
@@ -172,10 +175,12 @@ def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
         "",
         "## Definitions",
         "",
-        "- Errors are e = z_d - z at the agent rate (20 Hz); IAE, ISE, ITAE and effort are rectangle sums.",
+        "- Errors at the agent rate (20 Hz): e = z_d - z for the AUV, the position error norm for the ROV "
+        "(yaw separately in `iae_yaw` of results.json); IAE, ISE, ITAE and effort are rectangle sums.",
         "- Max steady error: max |e| over samples at least 4 s after the latest reference change (t = 0 counts).",
         "- Settling time (2 % band of the initial error, at least 1 mm) and overshoot: over the first reference segment.",
-        "- TV: the sum of |tau_k - tau_{k-1}|_1 over every 1 ms physics step (from `info['command_tv']`).",
+        "- TV: the sum of |u_k - u_{k-1}|_1 over every 1 ms physics step (from `info['command_tv']`), with u the "
+        "generalized forces [N, N, N m] for the AUV and the eight thruster commands for the ROV.",
         "- Dead band: share of physics steps and channels with the command inside the dead band.",
         "- Success: no termination and |e| <= 0.1 m over the last 2 s.",
         "",
