@@ -13,7 +13,12 @@ from auv_gym.errors import ActionError, ActionTypeError
 
 
 def as_action(action: Any, dim: int) -> np.ndarray:
-    """A contiguous float64 copy of ``action``, which must be real and of shape ``(dim,)``."""
+    """A contiguous float64 copy of ``action``, which must be real and of shape ``(dim,)``.
+
+    Finiteness is checked in Rust, which names the offending component.
+    """
+    if type(action) is np.ndarray and action.shape == (dim,) and action.dtype.kind == "f":
+        return action.astype(np.float64)  # the common case (SB3, Gymnasium samples): one copy
     if isinstance(action, (str, bytes)):
         raise ActionTypeError(f"action must be a numeric array of shape ({dim},), got {type(action).__name__}")
     try:
@@ -24,11 +29,7 @@ def as_action(action: Any, dim: int) -> np.ndarray:
         raise ActionTypeError(f"action must be a real numeric array (float or int), got dtype {arr.dtype}")
     if arr.shape != (dim,):
         raise ActionError(f"action must have shape ({dim},), got {arr.shape}")
-    out = np.array(arr, dtype=np.float64, copy=True)
-    bad = np.flatnonzero(~np.isfinite(out))
-    if bad.size:
-        raise ActionError(f"action[{bad[0]}] is {out[bad[0]]}; actions must be finite")
-    return out
+    return np.array(arr, dtype=np.float64, copy=True)
 
 
 def as_batch_actions(actions: Any, num_envs: int, dim: int) -> np.ndarray:
