@@ -31,13 +31,16 @@ from auv_gym.vector import NativeBatch, check_num_envs
 
 
 def info_rows(info: dict[str, Any], num_envs: int) -> list[dict[str, Any]]:
-    """Split a dict of per-env arrays into one dict per env (fresh copies)."""
-    rows: list[dict[str, Any]] = [{} for _ in range(num_envs)]
-    for key, values in info.items():
-        for i in range(num_envs):
-            v = values[i]
-            rows[i][key] = v.copy() if isinstance(v, np.ndarray) else (v.item() if isinstance(v, np.generic) else v)
-    return rows
+    """Split a dict of per-env arrays into one dict per env.
+
+    The arrays come fresh from Rust at every step and nothing writes to them, so the
+    rows handed out are views of them (never overwritten later), and scalars become
+    Python numbers in one ``tolist()`` per key.
+    """
+    keys = list(info)
+    columns = [list(v) if isinstance(v, np.ndarray) and v.ndim > 1 else
+               (v.tolist() if isinstance(v, np.ndarray) else list(v)) for v in info.values()]
+    return [dict(zip(keys, row)) for row in zip(*columns)] if keys else [{} for _ in range(num_envs)]
 
 
 class _EnvHandle:
