@@ -9,6 +9,8 @@ errors carry the offending key path in ``field`` (for example
 
 from __future__ import annotations
 
+import re
+
 __all__ = [
     "AuvGymError",
     "ConfigError",
@@ -36,6 +38,14 @@ class UnknownConfigKeyError(ConfigError):
 
 class ConfigTypeError(AuvGymError, TypeError):
     """A configuration value has the wrong type (a string for a number, ...)."""
+
+    def __init__(self, *args: object) -> None:
+        super().__init__(*args)
+        # gymnasium.make re-raises TypeErrors as type(e)(message), dropping attributes:
+        # recover the key path from the message ("configuration key `plant.mass` ...").
+        match = re.search(r"`([^`]+)`", str(args[0])) if args else None
+        if match:
+            self.field = match.group(1)
 
 
 class ActionError(AuvGymError, ValueError):

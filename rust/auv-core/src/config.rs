@@ -117,6 +117,22 @@ pub fn check_positive(field: &str, values: &[f64]) -> CoreResult<()> {
     Ok(())
 }
 
+/// The most a reward's weights may add up to: rewards then stay in [1 - 1e6, 1].
+pub const MAX_TOTAL_REWARD_WEIGHT: f64 = 1e6;
+
+/// Checks that the reward weights add up to at most [`MAX_TOTAL_REWARD_WEIGHT`], so
+/// every reward (and the minimum given to a diverged step) stays finite.
+pub fn check_total_weight(field: &str, total: f64) -> CoreResult<()> {
+    if total.is_finite() && total <= MAX_TOTAL_REWARD_WEIGHT {
+        Ok(())
+    } else {
+        Err(CoreError::config(
+            field,
+            format!("the reward weights add up to {total}; at most {MAX_TOTAL_REWARD_WEIGHT} keeps rewards finite"),
+        ))
+    }
+}
+
 /// Checks that every entry of `values` is finite and non-negative.
 pub fn check_non_negative(field: &str, values: &[f64]) -> CoreResult<()> {
     for (i, &v) in values.iter().enumerate() {

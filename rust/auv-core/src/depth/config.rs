@@ -485,6 +485,7 @@ impl DepthConfig {
         check_non_negative("reward.surge_weight", &[r.surge_weight])?;
         check_non_negative("reward.effort_weight", &[r.effort_weight])?;
         check_non_negative("reward.rate_weight", &[r.rate_weight])?;
+        crate::config::check_total_weight("reward", r.total_weight())?;
         check_positive("reward.depth_scale", &[r.depth_scale])?;
         check_positive("reward.pitch_scale", &[r.pitch_scale])?;
         check_positive("reward.surge_scale", &[r.surge_scale])?;

@@ -197,6 +197,7 @@ pub fn validate_task(
     ] {
         check_non_negative(&format!("reward.{name}"), &[v])?;
     }
+    crate::config::check_total_weight("reward", r.total_weight())?;
     for (name, v) in [
         ("position_scale", r.position_scale),
         ("yaw_scale", r.yaw_scale),
