@@ -20,6 +20,17 @@ fn depth_env(base: BaseController) -> DepthEnv {
     DepthEnv::new(cfg).expect("valid config")
 }
 
+/// Steps, resetting whenever the episode ends, so every iteration simulates 50 substeps.
+fn step_or_reset<E: EnvCore>(env: &mut E, action: &[f64], obs: &mut [f64]) {
+    let ended = match EnvCore::step(env, black_box(action), obs) {
+        Ok((out, _)) => out.terminated || out.truncated,
+        Err(_) => true,
+    };
+    if ended {
+        let _ = EnvCore::reset(env, None, obs);
+    }
+}
+
 fn bench_single(c: &mut Criterion) {
     let mut group = c.benchmark_group("single env step (50 substeps)");
     group.throughput(Throughput::Elements(50));
@@ -28,9 +39,7 @@ fn bench_single(c: &mut Criterion) {
         let mut obs = vec![0.0; EnvCore::observation_dim(&env)];
         EnvCore::reset(&mut env, Some(0), &mut obs).expect("reset");
         group.bench_function(format!("AUVDepth {}", base.name()), |b| {
-            b.iter(|| {
-                let _ = EnvCore::step(&mut env, black_box(&[0.0, 0.0, 0.0]), &mut obs);
-            })
+            b.iter(|| step_or_reset(&mut env, &[0.0, 0.0, 0.0], &mut obs))
         });
     }
     for name in ["none", "afsmc"] {
@@ -43,9 +52,7 @@ fn bench_single(c: &mut Criterion) {
         let mut obs = vec![0.0; EnvCore::observation_dim(&env)];
         EnvCore::reset(&mut env, Some(0), &mut obs).expect("reset");
         group.bench_function(format!("ROVPositioning {name}"), |b| {
-            b.iter(|| {
-                let _ = EnvCore::step(&mut env, black_box(&[0.0; 4]), &mut obs);
-            })
+            b.iter(|| step_or_reset(&mut env, &[0.0; 4], &mut obs))
         });
     }
     group.finish();
