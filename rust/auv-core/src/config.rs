@@ -117,6 +117,28 @@ pub fn check_positive(field: &str, values: &[f64]) -> CoreResult<()> {
     Ok(())
 }
 
+/// Checks the time steps of an env: positive, the agent step a whole number of
+/// physics steps, and sizes that cannot overflow the step counters.
+pub fn check_timing(physics_dt: f64, control_dt: f64, episode_time: f64) -> CoreResult<()> {
+    check_positive("physics_dt", &[physics_dt])?;
+    check_positive("control_dt", &[control_dt])?;
+    check_positive("episode_time", &[episode_time])?;
+    let ratio = control_dt / physics_dt;
+    if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) || ratio.round() < 1.0 {
+        return Err(CoreError::config(
+            "control_dt",
+            format!("must be a whole number of physics steps (physics_dt = {physics_dt}), got {control_dt}"),
+        ));
+    }
+    if ratio.round() > 1e6 || episode_time / control_dt > 1e9 {
+        return Err(CoreError::config(
+            "control_dt",
+            "too many physics steps per agent step or per episode",
+        ));
+    }
+    Ok(())
+}
+
 /// The most a reward's weights may add up to: rewards then stay in [1 - 1e6, 1].
 pub const MAX_TOTAL_REWARD_WEIGHT: f64 = 1e6;
 

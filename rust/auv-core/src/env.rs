@@ -1,7 +1,7 @@
 //! What every environment offers the generic bookkeeping (the batch, autoreset):
 //! reset and step writing observations into caller-owned buffers.
 
-use crate::error::CoreResult;
+use crate::error::{CoreError, CoreResult};
 
 /// The outcome of one agent step (the observation is written separately).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -30,4 +30,35 @@ pub trait EnvCore: Clone + Send {
 
     /// One agent step with a normalized action; writes the next observation.
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &Self::Info)>;
+}
+
+/// Checks an action's length and finiteness, clips it to [-1, 1] and pads it with
+/// zeros to `N` (envs keep actions in fixed arrays of their largest action length).
+pub fn parse_action<const N: usize>(action: &[f64], n: usize) -> CoreResult<[f64; N]> {
+    if action.len() != n || n > N {
+        return Err(CoreError::Action {
+            reason: format!("expected {n} components, got {}", action.len()),
+        });
+    }
+    let mut out = [0.0; N];
+    for (i, (&a, slot)) in action.iter().zip(out.iter_mut()).enumerate() {
+        if !a.is_finite() {
+            return Err(CoreError::Action {
+                reason: format!("action[{i}] is {a}; actions must be finite"),
+            });
+        }
+        *slot = a.clamp(-1.0, 1.0);
+    }
+    Ok(out)
+}
+
+/// Checks that a caller's observation buffer has the env's length.
+pub fn check_obs_len(obs: &[f64], n: usize) -> CoreResult<()> {
+    if obs.len() != n {
+        return Err(CoreError::config(
+            "observation",
+            format!("buffer must have length {n}, got {}", obs.len()),
+        ));
+    }
+    Ok(())
 }

@@ -427,25 +427,7 @@ impl DepthConfig {
 
     /// Checks every value; the error names the first offending field.
     pub fn validate(&self) -> CoreResult<()> {
-        check_positive("physics_dt", &[self.physics_dt])?;
-        check_positive("control_dt", &[self.control_dt])?;
-        check_positive("episode_time", &[self.episode_time])?;
-        let ratio = self.control_dt / self.physics_dt;
-        if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) || ratio.round() < 1.0 {
-            return Err(CoreError::config(
-                "control_dt",
-                format!(
-                    "must be a whole number of physics steps (physics_dt = {}), got {}",
-                    self.physics_dt, self.control_dt
-                ),
-            ));
-        }
-        if ratio.round() > 1e6 || self.episode_time / self.control_dt > 1e9 {
-            return Err(CoreError::config(
-                "control_dt",
-                "too many physics steps per agent step or per episode",
-            ));
-        }
+        crate::config::check_timing(self.physics_dt, self.control_dt, self.episode_time)?;
         RemusModel::new(&self.plant, "plant.")?;
         self.validate_uncertainty()?;
         self.nominal_dead_zone_checked()?;

@@ -96,7 +96,7 @@ impl RovEnv {
     /// Starts a new episode. `Some(seed)` restarts the seed sequence first; either
     /// way the episode uses the sequence's next seed. Writes the first observation.
     pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&RovInfo> {
-        self.check_obs_len(obs)?;
+        crate::env::check_obs_len(obs, self.observation_dim())?;
         if let Some(s) = seed {
             self.seeds = SeedSequence::new(s);
         }
@@ -132,9 +132,9 @@ impl RovEnv {
     /// One agent step with a normalized action in [-1, 1]^n (finite values outside
     /// are clipped). Writes the next observation into `obs`.
     pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &RovInfo)> {
-        self.check_obs_len(obs)?;
+        crate::env::check_obs_len(obs, self.observation_dim())?;
         let n = self.action_dim;
-        let action = parse_action(action, n)?;
+        let action = crate::env::parse_action::<THRUSTERS>(action, n)?;
         let cfg = &self.cfg;
         let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
         if ep.done {
@@ -212,17 +212,6 @@ impl RovEnv {
     pub fn closed_loop(&self) -> Option<&ClosedLoop> {
         self.episode.as_ref().map(|e| &e.lp)
     }
-
-    fn check_obs_len(&self, obs: &[f64]) -> CoreResult<()> {
-        let n = self.observation_dim();
-        if obs.len() != n {
-            return Err(CoreError::config(
-                "observation",
-                format!("buffer must have length {n}, got {}", obs.len()),
-            ));
-        }
-        Ok(())
-    }
 }
 
 impl EnvCore for RovEnv {
@@ -282,25 +271,6 @@ fn action_effect(cfg: &RovConfig, a: &[f64; THRUSTERS]) -> Residual {
         (ActionMode::Thrusters, false) => Residual::Thrusters(a.map(|x| x * cfg.action.thruster_scale)),
         (ActionMode::Thrusters, true) => Residual::Thrusters(a.map(|x| x * cfg.residual.thruster_scale)),
     }
-}
-
-/// Checks length and finiteness, then clips to [-1, 1]; unused slots stay 0.
-fn parse_action(action: &[f64], n: usize) -> CoreResult<[f64; THRUSTERS]> {
-    if action.len() != n {
-        return Err(CoreError::Action {
-            reason: format!("expected {n} components, got {}", action.len()),
-        });
-    }
-    let mut out = [0.0; THRUSTERS];
-    for (i, (&a, slot)) in action.iter().zip(out.iter_mut()).enumerate() {
-        if !a.is_finite() {
-            return Err(CoreError::Action {
-                reason: format!("action[{i}] is {a}; actions must be finite"),
-            });
-        }
-        *slot = a.clamp(-1.0, 1.0);
-    }
-    Ok(out)
 }
 
 #[cfg(test)]

@@ -219,15 +219,7 @@ impl RovReference {
     }
 }
 
-/// The rest-to-rest quintic 10 s^3 - 15 s^4 + 6 s^5 and its first two derivatives.
-fn quintic(s: f64) -> (f64, f64, f64) {
-    let (s2, s3) = (s * s, s * s * s);
-    (
-        10.0 * s3 - 15.0 * s3 * s + 6.0 * s3 * s2,
-        30.0 * s2 - 60.0 * s3 + 30.0 * s2 * s2,
-        60.0 * s - 180.0 * s2 + 120.0 * s3,
-    )
-}
+use crate::reference::quintic;
 
 #[cfg(test)]
 mod tests {
