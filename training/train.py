@@ -129,7 +129,7 @@ def train(
         EvalCallback(eval_env, n_eval_episodes=n_eval, eval_freq=per_env, deterministic=True,
                      best_model_save_path=str(out / "best"), log_path=str(out), verbose=0),
         CheckpointCallback(max(1, checkpoint_freq // n_envs), str(out / "checkpoints"), save_vecnormalize=True),
-        _SaveBestNormalization(out),
+        _save_best_normalization(out),
     ])
     start = time.perf_counter()
     model.learn(total_timesteps=total, callback=callbacks, progress_bar=progress_bar,
@@ -144,17 +144,13 @@ def train(
     return out
 
 
-class _SaveBestNormalization:
-    """Placeholder replaced below (needs SB3's BaseCallback at import time)."""
-
-
-def _make_save_best(out: Path):
+def _save_best_normalization(out: Path):
+    """A callback (built lazily: SB3 is imported only when training) that saves the
+    VecNormalize statistics next to the best model whenever it changes."""
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
     class SaveBestNormalization(BaseCallback):
-        """Saves the VecNormalize statistics next to the best model whenever it changes."""
-
         def __init__(self) -> None:
             super().__init__()
             self._mtime = 0.0
@@ -167,9 +163,6 @@ def _make_save_best(out: Path):
             return True
 
     return SaveBestNormalization()
-
-
-_SaveBestNormalization = _make_save_best  # noqa: F811  (called as a factory above)
 
 
 def _versions() -> dict[str, str]:
