@@ -2,7 +2,7 @@
 # Sets up everything and runs the main job: reproduce Papers A and B, train residual
 # PPO (over ct-aftc-dzc) and PPO from scratch on AUVDepth-v0 for three seeds, compare
 # them with the classical controllers on the test suite and write the report
-# (runs/main/compare/report.md). About 10-15 minutes on 2 CPU cores.
+# (runs/main/compare/report.md). About 5 minutes on 2 CPU cores once torch is cached.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MATURIN_NO_INSTALL_RUST=1
