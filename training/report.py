@@ -93,11 +93,6 @@ def plots(out: Path, suite: Suite, results: dict[str, Any], summary: dict[str, A
         for run in runs:
             data = np.load(run / "evaluations.npz")
             ax.plot(data["timesteps"], data["results"].mean(axis=1), marker=".", label=run.name)
-        for label in labels:
-            if results[label]["classical"] and label == summary.get("best_classical"):
-                # Classical return on the test suite for scale (validation cases differ).
-                ax.axhline(summary["policies"][label]["metrics"]["return"]["mean"], color="k", ls=":",
-                           label=f"{label} (test suite)")
         ax.set_xlabel("timesteps")
         ax.set_ylabel("mean validation return")
         ax.set_title("learning curves (validation suite, deterministic policy)")
