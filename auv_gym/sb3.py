@@ -82,7 +82,7 @@ class NativeSB3VecEnv(VecEnv):
         self._init_kwargs = dict(
             num_envs=num_envs, scenario=scenario, seed=seed, threads=threads, max_episode_steps=max_episode_steps, **config
         )
-        core = self._batch_class(scenario, to_json(config), int(num_envs), True, max_episode_steps, int(threads))
+        core = self._batch_class(scenario, to_json(config), int(num_envs), "same_step", max_episode_steps, int(threads))
         self._batch = NativeBatch(core, int(num_envs))
         prototype = self._env_class(scenario=scenario, **config)
         self._handles = [_EnvHandle(prototype) for _ in range(int(num_envs))]
@@ -196,6 +196,5 @@ def make_sb3_vec_env(env_id: str, num_envs: int = 8, **kwargs: Any) -> NativeSB3
     except KeyError:
         from auv_gym.errors import ConfigError
 
-        err = ConfigError(f"no native SB3 VecEnv for {env_id!r}; known: {sorted(SB3_VEC_ENVS)}")
-        err.field = "env_id"
+        err = ConfigError(f"no native SB3 VecEnv for {env_id!r}; known: {sorted(SB3_VEC_ENVS)}", field="env_id")
         raise err from None

@@ -14,6 +14,9 @@ pub enum AutoresetMode {
     NextStep,
     /// The ending step resets at once; the final observation and info are kept aside.
     SameStep,
+    /// Never resets by itself: the caller resets ended envs (Gymnasium's `reset_mask`);
+    /// stepping an ended env is an error, raised before any env moves.
+    Disabled,
 }
 
 /// Results of env i for the latest reset or step.
@@ -219,6 +222,11 @@ impl<E: EnvCore> Batch<E> {
                 ),
             });
         }
+        if self.mode == AutoresetMode::Disabled {
+            if let Some(i) = self.envs.iter().position(|(_, s)| s.needs_reset) {
+                return Err(CoreError::BatchEnvOver { env: i });
+            }
+        }
         let (mode, limit) = (self.mode, self.max_episode_steps);
         let work = move |(i, (env, slot)): (usize, &mut (E, Slot<E::Info>))| -> CoreResult<()> {
             step_slot(env, slot, &actions[i * a..(i + 1) * a], mode, limit)
@@ -275,7 +283,7 @@ fn step_slot<E: EnvCore>(
     slot.has_final = false;
     let ended = slot.terminated || slot.truncated;
     match mode {
-        AutoresetMode::NextStep => slot.needs_reset = ended,
+        AutoresetMode::NextStep | AutoresetMode::Disabled => slot.needs_reset = ended,
         AutoresetMode::SameStep if ended => {
             slot.final_obs.copy_from_slice(&slot.obs);
             slot.final_info = Some(info);

@@ -62,3 +62,18 @@ pub fn check_obs_len(obs: &[f64], n: usize) -> CoreResult<()> {
     }
     Ok(())
 }
+
+/// Checks that a new configuration keeps an env's (observation, action) lengths, so
+/// spaces built from the old one stay valid.
+pub fn check_same_spaces(current: (usize, usize), new: (usize, usize)) -> CoreResult<()> {
+    if current != new {
+        return Err(CoreError::config(
+            "options.config",
+            format!(
+                "would change the observation/action lengths from {current:?} to {new:?}; \
+                 build a new env for that (gymnasium.make)"
+            ),
+        ));
+    }
+    Ok(())
+}

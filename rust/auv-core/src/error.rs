@@ -24,6 +24,12 @@ pub enum CoreError {
     /// `step` was called after the episode terminated or was truncated.
     #[error("the episode has ended (terminated or truncated): call reset() before stepping again")]
     EpisodeOver,
+    /// A batch without autoreset was stepped while env `env` had ended.
+    #[error(
+        "env {env} of the batch has ended (or was never reset) and autoreset is disabled: \
+         reset it with reset(options={{'reset_mask': mask}}) before stepping"
+    )]
+    BatchEnvOver { env: usize },
 }
 
 impl CoreError {

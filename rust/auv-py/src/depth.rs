@@ -31,6 +31,10 @@ impl NativeEnv for DepthEnv {
         self.config() == other.config()
     }
 
+    fn reconfigure(&mut self, scenario: &str, overrides: &str) -> CoreResult<()> {
+        self.set_config(depth::resolve_config(scenario, overrides)?)
+    }
+
     fn config_json(&self) -> CoreResult<String> {
         serde_json::to_string(self.config()).map_err(|e| CoreError::config("<config>", e.to_string()))
     }

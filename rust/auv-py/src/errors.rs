@@ -12,7 +12,7 @@ pub fn to_py_err(err: CoreError) -> PyErr {
         CoreError::ConfigType { field, .. } => ("ConfigTypeError", Some(field.clone())),
         CoreError::Config { field, .. } => ("ConfigError", Some(field.clone())),
         CoreError::Action { .. } => ("ActionError", None),
-        CoreError::ResetNeeded | CoreError::EpisodeOver => ("ResetNeededError", None),
+        CoreError::ResetNeeded | CoreError::EpisodeOver | CoreError::BatchEnvOver { .. } => ("ResetNeededError", None),
     };
     let message = err.to_string();
     Python::attach(|py| build(py, class, &message, field.as_deref()).unwrap_or_else(|e| e))
@@ -20,7 +20,8 @@ pub fn to_py_err(err: CoreError) -> PyErr {
 
 fn build(py: Python<'_>, class: &str, message: &str, field: Option<&str>) -> PyResult<PyErr> {
     let module = py.import("auv_gym.errors")?;
-    let instance = module.getattr(class)?.call1((message,))?;
-    instance.setattr("field", field)?;
+    let kwargs = pyo3::types::PyDict::new(py);
+    kwargs.set_item("field", field)?;
+    let instance = module.getattr(class)?.call((message,), Some(&kwargs))?;
     Ok(PyErr::from_value(instance))
 }

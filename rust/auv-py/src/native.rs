@@ -29,6 +29,8 @@ where
     fn empty_info() -> Self::Info;
     /// Whether two envs were built from the same configuration.
     fn same_config(&self, other: &Self) -> bool;
+    /// Replaces the configuration (same spaces), keeping the seed sequence.
+    fn reconfigure(&mut self, scenario: &str, overrides: &str) -> CoreResult<()>;
 }
 
 /// The whole env, mid-episode state and RNG positions included, as JSON.
@@ -141,6 +143,12 @@ macro_rules! single_env_class {
                 $crate::native::NativeEnv::config_json(&self.env).map_err(to_py_err)
             }
 
+            /// Rebuilds the configuration from `scenario` and `overrides_json` for the
+            /// episodes to come, keeping the seed sequence; the env must be reset next.
+            fn reconfigure(&mut self, scenario: &str, overrides_json: &str) -> PyResult<()> {
+                $crate::native::NativeEnv::reconfigure(&mut self.env, scenario, overrides_json).map_err(to_py_err)
+            }
+
             /// The complete env state (mid-episode included) as JSON, for pickling.
             fn get_state(&self) -> PyResult<String> {
                 $crate::native::env_state(&self.env).map_err(to_py_err)
@@ -221,21 +229,27 @@ macro_rules! batch_class {
         #[pymethods]
         impl $name {
             #[new]
-            #[pyo3(signature = (scenario, overrides_json, num_envs, same_step=false, max_episode_steps=None, threads=1))]
+            #[pyo3(signature = (scenario, overrides_json, num_envs, autoreset="next_step", max_episode_steps=None, threads=1))]
             fn new(
                 scenario: &str,
                 overrides_json: &str,
                 num_envs: usize,
-                same_step: bool,
+                autoreset: &str,
                 max_episode_steps: Option<u64>,
                 threads: usize,
             ) -> PyResult<Self> {
                 let env = <$env as $crate::native::NativeEnv>::build(scenario, overrides_json).map_err(to_py_err)?;
                 let has_base = $crate::native::NativeEnv::has_base(&env);
-                let mode = if same_step {
-                    auv_core::batch::AutoresetMode::SameStep
-                } else {
-                    auv_core::batch::AutoresetMode::NextStep
+                let mode = match autoreset {
+                    "next_step" => auv_core::batch::AutoresetMode::NextStep,
+                    "same_step" => auv_core::batch::AutoresetMode::SameStep,
+                    "disabled" => auv_core::batch::AutoresetMode::Disabled,
+                    other => {
+                        return Err(to_py_err(auv_core::CoreError::config(
+                            "autoreset_mode",
+                            format!("unknown mode {other:?}; use next_step, same_step or disabled"),
+                        )))
+                    }
                 };
                 let batch =
                     auv_core::batch::Batch::new(env, num_envs, mode, max_episode_steps, threads).map_err(to_py_err)?;

@@ -30,6 +30,10 @@ impl NativeEnv for RovEnv {
         self.config() == other.config()
     }
 
+    fn reconfigure(&mut self, scenario: &str, overrides: &str) -> CoreResult<()> {
+        self.set_config(rov::resolve_config(scenario, overrides)?)
+    }
+
     fn config_json(&self) -> CoreResult<String> {
         serde_json::to_string(self.config()).map_err(|e| CoreError::config("<config>", e.to_string()))
     }

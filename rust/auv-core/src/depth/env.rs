@@ -80,6 +80,22 @@ impl DepthEnv {
         &self.cfg
     }
 
+    /// Replaces the configuration for the episodes to come, keeping the seed sequence,
+    /// so `reset(None)` continues it; the current episode ends (reset before stepping).
+    /// The observation and action lengths must stay those of the current configuration.
+    pub fn set_config(&mut self, cfg: DepthConfig) -> CoreResult<()> {
+        let fresh = Self::new(cfg)?;
+        crate::env::check_same_spaces(
+            (self.observation_dim(), self.action_dim()),
+            (fresh.observation_dim(), fresh.action_dim()),
+        )?;
+        *self = Self {
+            seeds: self.seeds.clone(),
+            ..fresh
+        };
+        Ok(())
+    }
+
     /// Observation length.
     pub fn observation_dim(&self) -> usize {
         task::observation_dim(&self.cfg)
