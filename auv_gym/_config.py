@@ -27,8 +27,7 @@ def _plain(value: Any, path: str) -> Any:
         out = {}
         for key, item in value.items():
             if not isinstance(key, str):
-                err = ConfigTypeError(f"configuration keys must be strings, got {key!r} under {path or '<root>'}")
-                err.field = path or "<root>"
+                err = ConfigTypeError(f"configuration keys must be strings, got {key!r} under {path or '<root>'}", field=path or "<root>")
                 raise err
             out[key] = _plain(item, f"{path}.{key}" if path else key)
         return out
@@ -42,17 +41,26 @@ def _plain(value: Any, path: str) -> Any:
         return value
     if isinstance(value, float):
         if not math.isfinite(value):
-            err = ConfigError(f"invalid configuration value for `{path}`: must be finite, got {value}")
-            err.field = path
+            err = ConfigError(f"invalid configuration value for `{path}`: must be finite, got {value}", field=path)
             raise err
         return value
     err = ConfigTypeError(
-        f"configuration key `{path}` has the wrong type: {type(value).__name__} is not a number, string, list or mapping"
+        f"configuration key `{path}` has the wrong type: {type(value).__name__} is not a number, string, list or mapping", field=path
     )
-    err.field = path
     raise err
 
 
 def from_json(text: str) -> dict[str, Any]:
     """Parse a configuration returned by the core."""
     return json.loads(text)
+
+
+def merge_config(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``over`` merged into ``base`` key by key (nested dicts merge, other values replace)."""
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merge_config(out[key], value)
+        else:
+            out[key] = value
+    return out

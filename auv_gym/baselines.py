@@ -51,15 +51,13 @@ def simulate_base(
     ``channels_in_band``. ``config`` takes the same keys as ``gymnasium.make``.
     """
     if name not in PAPER_A_CONTROLLERS:
-        err = ConfigError(f"unknown controller {name!r}; choose one of {PAPER_A_CONTROLLERS}")
-        err.field = "base_controller"
+        err = ConfigError(f"unknown controller {name!r}; choose one of {PAPER_A_CONTROLLERS}", field="base_controller")
         raise err
     overrides = dict(config, base_controller=name)
     physics_dt = float(overrides.get("physics_dt", 0.001))
     steps = int(round(duration / physics_dt))
     if not (np.isfinite(duration) and duration > 0):
-        err = ConfigError(f"duration must be finite and > 0, got {duration}")
-        err.field = "duration"
+        err = ConfigError(f"duration must be finite and > 0, got {duration}", field="duration")
         raise err
     return _core.simulate_base(scenario, to_json(overrides), master_seed_of(int(seed)), steps)
 
@@ -76,8 +74,7 @@ def simulate_rov(
     ``thrust1..8`` (after the dead zones), ``command_change`` and ``channels_in_band``.
     """
     if name not in PAPER_B_CONTROLLERS:
-        err = ConfigError(f"unknown ROV controller {name!r}; choose one of {PAPER_B_CONTROLLERS}")
-        err.field = "base_controller"
+        err = ConfigError(f"unknown ROV controller {name!r}; choose one of {PAPER_B_CONTROLLERS}", field="base_controller")
         raise err
     overrides = dict(config, base_controller=name)
     if duration is None:
@@ -85,8 +82,7 @@ def simulate_rov(
 
         duration = float(overrides.get("episode_time", default_config("ROVPositioning-v0", scenario)["episode_time"]))
     if not (np.isfinite(duration) and duration > 0):
-        err = ConfigError(f"duration must be finite and > 0, got {duration}")
-        err.field = "duration"
+        err = ConfigError(f"duration must be finite and > 0, got {duration}", field="duration")
         raise err
     steps = int(round(duration / float(overrides.get("physics_dt", 0.001))))
     return _core.simulate_rov(scenario, to_json(overrides), master_seed_of(int(seed)), steps)
@@ -107,8 +103,7 @@ class BaseControllerPolicy:
             env_id = "ROVPositioning-v0" if controller in PAPER_B_CONTROLLERS else "AUVDepth-v0"
         known = CONTROLLERS.get(env_id, ())
         if controller not in known:
-            err = ConfigError(f"unknown controller {controller!r} for {env_id}; choose one of {known}")
-            err.field = "base_controller"
+            err = ConfigError(f"unknown controller {controller!r} for {env_id}; choose one of {known}", field="base_controller")
             raise err
         self.controller = controller
         self.env_id = env_id

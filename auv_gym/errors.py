@@ -9,8 +9,6 @@ errors carry the offending key path in ``field`` (for example
 
 from __future__ import annotations
 
-import re
-
 __all__ = [
     "AuvGymError",
     "ConfigError",
@@ -23,9 +21,27 @@ __all__ = [
 
 
 class AuvGymError(Exception):
-    """Base class of every auv-gym error."""
+    """Base class of every auv-gym error.
 
-    field: str | None = None
+    ``field`` names the offending key path or argument (``"plant.mass"``,
+    ``"render_mode"``), or is None where no single field is to blame.
+    """
+
+    def __init__(self, *args: object, field: str | None = None) -> None:
+        super().__init__(*args)
+        self._field = field
+
+    @property
+    def field(self) -> str | None:
+        """The offending key path or argument."""
+        if self._field is not None:
+            return self._field
+        # gymnasium.make re-raises a TypeError as type(e)(message) inside its except
+        # block, which drops keywords but keeps the original as __context__.
+        context = self.__context__
+        if isinstance(context, AuvGymError) and type(context) is type(self):
+            return context.field
+        return None
 
 
 class ConfigError(AuvGymError, ValueError):
@@ -38,14 +54,6 @@ class UnknownConfigKeyError(ConfigError):
 
 class ConfigTypeError(AuvGymError, TypeError):
     """A configuration value has the wrong type (a string for a number, ...)."""
-
-    def __init__(self, *args: object) -> None:
-        super().__init__(*args)
-        # gymnasium.make re-raises TypeErrors as type(e)(message), dropping attributes:
-        # recover the key path from the message ("configuration key `plant.mass` ...").
-        match = re.search(r"`([^`]+)`", str(args[0])) if args else None
-        if match:
-            self.field = match.group(1)
 
 
 class ActionError(AuvGymError, ValueError):

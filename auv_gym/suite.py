@@ -21,6 +21,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from auv_gym._config import merge_config
 from auv_gym.errors import ConfigError, ConfigTypeError, UnknownConfigKeyError
 
 SUITES_DIR = Path(__file__).parent / "suites"
@@ -40,7 +41,7 @@ class Case:
 
     def make_env(self, env_id: str, **extra: Any) -> gym.Env:
         """The case's env; ``extra`` (e.g. ``base_controller``) is merged over the case config."""
-        return gym.make(env_id, scenario=self.scenario, **_merge(self.config, extra))
+        return gym.make(env_id, scenario=self.scenario, **merge_config(self.config, extra))
 
 
 @dataclass(frozen=True)
@@ -72,14 +73,12 @@ def load_suite(name_or_path: str | Path) -> Suite:
         path = SUITES_DIR / f"{name_or_path}.json"
     if not path.exists():
         known = sorted(p.stem for p in SUITES_DIR.glob("*.json"))
-        err = ConfigError(f"no suite {str(name_or_path)!r}; shipped suites: {known}, or pass a JSON file")
-        err.field = "cases"
+        err = ConfigError(f"no suite {str(name_or_path)!r}; shipped suites: {known}, or pass a JSON file", field="cases")
         raise err
     try:
         data = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
-        err = ConfigError(f"{path}: not valid JSON: {exc}")
-        err.field = "cases"
+        err = ConfigError(f"{path}: not valid JSON: {exc}", field="cases")
         raise err from None
     return parse_suite(data, source=str(path))
 
@@ -93,8 +92,7 @@ def parse_suite(data: Any, source: str = "<suite>") -> Suite:
         if not isinstance(data.get(key), kind):
             _type_error(key, f"{source}: `{key}` must be a {kind.__name__}")
     if "checksum" in data and data["checksum"] != cases_checksum(data["cases"]):
-        err = ConfigError(f"{source}: the cases do not match the recorded checksum; the suite was edited")
-        err.field = "checksum"
+        err = ConfigError(f"{source}: the cases do not match the recorded checksum; the suite was edited", field="checksum")
         raise err
     cases = []
     seen: set[str] = set()
@@ -127,30 +125,17 @@ def validate_cases(suite: Suite) -> None:
             case.make_env(suite.env_id).close()
         except (ConfigError, ConfigTypeError) as exc:
             field_name = f"{case.id}.config.{exc.field}" if exc.field else case.id
-            new = type(exc)(f"case {case.id!r}: {exc}")
-            new.field = field_name
+            new = type(exc)(f"case {case.id!r}: {exc}", field=field_name)
             raise new from None
-
-
-def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for key, value in over.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _merge(out[key], value)
-        else:
-            out[key] = value
-    return out
 
 
 def _check_keys(data: dict[str, Any], allowed: set[str], prefix: str, source: str) -> None:
     unknown = sorted(set(data) - allowed)
     if unknown:
-        err = UnknownConfigKeyError(f"{source}: unknown key `{prefix}{unknown[0]}`; allowed: {sorted(allowed)}")
-        err.field = prefix + unknown[0]
+        err = UnknownConfigKeyError(f"{source}: unknown key `{prefix}{unknown[0]}`; allowed: {sorted(allowed)}", field=prefix + unknown[0])
         raise err
 
 
 def _type_error(field_name: str, message: str) -> None:
-    err = ConfigTypeError(message)
-    err.field = field_name
+    err = ConfigTypeError(message, field=field_name)
     raise err

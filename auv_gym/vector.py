@@ -22,7 +22,7 @@ from auv_gym import _core
 from auv_gym._actions import as_batch_actions
 from auv_gym._config import to_json
 from auv_gym._seeding import master_seed, master_seed_of
-from auv_gym.errors import ConfigError
+from auv_gym.errors import ConfigError, UnknownConfigKeyError
 
 
 def normalize_seeds(seed: int | list[int | None] | None, num_envs: int) -> list[int | None]:
@@ -33,8 +33,7 @@ def normalize_seeds(seed: int | list[int | None] | None, num_envs: int) -> list[
         return [int(seed) + i for i in range(num_envs)]
     seeds = list(seed)
     if len(seeds) != num_envs:
-        err = ConfigError(f"seed list must have num_envs={num_envs} entries, got {len(seeds)}")
-        err.field = "seed"
+        err = ConfigError(f"seed list must have num_envs={num_envs} entries, got {len(seeds)}", field="seed")
         raise err
     return [None if s is None else int(s) for s in seeds]
 
@@ -55,10 +54,16 @@ def with_masks(info: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
 def check_num_envs(num_envs: Any) -> int:
     """``num_envs`` as a positive int, or a ConfigError naming it."""
     if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-        err = ConfigError(f"num_envs must be a positive integer, got {num_envs!r}")
-        err.field = "num_envs"
+        err = ConfigError(f"num_envs must be a positive integer, got {num_envs!r}", field="num_envs")
         raise err
     return int(num_envs)
+
+
+_RUST_MODES = {
+    AutoresetMode.NEXT_STEP: "next_step",
+    AutoresetMode.SAME_STEP: "same_step",
+    AutoresetMode.DISABLED: "disabled",
+}
 
 
 class NativeBatch:
@@ -94,8 +99,10 @@ class NativeVectorEnv(gym.vector.VectorEnv):
     Args:
         num_envs: number of envs.
         scenario: ``"randomized"`` or ``"paper"``.
-        autoreset_mode: ``NEXT_STEP`` (default) or ``SAME_STEP`` (final data in
-            ``info["final_obs"]`` / ``info["final_info"]``).
+        autoreset_mode: ``NEXT_STEP`` (default), ``SAME_STEP`` (final data in
+            ``info["final_obs"]`` / ``info["final_info"]``) or ``DISABLED`` (ended envs
+            wait for ``reset(options={"reset_mask": mask})``; stepping one raises
+            :class:`~auv_gym.errors.ResetNeededError` before any env moves).
         max_episode_steps: extra truncation after this many steps (as ``TimeLimit``).
         threads: worker threads across envs (1 = the calling thread only).
         **config: the same keys as the single env's ``gymnasium.make`` keywords.
@@ -115,15 +122,16 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         **config: Any,
     ) -> None:
         if render_mode is not None:
-            err = ConfigError(f"render_mode {render_mode!r} is not supported")
-            err.field = "render_mode"
+            err = ConfigError(f"render_mode {render_mode!r} is not supported", field="render_mode")
             raise err
         num_envs = check_num_envs(num_envs)
-        mode = AutoresetMode(autoreset_mode)
-        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
-            err = ConfigError(f"autoreset_mode {mode} is not supported; use NEXT_STEP or SAME_STEP")
-            err.field = "autoreset_mode"
-            raise err
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ConfigError(
+                f"autoreset_mode {autoreset_mode!r} is not one of {[m.value for m in AutoresetMode]}",
+                field="autoreset_mode",
+            ) from None
         self._init_kwargs = dict(
             num_envs=num_envs,
             scenario=scenario,
@@ -132,9 +140,7 @@ class NativeVectorEnv(gym.vector.VectorEnv):
             threads=threads,
             **config,
         )
-        core = self._batch_class(
-            scenario, to_json(config), int(num_envs), mode == AutoresetMode.SAME_STEP, max_episode_steps, int(threads)
-        )
+        core = self._batch_class(scenario, to_json(config), num_envs, _RUST_MODES[mode], max_episode_steps, int(threads))
         self._batch = NativeBatch(core, int(num_envs))
         self.num_envs = int(num_envs)
         self.autoreset_mode = mode
@@ -152,11 +158,16 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         # The vector-level generator takes one int; per-env seeds go to Rust below.
         super().reset(seed=seed if isinstance(seed, int) else None)
         mask = None
+        unknown = sorted(set(options or {}) - {"reset_mask"})
+        if unknown:
+            raise UnknownConfigKeyError(
+                f"unknown vector reset option {unknown[0]!r}; the native vector env knows 'reset_mask'",
+                field=f"options.{unknown[0]}",
+            )
         if options is not None and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
             if mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
-                err = ConfigError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)")
-                err.field = "reset_mask"
+                err = ConfigError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)", field="reset_mask")
                 raise err
         seeds = self._batch.rust_seeds(normalize_seeds(seed, self.num_envs), mask)
         obs, info = self._batch.core.reset(seeds, None if mask is None else mask.tolist())
@@ -178,7 +189,7 @@ class NativeVectorEnv(gym.vector.VectorEnv):
                 out["final_obs"], out["_final_obs"] = final_obs, final_mask
                 out["final_info"], out["_final_info"] = with_masks(final_info, final_mask), final_mask
             return obs, rewards, terminated, truncated, out
-        info.pop("was_reset")
+        info.pop("was_reset", None)
         return obs, rewards, terminated, truncated, with_masks(info, everyone)
 
     def time_native_steps(self, steps: int) -> float:

@@ -354,7 +354,7 @@ def test_bad_config_through_make_raises_package_error():
 
 def test_render_mode_unsupported():
     with pytest.raises(ConfigError):
-        AUVDepthEnv(render_mode="human")
+        AUVDepthEnv(render_mode="video")
 
 
 def test_huge_integer_config_value():

@@ -1040,7 +1040,7 @@ def test_bad_config_through_make_raises_package_error():
         gymnasium.make(ENV_ID, thrusters={"dead_zone": {"delta_l": [1.0] * 8}})
     assert exc_info.value.field == "thrusters.dead_zone.delta_l[0]"
     with pytest.raises(ConfigError) as exc_info:
-        ROVPositioningEnv(render_mode="human")
+        ROVPositioningEnv(render_mode="ansi")
     assert exc_info.value.field == "render_mode"
 
 

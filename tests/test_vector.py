@@ -206,11 +206,6 @@ def test_metadata_autoreset_mode(requested, expected):
     assert env.autoreset_mode is expected
 
 
-def test_autoreset_mode_disabled_is_rejected():
-    with pytest.raises(ConfigError):
-        make_native(autoreset_mode=AutoresetMode.DISABLED)
-
-
 @pytest.mark.parametrize(
     "config, obs_dim, act_dim",
     [({}, 12, 3), (CONFIGS["base-controller"], 15, 3), (CONFIGS["reference-residual"], 13, 1)],

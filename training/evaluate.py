@@ -8,11 +8,11 @@ so the controller runs alone at 1 kHz inside Rust) or a trained PPO run folder
 from __future__ import annotations
 
 import json
-import pickle
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from auv_gym.baselines import CONTROLLERS, PAPER_A_CONTROLLERS, PAPER_B_CONTROLLERS
@@ -92,8 +92,11 @@ class PPOPolicy(Policy):
         self.normalizer = None
         stats = folder / "vecnormalize.pkl"
         if stats.exists():
-            with stats.open("rb") as fh:
-                self.normalizer = pickle.load(fh)
+            from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+            # VecNormalize.load checks the statistics against the env's spaces.
+            spaces_env = DummyVecEnv([lambda: gym.make(run["env_id"], **self.env_kwargs)])
+            self.normalizer = VecNormalize.load(str(stats), spaces_env)
             self.normalizer.training = False
             self.normalizer.norm_reward = False
 

@@ -127,9 +127,9 @@ def train(
     per_env = max(1, eval_freq // n_envs)
     callbacks = CallbackList([
         EvalCallback(eval_env, n_eval_episodes=n_eval, eval_freq=per_env, deterministic=True,
-                     best_model_save_path=str(out / "best"), log_path=str(out), verbose=0),
+                     best_model_save_path=str(out / "best"), log_path=str(out), verbose=0,
+                     callback_on_new_best=_save_best_normalization(out)),
         CheckpointCallback(max(1, checkpoint_freq // n_envs), str(out / "checkpoints"), save_vecnormalize=True),
-        _save_best_normalization(out),
     ])
     start = time.perf_counter()
     model.learn(total_timesteps=total, callback=callbacks, progress_bar=progress_bar,
@@ -145,20 +145,15 @@ def train(
 
 
 def _save_best_normalization(out: Path):
-    """A callback (built lazily: SB3 is imported only when training) that saves the
-    VecNormalize statistics next to the best model whenever it changes."""
+    """The ``callback_on_new_best`` of the EvalCallback: saves the training env's
+    VecNormalize statistics (the ones the evaluation just used) beside the new best
+    model. Built lazily, so SB3 is imported only when training."""
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
     class SaveBestNormalization(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self._mtime = 0.0
-
         def _on_step(self) -> bool:
-            best = out / "best" / "best_model.zip"
-            if best.exists() and best.stat().st_mtime != self._mtime and isinstance(self.training_env, VecNormalize):
-                self._mtime = best.stat().st_mtime
+            if isinstance(self.training_env, VecNormalize):
                 self.training_env.save(str(out / "best" / "vecnormalize.pkl"))
             return True
 

@@ -168,3 +168,4 @@ class AUVDepthEnv(NativeSingleEnv):
     """
 
     _core_class = _core.DepthEnv
+    _renderer = "auv_gym.render.auv:AUVRenderer"

@@ -100,3 +100,4 @@ class ROVPositioningEnv(NativeSingleEnv):
     """
 
     _core_class = _core.RovEnv
+    _renderer = "auv_gym.render.rov:ROVRenderer"
