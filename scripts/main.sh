@@ -5,8 +5,8 @@
 # (runs/main/compare/report.md). About 5 minutes on 2 CPU cores once torch is cached.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export MATURIN_NO_INSTALL_RUST=1
-python3 -m pip install --quiet -e ".[train]"
-python3 -m auv_gym.papers a --out runs/main/paper_a --csv-every 10
-python3 -m auv_gym.papers b --out runs/main/paper_b
-python3 -m training.pipeline --budget quick --seeds 3 --out runs/main
+source scripts/python-env.sh
+install_project train
+"$PY" -m auv_gym.papers a --out runs/main/paper_a --csv-every 10
+"$PY" -m auv_gym.papers b --out runs/main/paper_b
+"$PY" -m training.pipeline --budget quick --seeds 3 --out runs/main
