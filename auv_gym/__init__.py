@@ -16,6 +16,7 @@ import gymnasium
 
 from auv_gym import _core
 from auv_gym._config import from_json
+from auv_gym.registry import ENV_IDS, SPECS
 from auv_gym.errors import (
     ActionError,
     ActionTypeError,
@@ -28,7 +29,6 @@ from auv_gym.errors import (
 
 __version__: str = _core.__version__
 
-ENV_IDS = ("AUVDepth-v0", "ROVPositioning-v0")
 
 
 def default_config(env_id: str = "AUVDepth-v0", scenario: str = "randomized") -> dict[str, Any]:
@@ -42,13 +42,9 @@ def default_config(env_id: str = "AUVDepth-v0", scenario: str = "randomized") ->
 def _register() -> None:
     # Truncation is each env's own (``episode_time``) so a changed control_dt or
     # episode_time can never disagree with a registered step count.
-    entries = {
-        "AUVDepth-v0": ("auv_gym.envs.depth:AUVDepthEnv", "auv_gym.vector:AUVDepthVectorEnv"),
-        "ROVPositioning-v0": ("auv_gym.envs.rov:ROVPositioningEnv", "auv_gym.vector:ROVPositioningVectorEnv"),
-    }
-    for env_id, (entry_point, vector_entry_point) in entries.items():
+    for env_id, spec in SPECS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=entry_point, vector_entry_point=vector_entry_point)
+            gymnasium.register(id=env_id, entry_point=spec.entry_point, vector_entry_point=spec.vector_entry_point)
 
 
 _register()

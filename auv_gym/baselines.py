@@ -19,16 +19,12 @@ from auv_gym import _core
 from auv_gym._config import to_json
 from auv_gym._seeding import master_seed_of
 from auv_gym.errors import ConfigError
-
-PAPER_A_CONTROLLERS = ("ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc")
-"""Paper A's Examples 1-4, in order."""
-
-PAPER_B_CONTROLLERS = ("smc", "afsmc")
-"""Paper B's boundary-layer sliding-mode controller and its adaptive fuzzy version."""
+from auv_gym.registry import PAPER_A_CONTROLLERS, PAPER_B_CONTROLLERS, SPECS, env_of_controller
 
 PAPER_B_LABELS = {"smc": "SMC (boundary layer)", "afsmc": "AFSMC (adaptive fuzzy SMC)"}
 
-CONTROLLERS = {"AUVDepth-v0": PAPER_A_CONTROLLERS, "ROVPositioning-v0": PAPER_B_CONTROLLERS}
+CONTROLLERS = {env_id: spec.controllers for env_id, spec in SPECS.items()}
+"""The base controllers of each registered env."""
 
 PAPER_A_LABELS = {
     "ct": "Example 1: CT",
@@ -99,24 +95,24 @@ class BaseControllerPolicy:
     """
 
     def __init__(self, controller: str, action_dim: int | None = None, env_id: str | None = None) -> None:
-        if env_id is None:
-            env_id = "ROVPositioning-v0" if controller in PAPER_B_CONTROLLERS else "AUVDepth-v0"
-        known = CONTROLLERS.get(env_id, ())
-        if controller not in known:
-            err = ConfigError(f"unknown controller {controller!r} for {env_id}; choose one of {known}", field="base_controller")
-            raise err
+        owner = env_of_controller(controller) if env_id is None else SPECS.get(env_id)
+        if owner is None or controller not in owner.controllers:
+            known = CONTROLLERS if owner is None else owner.controllers
+            raise ConfigError(f"unknown controller {controller!r}; choose one of {known}", field="base_controller")
+        variants = owner.residual_variants
+        if action_dim is None:
+            action_dim = next(iter(variants))
+        if action_dim not in variants:
+            raise ConfigError(
+                f"{owner.id} has no residual of length {action_dim}; lengths: {list(variants)}", field="action_dim"
+            )
         self.controller = controller
-        self.env_id = env_id
-        self.action_dim = action_dim if action_dim is not None else (4 if env_id == "ROVPositioning-v0" else 3)
+        self.env_id = owner.id
+        self.action_dim = action_dim
 
     def env_kwargs(self) -> dict[str, Any]:
         """The ``gymnasium.make`` keywords the policy's env needs."""
-        kwargs: dict[str, Any] = {"base_controller": self.controller}
-        if self.env_id == "AUVDepth-v0" and self.action_dim == 1:
-            kwargs["residual_mode"] = "reference"
-        if self.env_id == "ROVPositioning-v0" and self.action_dim == 8:
-            kwargs["action_mode"] = "thrusters"
-        return kwargs
+        return {"base_controller": self.controller, **SPECS[self.env_id].residual_variants[self.action_dim]}
 
     def make_env(self, **kwargs: Any) -> gym.Env:
         """``gymnasium.make(self.env_id, **kwargs)`` with this controller as the base."""

@@ -13,6 +13,7 @@ Importing this module imports stable-baselines3 (the ``train`` extra).
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -26,7 +27,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from auv_gym import _core
 from auv_gym._actions import as_batch_actions
 from auv_gym._config import to_json
-from auv_gym.envs import AUVDepthEnv, ROVPositioningEnv
+from auv_gym.registry import SPECS, EnvSpec
 from auv_gym.vector import NativeBatch, check_num_envs
 
 
@@ -172,21 +173,23 @@ class NativeSB3VecEnv(VecEnv):
         self.reset_infos = state["reset_infos"]
 
 
-class AUVDepthSB3VecEnv(NativeSB3VecEnv):
-    """N ``AUVDepth-v0`` envs in one Rust batch, for stable-baselines3."""
+def _sb3_class(spec: EnvSpec) -> type[NativeSB3VecEnv]:
+    module, name = spec.entry_point.split(":")
+    return type(
+        f"{spec.stem}SB3VecEnv",
+        (NativeSB3VecEnv,),
+        {
+            "__module__": __name__,
+            "__doc__": f"N ``{spec.id}`` envs in one Rust batch, for stable-baselines3.",
+            "_batch_class": getattr(_core, f"{spec.core}Batch"),
+            "_env_class": getattr(importlib.import_module(module), name),
+        },
+    )
 
-    _batch_class = _core.DepthBatch
-    _env_class = AUVDepthEnv
 
-
-class ROVPositioningSB3VecEnv(NativeSB3VecEnv):
-    """N ``ROVPositioning-v0`` envs in one Rust batch, for stable-baselines3."""
-
-    _batch_class = _core.RovBatch
-    _env_class = ROVPositioningEnv
-
-
-SB3_VEC_ENVS = {"AUVDepth-v0": AUVDepthSB3VecEnv, "ROVPositioning-v0": ROVPositioningSB3VecEnv}
+# One class per registered env, by name (``AUVDepthSB3VecEnv``, ...), also for pickling.
+SB3_VEC_ENVS = {env_id: _sb3_class(spec) for env_id, spec in SPECS.items()}
+globals().update({cls.__name__: cls for cls in SB3_VEC_ENVS.values()})
 
 
 def make_sb3_vec_env(env_id: str, num_envs: int = 8, **kwargs: Any) -> NativeSB3VecEnv:

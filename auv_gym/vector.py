@@ -23,6 +23,7 @@ from auv_gym._actions import as_batch_actions
 from auv_gym._config import to_json
 from auv_gym._seeding import master_seed, master_seed_of
 from auv_gym.errors import ConfigError, UnknownConfigKeyError
+from auv_gym.registry import SPECS, EnvSpec
 
 
 def normalize_seeds(seed: int | list[int | None] | None, num_envs: int) -> list[int | None]:
@@ -214,13 +215,19 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         self._np_random, self._np_random_seed = state["np_random"], state["np_random_seed"]
 
 
-class AUVDepthVectorEnv(NativeVectorEnv):
-    """N ``AUVDepth-v0`` envs in one Rust batch (see :class:`auv_gym.envs.AUVDepthEnv`)."""
+def _vector_class(spec: EnvSpec) -> type[NativeVectorEnv]:
+    return type(
+        f"{spec.stem}VectorEnv",
+        (NativeVectorEnv,),
+        {
+            "__module__": __name__,
+            "__doc__": f"N ``{spec.id}`` envs in one Rust batch (see :class:`auv_gym.envs.{spec.stem}Env`).",
+            "_batch_class": getattr(_core, f"{spec.core}Batch"),
+        },
+    )
 
-    _batch_class = _core.DepthBatch
 
-
-class ROVPositioningVectorEnv(NativeVectorEnv):
-    """N ``ROVPositioning-v0`` envs in one Rust batch (see :class:`auv_gym.envs.ROVPositioningEnv`)."""
-
-    _batch_class = _core.RovBatch
+# One class per registered env, by name (``AUVDepthVectorEnv``, ...), for the
+# registry's vector entry points and for pickling.
+VECTOR_ENVS = {env_id: _vector_class(spec) for env_id, spec in SPECS.items()}
+globals().update({cls.__name__: cls for cls in VECTOR_ENVS.values()})

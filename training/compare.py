@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from auv_gym.baselines import CONTROLLERS, PAPER_A_CONTROLLERS
+from auv_gym import registry
 from auv_gym.suite import Suite, load_suite, validate_cases
 from training.evaluate import ClassicalPolicy, PPOPolicy, Trace, case_metrics, run_case
 from training.stats import bootstrap_ci, paired_difference
@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.limit:
         suite = Suite(suite.name, suite.version, suite.env_id, suite.cases[: args.limit], suite.description, suite.raw)
     validate_cases(suite)
-    specs = args.policy or list(CONTROLLERS.get(suite.env_id, PAPER_A_CONTROLLERS))
+    specs = args.policy or list(registry.spec(suite.env_id).controllers)
     results = evaluate(suite, specs, best=not args.final)
     summary = summarize(suite, results)
     curves = [d for spec in specs for d in parse_policy(spec)[1]]

@@ -15,7 +15,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from auv_gym.baselines import CONTROLLERS, PAPER_A_CONTROLLERS, PAPER_B_CONTROLLERS
+from auv_gym.registry import env_of_controller, spec
 from auv_gym.metrics import tracking_metrics
 from auv_gym.suite import Case
 
@@ -66,11 +66,11 @@ class ClassicalPolicy(Policy):
     """Paper A or B controller ``name``: the residual env with a zero residual."""
 
     def __init__(self, name: str) -> None:
-        known = PAPER_A_CONTROLLERS + PAPER_B_CONTROLLERS
-        if name not in known:
-            raise ValueError(f"unknown classical controller {name!r}; known: {known}")
+        owner = env_of_controller(name)
+        if owner is None:
+            raise ValueError(f"unknown classical controller {name!r}")
         super().__init__(label=name, env_kwargs={"base_controller": name}, classical=True)
-        self.dim = 4 if name in CONTROLLERS["ROVPositioning-v0"] else 3
+        self.dim = next(iter(owner.residual_variants))
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         return np.zeros(self.dim, dtype=np.float32)
@@ -115,20 +115,15 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
     rows: dict[str, list[Any]] = {k: [] for k in ("time", "value", "ref", "err", "yaw", "tau", "tv", "band", "reward")}
     termination = None
     dt = env.unwrapped.control_dt
+    tracking = spec(env_id).tracking
     while True:
         obs, reward, terminated, truncated, info = env.step(policy.act(obs))
         rows["time"].append(info["time"])
-        if "depth" in info:
-            rows["value"].append(info["depth"])
-            rows["ref"].append(info["depth_ref"])
-            rows["err"].append(info["depth_ref"] - info["depth"])
-            rows["yaw"].append(0.0)
-        else:
-            pose, ref = info["pose"], info["pose_ref"]
-            rows["value"].append(float(np.linalg.norm(pose[:3])))
-            rows["ref"].append(float(np.linalg.norm(ref[:3])))
-            rows["err"].append(float(np.linalg.norm(ref[:3] - pose[:3])))
-            rows["yaw"].append(float((ref[3] - pose[3] + np.pi) % (2 * np.pi) - np.pi))
+        tracked = tracking(info)
+        rows["value"].append(tracked.value)
+        rows["ref"].append(tracked.reference)
+        rows["err"].append(tracked.error)
+        rows["yaw"].append(tracked.angle_error)
         rows["tau"].append(info["tau_command"])
         rows["tv"].append(info["command_tv"])
         rows["band"].append(info["dead_band_fraction"])

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from auv_gym import registry
 from auv_gym.suite import Suite
 
 BAR_METRICS = (
@@ -62,7 +63,7 @@ def plots(out: Path, suite: Suite, results: dict[str, Any], summary: dict[str, A
 
     idx = representative_case(suite, results, summary.get("best_classical"))
     case = suite.cases[idx]
-    auv = suite.env_id == "AUVDepth-v0"
+    env = registry.spec(suite.env_id)
     fig, (a, b) = plt.subplots(1, 2, figsize=(13, 4))
     ref_drawn = False
     for label in labels:
@@ -72,16 +73,16 @@ def plots(out: Path, suite: Suite, results: dict[str, Any], summary: dict[str, A
             ref_drawn = True
         a.plot(tr.time, tr.value, lw=1.2, label=label)
         b.plot(tr.time, tr.error * 1e3, lw=1.0, label=label)
-    if auv:
+    if env.down_positive:
         a.invert_yaxis()
     a.set_xlabel("time [s]")
-    a.set_ylabel("depth [m]" if auv else "distance from the origin [m]")
-    a.set_title(f"{'depth' if auv else 'position'} response, case {case.id}")
+    a.set_ylabel(env.tracked)
+    a.set_title(f"{env.tracked.split(' [')[0]} response, case {case.id}")
     a.legend(fontsize=8)
     b.set_xlabel("time [s]")
-    b.set_ylabel("$z_d - z$ [mm]" if auv else "position error [mm]")
-    b.set_ylim(-60 if auv else 0, 60)
-    b.set_title(("depth error" if auv else "position error norm") + " (clipped to 60 mm)")
+    b.set_ylabel(env.error_label)
+    b.set_ylim(-60 if env.signed_error else 0, 60)
+    b.set_title(f"{env.error_label.split(' [')[0]} (clipped to 60 mm)")
     fig.tight_layout()
     fig.savefig(out / "responses.png", dpi=100)
     plt.close(fig)
@@ -110,7 +111,7 @@ def _fmt(entry: dict[str, Any], scale: float = 1.0, digits: int = 3) -> str:
 
 
 def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
-    what = "depth-tracking" if suite.env_id == "AUVDepth-v0" else "position-tracking (error norm)"
+    what = registry.spec(suite.env_id).error_name
     lines = [
         f"# Policy comparison on `{suite.name}` ({suite.env_id})",
         "",

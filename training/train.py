@@ -78,7 +78,7 @@ def train(
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from auv_gym.sb3 import AUVDepthSB3VecEnv
+    from auv_gym.sb3 import make_sb3_vec_env
 
     torch.set_num_threads(1)
     out = Path(out)
@@ -95,7 +95,7 @@ def train(
     total = int(timesteps if timesteps is not None else params["n_timesteps"])
     n_envs = int(params["n_envs"])
     out.mkdir(parents=True, exist_ok=True)
-    venv = VecMonitor(AUVDepthSB3VecEnv(n_envs, seed=seed * TRAIN_SEED_STRIDE, **env_kwargs), str(out / "monitor.csv"))
+    venv = VecMonitor(make_sb3_vec_env(env_id, n_envs, seed=seed * TRAIN_SEED_STRIDE, **env_kwargs), str(out / "monitor.csv"))
     eval_env, n_eval = make_eval_env(env_id, eval_suite, env_kwargs, eval_cases)
     if params.get("normalize", False):
         if resume and (out / "vecnormalize.pkl").exists():

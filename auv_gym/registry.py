@@ -1,0 +1,126 @@
+"""The one table of auv-gym's environments. Everything per env is derived from it:
+Gymnasium registration, ``default_config``, the vector and SB3 classes, the
+controller lists, and the evaluation hooks (what is tracked and how its error is
+measured), so adding an env is its class file plus one :class:`EnvSpec` here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """What one agent step tracked: the value, its reference, the error the benchmark
+    integrates (IAE), and a secondary angle error (0 where there is none)."""
+
+    value: float
+    reference: float
+    error: float
+    angle_error: float = 0.0
+
+
+def depth_tracking(info: dict[str, Any]) -> Tracking:
+    return Tracking(info["depth"], info["depth_ref"], info["depth_ref"] - info["depth"])
+
+
+def pose_tracking(info: dict[str, Any]) -> Tracking:
+    """The 3-D position error norm, with the yaw error as the angle."""
+    pose, ref = info["pose"], info["pose_ref"]
+    return Tracking(
+        float(np.linalg.norm(pose[:3])),
+        float(np.linalg.norm(ref[:3])),
+        float(np.linalg.norm(ref[:3] - pose[:3])),
+        _wrap(ref[3] - pose[3]),
+    )
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """One registered env.
+
+    ``stem`` names its classes: ``{stem}Env`` in ``auv_gym.envs.{module}``,
+    ``{stem}VectorEnv`` in ``auv_gym.vector`` and ``{stem}SB3VecEnv`` in
+    ``auv_gym.sb3``; ``core`` names the native classes ``_core.{core}Env`` and
+    ``_core.{core}Batch``.
+    """
+
+    id: str
+    stem: str
+    module: str
+    core: str
+    controllers: tuple[str, ...]
+    tracking: Callable[[dict[str, Any]], Tracking]
+    tracked: str
+    """What ``Tracking.value`` is, with its unit, for tables and plots."""
+    error_name: str
+    """What the benchmark's IAE integrates, in words."""
+    error_label: str
+    """What ``Tracking.error`` is, in mm, for plots."""
+    signed_error: bool
+    """Whether the error has a sign (a norm does not)."""
+    down_positive: bool = False
+    """Whether the tracked value grows downwards (depth), so plots invert its axis."""
+    residual_variants: dict[int, dict[str, Any]] = field(default_factory=lambda: {0: {}})
+    """By residual action length, the ``make`` keywords (besides ``base_controller``)
+    that select it; the first is the default."""
+    suites: dict[str, str] = field(default_factory=dict)
+    """Benchmark suites by role (``"val"``, ``"test"``)."""
+
+    @property
+    def entry_point(self) -> str:
+        return f"auv_gym.envs.{self.module}:{self.stem}Env"
+
+    @property
+    def vector_entry_point(self) -> str:
+        return f"auv_gym.vector:{self.stem}VectorEnv"
+
+
+PAPER_A_CONTROLLERS = ("ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc")
+"""Paper A's Examples 1-4, in order."""
+
+PAPER_B_CONTROLLERS = ("smc", "afsmc")
+"""Paper B's boundary-layer sliding-mode controller and its adaptive fuzzy version."""
+
+SPECS: dict[str, EnvSpec] = {
+    spec.id: spec
+    for spec in (
+        EnvSpec(
+            "AUVDepth-v0", "AUVDepth", "depth", "Depth", PAPER_A_CONTROLLERS, depth_tracking, "depth [m]", "depth-tracking",
+            "$z_d - z$ [mm]", signed_error=True, down_positive=True,
+            residual_variants={3: {}, 1: {"residual_mode": "reference"}},
+            suites={"val": "depth-val-v1", "test": "depth-test-v1"},
+        ),
+        EnvSpec(
+            "ROVPositioning-v0", "ROVPositioning", "rov", "Rov", PAPER_B_CONTROLLERS, pose_tracking,
+            "distance from the origin [m]", "position-tracking (error norm)", "position error norm [mm]", signed_error=False,
+            residual_variants={4: {}, 8: {"action_mode": "thrusters"}},
+            suites={"test": "rov-test-v1"},
+        ),
+    )
+}
+
+ENV_IDS = tuple(SPECS)
+
+
+def spec(env_id: str) -> EnvSpec:
+    """The spec of ``env_id``, or a ConfigError naming the known ids."""
+    try:
+        return SPECS[env_id]
+    except KeyError:
+        from auv_gym.errors import ConfigError
+
+        raise ConfigError(f"unknown env id {env_id!r}; auv-gym registers {list(SPECS)}", field="env_id") from None
+
+
+def env_of_controller(name: str) -> EnvSpec | None:
+    """The env whose base controller ``name`` is."""
+    return next((s for s in SPECS.values() if name in s.controllers), None)
