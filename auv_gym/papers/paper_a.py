@@ -27,10 +27,16 @@ def run_examples(
     kappa: float | None = None, dead_zone: str = "narrow", duration: float = 20.0
 ) -> dict[str, dict[str, np.ndarray]]:
     """The four controllers on the paper scenario, keyed by controller name."""
+    config = example_config(kappa, dead_zone)
+    return {c: simulate_base(c, scenario="paper", seed=0, duration=duration, **config) for c in PAPER_A_CONTROLLERS}
+
+
+def example_config(kappa: float | None = None, dead_zone: str = "narrow") -> dict[str, Any]:
+    """The ``make`` keywords of the reproduction's paper scenario (dead zone, kappa)."""
     config: dict[str, Any] = {"dead_zone": WIDE_DEAD_ZONE if dead_zone == "wide" else NARROW_DEAD_ZONE}
     if kappa is not None:
         config["controller"] = {"dead_zone": {"kappa": kappa}}
-    return {c: simulate_base(c, scenario="paper", seed=0, duration=duration, **config) for c in PAPER_A_CONTROLLERS}
+    return config
 
 
 def example_metrics(run: dict[str, np.ndarray], dead_zone: str, duration: float) -> dict[str, float]:
