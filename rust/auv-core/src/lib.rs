@@ -17,6 +17,7 @@ pub mod reference;
 pub mod remus;
 pub mod rng;
 pub mod rov;
+pub mod sim;
 
 pub use env::{EnvCore, StepOutcome};
 pub use error::{CoreError, CoreResult};

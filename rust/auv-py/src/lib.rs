@@ -15,20 +15,27 @@ use errors::to_py_err;
 #[pyfunction]
 #[pyo3(signature = (env_id, scenario="randomized"))]
 fn default_config(env_id: &str, scenario: &str) -> PyResult<String> {
+    use auv_core::depth::DepthTask;
+    use auv_core::rov::RovTask;
+    use auv_core::sim::Task;
     let cfg = match env_id {
-        "AUVDepth-v0" => auv_core::depth::resolve_config(scenario, "{}").and_then(|c| to_json(&c)),
-        "ROVPositioning-v0" => auv_core::rov::resolve_config(scenario, "{}").and_then(|c| to_json(&c)),
+        DepthTask::ENV_ID => native::default_config_json::<DepthTask>(scenario),
+        RovTask::ENV_ID => native::default_config_json::<RovTask>(scenario),
         other => Err(CoreError::config(
             "env_id",
-            format!("unknown environment {other:?}; known: \"AUVDepth-v0\", \"ROVPositioning-v0\""),
+            format!(
+                "unknown environment {other:?}; known: {}",
+                known(&[DepthTask::ENV_ID, RovTask::ENV_ID])
+            ),
         )),
     }
     .map_err(to_py_err)?;
     Ok(cfg)
 }
 
-fn to_json<T: serde::Serialize>(cfg: &T) -> Result<String, CoreError> {
-    serde_json::to_string(cfg).map_err(|e| CoreError::config("<config>", e.to_string()))
+/// `"A", "B"`: the ids an error message lists.
+fn known(ids: &[&str]) -> String {
+    ids.iter().map(|id| format!("{id:?}")).collect::<Vec<_>>().join(", ")
 }
 
 #[pymodule]

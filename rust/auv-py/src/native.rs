@@ -1,10 +1,11 @@
 //! What the binding needs from each env kind, and the two macros that generate the
 //! single-env and batch Python classes from it, so every env gets the same surface.
 
+use auv_core::sim::{Env, InfoFields, Task, Value};
 use auv_core::{CoreError, CoreResult, EnvCore};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
 /// An env kind exposed to Python.
 pub(crate) trait NativeEnv: EnvCore + serde::Serialize + serde::de::DeserializeOwned + Sized + 'static
@@ -31,6 +32,124 @@ where
     fn same_config(&self, other: &Self) -> bool;
     /// Replaces the configuration (same spaces), keeping the seed sequence.
     fn reconfigure(&mut self, scenario: &str, overrides: &str) -> CoreResult<()>;
+}
+
+/// Every env of the skeleton is exposed the same way: its info from the task's field table.
+impl<T: Task> NativeEnv for Env<T> {
+    fn build(scenario: &str, overrides: &str) -> CoreResult<Self> {
+        Env::new(T::resolve_config(scenario, overrides)?)
+    }
+
+    fn clip(&self) -> f64 {
+        T::observation_clip(self.config())
+    }
+
+    fn control_dt(&self) -> f64 {
+        T::timing(self.config()).control_dt
+    }
+
+    fn has_base(&self) -> bool {
+        T::has_base(self.config())
+    }
+
+    fn same_config(&self, other: &Self) -> bool {
+        self.config() == other.config()
+    }
+
+    fn reconfigure(&mut self, scenario: &str, overrides: &str) -> CoreResult<()> {
+        self.set_config(T::resolve_config(scenario, overrides)?)
+    }
+
+    fn config_json(&self) -> CoreResult<String> {
+        config_to_json(self.config())
+    }
+
+    fn info_dict<'py>(py: Python<'py>, info: &T::Info, has_base: bool) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        let mut result = Ok(());
+        info.fields(has_base, &mut |name, value| {
+            if result.is_ok() {
+                result = match value {
+                    Value::Float(x) => d.set_item(name, x),
+                    Value::Floats(a) => d.set_item(name, PyArray1::from_slice(py, a)),
+                    Value::Int(i) => d.set_item(name, i),
+                    Value::Label(l) => d.set_item(name, l),
+                };
+            }
+        });
+        result.map(|()| d)
+    }
+
+    fn info_arrays<'py>(py: Python<'py>, infos: &[T::Info], has_base: bool) -> PyResult<Bound<'py, PyDict>> {
+        let template = T::Info::default();
+        let mut columns: Vec<(String, Column)> = Vec::new();
+        infos.first().unwrap_or(&template).fields(has_base, &mut |name, value| {
+            columns.push((name.to_string(), Column::of(&value)));
+        });
+        for info in infos {
+            let mut k = 0;
+            info.fields(has_base, &mut |_, value| {
+                if let Some((_, c)) = columns.get_mut(k) {
+                    c.push(&value);
+                }
+                k += 1;
+            });
+        }
+        let d = PyDict::new(py);
+        for (name, c) in columns {
+            match c {
+                Column::Float(v) => d.set_item(name, PyArray1::from_vec(py, v))?,
+                Column::Floats(v, k) => d.set_item(name, PyArray1::from_vec(py, v).reshape([infos.len(), k])?)?,
+                // Episode seeds are 63-bit: int64 like the arrays Gymnasium builds from single envs.
+                Column::Int(v) => d.set_item(name, PyArray1::from_vec(py, v))?,
+                Column::Label(v) => d.set_item(name, PyList::new(py, v)?)?,
+            }
+        }
+        Ok(d)
+    }
+
+    fn empty_info() -> T::Info {
+        T::Info::default()
+    }
+}
+
+/// One info field over a batch (a column, or a block with `k` columns).
+enum Column {
+    Float(Vec<f64>),
+    Floats(Vec<f64>, usize),
+    Int(Vec<i64>),
+    Label(Vec<Option<&'static str>>),
+}
+
+impl Column {
+    fn of(value: &Value<'_>) -> Self {
+        match value {
+            Value::Float(_) => Column::Float(Vec::new()),
+            Value::Floats(a) => Column::Floats(Vec::new(), a.len()),
+            Value::Int(_) => Column::Int(Vec::new()),
+            Value::Label(_) => Column::Label(Vec::new()),
+        }
+    }
+
+    fn push(&mut self, value: &Value<'_>) {
+        match (self, value) {
+            (Column::Float(v), Value::Float(x)) => v.push(*x),
+            (Column::Floats(v, _), Value::Floats(a)) => v.extend_from_slice(a),
+            (Column::Int(v), Value::Int(i)) => v.push(i64::try_from(*i).unwrap_or(i64::MAX)),
+            (Column::Label(v), Value::Label(l)) => v.push(*l),
+            _ => {}
+        }
+    }
+}
+
+/// A configuration as JSON.
+pub(crate) fn config_to_json<C: serde::Serialize>(cfg: &C) -> CoreResult<String> {
+    serde_json::to_string(cfg).map_err(|e| CoreError::config("<config>", e.to_string()))
+}
+
+/// The complete default configuration of task `T` and `scenario`, as JSON.
+pub(crate) fn default_config_json<T: Task>(scenario: &str) -> CoreResult<String> {
+    config_to_json(&T::resolve_config(scenario, "{}")?)
 }
 
 /// The whole env, mid-episode state and RNG positions included, as JSON.
@@ -70,30 +189,6 @@ pub(crate) fn obs_matrix<'a, 'py>(
     let flat: Vec<f32> = rows.flat_map(|r| r.iter().map(|&v| v as f32)).collect();
     let n = flat.len() / d.max(1);
     PyArray1::from_vec(py, flat).reshape([n, d])
-}
-
-/// Writes a scalar column of `infos` into `d`.
-pub(crate) fn column<'py, I>(
-    py: Python<'py>,
-    d: &Bound<'py, PyDict>,
-    name: &str,
-    infos: &[I],
-    f: impl Fn(&I) -> f64,
-) -> PyResult<()> {
-    d.set_item(name, PyArray1::from_iter(py, infos.iter().map(f)))
-}
-
-/// Writes a (n, k) block of `infos` into `d`.
-pub(crate) fn block<'py, I>(
-    py: Python<'py>,
-    d: &Bound<'py, PyDict>,
-    name: &str,
-    infos: &[I],
-    k: usize,
-    f: impl Fn(&I) -> &[f64],
-) -> PyResult<()> {
-    let flat: Vec<f64> = infos.iter().flat_map(|i| f(i).iter().copied()).collect();
-    d.set_item(name, PyArray1::from_vec(py, flat).reshape([infos.len(), k])?)
 }
 
 /// Generates the single-env class `$name` (Python `auv_gym._core.$py`) for `$env`.

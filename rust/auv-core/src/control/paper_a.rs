@@ -331,3 +331,21 @@ impl PaperAController {
         terms
     }
 }
+
+impl crate::sim::Controller for PaperAController {
+    type State = RemusState;
+    type Target = DepthTarget;
+    type Terms = ControlTerms;
+
+    fn reset(&mut self) {
+        PaperAController::reset(self);
+    }
+
+    fn period(&self) -> f64 {
+        self.dt
+    }
+
+    fn compute(&mut self, state: &RemusState, target: &DepthTarget) -> ControlTerms {
+        PaperAController::compute(self, state, target)
+    }
+}

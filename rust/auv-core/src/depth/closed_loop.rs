@@ -8,7 +8,7 @@ use super::plant::{ActuatedPlant, Diverged};
 use crate::control::{ControlTerms, DepthTarget, PaperAController};
 use crate::error::CoreResult;
 use crate::reference::DepthReference;
-use crate::rng::SeedSequence;
+use crate::sim::{StepRecord, ZeroOrderHold};
 
 /// What one physics step commanded and applied.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -26,14 +26,26 @@ pub struct SubstepRecord {
     pub channels_in_band: u32,
 }
 
+impl StepRecord for SubstepRecord {
+    fn disturbance(&self) -> &[f64] {
+        &self.disturbance
+    }
+
+    fn command_change(&self) -> f64 {
+        self.command_change
+    }
+
+    fn channels_in_band(&self) -> u32 {
+        self.channels_in_band
+    }
+}
+
 /// Plant, reference and base controller of one episode.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ClosedLoop {
     plant: ActuatedPlant,
     reference: DepthReference,
-    controller: Option<PaperAController>,
-    steps_per_update: u64,
-    terms: ControlTerms,
+    base: ZeroOrderHold<PaperAController>,
     last_command: Option<[f64; 3]>,
 }
 
@@ -41,9 +53,7 @@ impl ClosedLoop {
     /// Builds the episode `draw` with the base controller of `cfg` (if any), reset.
     pub fn new(cfg: &DepthConfig, draw: EpisodeDraw) -> CoreResult<Self> {
         let controller = if cfg.has_base() {
-            let mut c = PaperAController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?;
-            c.reset();
-            Some(c)
+            Some(PaperAController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?)
         } else {
             None
         };
@@ -59,9 +69,7 @@ impl ClosedLoop {
         Ok(Self {
             plant,
             reference: draw.reference,
-            controller,
-            steps_per_update: cfg.controller.steps_per_update(cfg.physics_dt),
-            terms: ControlTerms::default(),
+            base: ZeroOrderHold::new(controller, &cfg.timing()),
             last_command: None,
         })
     }
@@ -69,24 +77,24 @@ impl ClosedLoop {
     /// One physics step. `extra_force` is added to the base command (or is the
     /// whole command without a base); `ref_shift` [m] moves the depth the base tracks.
     pub fn substep(&mut self, extra_force: &[f64; 3], ref_shift: f64) -> Result<SubstepRecord, Diverged> {
-        let command = match self.controller.as_mut() {
-            Some(ctrl) => {
-                if self.plant.steps() % self.steps_per_update == 0 {
-                    let t = self.plant.time();
-                    let r = self.reference.at(t);
-                    let (x, x_dot) = self.reference.along_track(t);
-                    let target = DepthTarget {
-                        x,
-                        x_dot,
-                        z: r.z + ref_shift,
-                        z_dot: r.z_dot,
-                        z_ddot: r.z_ddot,
-                    };
-                    self.terms = ctrl.compute(self.plant.state(), &target);
-                }
-                std::array::from_fn(|i| self.terms.total[i] + extra_force[i])
+        let reference = &self.reference;
+        let t = self.plant.time();
+        self.base.update(self.plant.steps(), self.plant.state(), || {
+            let r = reference.at(t);
+            let (x, x_dot) = reference.along_track(t);
+            DepthTarget {
+                x,
+                x_dot,
+                z: r.z + ref_shift,
+                z_dot: r.z_dot,
+                z_ddot: r.z_ddot,
             }
-            None => *extra_force,
+        });
+        let command = if self.base.is_active() {
+            let held = &self.base.terms().total;
+            std::array::from_fn(|i| held[i] + extra_force[i])
+        } else {
+            *extra_force
         };
         // A non-finite command (e.g. from extreme controller gains) ends the episode as
         // diverged instead of being silently absorbed by the dead zone.
@@ -120,7 +128,7 @@ impl ClosedLoop {
 
     /// The latest base-controller terms (zeros without a base or before the first step).
     pub fn terms(&self) -> &ControlTerms {
-        &self.terms
+        self.base.terms()
     }
 }
 
@@ -143,20 +151,5 @@ pub struct Sample {
 /// steps of the first episode of master seed `seed`, exactly as the env seeds it.
 /// Stops early if the plant diverges.
 pub fn simulate(cfg: &DepthConfig, seed: u64, steps: u64) -> CoreResult<Vec<Sample>> {
-    cfg.validate()?;
-    let episode_seed = SeedSequence::new(seed).next_episode_seed();
-    let mut lp = ClosedLoop::new(cfg, EpisodeDraw::new(cfg, episode_seed)?)?;
-    let mut out = Vec::with_capacity(steps.min(10_000_000) as usize);
-    for _ in 0..steps {
-        let Ok(record) = lp.substep(&[0.0; 3], 0.0) else { break };
-        let t = lp.plant.time();
-        out.push(Sample {
-            time: t,
-            state: *lp.plant.state(),
-            depth_ref: lp.reference.at(t).z,
-            record,
-            terms: lp.terms,
-        });
-    }
-    Ok(out)
+    crate::sim::simulate::<super::env::DepthTask>(cfg, seed, steps)
 }

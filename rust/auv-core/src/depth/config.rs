@@ -11,6 +11,7 @@ use crate::error::{CoreError, CoreResult};
 use crate::reference::{ReferenceConfig, ReferenceProfile};
 use crate::remus::params::is_hydrodynamic;
 use crate::remus::{PlantScales, RemusModel, RemusParams};
+use crate::sim::Timing;
 
 /// Named presets of [`DepthConfig`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -401,14 +402,23 @@ impl DepthConfig {
         cfg
     }
 
+    /// Physics step, agent step and episode length.
+    pub fn timing(&self) -> Timing {
+        Timing {
+            physics_dt: self.physics_dt,
+            control_dt: self.control_dt,
+            episode_time: self.episode_time,
+        }
+    }
+
     /// Physics steps per agent step (validated to be a whole number).
     pub fn substeps(&self) -> usize {
-        (self.control_dt / self.physics_dt).round().max(1.0) as usize
+        self.timing().substeps()
     }
 
     /// Agent steps per episode.
     pub fn max_steps(&self) -> u64 {
-        (self.episode_time / self.control_dt - 1e-9).ceil().max(1.0) as u64
+        self.timing().max_steps()
     }
 
     /// Length of the action: 1 in reference-residual mode, else 3.

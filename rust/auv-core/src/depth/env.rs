@@ -1,17 +1,18 @@
-//! `AUVDepth-v0` bookkeeping: seeding, reset, the agent step with its physics
-//! substeps, truncation and termination.
+//! `AUVDepth-v0` on the env skeleton: the REMUS closed loop under the depth-tracking
+//! task. Everything but the task's own pieces (residual mapping, observation, reward
+//! terms, envelope, info) is the generic [`crate::sim::Env`].
 
-use super::closed_loop::ClosedLoop;
+use super::closed_loop::{ClosedLoop, Sample, SubstepRecord};
 use super::config::{DepthConfig, ResidualMode};
 use super::episode::EpisodeDraw;
 use super::task::{self, Termination};
 use crate::control::ControlTerms;
-use crate::env::{EnvCore, StepOutcome};
-use crate::error::{CoreError, CoreResult};
-use crate::rng::SeedSequence;
+use crate::error::CoreResult;
+use crate::sim::info::{reward_fields, InfoFields, Value};
+use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, Timing};
 
 /// Physical quantities of the latest reset or step (the Python `info`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct DepthInfo {
     /// Simulated time [s].
     pub time: f64,
@@ -35,231 +36,185 @@ pub struct DepthInfo {
     pub dead_band_fraction: f64,
     /// Base-controller terms at the last physics step (zeros without a base).
     pub base: ControlTerms,
+    /// The step's weighted reward costs (zeros after reset), as `reward_<term>`.
+    pub reward: RewardTerms,
     /// Why the episode terminated, if it did.
     pub termination: Option<Termination>,
     /// The episode seed that determined this episode.
     pub episode_seed: u64,
 }
 
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-struct Episode {
-    lp: ClosedLoop,
-    prev_action: [f64; 3],
-    steps: u64,
-    done: bool,
-    info: DepthInfo,
+impl InfoFields for DepthInfo {
+    fn fields(&self, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>)) {
+        f("time", Value::Float(self.time));
+        f("depth", Value::Float(self.depth));
+        f("depth_ref", Value::Float(self.depth_ref));
+        f("pitch", Value::Float(self.pitch));
+        f("state", Value::Floats(&self.state));
+        f("tau_command", Value::Floats(&self.tau_command));
+        f("tau_applied", Value::Floats(&self.tau_applied));
+        f("disturbance", Value::Floats(&self.disturbance));
+        f("command_tv", Value::Float(self.command_tv));
+        f("dead_band_fraction", Value::Float(self.dead_band_fraction));
+        if has_base {
+            let b = &self.base;
+            f("base_command", Value::Floats(&b.total));
+            f("base_computed_torque", Value::Floats(&b.computed_torque));
+            f("base_y_f", Value::Float(b.y_f));
+            f("base_tau_f", Value::Floats(&b.tau_f));
+            f("base_b_minus_hat", Value::Floats(&b.b_minus_hat));
+            f("base_b_plus_hat", Value::Floats(&b.b_plus_hat));
+        }
+        reward_fields(task::REWARD_TERMS, &self.reward, f);
+        f("termination", Value::Label(self.termination.map(|t| t.as_str())));
+        f("episode_seed", Value::Int(self.episode_seed));
+    }
 }
+
+/// The depth-tracking task on the REMUS.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DepthTask;
 
 /// One depth-control environment.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct DepthEnv {
-    cfg: DepthConfig,
-    substeps: usize,
-    max_steps: u64,
-    action_dim: usize,
-    seeds: SeedSequence,
-    episode: Option<Episode>,
-}
+pub type DepthEnv = Env<DepthTask>;
 
-impl DepthEnv {
-    /// Validates `cfg` and builds an env that must be reset before stepping.
-    pub fn new(cfg: DepthConfig) -> CoreResult<Self> {
-        cfg.validate()?;
-        Ok(Self {
-            substeps: cfg.substeps(),
-            max_steps: cfg.max_steps(),
-            action_dim: cfg.action_dim(),
-            cfg,
-            seeds: SeedSequence::new(0),
-            episode: None,
-        })
+impl Task for DepthTask {
+    type Config = DepthConfig;
+    type Loop = ClosedLoop;
+    type Residual = ([f64; 3], f64);
+    type Record = SubstepRecord;
+    type Termination = Termination;
+    type Info = DepthInfo;
+    type Sample = Sample;
+
+    const ENV_ID: &'static str = "AUVDepth-v0";
+
+    fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<DepthConfig> {
+        super::config::resolve_config(scenario, overrides)
     }
 
-    /// The validated configuration.
-    pub fn config(&self) -> &DepthConfig {
-        &self.cfg
+    fn validate(cfg: &DepthConfig) -> CoreResult<()> {
+        cfg.validate()
     }
 
-    /// Replaces the configuration for the episodes to come, keeping the seed sequence,
-    /// so `reset(None)` continues it; the current episode ends (reset before stepping).
-    /// The observation and action lengths must stay those of the current configuration.
-    pub fn set_config(&mut self, cfg: DepthConfig) -> CoreResult<()> {
-        let fresh = Self::new(cfg)?;
-        crate::env::check_same_spaces(
-            (self.observation_dim(), self.action_dim()),
-            (fresh.observation_dim(), fresh.action_dim()),
-        )?;
-        *self = Self {
-            seeds: self.seeds.clone(),
-            ..fresh
-        };
-        Ok(())
+    fn observation_clip(cfg: &DepthConfig) -> f64 {
+        cfg.observation.clip
     }
 
-    /// Observation length.
-    pub fn observation_dim(&self) -> usize {
-        task::observation_dim(&self.cfg)
+    fn timing(cfg: &DepthConfig) -> Timing {
+        cfg.timing()
     }
 
-    /// Action length (1 in reference-residual mode, else 3).
-    pub fn action_dim(&self) -> usize {
-        self.action_dim
+    fn action_dim(cfg: &DepthConfig) -> usize {
+        cfg.action_dim()
     }
 
-    /// Starts a new episode. `Some(seed)` restarts the seed sequence first; either
-    /// way the episode uses the sequence's next seed. Writes the first observation.
-    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&DepthInfo> {
-        crate::env::check_obs_len(obs, self.observation_dim())?;
-        if let Some(s) = seed {
-            self.seeds = SeedSequence::new(s);
-        }
-        let episode_seed = self.seeds.next_episode_seed();
-        let lp = ClosedLoop::new(&self.cfg, EpisodeDraw::new(&self.cfg, episode_seed)?)?;
+    fn observation_dim(cfg: &DepthConfig) -> usize {
+        task::observation_dim(cfg)
+    }
+
+    fn has_base(cfg: &DepthConfig) -> bool {
+        cfg.has_base()
+    }
+
+    fn dead_band_channels(_: &DepthConfig) -> usize {
+        3
+    }
+
+    fn episode(cfg: &DepthConfig, seed: u64) -> CoreResult<ClosedLoop> {
+        ClosedLoop::new(cfg, EpisodeDraw::new(cfg, seed)?)
+    }
+
+    fn residual(cfg: &DepthConfig, action: &Action) -> ([f64; 3], f64) {
+        action_effect(cfg, action)
+    }
+
+    fn zero_residual(_: &DepthConfig) -> ([f64; 3], f64) {
+        ([0.0; 3], 0.0)
+    }
+
+    fn substep(lp: &mut ClosedLoop, residual: &([f64; 3], f64)) -> Result<SubstepRecord, Diverged> {
+        lp.substep(&residual.0, residual.1)
+    }
+
+    fn observe(cfg: &DepthConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
+        let base = cfg.has_base().then_some(&lp.terms().total);
+        let (state, t) = (lp.plant().state(), lp.plant().time());
+        task::observe(cfg, state, lp.reference(), t, prev_action, base, obs);
+    }
+
+    fn reward(cfg: &DepthConfig, lp: &ClosedLoop, action: &[f64], prev_action: &[f64]) -> RewardTerms {
+        let t = lp.plant().time();
+        let (_, u_ref) = lp.reference().along_track(t);
+        let z_ref = lp.reference().at(t).z;
+        task::reward(cfg, lp.plant().state(), z_ref, u_ref, action, prev_action)
+    }
+
+    fn diverged_reward(cfg: &DepthConfig) -> RewardTerms {
+        task::diverged_reward(cfg)
+    }
+
+    fn check_envelope(cfg: &DepthConfig, lp: &ClosedLoop) -> Option<Termination> {
+        let z_ref = lp.reference().at(lp.plant().time()).z;
+        task::check_envelope(cfg, lp.plant().state(), z_ref)
+    }
+
+    fn reset_info(_: &DepthConfig, lp: &ClosedLoop, episode_seed: u64) -> DepthInfo {
         let state = *lp.plant().state();
-        let info = DepthInfo {
+        DepthInfo {
             time: 0.0,
             depth: state[1],
             depth_ref: lp.reference().at(0.0).z,
             pitch: state[2],
             state,
-            tau_command: [0.0; 3],
-            tau_applied: [0.0; 3],
-            disturbance: [0.0; 3],
-            command_tv: 0.0,
-            dead_band_fraction: 0.0,
-            base: ControlTerms::default(),
-            termination: None,
             episode_seed,
-        };
-        let episode = Episode {
-            lp,
-            prev_action: [0.0; 3],
-            steps: 0,
-            done: false,
-            info,
-        };
-        let ep = self.episode.insert(episode);
-        let base = self.cfg.has_base().then_some(&ep.info.base.total);
-        task::observe(
-            &self.cfg,
-            &state,
-            ep.lp.reference(),
-            0.0,
-            &ep.prev_action[..self.action_dim],
-            base,
-            obs,
-        );
-        Ok(&ep.info)
+            ..DepthInfo::default()
+        }
     }
 
-    /// One agent step with a normalized action in [-1, 1]^n (finite values outside
-    /// are clipped). Writes the next observation into `obs`.
-    pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &DepthInfo)> {
-        crate::env::check_obs_len(obs, self.observation_dim())?;
-        let n = self.action_dim;
-        let action = crate::env::parse_action::<3>(action, n)?;
-        let cfg = &self.cfg;
-        let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
-        if ep.done {
-            return Err(CoreError::EpisodeOver);
-        }
-        let (force, shift) = action_effect(cfg, &action);
-        let mut last = None;
-        let mut dist_sum = [0.0; 3];
-        let (mut tv, mut in_band, mut done_substeps) = (0.0, 0u32, 0u32);
-        let mut diverged = false;
-        for _ in 0..self.substeps {
-            match ep.lp.substep(&force, shift) {
-                Ok(rec) => {
-                    for (sum, d) in dist_sum.iter_mut().zip(rec.disturbance) {
-                        *sum += d;
-                    }
-                    tv += rec.command_change;
-                    in_band += rec.channels_in_band;
-                    done_substeps += 1;
-                    last = Some(rec);
-                }
-                Err(_) => {
-                    diverged = true;
-                    break;
-                }
-            }
-        }
-        ep.steps += 1;
-        let state = *ep.lp.plant().state();
-        let t = ep.lp.plant().time();
-        let r = ep.lp.reference().at(t);
-        let (_, u_ref) = ep.lp.reference().along_track(t);
-        let termination = if diverged {
-            Some(Termination::Diverged)
-        } else {
-            task::check_envelope(cfg, &state, r.z)
-        };
-        let reward = if diverged {
-            1.0 - cfg.reward.total_weight()
-        } else {
-            task::reward(cfg, &state, r.z, u_ref, &action[..n], &ep.prev_action[..n])
-        };
-        let terminated = termination.is_some();
-        let truncated = !terminated && ep.steps >= self.max_steps;
-        ep.done = terminated || truncated;
-        ep.prev_action = action;
-        let count = f64::from(done_substeps.max(1));
-        ep.info = DepthInfo {
+    fn step_info(
+        _: &DepthConfig,
+        lp: &ClosedLoop,
+        prev: &DepthInfo,
+        summary: &StepSummary<SubstepRecord>,
+        reward: &RewardTerms,
+        termination: Option<Termination>,
+    ) -> DepthInfo {
+        let state = *lp.plant().state();
+        let t = lp.plant().time();
+        let d = &summary.disturbance;
+        DepthInfo {
             time: t,
             depth: state[1],
-            depth_ref: r.z,
+            depth_ref: lp.reference().at(t).z,
             pitch: state[2],
             state,
-            tau_command: last.map_or(ep.info.tau_command, |l| l.command),
-            tau_applied: last.map_or(ep.info.tau_applied, |l| l.tau_applied),
-            disturbance: dist_sum.map(|d| d / count),
-            command_tv: tv,
-            dead_band_fraction: f64::from(in_band) / (3.0 * count),
-            base: *ep.lp.terms(),
+            tau_command: summary.last.map_or(prev.tau_command, |l| l.command),
+            tau_applied: summary.last.map_or(prev.tau_applied, |l| l.tau_applied),
+            disturbance: [d[0], d[1], d[2]],
+            command_tv: summary.command_tv,
+            dead_band_fraction: summary.dead_band_fraction,
+            base: *lp.terms(),
+            reward: *reward,
             termination,
-            episode_seed: ep.info.episode_seed,
-        };
-        let base = cfg.has_base().then_some(&ep.info.base.total);
-        task::observe(cfg, &state, ep.lp.reference(), t, &ep.prev_action[..n], base, obs);
-        Ok((
-            StepOutcome {
-                reward,
-                terminated,
-                truncated,
-            },
-            &ep.info,
-        ))
+            episode_seed: prev.episode_seed,
+        }
     }
 
-    /// The closed loop of the current episode, if one has started.
-    pub fn closed_loop(&self) -> Option<&ClosedLoop> {
-        self.episode.as_ref().map(|e| &e.lp)
-    }
-}
-
-impl EnvCore for DepthEnv {
-    type Info = DepthInfo;
-
-    fn observation_dim(&self) -> usize {
-        DepthEnv::observation_dim(self)
-    }
-
-    fn action_dim(&self) -> usize {
-        DepthEnv::action_dim(self)
-    }
-
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&DepthInfo> {
-        DepthEnv::reset(self, seed, obs)
-    }
-
-    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &DepthInfo)> {
-        DepthEnv::step(self, action, obs)
+    fn sample(lp: &ClosedLoop, record: SubstepRecord) -> Sample {
+        let t = lp.plant().time();
+        Sample {
+            time: t,
+            state: *lp.plant().state(),
+            depth_ref: lp.reference().at(t).z,
+            record,
+            terms: *lp.terms(),
+        }
     }
 }
 
 /// The force added at every physics step and the depth-reference shift for `action`.
-fn action_effect(cfg: &DepthConfig, action: &[f64; 3]) -> ([f64; 3], f64) {
+fn action_effect(cfg: &DepthConfig, action: &Action) -> ([f64; 3], f64) {
     if !cfg.has_base() {
         return (std::array::from_fn(|i| action[i] * cfg.action.scale[i]), 0.0);
     }
@@ -273,6 +228,8 @@ fn action_effect(cfg: &DepthConfig, action: &[f64; 3]) -> ([f64; 3], f64) {
 mod tests {
     use super::*;
     use crate::depth::config::Scenario;
+    use crate::env::StepOutcome;
+    use crate::error::CoreError;
 
     fn run(seed: u64, actions: &[[f64; 3]]) -> Vec<(Vec<f64>, StepOutcome, DepthInfo)> {
         let mut env = DepthEnv::new(DepthConfig::preset(Scenario::Randomized)).unwrap();

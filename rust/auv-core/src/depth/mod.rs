@@ -9,5 +9,5 @@ pub mod task;
 
 pub use closed_loop::{simulate, ClosedLoop, Sample};
 pub use config::{resolve_config, DepthConfig, ResidualMode, Scenario};
-pub use env::{DepthEnv, DepthInfo};
+pub use env::{DepthEnv, DepthInfo, DepthTask};
 pub use task::Termination;

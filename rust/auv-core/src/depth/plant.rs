@@ -17,9 +17,7 @@ pub struct Substep {
     pub disturbance: [f64; 3],
 }
 
-/// The state left the finite range; the plant keeps its last finite state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Diverged;
+pub use crate::sim::Diverged;
 
 /// The simulated vehicle with its actuators and disturbance.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -86,7 +84,7 @@ impl ActuatedPlant {
             let (sin, cos) = rotate_trig(sin0, cos0, theta0, s[2]);
             model.derivative_with_trig(s, &force, sin, cos)
         });
-        if next.iter().any(|v| v.is_nan() || v.abs() > self.divergence_limit) {
+        if crate::sim::plant::diverged(&next, self.divergence_limit) {
             return Err(Diverged);
         }
         self.pitch_trig = rotate_trig(sin0, cos0, theta0, next[2]);

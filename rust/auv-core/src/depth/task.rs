@@ -4,6 +4,8 @@
 use super::config::DepthConfig;
 use crate::reference::DepthReference;
 use crate::remus::RemusState;
+use crate::sim::reward::{effort_and_rate, unit};
+use crate::sim::RewardTerms;
 
 /// Why an episode terminated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -30,6 +32,14 @@ impl Termination {
             Termination::PitchRate => "pitch_rate",
             Termination::Diverged => "diverged",
         }
+    }
+}
+
+impl crate::sim::Termination for Termination {
+    const DIVERGED: Self = Termination::Diverged;
+
+    fn as_str(&self) -> &'static str {
+        Termination::as_str(self)
     }
 }
 
@@ -82,26 +92,53 @@ pub fn observe(
     }
 }
 
+/// Info keys of the reward terms, in the order [`reward`] subtracts them.
+pub const REWARD_TERMS: &[&str] = &[
+    "reward_depth",
+    "reward_precision",
+    "reward_pitch",
+    "reward_surge",
+    "reward_effort",
+    "reward_rate",
+];
+
 /// `1 - sum_i w_i c_i` with each cost in [0, 1] (see `RewardConfig`); effort and
 /// rate are means over the action's n components: |a|^2 / n and |a - a_prev|^2 / 4n.
-pub fn reward(cfg: &DepthConfig, s: &RemusState, z_ref: f64, u_ref: f64, action: &[f64], prev_action: &[f64]) -> f64 {
+pub fn reward(
+    cfg: &DepthConfig,
+    s: &RemusState,
+    z_ref: f64,
+    u_ref: f64,
+    action: &[f64],
+    prev_action: &[f64],
+) -> RewardTerms {
     let w = &cfg.reward;
-    let unit = |x: f64, scale: f64| (x.abs() / scale).min(1.0);
-    let n = action.len().max(1) as f64;
-    let effort = action.iter().map(|a| a * a).sum::<f64>() / n;
-    let rate = action
-        .iter()
-        .zip(prev_action)
-        .map(|(a, p)| (a - p) * (a - p))
-        .sum::<f64>()
-        / (4.0 * n);
+    let (effort, rate) = effort_and_rate(action, prev_action);
     let e = z_ref - s[1];
-    1.0 - w.depth_weight * unit(e, w.depth_scale)
-        - w.precision_weight * (1.0 - (-(e / w.precision_scale).powi(2)).exp())
-        - w.pitch_weight * unit(s[2], w.pitch_scale)
-        - w.surge_weight * unit(s[3] - u_ref, w.surge_scale)
-        - w.effort_weight * effort.min(1.0)
-        - w.rate_weight * rate.min(1.0)
+    RewardTerms::new(&[
+        w.depth_weight * unit(e, w.depth_scale),
+        w.precision_weight * (1.0 - (-(e / w.precision_scale).powi(2)).exp()),
+        w.pitch_weight * unit(s[2], w.pitch_scale),
+        w.surge_weight * unit(s[3] - u_ref, w.surge_scale),
+        w.effort_weight * effort.min(1.0),
+        w.rate_weight * rate.min(1.0),
+    ])
+}
+
+/// The reward terms of a diverged step: every cost 1, reward `1 - total_weight`.
+pub fn diverged_reward(cfg: &DepthConfig) -> RewardTerms {
+    let w = &cfg.reward;
+    RewardTerms::saturated(
+        &[
+            w.depth_weight,
+            w.precision_weight,
+            w.pitch_weight,
+            w.surge_weight,
+            w.effort_weight,
+            w.rate_weight,
+        ],
+        w.total_weight(),
+    )
 }
 
 /// The envelope violation of state `s`, if any.

@@ -11,7 +11,7 @@ use super::plant::{Diverged, RovPlant};
 use super::reference::RovReference;
 use super::thrusters::CommandConversion;
 use crate::error::CoreResult;
-use crate::rng::SeedSequence;
+use crate::sim::ZeroOrderHold;
 
 /// What the agent adds at every physics step (the whole command without a base).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -53,16 +53,28 @@ pub struct SubstepRecord {
     pub channels_in_band: u32,
 }
 
+impl crate::sim::StepRecord for SubstepRecord {
+    fn disturbance(&self) -> &[f64] {
+        &self.disturbance
+    }
+
+    fn command_change(&self) -> f64 {
+        self.command_change
+    }
+
+    fn channels_in_band(&self) -> u32 {
+        self.channels_in_band
+    }
+}
+
 /// Plant, reference, allocation and base controller of one episode.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ClosedLoop {
     plant: RovPlant,
     reference: RovReference,
-    controller: Option<RovController>,
+    base: ZeroOrderHold<RovController>,
     allocation: Allocation,
     conversion: CommandConversion,
-    steps_per_update: u64,
-    terms: RovControlTerms,
     base_force: [f64; 4],
     /// None at the start of an episode: leaving rest is not chattering.
     last_command: Option<[f64; THRUSTERS]>,
@@ -72,9 +84,7 @@ impl ClosedLoop {
     /// Builds the episode `draw` with the base controller of `cfg` (if any), reset.
     pub fn new(cfg: &RovConfig, draw: EpisodeDraw) -> CoreResult<Self> {
         let controller = if cfg.has_base() {
-            let mut c = RovController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?;
-            c.reset();
-            Some(c)
+            Some(RovController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?)
         } else {
             None
         };
@@ -92,11 +102,9 @@ impl ClosedLoop {
         Ok(Self {
             plant,
             reference: draw.reference,
-            controller,
+            base: ZeroOrderHold::new(controller, &cfg.timing()),
             allocation,
             conversion: cfg.thrusters.conversion(),
-            steps_per_update: cfg.controller.steps_per_update(cfg.physics_dt),
-            terms: RovControlTerms::default(),
             base_force: [0.0; 4],
             last_command: None,
         })
@@ -104,13 +112,10 @@ impl ClosedLoop {
 
     /// One physics step with the agent's `residual` held over it.
     pub fn substep(&mut self, residual: &Residual) -> Result<SubstepRecord, Diverged> {
-        if let Some(ctrl) = self.controller.as_mut() {
-            if self.plant.steps() % self.steps_per_update == 0 {
-                let state = self.plant.state();
-                self.terms = ctrl.compute(state, &self.reference.at(self.plant.time()));
-                // tau = J^T tau_bar (Eq. 17), held with the controller's zero-order hold.
-                self.base_force = inertial_to_body(state[3], &self.terms.total);
-            }
+        let (reference, t, state) = (&self.reference, self.plant.time(), self.plant.state());
+        if self.base.update(self.plant.steps(), state, || reference.at(t)) {
+            // tau = J^T tau_bar (Eq. 17), held with the controller's zero-order hold.
+            self.base_force = inertial_to_body(state[3], &self.base.terms().total);
         }
         let (tau_command, u) = match residual {
             Residual::Force(f) => {
@@ -156,12 +161,12 @@ impl ClosedLoop {
 
     /// The base controller, if any.
     pub fn controller(&self) -> Option<&RovController> {
-        self.controller.as_ref()
+        self.base.controller()
     }
 
     /// The latest base-controller terms (zeros without a base or before the first step).
     pub fn terms(&self) -> &RovControlTerms {
-        &self.terms
+        self.base.terms()
     }
 
     /// The base controller's held body-frame force J^T tau_bar (zeros without a base).
@@ -194,21 +199,5 @@ pub struct Sample {
 /// of the first episode of master seed `seed`, exactly as the env seeds it. Stops
 /// early if the plant diverges.
 pub fn simulate(cfg: &RovConfig, seed: u64, steps: u64) -> CoreResult<Vec<Sample>> {
-    cfg.validate()?;
-    let episode_seed = SeedSequence::new(seed).next_episode_seed();
-    let mut lp = ClosedLoop::new(cfg, EpisodeDraw::new(cfg, episode_seed)?)?;
-    let zero = Residual::zero(cfg.action_dim());
-    let mut out = Vec::with_capacity(steps.min(10_000_000) as usize);
-    for _ in 0..steps {
-        let Ok(record) = lp.substep(&zero) else { break };
-        let t = lp.plant.time();
-        out.push(Sample {
-            time: t,
-            state: *lp.plant.state(),
-            pose_ref: lp.reference.at(t).pose,
-            record,
-            terms: lp.terms,
-        });
-    }
-    Ok(out)
+    crate::sim::simulate::<super::env::RovTask>(cfg, seed, steps)
 }

@@ -14,6 +14,7 @@ use super::task_config::{
 use super::thrusters::ThrusterConfig;
 use crate::config::{check_non_negative, check_positive};
 use crate::error::{CoreError, CoreResult};
+use crate::sim::Timing;
 
 /// Named presets of [`RovConfig`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -185,14 +186,23 @@ impl RovConfig {
         cfg
     }
 
+    /// Physics step, agent step and episode length.
+    pub fn timing(&self) -> Timing {
+        Timing {
+            physics_dt: self.physics_dt,
+            control_dt: self.control_dt,
+            episode_time: self.episode_time,
+        }
+    }
+
     /// Physics steps per agent step (validated to be a whole number).
     pub fn substeps(&self) -> usize {
-        (self.control_dt / self.physics_dt).round().max(1.0) as usize
+        self.timing().substeps()
     }
 
     /// Agent steps per episode.
     pub fn max_steps(&self) -> u64 {
-        (self.episode_time / self.control_dt - 1e-9).ceil().max(1.0) as u64
+        self.timing().max_steps()
     }
 
     /// Action length: 4 forces or 8 thruster commands.

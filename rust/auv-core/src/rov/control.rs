@@ -267,6 +267,24 @@ pub fn sat(y: f64) -> f64 {
     y.clamp(-1.0, 1.0)
 }
 
+impl crate::sim::Controller for RovController {
+    type State = RovState;
+    type Target = RovRefPoint;
+    type Terms = RovControlTerms;
+
+    fn reset(&mut self) {
+        RovController::reset(self);
+    }
+
+    fn period(&self) -> f64 {
+        self.dt
+    }
+
+    fn compute(&mut self, state: &RovState, target: &RovRefPoint) -> RovControlTerms {
+        RovController::compute(self, state, target)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,20 +1,21 @@
-//! `ROVPositioning` bookkeeping: seeding, reset, the agent step with its physics
-//! substeps, truncation and termination (mirrors `depth::env`).
+//! `ROVPositioning-v0` on the env skeleton: the ROV closed loop under the positioning
+//! task. Everything but the task's own pieces (residual mapping, observation, reward
+//! terms, envelope, info) is the generic [`crate::sim::Env`].
 
 use super::allocation::THRUSTERS;
-use super::closed_loop::{ClosedLoop, Residual};
+use super::closed_loop::{ClosedLoop, Residual, Sample, SubstepRecord};
 use super::config::RovConfig;
 use super::control::RovControlTerms;
 use super::episode::EpisodeDraw;
 use super::model::pose;
 use super::task::{self, Termination};
 use super::task_config::ActionMode;
-use crate::env::{EnvCore, StepOutcome};
-use crate::error::{CoreError, CoreResult};
-use crate::rng::SeedSequence;
+use crate::error::CoreResult;
+use crate::sim::info::{reward_fields, InfoFields, Value};
+use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, Timing};
 
 /// Physical quantities of the latest reset or step (the Python `info`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct RovInfo {
     /// Simulated time [s].
     pub time: f64,
@@ -38,222 +39,183 @@ pub struct RovInfo {
     pub dead_band_fraction: f64,
     /// Base-controller terms (inertial frame) at the last update (zeros without a base).
     pub base: RovControlTerms,
+    /// The step's weighted reward costs (zeros after reset), as `reward_<term>`.
+    pub reward: RewardTerms,
     /// Why the episode terminated, if it did.
     pub termination: Option<Termination>,
     /// The episode seed that determined this episode.
     pub episode_seed: u64,
 }
 
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-struct Episode {
-    lp: ClosedLoop,
-    prev_action: [f64; THRUSTERS],
-    steps: u64,
-    done: bool,
-    info: RovInfo,
+impl InfoFields for RovInfo {
+    fn fields(&self, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>)) {
+        f("time", Value::Float(self.time));
+        f("pose", Value::Floats(&self.pose));
+        f("pose_ref", Value::Floats(&self.pose_ref));
+        f("state", Value::Floats(&self.state));
+        f("tau_command", Value::Floats(&self.tau_command));
+        f("thrust_command", Value::Floats(&self.thrust_command));
+        f("thrust_applied", Value::Floats(&self.thrust_applied));
+        f("disturbance", Value::Floats(&self.disturbance));
+        f("command_tv", Value::Float(self.command_tv));
+        f("dead_band_fraction", Value::Float(self.dead_band_fraction));
+        if has_base {
+            let b = &self.base;
+            f("base_command", Value::Floats(&b.total));
+            f("base_model", Value::Floats(&b.model));
+            f("base_fuzzy", Value::Floats(&b.fuzzy));
+            f("base_switching", Value::Floats(&b.switching));
+            f("base_gain", Value::Floats(&b.gain));
+            f("base_s", Value::Floats(&b.s));
+        }
+        reward_fields(task::REWARD_TERMS, &self.reward, f);
+        f("termination", Value::Label(self.termination.map(|t| t.as_str())));
+        f("episode_seed", Value::Int(self.episode_seed));
+    }
 }
+
+/// The positioning task on Paper B's ROV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RovTask;
 
 /// One ROV positioning environment.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct RovEnv {
-    cfg: RovConfig,
-    substeps: usize,
-    max_steps: u64,
-    action_dim: usize,
-    seeds: SeedSequence,
-    episode: Option<Episode>,
-}
+pub type RovEnv = Env<RovTask>;
 
-impl RovEnv {
-    /// Validates `cfg` and builds an env that must be reset before stepping.
-    pub fn new(cfg: RovConfig) -> CoreResult<Self> {
-        cfg.validate()?;
-        Ok(Self {
-            substeps: cfg.substeps(),
-            max_steps: cfg.max_steps(),
-            action_dim: cfg.action_dim(),
-            cfg,
-            seeds: SeedSequence::new(0),
-            episode: None,
-        })
+impl Task for RovTask {
+    type Config = RovConfig;
+    type Loop = ClosedLoop;
+    type Residual = Residual;
+    type Record = SubstepRecord;
+    type Termination = Termination;
+    type Info = RovInfo;
+    type Sample = Sample;
+
+    const ENV_ID: &'static str = "ROVPositioning-v0";
+
+    fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<RovConfig> {
+        super::config::resolve_config(scenario, overrides)
     }
 
-    /// The validated configuration.
-    pub fn config(&self) -> &RovConfig {
-        &self.cfg
+    fn validate(cfg: &RovConfig) -> CoreResult<()> {
+        cfg.validate()
     }
 
-    /// Replaces the configuration for the episodes to come, keeping the seed sequence,
-    /// so `reset(None)` continues it; the current episode ends (reset before stepping).
-    /// The observation and action lengths must stay those of the current configuration.
-    pub fn set_config(&mut self, cfg: RovConfig) -> CoreResult<()> {
-        let fresh = Self::new(cfg)?;
-        crate::env::check_same_spaces(
-            (self.observation_dim(), self.action_dim()),
-            (fresh.observation_dim(), fresh.action_dim()),
-        )?;
-        *self = Self {
-            seeds: self.seeds.clone(),
-            ..fresh
-        };
-        Ok(())
+    fn observation_clip(cfg: &RovConfig) -> f64 {
+        cfg.observation.clip
     }
 
-    /// Observation length.
-    pub fn observation_dim(&self) -> usize {
-        task::observation_dim(&self.cfg)
+    fn timing(cfg: &RovConfig) -> Timing {
+        cfg.timing()
     }
 
-    /// Action length (4 forces or 8 thruster commands).
-    pub fn action_dim(&self) -> usize {
-        self.action_dim
+    fn action_dim(cfg: &RovConfig) -> usize {
+        cfg.action_dim()
     }
 
-    /// Starts a new episode. `Some(seed)` restarts the seed sequence first; either
-    /// way the episode uses the sequence's next seed. Writes the first observation.
-    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&RovInfo> {
-        crate::env::check_obs_len(obs, self.observation_dim())?;
-        if let Some(s) = seed {
-            self.seeds = SeedSequence::new(s);
-        }
-        let episode_seed = self.seeds.next_episode_seed();
-        let lp = ClosedLoop::new(&self.cfg, EpisodeDraw::new(&self.cfg, episode_seed)?)?;
+    fn observation_dim(cfg: &RovConfig) -> usize {
+        task::observation_dim(cfg)
+    }
+
+    fn has_base(cfg: &RovConfig) -> bool {
+        cfg.has_base()
+    }
+
+    fn dead_band_channels(_: &RovConfig) -> usize {
+        THRUSTERS
+    }
+
+    fn episode(cfg: &RovConfig, seed: u64) -> CoreResult<ClosedLoop> {
+        ClosedLoop::new(cfg, EpisodeDraw::new(cfg, seed)?)
+    }
+
+    fn residual(cfg: &RovConfig, action: &Action) -> Residual {
+        action_effect(cfg, action)
+    }
+
+    fn zero_residual(cfg: &RovConfig) -> Residual {
+        Residual::zero(cfg.action_dim())
+    }
+
+    fn substep(lp: &mut ClosedLoop, residual: &Residual) -> Result<SubstepRecord, Diverged> {
+        lp.substep(residual)
+    }
+
+    fn observe(cfg: &RovConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
+        write_observation(cfg, lp, prev_action, obs);
+    }
+
+    fn reward(cfg: &RovConfig, lp: &ClosedLoop, action: &[f64], prev_action: &[f64]) -> RewardTerms {
+        let r = lp.reference().at(lp.plant().time());
+        task::reward(cfg, lp.plant().state(), &r, action, prev_action)
+    }
+
+    fn diverged_reward(cfg: &RovConfig) -> RewardTerms {
+        task::diverged_reward(cfg)
+    }
+
+    fn check_envelope(cfg: &RovConfig, lp: &ClosedLoop) -> Option<Termination> {
+        let r = lp.reference().at(lp.plant().time());
+        task::check_envelope(cfg, lp.plant().state(), &r)
+    }
+
+    fn reset_info(_: &RovConfig, lp: &ClosedLoop, episode_seed: u64) -> RovInfo {
         let state = *lp.plant().state();
-        let info = RovInfo {
+        RovInfo {
             time: 0.0,
             pose: pose(&state),
             pose_ref: lp.reference().at(0.0).pose,
             state,
-            tau_command: [0.0; 4],
-            thrust_command: [0.0; THRUSTERS],
-            thrust_applied: [0.0; THRUSTERS],
-            disturbance: [0.0; 4],
-            command_tv: 0.0,
-            dead_band_fraction: 0.0,
-            base: RovControlTerms::default(),
-            termination: None,
             episode_seed,
-        };
-        let ep = self.episode.insert(Episode {
-            lp,
-            prev_action: [0.0; THRUSTERS],
-            steps: 0,
-            done: false,
-            info,
-        });
-        write_observation(&self.cfg, ep, self.action_dim, obs);
-        Ok(&ep.info)
+            ..RovInfo::default()
+        }
     }
 
-    /// One agent step with a normalized action in [-1, 1]^n (finite values outside
-    /// are clipped). Writes the next observation into `obs`.
-    pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &RovInfo)> {
-        crate::env::check_obs_len(obs, self.observation_dim())?;
-        let n = self.action_dim;
-        let action = crate::env::parse_action::<THRUSTERS>(action, n)?;
-        let cfg = &self.cfg;
-        let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
-        if ep.done {
-            return Err(CoreError::EpisodeOver);
-        }
-        let residual = action_effect(cfg, &action);
-        let mut last = None;
-        let mut dist_sum = [0.0; 4];
-        let (mut tv, mut in_band, mut done_substeps) = (0.0, 0u32, 0u32);
-        let mut diverged = false;
-        for _ in 0..self.substeps {
-            match ep.lp.substep(&residual) {
-                Ok(rec) => {
-                    for (sum, d) in dist_sum.iter_mut().zip(rec.disturbance) {
-                        *sum += d;
-                    }
-                    tv += rec.command_change;
-                    in_band += rec.channels_in_band;
-                    done_substeps += 1;
-                    last = Some(rec);
-                }
-                Err(_) => {
-                    diverged = true;
-                    break;
-                }
-            }
-        }
-        ep.steps += 1;
-        let state = *ep.lp.plant().state();
-        let t = ep.lp.plant().time();
-        let r = ep.lp.reference().at(t);
-        let termination = if diverged {
-            Some(Termination::Diverged)
-        } else {
-            task::check_envelope(cfg, &state, &r)
-        };
-        let reward = if diverged {
-            1.0 - cfg.reward.total_weight()
-        } else {
-            task::reward(cfg, &state, &r, &action[..n], &ep.prev_action[..n])
-        };
-        let terminated = termination.is_some();
-        let truncated = !terminated && ep.steps >= self.max_steps;
-        ep.done = terminated || truncated;
-        ep.prev_action = action;
-        let count = f64::from(done_substeps.max(1));
-        let prev = ep.info;
-        ep.info = RovInfo {
+    fn step_info(
+        _: &RovConfig,
+        lp: &ClosedLoop,
+        prev: &RovInfo,
+        summary: &StepSummary<SubstepRecord>,
+        reward: &RewardTerms,
+        termination: Option<Termination>,
+    ) -> RovInfo {
+        let state = *lp.plant().state();
+        let t = lp.plant().time();
+        let d = &summary.disturbance;
+        let last = summary.last;
+        RovInfo {
             time: t,
             pose: pose(&state),
-            pose_ref: r.pose,
+            pose_ref: lp.reference().at(t).pose,
             state,
             tau_command: last.map_or(prev.tau_command, |l| l.tau_command),
             thrust_command: last.map_or(prev.thrust_command, |l| l.thrust_command),
             thrust_applied: last.map_or(prev.thrust_applied, |l| l.thrust_applied),
-            disturbance: dist_sum.map(|d| d / count),
-            command_tv: tv,
-            dead_band_fraction: f64::from(in_band) / (THRUSTERS as f64 * count),
-            base: *ep.lp.terms(),
+            disturbance: [d[0], d[1], d[2], d[3]],
+            command_tv: summary.command_tv,
+            dead_band_fraction: summary.dead_band_fraction,
+            base: *lp.terms(),
+            reward: *reward,
             termination,
             episode_seed: prev.episode_seed,
-        };
-        write_observation(cfg, ep, n, obs);
-        Ok((
-            StepOutcome {
-                reward,
-                terminated,
-                truncated,
-            },
-            &ep.info,
-        ))
+        }
     }
 
-    /// The closed loop of the current episode, if one has started.
-    pub fn closed_loop(&self) -> Option<&ClosedLoop> {
-        self.episode.as_ref().map(|e| &e.lp)
-    }
-}
-
-impl EnvCore for RovEnv {
-    type Info = RovInfo;
-
-    fn observation_dim(&self) -> usize {
-        RovEnv::observation_dim(self)
-    }
-
-    fn action_dim(&self) -> usize {
-        RovEnv::action_dim(self)
-    }
-
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&RovInfo> {
-        RovEnv::reset(self, seed, obs)
-    }
-
-    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &RovInfo)> {
-        RovEnv::step(self, action, obs)
+    fn sample(lp: &ClosedLoop, record: SubstepRecord) -> Sample {
+        let t = lp.plant().time();
+        Sample {
+            time: t,
+            state: *lp.plant().state(),
+            pose_ref: lp.reference().at(t).pose,
+            record,
+            terms: *lp.terms(),
+        }
     }
 }
 
 /// Observation of the episode's current state; the base output is expressed in
 /// action units (force / action.force_scale or command / action.thruster_scale).
-fn write_observation(cfg: &RovConfig, ep: &Episode, n: usize, obs: &mut [f64]) {
-    let lp = &ep.lp;
+fn write_observation(cfg: &RovConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
+    let n = prev_action.len();
     let mut buf = [0.0; THRUSTERS];
     match cfg.action_mode {
         ActionMode::Force => {
@@ -273,14 +235,14 @@ fn write_observation(cfg: &RovConfig, ep: &Episode, n: usize, obs: &mut [f64]) {
         lp.plant().state(),
         lp.reference(),
         lp.plant().time(),
-        &ep.prev_action[..n],
+        prev_action,
         base,
         obs,
     );
 }
 
 /// What the agent adds at every physics step for `action`.
-fn action_effect(cfg: &RovConfig, a: &[f64; THRUSTERS]) -> Residual {
+fn action_effect(cfg: &RovConfig, a: &Action) -> Residual {
     match (cfg.action_mode, cfg.has_base()) {
         (ActionMode::Force, false) => Residual::Force(std::array::from_fn(|i| a[i] * cfg.action.force_scale[i])),
         (ActionMode::Force, true) => Residual::Force(std::array::from_fn(|i| a[i] * cfg.residual.force_scale[i])),
@@ -292,6 +254,8 @@ fn action_effect(cfg: &RovConfig, a: &[f64; THRUSTERS]) -> Residual {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::env::StepOutcome;
+    use crate::error::CoreError;
     use crate::rov::closed_loop::simulate;
     use crate::rov::config::Scenario;
     use crate::rov::control::RovBaseController;

@@ -25,7 +25,7 @@ pub use closed_loop::{simulate, ClosedLoop, Residual, Sample, SubstepRecord};
 pub use config::{resolve_config, InitialConfig, RovConfig, Scenario, UncertaintyConfig};
 pub use control::{RovBaseController, RovControlTerms, RovController, RovControllerConfig};
 pub use disturbance::{RovDisturbanceConfig, RovDisturbanceKind};
-pub use env::{RovEnv, RovInfo};
+pub use env::{RovEnv, RovInfo, RovTask};
 pub use model::{RovModel, RovState};
 pub use params::{RovParams, RovScales};
 pub use reference::{Blend, RovRefPoint, RovReference, RovReferenceConfig, RovReferenceKind};

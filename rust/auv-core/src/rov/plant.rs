@@ -20,9 +20,7 @@ pub struct PlantStep {
     pub in_band: u32,
 }
 
-/// The state left the finite range; the plant keeps its last finite state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Diverged;
+pub use crate::sim::Diverged;
 
 /// The simulated vehicle with its thrusters and disturbance.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -74,7 +72,7 @@ impl RovPlant {
         let force: [f64; 4] = std::array::from_fn(|i| tau_applied[i] - disturbance[i]);
         let model = &self.model;
         let next = rk4_step(&self.state, self.dt, |s| model.derivative(s, &force));
-        if next.iter().any(|v| v.is_nan() || v.abs() > self.divergence_limit) {
+        if crate::sim::plant::diverged(&next, self.divergence_limit) {
             return Err(Diverged);
         }
         self.state = next;

@@ -4,6 +4,8 @@
 use super::config::RovConfig;
 use super::model::{body_to_inertial, body_velocity, inertial_to_body, wrap_angle, RovState};
 use super::reference::{RovRefPoint, RovReference};
+use crate::sim::reward::{effort_and_rate, unit};
+use crate::sim::RewardTerms;
 
 /// Why an episode terminated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -27,6 +29,14 @@ impl Termination {
             Termination::YawRate => "yaw_rate",
             Termination::Diverged => "diverged",
         }
+    }
+}
+
+impl crate::sim::Termination for Termination {
+    const DIVERGED: Self = Termination::Diverged;
+
+    fn as_str(&self) -> &'static str {
+        Termination::as_str(self)
     }
 }
 
@@ -86,25 +96,43 @@ pub fn observe(
     prev_action.iter().chain(base.unwrap_or(&[])).for_each(|&a| put(a));
 }
 
+/// Info keys of the reward terms, in the order [`reward`] subtracts them.
+pub const REWARD_TERMS: &[&str] = &[
+    "reward_position",
+    "reward_yaw",
+    "reward_velocity",
+    "reward_effort",
+    "reward_rate",
+];
+
 /// `1 - sum_i w_i c_i` with each cost in [0, 1] (see `RewardConfig`).
-pub fn reward(cfg: &RovConfig, s: &RovState, r: &RovRefPoint, action: &[f64], prev_action: &[f64]) -> f64 {
+pub fn reward(cfg: &RovConfig, s: &RovState, r: &RovRefPoint, action: &[f64], prev_action: &[f64]) -> RewardTerms {
     let w = &cfg.reward;
-    let unit = |x: f64, scale: f64| (x.abs() / scale).min(1.0);
-    let n = action.len().max(1) as f64;
-    let effort = action.iter().map(|a| a * a).sum::<f64>() / n;
-    let rate = action
-        .iter()
-        .zip(prev_action)
-        .map(|(a, p)| (a - p) * (a - p))
-        .sum::<f64>()
-        / (4.0 * n);
+    let (effort, rate) = effort_and_rate(action, prev_action);
     let xd = body_to_inertial(s[3], &body_velocity(s));
     let vel_err = norm3([r.velocity[0] - xd[0], r.velocity[1] - xd[1], r.velocity[2] - xd[2]]);
-    1.0 - w.position_weight * unit(position_error(s, r), w.position_scale)
-        - w.yaw_weight * unit(wrap_angle(r.pose[3] - s[3]), w.yaw_scale)
-        - w.velocity_weight * unit(vel_err, w.velocity_scale)
-        - w.effort_weight * effort.min(1.0)
-        - w.rate_weight * rate.min(1.0)
+    RewardTerms::new(&[
+        w.position_weight * unit(position_error(s, r), w.position_scale),
+        w.yaw_weight * unit(wrap_angle(r.pose[3] - s[3]), w.yaw_scale),
+        w.velocity_weight * unit(vel_err, w.velocity_scale),
+        w.effort_weight * effort.min(1.0),
+        w.rate_weight * rate.min(1.0),
+    ])
+}
+
+/// The reward terms of a diverged step: every cost 1, reward `1 - total_weight`.
+pub fn diverged_reward(cfg: &RovConfig) -> RewardTerms {
+    let w = &cfg.reward;
+    RewardTerms::saturated(
+        &[
+            w.position_weight,
+            w.yaw_weight,
+            w.velocity_weight,
+            w.effort_weight,
+            w.rate_weight,
+        ],
+        w.total_weight(),
+    )
 }
 
 /// The envelope violation of state `s`, if any.

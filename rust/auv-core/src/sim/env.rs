@@ -1,0 +1,234 @@
+//! The env skeleton: seeding, reset, the agent step with its physics substeps,
+//! divergence, truncation and termination, the reward terms and the info, written
+//! once for every [`Task`]. `Env<T>` is what the batch and the binding drive.
+
+use super::task::{Action, StepRecord, StepSummary, Task, Termination, MAX_ACTION};
+use crate::env::{EnvCore, StepOutcome};
+use crate::error::{CoreError, CoreResult};
+use crate::rng::SeedSequence;
+
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
+struct Episode<T: Task> {
+    lp: T::Loop,
+    prev_action: Action,
+    steps: u64,
+    done: bool,
+    info: T::Info,
+}
+
+impl<T: Task> Clone for Episode<T> {
+    fn clone(&self) -> Self {
+        Self {
+            lp: self.lp.clone(),
+            prev_action: self.prev_action,
+            steps: self.steps,
+            done: self.done,
+            info: self.info,
+        }
+    }
+}
+
+impl<T: Task> std::fmt::Debug for Episode<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Episode")
+            .field("steps", &self.steps)
+            .field("done", &self.done)
+            .field("info", &self.info)
+            .finish_non_exhaustive()
+    }
+}
+
+/// One environment of task `T`.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
+pub struct Env<T: Task> {
+    cfg: T::Config,
+    substeps: usize,
+    max_steps: u64,
+    action_dim: usize,
+    seeds: SeedSequence,
+    episode: Option<Episode<T>>,
+}
+
+impl<T: Task> Clone for Env<T> {
+    fn clone(&self) -> Self {
+        Self {
+            cfg: self.cfg.clone(),
+            substeps: self.substeps,
+            max_steps: self.max_steps,
+            action_dim: self.action_dim,
+            seeds: self.seeds.clone(),
+            episode: self.episode.clone(),
+        }
+    }
+}
+
+impl<T: Task> std::fmt::Debug for Env<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Env")
+            .field("cfg", &self.cfg)
+            .field("episode", &self.episode)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<T: Task> Env<T> {
+    /// Validates `cfg` and builds an env that must be reset before stepping.
+    pub fn new(cfg: T::Config) -> CoreResult<Self> {
+        T::validate(&cfg)?;
+        let timing = T::timing(&cfg);
+        Ok(Self {
+            substeps: timing.substeps(),
+            max_steps: timing.max_steps(),
+            action_dim: T::action_dim(&cfg),
+            cfg,
+            seeds: SeedSequence::new(0),
+            episode: None,
+        })
+    }
+
+    /// The validated configuration.
+    pub fn config(&self) -> &T::Config {
+        &self.cfg
+    }
+
+    /// Replaces the configuration for the episodes to come, keeping the seed sequence,
+    /// so `reset(None)` continues it; the current episode ends (reset before stepping).
+    /// The observation and action lengths must stay those of the current configuration.
+    pub fn set_config(&mut self, cfg: T::Config) -> CoreResult<()> {
+        let fresh = Self::new(cfg)?;
+        crate::env::check_same_spaces(
+            (self.observation_dim(), self.action_dim()),
+            (fresh.observation_dim(), fresh.action_dim()),
+        )?;
+        *self = Self {
+            seeds: self.seeds.clone(),
+            ..fresh
+        };
+        Ok(())
+    }
+
+    /// Observation length.
+    pub fn observation_dim(&self) -> usize {
+        T::observation_dim(&self.cfg)
+    }
+
+    /// Action length.
+    pub fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+
+    /// Starts a new episode. `Some(seed)` restarts the seed sequence first; either
+    /// way the episode uses the sequence's next seed. Writes the first observation.
+    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&T::Info> {
+        crate::env::check_obs_len(obs, self.observation_dim())?;
+        if let Some(s) = seed {
+            self.seeds = SeedSequence::new(s);
+        }
+        let episode_seed = self.seeds.next_episode_seed();
+        let lp = T::episode(&self.cfg, episode_seed)?;
+        let info = T::reset_info(&self.cfg, &lp, episode_seed);
+        let ep = self.episode.insert(Episode {
+            lp,
+            prev_action: [0.0; MAX_ACTION],
+            steps: 0,
+            done: false,
+            info,
+        });
+        T::observe(&self.cfg, &ep.lp, &ep.prev_action[..self.action_dim], obs);
+        Ok(&ep.info)
+    }
+
+    /// One agent step with a normalized action in [-1, 1]^n (finite values outside
+    /// are clipped). Writes the next observation into `obs`.
+    pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &T::Info)> {
+        crate::env::check_obs_len(obs, self.observation_dim())?;
+        let n = self.action_dim;
+        let action = crate::env::parse_action::<MAX_ACTION>(action, n)?;
+        let cfg = &self.cfg;
+        let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
+        if ep.done {
+            return Err(CoreError::EpisodeOver);
+        }
+        let residual = T::residual(cfg, &action);
+        let mut last = None;
+        let mut dist_sum = [0.0; MAX_ACTION];
+        let (mut tv, mut in_band, mut done_substeps) = (0.0, 0u32, 0u32);
+        let mut diverged = false;
+        for _ in 0..self.substeps {
+            match T::substep(&mut ep.lp, &residual) {
+                Ok(rec) => {
+                    for (sum, d) in dist_sum.iter_mut().zip(rec.disturbance()) {
+                        *sum += d;
+                    }
+                    tv += rec.command_change();
+                    in_band += rec.channels_in_band();
+                    done_substeps += 1;
+                    last = Some(rec);
+                }
+                Err(_) => {
+                    diverged = true;
+                    break;
+                }
+            }
+        }
+        ep.steps += 1;
+        let termination = if diverged {
+            Some(T::Termination::DIVERGED)
+        } else {
+            T::check_envelope(cfg, &ep.lp)
+        };
+        let reward = if diverged {
+            T::diverged_reward(cfg)
+        } else {
+            T::reward(cfg, &ep.lp, &action[..n], &ep.prev_action[..n])
+        };
+        let terminated = termination.is_some();
+        let truncated = !terminated && ep.steps >= self.max_steps;
+        ep.done = terminated || truncated;
+        ep.prev_action = action;
+        let count = f64::from(done_substeps.max(1));
+        let summary = StepSummary {
+            last,
+            disturbance: dist_sum.map(|d| d / count),
+            command_tv: tv,
+            dead_band_fraction: f64::from(in_band) / (T::dead_band_channels(cfg) as f64 * count),
+        };
+        ep.info = T::step_info(cfg, &ep.lp, &ep.info, &summary, &reward, termination);
+        T::observe(cfg, &ep.lp, &ep.prev_action[..n], obs);
+        Ok((
+            StepOutcome {
+                reward: reward.total,
+                terminated,
+                truncated,
+            },
+            &ep.info,
+        ))
+    }
+
+    /// The closed loop of the current episode, if one has started.
+    pub fn closed_loop(&self) -> Option<&T::Loop> {
+        self.episode.as_ref().map(|e| &e.lp)
+    }
+}
+
+impl<T: Task> EnvCore for Env<T> {
+    type Info = T::Info;
+
+    fn observation_dim(&self) -> usize {
+        Env::observation_dim(self)
+    }
+
+    fn action_dim(&self) -> usize {
+        Env::action_dim(self)
+    }
+
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&T::Info> {
+        Env::reset(self, seed, obs)
+    }
+
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &T::Info)> {
+        Env::step(self, action, obs)
+    }
+}

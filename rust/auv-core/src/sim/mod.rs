@@ -1,0 +1,21 @@
+//! The env skeleton every vehicle-and-task pair plugs into: the [`Task`] trait, the
+//! generic [`Env`] (reset, substep loop, divergence, truncation, reward terms, info),
+//! standalone closed-loop runs, timing, reward terms and the info field table.
+
+pub mod env;
+pub mod hold;
+pub mod info;
+pub mod plant;
+pub mod reward;
+pub mod simulate;
+pub mod task;
+pub mod timing;
+
+pub use env::Env;
+pub use hold::{Controller, ZeroOrderHold};
+pub use info::{InfoFields, Value};
+pub use plant::Diverged;
+pub use reward::RewardTerms;
+pub use simulate::simulate;
+pub use task::{Action, StepRecord, StepSummary, Task, Termination, MAX_ACTION};
+pub use timing::Timing;

@@ -1,0 +1,122 @@
+//! What a vehicle-and-task pair gives the generic env ([`super::env::Env`]): its
+//! configuration, the closed loop of one episode, the residual mapping, the
+//! observation, the named reward terms, the envelope and the info. The env owns the
+//! seeding, the substep loop, divergence, truncation and the reward on divergence.
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use super::info::InfoFields;
+use super::plant::Diverged;
+use super::reward::RewardTerms;
+use super::timing::Timing;
+use crate::error::CoreResult;
+
+/// Largest action length of any env: actions live in fixed arrays of this length,
+/// zero-padded past the env's `action_dim`.
+pub const MAX_ACTION: usize = 8;
+
+/// A normalized action in [-1, 1], zero-padded to [`MAX_ACTION`].
+pub type Action = [f64; MAX_ACTION];
+
+/// Why an episode terminated: a task's envelope violations plus divergence.
+pub trait Termination: Copy + PartialEq + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned {
+    /// The variant for a non-finite or runaway state.
+    const DIVERGED: Self;
+    /// The value of `info["termination"]`.
+    fn as_str(&self) -> &'static str;
+}
+
+/// What one physics step of a closed loop reports to the env's step statistics.
+pub trait StepRecord: Copy {
+    /// Disturbance held over the step (one entry per generalized force).
+    fn disturbance(&self) -> &[f64];
+    /// |command - previous command|_1: this step's share of the command total variation.
+    fn command_change(&self) -> f64;
+    /// Actuator channels whose command sat strictly inside the dead band.
+    fn channels_in_band(&self) -> u32;
+}
+
+/// What the substeps of one agent step add up to (the env writes it, the task's info reads it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepSummary<R> {
+    /// The last physics step that completed (None if the first one diverged).
+    pub last: Option<R>,
+    /// Disturbance averaged over the completed physics steps (zero-padded).
+    pub disturbance: [f64; MAX_ACTION],
+    /// Sum of the completed physics steps' command changes.
+    pub command_tv: f64,
+    /// Fraction of (physics step, actuator channel) pairs inside the dead band.
+    pub dead_band_fraction: f64,
+}
+
+/// One vehicle-and-task pair: the only code an env writes beyond its physics.
+pub trait Task: Sized + 'static {
+    /// The complete configuration (its JSON schema is the env's `config`).
+    type Config: Clone + PartialEq + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned;
+    /// The vehicle under its base controller for one episode.
+    type Loop: Clone + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned;
+    /// What the agent adds at every physics step.
+    type Residual: Copy;
+    /// What one physics step commanded and applied.
+    type Record: StepRecord;
+    /// Why an episode terminated.
+    type Termination: Termination;
+    /// The physical quantities reported after reset and step (the Python `info`).
+    type Info: InfoFields + Copy + Default + PartialEq + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned;
+    /// One physics step of a standalone closed-loop run ([`super::simulate::simulate`]).
+    type Sample: Copy;
+
+    /// The Gymnasium id, e.g. `"AUVDepth-v0"`.
+    const ENV_ID: &'static str;
+
+    /// The configuration of preset `scenario` with the JSON object `overrides` merged
+    /// in, unknown keys rejected, validated.
+    fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<Self::Config>;
+    /// Checks every value; the error names the first offending field.
+    fn validate(cfg: &Self::Config) -> CoreResult<()>;
+    /// Every observation component lies in [-clip, clip].
+    fn observation_clip(cfg: &Self::Config) -> f64;
+    /// Physics step, agent step and episode length.
+    fn timing(cfg: &Self::Config) -> Timing;
+    /// Action length.
+    fn action_dim(cfg: &Self::Config) -> usize;
+    /// Observation length.
+    fn observation_dim(cfg: &Self::Config) -> usize;
+    /// Whether a base controller runs under the agent.
+    fn has_base(cfg: &Self::Config) -> bool;
+    /// Actuator channels counted by the dead-band fraction.
+    fn dead_band_channels(cfg: &Self::Config) -> usize;
+
+    /// The closed loop of episode seed `seed`: everything the episode draws, controller reset.
+    fn episode(cfg: &Self::Config, seed: u64) -> CoreResult<Self::Loop>;
+    /// The residual of a clipped action (the whole command without a base controller).
+    fn residual(cfg: &Self::Config, action: &Action) -> Self::Residual;
+    /// The residual of a standalone base-controller run.
+    fn zero_residual(cfg: &Self::Config) -> Self::Residual;
+    /// One physics step of the closed loop.
+    fn substep(lp: &mut Self::Loop, residual: &Self::Residual) -> Result<Self::Record, Diverged>;
+
+    /// Writes the normalized observation (length [`Task::observation_dim`]).
+    fn observe(cfg: &Self::Config, lp: &Self::Loop, prev_action: &[f64], obs: &mut [f64]);
+    /// The named reward terms of the state reached, with the agent's action and the previous one.
+    fn reward(cfg: &Self::Config, lp: &Self::Loop, action: &[f64], prev_action: &[f64]) -> RewardTerms;
+    /// The reward terms of a diverged step: every cost at its maximum.
+    fn diverged_reward(cfg: &Self::Config) -> RewardTerms;
+    /// The envelope violation of the state reached, if any.
+    fn check_envelope(cfg: &Self::Config, lp: &Self::Loop) -> Option<Self::Termination>;
+
+    /// The info right after reset.
+    fn reset_info(cfg: &Self::Config, lp: &Self::Loop, episode_seed: u64) -> Self::Info;
+    /// The info after a step; `prev` is the info of the step before.
+    fn step_info(
+        cfg: &Self::Config,
+        lp: &Self::Loop,
+        prev: &Self::Info,
+        summary: &StepSummary<Self::Record>,
+        reward: &RewardTerms,
+        termination: Option<Self::Termination>,
+    ) -> Self::Info;
+    /// One standalone sample after a physics step.
+    fn sample(lp: &Self::Loop, record: Self::Record) -> Self::Sample;
+}
