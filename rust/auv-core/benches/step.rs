@@ -6,9 +6,9 @@
 #![allow(clippy::expect_used)]
 
 use auv_core::batch::{AutoresetMode, Batch};
-use auv_core::control::BaseController;
 use auv_core::depth::{DepthConfig, DepthEnv, Scenario};
 use auv_core::rov::{self, RovEnv};
+use auv_core::vehicles::remus::control::BaseController;
 use auv_core::EnvCore;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;

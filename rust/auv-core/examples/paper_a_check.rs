@@ -2,8 +2,8 @@
 //! `cargo run --release --example paper_a_check [wide] [kappa0]`.
 #![allow(clippy::print_stdout)]
 
-use auv_core::control::BaseController;
 use auv_core::depth::{simulate, DepthConfig, Scenario};
+use auv_core::vehicles::remus::control::BaseController;
 
 fn main() -> Result<(), auv_core::CoreError> {
     let args: Vec<String> = std::env::args().collect();

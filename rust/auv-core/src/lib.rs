@@ -1,23 +1,27 @@
 //! auv-core: the pure-Rust simulation core of auv-gym.
 //!
-//! Dependency direction, bottom to top: `integrate`, `rng`, `error` -> `remus`,
-//! `actuator`, `disturbance`, `reference` -> `config` -> `depth` (the task and its
-//! bookkeeping). Nothing here knows about Python.
+//! Dependency direction, bottom to top (each layer uses only those before it):
+//! `error`, `integrate`, `rng`, `config` (JSON merge and checks) -> `sim` (the env
+//! skeleton: the `Task` and `Controller` traits, the generic `Env`, batch, timing,
+//! reward terms, info fields; nothing vehicle-specific) -> `processes` (reference
+//! trajectories) -> `vehicles` (each vehicle's model, actuators, disturbance, plant
+//! and its paper's controllers) -> `tasks` (each vehicle-and-task pair: config,
+//! episode draw, closed loop, observation/reward/envelope, its `Task` impl).
+//! Nothing here knows about Python.
 
-pub mod actuator;
-pub mod batch;
 pub mod config;
-pub mod control;
-pub mod depth;
-pub mod disturbance;
-pub mod env;
 pub mod error;
 pub mod integrate;
-pub mod reference;
-pub mod remus;
+pub mod processes;
 pub mod rng;
-pub mod rov;
 pub mod sim;
+pub mod tasks;
+pub mod vehicles;
 
-pub use env::{EnvCore, StepOutcome};
 pub use error::{CoreError, CoreResult};
+pub use sim::batch;
+pub use sim::env_core::{EnvCore, StepOutcome};
+/// `AUVDepth-v0` (REMUS depth tracking).
+pub use tasks::depth;
+/// `ROVPositioning-v0` (the ROV positioning task), by the env's Python name.
+pub use tasks::positioning as rov;

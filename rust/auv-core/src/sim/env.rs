@@ -3,9 +3,9 @@
 //! once for every [`Task`]. `Env<T>` is what the batch and the binding drive.
 
 use super::task::{Action, StepRecord, StepSummary, Task, Termination, MAX_ACTION};
-use crate::env::{EnvCore, StepOutcome};
 use crate::error::{CoreError, CoreResult};
 use crate::rng::SeedSequence;
+use crate::sim::env_core::{EnvCore, StepOutcome};
 
 #[derive(serde::Serialize, serde::Deserialize)]
 #[serde(bound = "")]
@@ -98,7 +98,7 @@ impl<T: Task> Env<T> {
     /// The observation and action lengths must stay those of the current configuration.
     pub fn set_config(&mut self, cfg: T::Config) -> CoreResult<()> {
         let fresh = Self::new(cfg)?;
-        crate::env::check_same_spaces(
+        crate::sim::env_core::check_same_spaces(
             (self.observation_dim(), self.action_dim()),
             (fresh.observation_dim(), fresh.action_dim()),
         )?;
@@ -122,7 +122,7 @@ impl<T: Task> Env<T> {
     /// Starts a new episode. `Some(seed)` restarts the seed sequence first; either
     /// way the episode uses the sequence's next seed. Writes the first observation.
     pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&T::Info> {
-        crate::env::check_obs_len(obs, self.observation_dim())?;
+        crate::sim::env_core::check_obs_len(obs, self.observation_dim())?;
         if let Some(s) = seed {
             self.seeds = SeedSequence::new(s);
         }
@@ -143,9 +143,9 @@ impl<T: Task> Env<T> {
     /// One agent step with a normalized action in [-1, 1]^n (finite values outside
     /// are clipped). Writes the next observation into `obs`.
     pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &T::Info)> {
-        crate::env::check_obs_len(obs, self.observation_dim())?;
+        crate::sim::env_core::check_obs_len(obs, self.observation_dim())?;
         let n = self.action_dim;
-        let action = crate::env::parse_action::<MAX_ACTION>(action, n)?;
+        let action = crate::sim::env_core::parse_action::<MAX_ACTION>(action, n)?;
         let cfg = &self.cfg;
         let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
         if ep.done {

@@ -2,7 +2,9 @@
 //! generic [`Env`] (reset, substep loop, divergence, truncation, reward terms, info),
 //! standalone closed-loop runs, timing, reward terms and the info field table.
 
+pub mod batch;
 pub mod env;
+pub mod env_core;
 pub mod hold;
 pub mod info;
 pub mod plant;

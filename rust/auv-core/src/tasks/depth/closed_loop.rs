@@ -4,11 +4,11 @@
 
 use super::config::DepthConfig;
 use super::episode::EpisodeDraw;
-use super::plant::{ActuatedPlant, Diverged};
-use crate::control::{ControlTerms, DepthTarget, PaperAController};
 use crate::error::CoreResult;
-use crate::reference::DepthReference;
+use crate::processes::depth_reference::DepthReference;
 use crate::sim::{StepRecord, ZeroOrderHold};
+use crate::vehicles::remus::control::{ControlTerms, DepthTarget, PaperAController};
+use crate::vehicles::remus::plant::{ActuatedPlant, Diverged};
 
 /// What one physics step commanded and applied.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 
-use crate::remus::{kinematics, kinematics_inverse, kinematics_rate, RemusModel, RemusState};
+use crate::vehicles::remus::{kinematics, kinematics_inverse, kinematics_rate, RemusModel, RemusState};
 
 /// A reference in eta-space with its first two derivatives.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -55,7 +55,7 @@ pub fn computed_torque(model: &RemusModel, kp: f64, kv: f64, state: &RemusState,
 mod tests {
     use super::*;
     use crate::integrate::rk4_step;
-    use crate::remus::RemusParams;
+    use crate::vehicles::remus::RemusParams;
 
     #[test]
     fn on_the_nominal_plant_the_error_obeys_the_designed_dynamics() {

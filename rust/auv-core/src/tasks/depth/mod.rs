@@ -4,7 +4,6 @@ pub mod closed_loop;
 pub mod config;
 pub mod env;
 pub mod episode;
-pub mod plant;
 pub mod task;
 
 pub use closed_loop::{simulate, ClosedLoop, Sample};

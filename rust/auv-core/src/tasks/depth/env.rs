@@ -6,10 +6,10 @@ use super::closed_loop::{ClosedLoop, Sample, SubstepRecord};
 use super::config::{DepthConfig, ResidualMode};
 use super::episode::EpisodeDraw;
 use super::task::{self, Termination};
-use crate::control::ControlTerms;
 use crate::error::CoreResult;
 use crate::sim::info::{reward_fields, InfoFields, Value};
 use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, Timing};
+use crate::vehicles::remus::control::ControlTerms;
 
 /// Physical quantities of the latest reset or step (the Python `info`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -227,9 +227,9 @@ fn action_effect(cfg: &DepthConfig, action: &Action) -> ([f64; 3], f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::depth::config::Scenario;
-    use crate::env::StepOutcome;
     use crate::error::CoreError;
+    use crate::sim::env_core::StepOutcome;
+    use crate::tasks::depth::config::Scenario;
 
     fn run(seed: u64, actions: &[[f64; 3]]) -> Vec<(Vec<f64>, StepOutcome, DepthInfo)> {
         let mut env = DepthEnv::new(DepthConfig::preset(Scenario::Randomized)).unwrap();

@@ -12,7 +12,7 @@ use super::lyapunov;
 use super::trajectory_compensator::TrajectoryCompensator;
 use crate::config::{check_non_negative, check_positive};
 use crate::error::{CoreError, CoreResult};
-use crate::remus::{kinematics, RemusModel, RemusParams, RemusState};
+use crate::vehicles::remus::{kinematics, RemusModel, RemusParams, RemusState};
 
 /// Which of Paper A's controllers (or none) runs as the base.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

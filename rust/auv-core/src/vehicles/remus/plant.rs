@@ -3,10 +3,10 @@
 
 use nalgebra::Vector3;
 
-use crate::actuator::{DeadZone, Saturation};
-use crate::disturbance::Disturbance;
 use crate::integrate::rk4_step;
-use crate::remus::{rotate_trig, RemusModel, RemusState};
+use crate::vehicles::remus::actuators::{DeadZone, Saturation};
+use crate::vehicles::remus::disturbance::Disturbance;
+use crate::vehicles::remus::{rotate_trig, RemusModel, RemusState};
 
 /// One physics step's actuator and disturbance values.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

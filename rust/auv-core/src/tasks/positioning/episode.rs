@@ -2,12 +2,12 @@
 //! disturbance process, the reference and the initial state, each from its own stream.
 
 use super::config::RovConfig;
-use super::disturbance::RovDisturbance;
-use super::model::{RovModel, RovState};
-use super::reference::RovReference;
-use super::thrusters::ThrusterDeadZone;
 use crate::error::CoreResult;
+use crate::processes::pose_reference::RovReference;
 use crate::rng::{self, Stream};
+use crate::vehicles::rov::disturbance::RovDisturbance;
+use crate::vehicles::rov::model::{RovModel, RovState};
+use crate::vehicles::rov::thrusters::ThrusterDeadZone;
 
 /// The random draws of one episode.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]

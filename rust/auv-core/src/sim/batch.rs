@@ -4,8 +4,8 @@
 
 use rayon::prelude::*;
 
-use crate::env::EnvCore;
 use crate::error::{CoreError, CoreResult};
+use crate::sim::env_core::EnvCore;
 
 /// When an ended episode is reset (Gymnasium's `AutoresetMode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -300,7 +300,7 @@ fn step_slot<E: EnvCore>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::depth::{DepthConfig, DepthEnv, Scenario};
+    use crate::tasks::depth::{DepthConfig, DepthEnv, Scenario};
 
     type Transition = (Vec<f64>, f64, bool, bool);
 

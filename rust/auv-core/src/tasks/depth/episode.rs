@@ -2,12 +2,12 @@
 //! process, the reference and the initial state.
 
 use super::config::DepthConfig;
-use crate::actuator::DeadZone;
-use crate::disturbance::Disturbance;
 use crate::error::CoreResult;
-use crate::reference::DepthReference;
-use crate::remus::{RemusModel, RemusState};
+use crate::processes::depth_reference::DepthReference;
 use crate::rng::{self, Stream};
+use crate::vehicles::remus::actuators::DeadZone;
+use crate::vehicles::remus::disturbance::Disturbance;
+use crate::vehicles::remus::{RemusModel, RemusState};
 
 /// The random draws of one episode.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -61,7 +61,7 @@ fn draw_plant(cfg: &DepthConfig, seed: u64) -> CoreResult<RemusModel> {
     if u.randomize {
         let mut r = rng::stream(seed, Stream::Plant);
         for (name, s) in scales.entries_mut() {
-            let half = if crate::remus::params::is_hydrodynamic(name) {
+            let half = if crate::vehicles::remus::params::is_hydrodynamic(name) {
                 u.hydro_range
             } else {
                 u.rigid_range

@@ -3,18 +3,18 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::control::{RovBaseController, RovControllerConfig};
-use super::disturbance::RovDisturbanceConfig;
-use super::model::RovModel;
-use super::params::{RovParams, RovScales};
-use super::reference::{RovReferenceConfig, RovReferenceKind};
 use super::task_config::{
     validate_task, ActionConfig, ActionMode, EnvelopeConfig, ObservationConfig, ResidualConfig, RewardConfig,
 };
-use super::thrusters::ThrusterConfig;
 use crate::config::{check_non_negative, check_positive};
 use crate::error::{CoreError, CoreResult};
+use crate::processes::pose_reference::{RovReferenceConfig, RovReferenceKind};
 use crate::sim::Timing;
+use crate::vehicles::rov::control::{RovBaseController, RovControllerConfig};
+use crate::vehicles::rov::disturbance::RovDisturbanceConfig;
+use crate::vehicles::rov::model::RovModel;
+use crate::vehicles::rov::params::{RovParams, RovScales};
+use crate::vehicles::rov::thrusters::ThrusterConfig;
 
 /// Named presets of [`RovConfig`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -291,7 +291,7 @@ pub fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<RovConfig> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rov::reference::Blend;
+    use crate::processes::pose_reference::Blend;
 
     #[test]
     fn presets_validate_and_have_the_documented_sizes() {

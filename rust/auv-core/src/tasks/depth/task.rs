@@ -2,10 +2,10 @@
 //! of the state, the reference and the actions, so the batch env reuses them.
 
 use super::config::DepthConfig;
-use crate::reference::DepthReference;
-use crate::remus::RemusState;
+use crate::processes::depth_reference::DepthReference;
 use crate::sim::reward::{effort_and_rate, unit};
 use crate::sim::RewardTerms;
+use crate::vehicles::remus::RemusState;
 
 /// Why an episode terminated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -7,9 +7,9 @@ use serde::{Deserialize, Serialize};
 use super::fuzzy::{check_centers, AdaptiveTsk};
 use super::model::{body_to_inertial, body_velocity, wrap_angle, InertialForm, RovState};
 use super::params::RovParams;
-use super::reference::RovRefPoint;
 use crate::config::{check_non_negative, check_positive};
 use crate::error::{CoreError, CoreResult};
+use crate::processes::pose_reference::RovRefPoint;
 
 /// Which controller (or none) runs as the base.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -4,8 +4,8 @@
 
 use super::closed_loop::{simulate, Sample};
 use super::config::{RovConfig, Scenario};
-use super::control::RovBaseController;
-use super::model::wrap_angle;
+use crate::vehicles::rov::control::RovBaseController;
+use crate::vehicles::rov::model::wrap_angle;
 
 fn run(scenario: Scenario, kind: RovBaseController, seconds: f64) -> Vec<Sample> {
     let mut cfg = RovConfig::preset(scenario);

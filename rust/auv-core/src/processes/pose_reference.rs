@@ -219,7 +219,7 @@ impl RovReference {
     }
 }
 
-use crate::reference::quintic;
+use crate::processes::depth_reference::quintic;
 
 #[cfg(test)]
 mod tests {

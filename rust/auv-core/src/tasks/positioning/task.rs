@@ -2,10 +2,10 @@
 //! of the state, the reference and the actions, so the batch env can reuse them.
 
 use super::config::RovConfig;
-use super::model::{body_to_inertial, body_velocity, inertial_to_body, wrap_angle, RovState};
-use super::reference::{RovRefPoint, RovReference};
+use crate::processes::pose_reference::{RovRefPoint, RovReference};
 use crate::sim::reward::{effort_and_rate, unit};
 use crate::sim::RewardTerms;
+use crate::vehicles::rov::model::{body_to_inertial, body_velocity, inertial_to_body, wrap_angle, RovState};
 
 /// Why an episode terminated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

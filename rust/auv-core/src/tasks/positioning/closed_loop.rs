@@ -2,16 +2,16 @@
 //! agent step and the standalone [`simulate`] both drive this type, so a zero
 //! residual reproduces the controller alone bit for bit.
 
-use super::allocation::{Allocation, THRUSTERS};
 use super::config::RovConfig;
-use super::control::{RovControlTerms, RovController};
 use super::episode::EpisodeDraw;
-use super::model::{inertial_to_body, RovState};
-use super::plant::{Diverged, RovPlant};
-use super::reference::RovReference;
-use super::thrusters::CommandConversion;
 use crate::error::CoreResult;
+use crate::processes::pose_reference::RovReference;
 use crate::sim::ZeroOrderHold;
+use crate::vehicles::rov::allocation::{Allocation, THRUSTERS};
+use crate::vehicles::rov::control::{RovControlTerms, RovController};
+use crate::vehicles::rov::model::{inertial_to_body, RovState};
+use crate::vehicles::rov::plant::{Diverged, RovPlant};
+use crate::vehicles::rov::thrusters::CommandConversion;
 
 /// What the agent adds at every physics step (the whole command without a base).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

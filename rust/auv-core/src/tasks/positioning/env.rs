@@ -2,17 +2,17 @@
 //! task. Everything but the task's own pieces (residual mapping, observation, reward
 //! terms, envelope, info) is the generic [`crate::sim::Env`].
 
-use super::allocation::THRUSTERS;
 use super::closed_loop::{ClosedLoop, Residual, Sample, SubstepRecord};
 use super::config::RovConfig;
-use super::control::RovControlTerms;
 use super::episode::EpisodeDraw;
-use super::model::pose;
 use super::task::{self, Termination};
 use super::task_config::ActionMode;
 use crate::error::CoreResult;
 use crate::sim::info::{reward_fields, InfoFields, Value};
 use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, Timing};
+use crate::vehicles::rov::allocation::THRUSTERS;
+use crate::vehicles::rov::control::RovControlTerms;
+use crate::vehicles::rov::model::pose;
 
 /// Physical quantities of the latest reset or step (the Python `info`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -254,11 +254,11 @@ fn action_effect(cfg: &RovConfig, a: &Action) -> Residual {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::env::StepOutcome;
     use crate::error::CoreError;
-    use crate::rov::closed_loop::simulate;
-    use crate::rov::config::Scenario;
-    use crate::rov::control::RovBaseController;
+    use crate::sim::env_core::StepOutcome;
+    use crate::tasks::positioning::closed_loop::simulate;
+    use crate::tasks::positioning::config::Scenario;
+    use crate::vehicles::rov::control::RovBaseController;
 
     fn run(cfg: &RovConfig, seed: u64, actions: &[Vec<f64>]) -> Vec<(Vec<f64>, StepOutcome, RovInfo)> {
         let mut env = RovEnv::new(cfg.clone()).unwrap();

@@ -3,15 +3,15 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::actuator::{DeadZone, Saturation};
 use crate::config::{check_non_negative, check_positive, check_range};
-use crate::control::{BaseController, PaperAConfig};
-use crate::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::error::{CoreError, CoreResult};
-use crate::reference::{ReferenceConfig, ReferenceProfile};
-use crate::remus::params::is_hydrodynamic;
-use crate::remus::{PlantScales, RemusModel, RemusParams};
+use crate::processes::depth_reference::{ReferenceConfig, ReferenceProfile};
 use crate::sim::Timing;
+use crate::vehicles::remus::actuators::{DeadZone, Saturation};
+use crate::vehicles::remus::control::{BaseController, PaperAConfig};
+use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
+use crate::vehicles::remus::params::is_hydrodynamic;
+use crate::vehicles::remus::{PlantScales, RemusModel, RemusParams};
 
 /// Named presets of [`DepthConfig`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

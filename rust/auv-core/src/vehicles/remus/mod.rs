@@ -1,0 +1,12 @@
+//! The REMUS 100 AUV in the vertical plane (Paper A): coefficients, model, the
+//! saturation and dead zone, the disturbance, the actuated plant and Paper A's controllers.
+
+pub mod actuators;
+pub mod control;
+pub mod disturbance;
+pub mod model;
+pub mod params;
+pub mod plant;
+
+pub use model::{kinematics, kinematics_inverse, kinematics_rate, rotate_trig, RemusModel, RemusState};
+pub use params::{PlantScales, RemusParams};

@@ -1,0 +1,16 @@
+//! Paper B's 4-DOF ROV (Bessa, Dutra, Kreuzer et al.): parameters, model, thruster
+//! allocation and dead zones, the disturbance, the actuated plant and the SMC/AFSMC.
+
+pub mod allocation;
+pub mod control;
+pub mod disturbance;
+pub mod fuzzy;
+pub mod model;
+pub mod params;
+pub mod plant;
+pub mod thrusters;
+
+pub use allocation::{Allocation, THRUSTERS};
+pub use control::{RovBaseController, RovControlTerms, RovController, RovControllerConfig};
+pub use model::{RovModel, RovState};
+pub use params::{RovParams, RovScales};
