@@ -23,5 +23,7 @@ pub use sim::batch;
 pub use sim::env_core::{EnvCore, StepOutcome};
 /// `AUVDepth-v0` (REMUS depth tracking).
 pub use tasks::depth;
+/// `AUVPitch-v0` (REMUS pitch tracking with the pitch moment).
+pub use tasks::pitch;
 /// `ROVPositioning-v0` (the ROV positioning task), by the env's Python name.
 pub use tasks::positioning as rov;

@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 mod depth;
 mod errors;
 mod native;
+mod pitch;
 mod rov;
 
 use errors::to_py_err;
@@ -16,16 +17,18 @@ use errors::to_py_err;
 #[pyo3(signature = (env_id, scenario="randomized"))]
 fn default_config(env_id: &str, scenario: &str) -> PyResult<String> {
     use auv_core::depth::DepthTask;
+    use auv_core::pitch::PitchTask;
     use auv_core::rov::RovTask;
     use auv_core::sim::Task;
     let cfg = match env_id {
         DepthTask::ENV_ID => native::default_config_json::<DepthTask>(scenario),
         RovTask::ENV_ID => native::default_config_json::<RovTask>(scenario),
+        PitchTask::ENV_ID => native::default_config_json::<PitchTask>(scenario),
         other => Err(CoreError::config(
             "env_id",
             format!(
                 "unknown environment {other:?}; known: {}",
-                known(&[DepthTask::ENV_ID, RovTask::ENV_ID])
+                known(&[DepthTask::ENV_ID, RovTask::ENV_ID, PitchTask::ENV_ID])
             ),
         )),
     }
@@ -45,6 +48,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<depth::PyDepthBatch>()?;
     m.add_class::<rov::PyRovEnv>()?;
     m.add_class::<rov::PyRovBatch>()?;
+    m.add_class::<pitch::PyPitchEnv>()?;
+    m.add_class::<pitch::PyPitchBatch>()?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(depth::simulate_base, m)?)?;
     m.add_function(wrap_pyfunction!(rov::simulate_rov, m)?)?;

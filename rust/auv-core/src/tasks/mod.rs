@@ -3,4 +3,5 @@
 //! reward terms and envelope, and its `sim::Task` impl (`env.rs`).
 
 pub mod depth;
+pub mod pitch;
 pub mod positioning;

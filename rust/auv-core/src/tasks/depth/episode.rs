@@ -1,13 +1,13 @@
 //! What one episode draws from its seed: the plant, the dead zone, the disturbance
 //! process, the reference and the initial state.
 
-use super::config::DepthConfig;
+use super::config::{DeadZoneConfig, DepthConfig, UncertaintyConfig};
 use crate::error::CoreResult;
 use crate::processes::depth_reference::DepthReference;
 use crate::rng::{self, Stream};
 use crate::vehicles::remus::actuators::DeadZone;
 use crate::vehicles::remus::disturbance::Disturbance;
-use crate::vehicles::remus::{RemusModel, RemusState};
+use crate::vehicles::remus::{RemusModel, RemusParams, RemusState};
 
 /// The random draws of one episode.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -56,7 +56,12 @@ impl EpisodeDraw {
 }
 
 fn draw_plant(cfg: &DepthConfig, seed: u64) -> CoreResult<RemusModel> {
-    let u = &cfg.uncertainty;
+    draw_remus(&cfg.uncertainty, &cfg.plant, seed)
+}
+
+/// The simulated REMUS of episode seed `seed`: `plant` scaled by `u.scale` and, when
+/// randomized, by U(1 +- range) per coefficient (stream Plant). Shared by every REMUS task.
+pub fn draw_remus(u: &UncertaintyConfig, plant: &RemusParams, seed: u64) -> CoreResult<RemusModel> {
     let mut scales = u.scale;
     if u.randomize {
         let mut r = rng::stream(seed, Stream::Plant);
@@ -70,14 +75,20 @@ fn draw_plant(cfg: &DepthConfig, seed: u64) -> CoreResult<RemusModel> {
         }
     }
     // Validation checked the extreme corners, so this cannot fail for a validated config.
-    RemusModel::new(&cfg.plant.scaled(&scales), "uncertainty.")
+    RemusModel::new(&plant.scaled(&scales), "uncertainty.")
 }
 
 fn draw_dead_zone(cfg: &DepthConfig, seed: u64) -> DeadZone {
-    let mut dz = cfg.dead_zone.nominal();
-    if cfg.dead_zone.randomize {
+    draw_remus_dead_zone(&cfg.dead_zone, seed)
+}
+
+/// The REMUS dead zone of episode seed `seed`: nominal break points, each scaled by
+/// U(scale_range) when randomized (stream DeadZone). Shared by every REMUS task.
+pub fn draw_remus_dead_zone(cfg: &DeadZoneConfig, seed: u64) -> DeadZone {
+    let mut dz = cfg.nominal();
+    if cfg.randomize {
         let mut r = rng::stream(seed, Stream::DeadZone);
-        let [lo, hi] = cfg.dead_zone.scale_range;
+        let [lo, hi] = cfg.scale_range;
         for b in dz.b_minus.iter_mut().chain(dz.b_plus.iter_mut()) {
             *b *= rng::uniform(&mut r, lo, hi);
         }

@@ -1,0 +1,119 @@
+//! The REMUS with the agent's pitch moment and a constant surge force, one physics
+//! step at a time (no base controller: the agent commands M directly).
+
+use super::config::PitchConfig;
+use crate::error::CoreResult;
+use crate::processes::pitch_reference::PitchReference;
+use crate::rng::{self, Stream};
+use crate::sim::{Diverged, StepRecord};
+use crate::tasks::depth::episode::{draw_remus, draw_remus_dead_zone};
+use crate::vehicles::remus::disturbance::Disturbance;
+use crate::vehicles::remus::plant::ActuatedPlant;
+use crate::vehicles::remus::RemusState;
+
+/// What one physics step commanded and applied.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PitchRecord {
+    /// Command [X, Z, M] entering the actuators [N, N, N m].
+    pub command: [f64; 3],
+    /// Force after saturation and the dead zone [N, N, N m].
+    pub tau_applied: [f64; 3],
+    /// Disturbance held over the step [N, N, N m].
+    pub disturbance: [f64; 3],
+    /// |M - M_prev| [N m] (0 at the first step).
+    pub command_change: f64,
+    /// 1 if the pitch moment sat strictly inside its dead band, else 0.
+    pub channels_in_band: u32,
+}
+
+impl StepRecord for PitchRecord {
+    fn disturbance(&self) -> &[f64] {
+        &self.disturbance
+    }
+
+    fn command_change(&self) -> f64 {
+        self.command_change
+    }
+
+    fn channels_in_band(&self) -> u32 {
+        self.channels_in_band
+    }
+}
+
+/// One physics step of a standalone run.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PitchSample {
+    /// Time at the end of the step [s].
+    pub time: f64,
+    /// State at the end of the step.
+    pub state: RemusState,
+    /// theta_d at the end of the step [rad].
+    pub pitch_ref: f64,
+    /// What the step commanded and applied.
+    pub record: PitchRecord,
+}
+
+/// Plant and reference of one episode.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct PitchLoop {
+    plant: ActuatedPlant,
+    reference: PitchReference,
+    surge_force: f64,
+    last_moment: Option<f64>,
+}
+
+impl PitchLoop {
+    /// Everything episode seed `seed` draws: plant, dead zone, disturbance, reference, initial pitch.
+    pub fn new(cfg: &PitchConfig, seed: u64) -> CoreResult<Self> {
+        let r = &cfg.reference;
+        let i = &cfg.initial;
+        let pitch = if i.randomize {
+            i.pitch + rng::symmetric(&mut rng::stream(seed, Stream::Initial), i.pitch_range)
+        } else {
+            i.pitch
+        };
+        let plant = ActuatedPlant::new(
+            draw_remus(&cfg.uncertainty, &cfg.plant, seed)?,
+            draw_remus_dead_zone(&cfg.dead_zone, seed),
+            cfg.saturation,
+            Disturbance::new(&cfg.disturbance, seed, cfg.physics_dt),
+            [0.0, 0.0, pitch, i.surge, 0.0, i.pitch_rate],
+            cfg.physics_dt,
+            cfg.envelope.divergence_limit,
+        );
+        Ok(Self {
+            plant,
+            reference: PitchReference::new(r.offset, r.amplitude, r.period, r.randomize, seed),
+            surge_force: cfg.surge_force,
+            last_moment: None,
+        })
+    }
+
+    /// One physics step with pitch moment `moment` [N m] held over it.
+    pub fn substep(&mut self, moment: f64) -> Result<PitchRecord, Diverged> {
+        if !moment.is_finite() {
+            return Err(Diverged);
+        }
+        let command = [self.surge_force, 0.0, moment];
+        let sub = self.plant.substep(&command)?;
+        let command_change = self.last_moment.map_or(0.0, |m| (moment - m).abs());
+        self.last_moment = Some(moment);
+        Ok(PitchRecord {
+            command,
+            tau_applied: sub.tau_applied,
+            disturbance: sub.disturbance,
+            command_change,
+            channels_in_band: u32::from(self.plant.dead_zone().in_band(&command, 2)),
+        })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &ActuatedPlant {
+        &self.plant
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> &PitchReference {
+        &self.reference
+    }
+}
