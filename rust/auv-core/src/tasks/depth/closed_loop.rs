@@ -1,0 +1,155 @@
+//! The plant under its optional base controller, one physics step at a time.
+//! The env's agent step and the standalone [`simulate`] both drive this type, so a
+//! zero residual reproduces the controller alone exactly.
+
+use super::config::DepthConfig;
+use super::episode::EpisodeDraw;
+use crate::error::CoreResult;
+use crate::processes::depth_reference::DepthReference;
+use crate::sim::{StepRecord, ZeroOrderHold};
+use crate::vehicles::remus::control::{ControlTerms, DepthTarget, PaperAController};
+use crate::vehicles::remus::plant::{ActuatedPlant, Diverged};
+
+/// What one physics step commanded and applied.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SubstepRecord {
+    /// Command entering the actuators [N, N, N m].
+    pub command: [f64; 3],
+    /// Force after saturation and dead zone.
+    pub tau_applied: [f64; 3],
+    /// Disturbance held over the step.
+    pub disturbance: [f64; 3],
+    /// |command - previous command|_1: this step's share of the total variation
+    /// (0 at the first step of an episode: leaving rest is not chattering).
+    pub command_change: f64,
+    /// Channels whose command sat strictly inside the dead band (0 to 3).
+    pub channels_in_band: u32,
+}
+
+impl StepRecord for SubstepRecord {
+    fn disturbance(&self) -> &[f64] {
+        &self.disturbance
+    }
+
+    fn command_change(&self) -> f64 {
+        self.command_change
+    }
+
+    fn channels_in_band(&self) -> u32 {
+        self.channels_in_band
+    }
+}
+
+/// Plant, reference and base controller of one episode.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct ClosedLoop {
+    plant: ActuatedPlant,
+    reference: DepthReference,
+    base: ZeroOrderHold<PaperAController>,
+    last_command: Option<[f64; 3]>,
+}
+
+impl ClosedLoop {
+    /// Builds the episode `draw` with the base controller of `cfg` (if any), reset.
+    pub fn new(cfg: &DepthConfig, draw: EpisodeDraw) -> CoreResult<Self> {
+        let controller = if cfg.has_base() {
+            Some(PaperAController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?)
+        } else {
+            None
+        };
+        let plant = ActuatedPlant::new(
+            draw.plant,
+            draw.dead_zone,
+            cfg.saturation,
+            draw.disturbance,
+            draw.initial_state,
+            cfg.physics_dt,
+            cfg.envelope.divergence_limit,
+        );
+        Ok(Self {
+            plant,
+            reference: draw.reference,
+            base: ZeroOrderHold::new(controller, &cfg.timing()),
+            last_command: None,
+        })
+    }
+
+    /// One physics step. `extra_force` is added to the base command (or is the
+    /// whole command without a base); `ref_shift` [m] moves the depth the base tracks.
+    pub fn substep(&mut self, extra_force: &[f64; 3], ref_shift: f64) -> Result<SubstepRecord, Diverged> {
+        let reference = &self.reference;
+        let t = self.plant.time();
+        self.base.update(self.plant.steps(), self.plant.state(), || {
+            let r = reference.at(t);
+            let (x, x_dot) = reference.along_track(t);
+            DepthTarget {
+                x,
+                x_dot,
+                z: r.z + ref_shift,
+                z_dot: r.z_dot,
+                z_ddot: r.z_ddot,
+            }
+        });
+        let command = if self.base.is_active() {
+            let held = &self.base.terms().total;
+            std::array::from_fn(|i| held[i] + extra_force[i])
+        } else {
+            *extra_force
+        };
+        // A non-finite command (e.g. from extreme controller gains) ends the episode as
+        // diverged instead of being silently absorbed by the dead zone.
+        if command.iter().any(|v| !v.is_finite()) {
+            return Err(Diverged);
+        }
+        let sub = self.plant.substep(&command)?;
+        let command_change = self
+            .last_command
+            .map_or(0.0, |last| (0..3).map(|i| (command[i] - last[i]).abs()).sum());
+        self.last_command = Some(command);
+        let channels_in_band = (0..3).filter(|&i| self.plant.dead_zone().in_band(&command, i)).count() as u32;
+        Ok(SubstepRecord {
+            command,
+            tau_applied: sub.tau_applied,
+            disturbance: sub.disturbance,
+            command_change,
+            channels_in_band,
+        })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &ActuatedPlant {
+        &self.plant
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> &DepthReference {
+        &self.reference
+    }
+
+    /// The latest base-controller terms (zeros without a base or before the first step).
+    pub fn terms(&self) -> &ControlTerms {
+        self.base.terms()
+    }
+}
+
+/// One physics step of a standalone closed-loop run.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Sample {
+    /// Time at the end of the step [s].
+    pub time: f64,
+    /// State at the end of the step.
+    pub state: [f64; 6],
+    /// Depth reference at the end of the step [m].
+    pub depth_ref: f64,
+    /// What the step commanded and applied.
+    pub record: SubstepRecord,
+    /// Base-controller terms in force during the step.
+    pub terms: ControlTerms,
+}
+
+/// Runs the base controller of `cfg` alone (zero residual) for `steps` physics
+/// steps of the first episode of master seed `seed`, exactly as the env seeds it.
+/// Stops early if the plant diverges.
+pub fn simulate(cfg: &DepthConfig, seed: u64, steps: u64) -> CoreResult<Vec<Sample>> {
+    crate::sim::simulate::<super::env::DepthTask>(cfg, seed, steps)
+}

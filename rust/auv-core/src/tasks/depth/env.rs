@@ -1,0 +1,308 @@
+//! `AUVDepth-v0` on the env skeleton: the REMUS closed loop under the depth-tracking
+//! task. Everything but the task's own pieces (residual mapping, observation, reward
+//! terms, envelope, info) is the generic [`crate::sim::Env`].
+
+use super::closed_loop::{ClosedLoop, Sample, SubstepRecord};
+use super::config::{DepthConfig, ResidualMode};
+use super::episode::EpisodeDraw;
+use super::task::{self, Termination};
+use crate::error::CoreResult;
+use crate::sim::info::{reward_fields, InfoFields, Value};
+use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, Timing};
+use crate::vehicles::remus::control::ControlTerms;
+
+/// Physical quantities of the latest reset or step (the Python `info`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct DepthInfo {
+    /// Simulated time [s].
+    pub time: f64,
+    /// z [m].
+    pub depth: f64,
+    /// z_d [m] (without any residual reference shift).
+    pub depth_ref: f64,
+    /// theta [rad].
+    pub pitch: f64,
+    /// [x, z, theta, u, w, q].
+    pub state: [f64; 6],
+    /// Command entering the actuators at the last physics step [N, N, N m] (zeros after reset).
+    pub tau_command: [f64; 3],
+    /// Force after saturation and the dead zone at the last physics step [N, N, N m].
+    pub tau_applied: [f64; 3],
+    /// Disturbance averaged over the last step's physics steps [N, N, N m].
+    pub disturbance: [f64; 3],
+    /// Sum over the step's physics steps of |command change|_1 [N]: its share of the total variation.
+    pub command_tv: f64,
+    /// Fraction of (physics step, channel) pairs of the step whose command sat inside the dead band.
+    pub dead_band_fraction: f64,
+    /// Base-controller terms at the last physics step (zeros without a base).
+    pub base: ControlTerms,
+    /// The step's weighted reward costs (zeros after reset), as `reward_<term>`.
+    pub reward: RewardTerms,
+    /// Why the episode terminated, if it did.
+    pub termination: Option<Termination>,
+    /// The episode seed that determined this episode.
+    pub episode_seed: u64,
+}
+
+impl InfoFields for DepthInfo {
+    fn fields(&self, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>)) {
+        f("time", Value::Float(self.time));
+        f("depth", Value::Float(self.depth));
+        f("depth_ref", Value::Float(self.depth_ref));
+        f("pitch", Value::Float(self.pitch));
+        f("state", Value::Floats(&self.state));
+        f("tau_command", Value::Floats(&self.tau_command));
+        f("tau_applied", Value::Floats(&self.tau_applied));
+        f("disturbance", Value::Floats(&self.disturbance));
+        f("command_tv", Value::Float(self.command_tv));
+        f("dead_band_fraction", Value::Float(self.dead_band_fraction));
+        if has_base {
+            let b = &self.base;
+            f("base_command", Value::Floats(&b.total));
+            f("base_computed_torque", Value::Floats(&b.computed_torque));
+            f("base_y_f", Value::Float(b.y_f));
+            f("base_tau_f", Value::Floats(&b.tau_f));
+            f("base_b_minus_hat", Value::Floats(&b.b_minus_hat));
+            f("base_b_plus_hat", Value::Floats(&b.b_plus_hat));
+        }
+        reward_fields(task::REWARD_TERMS, &self.reward, f);
+        f("termination", Value::Label(self.termination.map(|t| t.as_str())));
+        f("episode_seed", Value::Int(self.episode_seed));
+    }
+}
+
+/// The depth-tracking task on the REMUS.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DepthTask;
+
+/// One depth-control environment.
+pub type DepthEnv = Env<DepthTask>;
+
+impl Task for DepthTask {
+    type Config = DepthConfig;
+    type Loop = ClosedLoop;
+    type Residual = ([f64; 3], f64);
+    type Record = SubstepRecord;
+    type Termination = Termination;
+    type Info = DepthInfo;
+    type Sample = Sample;
+
+    const ENV_ID: &'static str = "AUVDepth-v0";
+
+    fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<DepthConfig> {
+        super::config::resolve_config(scenario, overrides)
+    }
+
+    fn validate(cfg: &DepthConfig) -> CoreResult<()> {
+        cfg.validate()
+    }
+
+    fn observation_clip(cfg: &DepthConfig) -> f64 {
+        cfg.observation.clip
+    }
+
+    fn timing(cfg: &DepthConfig) -> Timing {
+        cfg.timing()
+    }
+
+    fn action_dim(cfg: &DepthConfig) -> usize {
+        cfg.action_dim()
+    }
+
+    fn observation_dim(cfg: &DepthConfig) -> usize {
+        task::observation_dim(cfg)
+    }
+
+    fn has_base(cfg: &DepthConfig) -> bool {
+        cfg.has_base()
+    }
+
+    fn dead_band_channels(_: &DepthConfig) -> usize {
+        3
+    }
+
+    fn episode(cfg: &DepthConfig, seed: u64) -> CoreResult<ClosedLoop> {
+        ClosedLoop::new(cfg, EpisodeDraw::new(cfg, seed)?)
+    }
+
+    fn residual(cfg: &DepthConfig, action: &Action) -> ([f64; 3], f64) {
+        action_effect(cfg, action)
+    }
+
+    fn zero_residual(_: &DepthConfig) -> ([f64; 3], f64) {
+        ([0.0; 3], 0.0)
+    }
+
+    fn substep(lp: &mut ClosedLoop, residual: &([f64; 3], f64)) -> Result<SubstepRecord, Diverged> {
+        lp.substep(&residual.0, residual.1)
+    }
+
+    fn observe(cfg: &DepthConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
+        let base = cfg.has_base().then_some(&lp.terms().total);
+        let (state, t) = (lp.plant().state(), lp.plant().time());
+        task::observe(cfg, state, lp.reference(), t, prev_action, base, obs);
+    }
+
+    fn reward(cfg: &DepthConfig, lp: &ClosedLoop, action: &[f64], prev_action: &[f64]) -> RewardTerms {
+        let t = lp.plant().time();
+        let (_, u_ref) = lp.reference().along_track(t);
+        let z_ref = lp.reference().at(t).z;
+        task::reward(cfg, lp.plant().state(), z_ref, u_ref, action, prev_action)
+    }
+
+    fn diverged_reward(cfg: &DepthConfig) -> RewardTerms {
+        task::diverged_reward(cfg)
+    }
+
+    fn check_envelope(cfg: &DepthConfig, lp: &ClosedLoop) -> Option<Termination> {
+        let z_ref = lp.reference().at(lp.plant().time()).z;
+        task::check_envelope(cfg, lp.plant().state(), z_ref)
+    }
+
+    fn reset_info(_: &DepthConfig, lp: &ClosedLoop, episode_seed: u64) -> DepthInfo {
+        let state = *lp.plant().state();
+        DepthInfo {
+            time: 0.0,
+            depth: state[1],
+            depth_ref: lp.reference().at(0.0).z,
+            pitch: state[2],
+            state,
+            episode_seed,
+            ..DepthInfo::default()
+        }
+    }
+
+    fn step_info(
+        _: &DepthConfig,
+        lp: &ClosedLoop,
+        prev: &DepthInfo,
+        summary: &StepSummary<SubstepRecord>,
+        reward: &RewardTerms,
+        termination: Option<Termination>,
+    ) -> DepthInfo {
+        let state = *lp.plant().state();
+        let t = lp.plant().time();
+        let d = &summary.disturbance;
+        DepthInfo {
+            time: t,
+            depth: state[1],
+            depth_ref: lp.reference().at(t).z,
+            pitch: state[2],
+            state,
+            tau_command: summary.last.map_or(prev.tau_command, |l| l.command),
+            tau_applied: summary.last.map_or(prev.tau_applied, |l| l.tau_applied),
+            disturbance: [d[0], d[1], d[2]],
+            command_tv: summary.command_tv,
+            dead_band_fraction: summary.dead_band_fraction,
+            base: *lp.terms(),
+            reward: *reward,
+            termination,
+            episode_seed: prev.episode_seed,
+        }
+    }
+
+    fn sample(lp: &ClosedLoop, record: SubstepRecord) -> Sample {
+        let t = lp.plant().time();
+        Sample {
+            time: t,
+            state: *lp.plant().state(),
+            depth_ref: lp.reference().at(t).z,
+            record,
+            terms: *lp.terms(),
+        }
+    }
+}
+
+/// The force added at every physics step and the depth-reference shift for `action`.
+fn action_effect(cfg: &DepthConfig, action: &Action) -> ([f64; 3], f64) {
+    if !cfg.has_base() {
+        return (std::array::from_fn(|i| action[i] * cfg.action.scale[i]), 0.0);
+    }
+    match cfg.residual_mode {
+        ResidualMode::Force => (std::array::from_fn(|i| action[i] * cfg.residual.force_scale[i]), 0.0),
+        ResidualMode::Reference => ([0.0; 3], action[0] * cfg.residual.reference_scale),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::CoreError;
+    use crate::sim::env_core::StepOutcome;
+    use crate::tasks::depth::config::Scenario;
+
+    fn run(seed: u64, actions: &[[f64; 3]]) -> Vec<(Vec<f64>, StepOutcome, DepthInfo)> {
+        let mut env = DepthEnv::new(DepthConfig::preset(Scenario::Randomized)).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(seed), &mut obs).unwrap();
+        actions
+            .iter()
+            .map(|a| {
+                let (o, i) = env.step(a, &mut obs).unwrap();
+                (obs.clone(), o, *i)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn same_seed_same_episode_bit_for_bit() {
+        let actions: Vec<[f64; 3]> = (0..40).map(|k| [0.1, (k as f64 * 0.3).sin(), -0.2]).collect();
+        let a = run(11, &actions);
+        let b = run(11, &actions);
+        let c = run(12, &actions);
+        assert_eq!(a, b);
+        assert_ne!(a[5].0, c[5].0);
+    }
+
+    #[test]
+    fn step_before_reset_and_bad_actions_are_errors() {
+        let mut env = DepthEnv::new(DepthConfig::default()).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        assert_eq!(env.step(&[0.0; 3], &mut obs).unwrap_err(), CoreError::ResetNeeded);
+        env.reset(Some(0), &mut obs).unwrap();
+        assert!(matches!(
+            env.step(&[0.0, f64::NAN, 0.0], &mut obs),
+            Err(CoreError::Action { .. })
+        ));
+        assert!(matches!(env.step(&[0.0; 2], &mut obs), Err(CoreError::Action { .. })));
+    }
+
+    #[test]
+    fn episode_truncates_at_episode_time() {
+        let mut cfg = DepthConfig::preset(Scenario::Paper);
+        // Open loop the Munk moment pitches the vehicle away: widen the envelope.
+        cfg.envelope.max_depth_error = 1e3;
+        cfg.envelope.max_pitch = 1e3;
+        cfg.envelope.max_pitch_rate = 1e3;
+        let mut env = DepthEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(0), &mut obs).unwrap();
+        let mut steps = 0;
+        loop {
+            let (out, info) = env.step(&[0.3, 0.0, 0.0], &mut obs).unwrap();
+            steps += 1;
+            assert!(obs.iter().all(|v| v.is_finite()));
+            if out.terminated || out.truncated {
+                assert!(out.truncated, "terminated early: {:?}", info.termination);
+                assert!((info.time - 20.0).abs() < 1e-9);
+                break;
+            }
+        }
+        assert_eq!(steps, 400);
+        assert_eq!(env.step(&[0.0; 3], &mut obs).unwrap_err(), CoreError::EpisodeOver);
+    }
+
+    #[test]
+    fn divergence_terminates_with_finite_observations() {
+        let mut cfg = DepthConfig::default();
+        cfg.action.scale = [1e300; 3];
+        let mut env = DepthEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(0), &mut obs).unwrap();
+        let (out, info) = env.step(&[1.0, 1.0, 1.0], &mut obs).unwrap();
+        assert!(out.terminated);
+        assert_eq!(info.termination, Some(Termination::Diverged));
+        assert!(obs.iter().all(|v| v.is_finite()));
+        assert!(out.reward.is_finite());
+    }
+}

@@ -1,0 +1,203 @@
+//! The ROV under its optional base controller, one physics step at a time. The env's
+//! agent step and the standalone [`simulate`] both drive this type, so a zero
+//! residual reproduces the controller alone bit for bit.
+
+use super::config::RovConfig;
+use super::episode::EpisodeDraw;
+use crate::error::CoreResult;
+use crate::processes::pose_reference::RovReference;
+use crate::sim::ZeroOrderHold;
+use crate::vehicles::rov::allocation::{Allocation, THRUSTERS};
+use crate::vehicles::rov::control::{RovControlTerms, RovController};
+use crate::vehicles::rov::model::{inertial_to_body, RovState};
+use crate::vehicles::rov::plant::{Diverged, RovPlant};
+use crate::vehicles::rov::thrusters::CommandConversion;
+
+/// What the agent adds at every physics step (the whole command without a base).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Residual {
+    /// Body-frame force [N, N, N, N m], added to the base force before allocation.
+    Force([f64; 4]),
+    /// Thruster commands [units], added to the base commands after allocation.
+    Thrusters([f64; THRUSTERS]),
+}
+
+impl Residual {
+    /// The zero residual of an action mode with `n` components (4 = force, else thrusters).
+    pub fn zero(n: usize) -> Self {
+        if n == 4 {
+            Residual::Force([0.0; 4])
+        } else {
+            Residual::Thrusters([0.0; THRUSTERS])
+        }
+    }
+}
+
+/// What one physics step commanded and applied.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SubstepRecord {
+    /// Requested body-frame force [N, N, N, N m]: base + residual in force mode; in
+    /// thruster mode B (m_hat u), the force the commands ask for under the controller's slopes.
+    pub tau_command: [f64; 4],
+    /// Thruster commands u = Omega|Omega| sent (before any command limit) [units].
+    pub thrust_command: [f64; THRUSTERS],
+    /// Thrust after the limit and dead zone [N].
+    pub thrust_applied: [f64; THRUSTERS],
+    /// Body-frame force B T that reached the vehicle [N, N, N, N m].
+    pub tau_applied: [f64; 4],
+    /// Disturbance held over the step [N, N, N, N m].
+    pub disturbance: [f64; 4],
+    /// |u - u_previous|_1: this step's share of the command total variation [units].
+    pub command_change: f64,
+    /// Thrusters whose command sat strictly inside the dead band (0 to 8).
+    pub channels_in_band: u32,
+}
+
+impl crate::sim::StepRecord for SubstepRecord {
+    fn disturbance(&self) -> &[f64] {
+        &self.disturbance
+    }
+
+    fn command_change(&self) -> f64 {
+        self.command_change
+    }
+
+    fn channels_in_band(&self) -> u32 {
+        self.channels_in_band
+    }
+}
+
+/// Plant, reference, allocation and base controller of one episode.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct ClosedLoop {
+    plant: RovPlant,
+    reference: RovReference,
+    base: ZeroOrderHold<RovController>,
+    allocation: Allocation,
+    conversion: CommandConversion,
+    base_force: [f64; 4],
+    /// None at the start of an episode: leaving rest is not chattering.
+    last_command: Option<[f64; THRUSTERS]>,
+}
+
+impl ClosedLoop {
+    /// Builds the episode `draw` with the base controller of `cfg` (if any), reset.
+    pub fn new(cfg: &RovConfig, draw: EpisodeDraw) -> CoreResult<Self> {
+        let controller = if cfg.has_base() {
+            Some(RovController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?)
+        } else {
+            None
+        };
+        let allocation = Allocation::new(&cfg.thrusters.allocation, "thrusters.allocation")?;
+        let plant = RovPlant::new(
+            draw.plant,
+            allocation.clone(),
+            draw.dead_zone,
+            cfg.thrusters.limit(),
+            draw.disturbance,
+            draw.initial_state,
+            cfg.physics_dt,
+            cfg.envelope.divergence_limit,
+        );
+        Ok(Self {
+            plant,
+            reference: draw.reference,
+            base: ZeroOrderHold::new(controller, &cfg.timing()),
+            allocation,
+            conversion: cfg.thrusters.conversion(),
+            base_force: [0.0; 4],
+            last_command: None,
+        })
+    }
+
+    /// One physics step with the agent's `residual` held over it.
+    pub fn substep(&mut self, residual: &Residual) -> Result<SubstepRecord, Diverged> {
+        let (reference, t, state) = (&self.reference, self.plant.time(), self.plant.state());
+        if self.base.update(self.plant.steps(), state, || reference.at(t)) {
+            // tau = J^T tau_bar (Eq. 17), held with the controller's zero-order hold.
+            self.base_force = inertial_to_body(state[3], &self.base.terms().total);
+        }
+        let (tau_command, u) = match residual {
+            Residual::Force(f) => {
+                let tau: [f64; 4] = std::array::from_fn(|i| self.base_force[i] + f[i]);
+                (tau, self.conversion.commands(&self.allocation.thrusts(&tau)))
+            }
+            Residual::Thrusters(du) => {
+                let base = self.conversion.commands(&self.allocation.thrusts(&self.base_force));
+                let u: [f64; THRUSTERS] = std::array::from_fn(|j| base[j] + du[j]);
+                (self.allocation.force(&self.conversion.thrusts(&u)), u)
+            }
+        };
+        // A non-finite command (e.g. from extreme controller gains) must end the episode as
+        // diverged: the dead zone would otherwise map NaN to zero thrust and hide it.
+        if u.iter().chain(&tau_command).any(|v| !v.is_finite()) {
+            return Err(Diverged);
+        }
+        let step = self.plant.substep(&u)?;
+        let command_change = self
+            .last_command
+            .map_or(0.0, |last| (0..THRUSTERS).map(|j| (u[j] - last[j]).abs()).sum());
+        self.last_command = Some(u);
+        Ok(SubstepRecord {
+            tau_command,
+            thrust_command: u,
+            thrust_applied: step.thrust_applied,
+            tau_applied: step.tau_applied,
+            disturbance: step.disturbance,
+            command_change,
+            channels_in_band: step.in_band,
+        })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &RovPlant {
+        &self.plant
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> &RovReference {
+        &self.reference
+    }
+
+    /// The base controller, if any.
+    pub fn controller(&self) -> Option<&RovController> {
+        self.base.controller()
+    }
+
+    /// The latest base-controller terms (zeros without a base or before the first step).
+    pub fn terms(&self) -> &RovControlTerms {
+        self.base.terms()
+    }
+
+    /// The base controller's held body-frame force J^T tau_bar (zeros without a base).
+    pub fn base_force(&self) -> &[f64; 4] {
+        &self.base_force
+    }
+
+    /// The base controller's thruster commands for the held force (zeros without a base).
+    pub fn base_commands(&self) -> [f64; THRUSTERS] {
+        self.conversion.commands(&self.allocation.thrusts(&self.base_force))
+    }
+}
+
+/// One physics step of a standalone closed-loop run.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Sample {
+    /// Time at the end of the step [s].
+    pub time: f64,
+    /// State at the end of the step.
+    pub state: RovState,
+    /// Reference pose at the end of the step [m, m, m, rad].
+    pub pose_ref: [f64; 4],
+    /// What the step commanded and applied.
+    pub record: SubstepRecord,
+    /// Base-controller terms in force during the step.
+    pub terms: RovControlTerms,
+}
+
+/// Runs the base controller of `cfg` alone (zero residual) for `steps` physics steps
+/// of the first episode of master seed `seed`, exactly as the env seeds it. Stops
+/// early if the plant diverges.
+pub fn simulate(cfg: &RovConfig, seed: u64, steps: u64) -> CoreResult<Vec<Sample>> {
+    crate::sim::simulate::<super::env::RovTask>(cfg, seed, steps)
+}

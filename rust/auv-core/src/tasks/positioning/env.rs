@@ -1,0 +1,393 @@
+//! `ROVPositioning-v0` on the env skeleton: the ROV closed loop under the positioning
+//! task. Everything but the task's own pieces (residual mapping, observation, reward
+//! terms, envelope, info) is the generic [`crate::sim::Env`].
+
+use super::closed_loop::{ClosedLoop, Residual, Sample, SubstepRecord};
+use super::config::RovConfig;
+use super::episode::EpisodeDraw;
+use super::task::{self, Termination};
+use super::task_config::ActionMode;
+use crate::error::CoreResult;
+use crate::sim::info::{reward_fields, InfoFields, Value};
+use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, Timing};
+use crate::vehicles::rov::allocation::THRUSTERS;
+use crate::vehicles::rov::control::RovControlTerms;
+use crate::vehicles::rov::model::pose;
+
+/// Physical quantities of the latest reset or step (the Python `info`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct RovInfo {
+    /// Simulated time [s].
+    pub time: f64,
+    /// [x, y, z, psi] [m, m, m, rad].
+    pub pose: [f64; 4],
+    /// Reference pose x_d [m, m, m, rad].
+    pub pose_ref: [f64; 4],
+    /// [x, y, z, psi, v_x, v_y, v_z, w_z].
+    pub state: [f64; 8],
+    /// Requested body-frame force at the last physics step [N, N, N, N m] (zeros after reset).
+    pub tau_command: [f64; 4],
+    /// Thruster commands u = Omega|Omega| at the last physics step [units].
+    pub thrust_command: [f64; THRUSTERS],
+    /// Thrust after limit and dead zone at the last physics step [N].
+    pub thrust_applied: [f64; THRUSTERS],
+    /// Disturbance averaged over the step's physics steps [N, N, N, N m].
+    pub disturbance: [f64; 4],
+    /// Sum over the step's physics steps of |u - u_prev|_1 [units].
+    pub command_tv: f64,
+    /// Fraction of (physics step, thruster) pairs of the step whose command sat inside the dead band.
+    pub dead_band_fraction: f64,
+    /// Base-controller terms (inertial frame) at the last update (zeros without a base).
+    pub base: RovControlTerms,
+    /// The step's weighted reward costs (zeros after reset), as `reward_<term>`.
+    pub reward: RewardTerms,
+    /// Why the episode terminated, if it did.
+    pub termination: Option<Termination>,
+    /// The episode seed that determined this episode.
+    pub episode_seed: u64,
+}
+
+impl InfoFields for RovInfo {
+    fn fields(&self, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>)) {
+        f("time", Value::Float(self.time));
+        f("pose", Value::Floats(&self.pose));
+        f("pose_ref", Value::Floats(&self.pose_ref));
+        f("state", Value::Floats(&self.state));
+        f("tau_command", Value::Floats(&self.tau_command));
+        f("thrust_command", Value::Floats(&self.thrust_command));
+        f("thrust_applied", Value::Floats(&self.thrust_applied));
+        f("disturbance", Value::Floats(&self.disturbance));
+        f("command_tv", Value::Float(self.command_tv));
+        f("dead_band_fraction", Value::Float(self.dead_band_fraction));
+        if has_base {
+            let b = &self.base;
+            f("base_command", Value::Floats(&b.total));
+            f("base_model", Value::Floats(&b.model));
+            f("base_fuzzy", Value::Floats(&b.fuzzy));
+            f("base_switching", Value::Floats(&b.switching));
+            f("base_gain", Value::Floats(&b.gain));
+            f("base_s", Value::Floats(&b.s));
+        }
+        reward_fields(task::REWARD_TERMS, &self.reward, f);
+        f("termination", Value::Label(self.termination.map(|t| t.as_str())));
+        f("episode_seed", Value::Int(self.episode_seed));
+    }
+}
+
+/// The positioning task on Paper B's ROV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RovTask;
+
+/// One ROV positioning environment.
+pub type RovEnv = Env<RovTask>;
+
+impl Task for RovTask {
+    type Config = RovConfig;
+    type Loop = ClosedLoop;
+    type Residual = Residual;
+    type Record = SubstepRecord;
+    type Termination = Termination;
+    type Info = RovInfo;
+    type Sample = Sample;
+
+    const ENV_ID: &'static str = "ROVPositioning-v0";
+
+    fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<RovConfig> {
+        super::config::resolve_config(scenario, overrides)
+    }
+
+    fn validate(cfg: &RovConfig) -> CoreResult<()> {
+        cfg.validate()
+    }
+
+    fn observation_clip(cfg: &RovConfig) -> f64 {
+        cfg.observation.clip
+    }
+
+    fn timing(cfg: &RovConfig) -> Timing {
+        cfg.timing()
+    }
+
+    fn action_dim(cfg: &RovConfig) -> usize {
+        cfg.action_dim()
+    }
+
+    fn observation_dim(cfg: &RovConfig) -> usize {
+        task::observation_dim(cfg)
+    }
+
+    fn has_base(cfg: &RovConfig) -> bool {
+        cfg.has_base()
+    }
+
+    fn dead_band_channels(_: &RovConfig) -> usize {
+        THRUSTERS
+    }
+
+    fn episode(cfg: &RovConfig, seed: u64) -> CoreResult<ClosedLoop> {
+        ClosedLoop::new(cfg, EpisodeDraw::new(cfg, seed)?)
+    }
+
+    fn residual(cfg: &RovConfig, action: &Action) -> Residual {
+        action_effect(cfg, action)
+    }
+
+    fn zero_residual(cfg: &RovConfig) -> Residual {
+        Residual::zero(cfg.action_dim())
+    }
+
+    fn substep(lp: &mut ClosedLoop, residual: &Residual) -> Result<SubstepRecord, Diverged> {
+        lp.substep(residual)
+    }
+
+    fn observe(cfg: &RovConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
+        write_observation(cfg, lp, prev_action, obs);
+    }
+
+    fn reward(cfg: &RovConfig, lp: &ClosedLoop, action: &[f64], prev_action: &[f64]) -> RewardTerms {
+        let r = lp.reference().at(lp.plant().time());
+        task::reward(cfg, lp.plant().state(), &r, action, prev_action)
+    }
+
+    fn diverged_reward(cfg: &RovConfig) -> RewardTerms {
+        task::diverged_reward(cfg)
+    }
+
+    fn check_envelope(cfg: &RovConfig, lp: &ClosedLoop) -> Option<Termination> {
+        let r = lp.reference().at(lp.plant().time());
+        task::check_envelope(cfg, lp.plant().state(), &r)
+    }
+
+    fn reset_info(_: &RovConfig, lp: &ClosedLoop, episode_seed: u64) -> RovInfo {
+        let state = *lp.plant().state();
+        RovInfo {
+            time: 0.0,
+            pose: pose(&state),
+            pose_ref: lp.reference().at(0.0).pose,
+            state,
+            episode_seed,
+            ..RovInfo::default()
+        }
+    }
+
+    fn step_info(
+        _: &RovConfig,
+        lp: &ClosedLoop,
+        prev: &RovInfo,
+        summary: &StepSummary<SubstepRecord>,
+        reward: &RewardTerms,
+        termination: Option<Termination>,
+    ) -> RovInfo {
+        let state = *lp.plant().state();
+        let t = lp.plant().time();
+        let d = &summary.disturbance;
+        let last = summary.last;
+        RovInfo {
+            time: t,
+            pose: pose(&state),
+            pose_ref: lp.reference().at(t).pose,
+            state,
+            tau_command: last.map_or(prev.tau_command, |l| l.tau_command),
+            thrust_command: last.map_or(prev.thrust_command, |l| l.thrust_command),
+            thrust_applied: last.map_or(prev.thrust_applied, |l| l.thrust_applied),
+            disturbance: [d[0], d[1], d[2], d[3]],
+            command_tv: summary.command_tv,
+            dead_band_fraction: summary.dead_band_fraction,
+            base: *lp.terms(),
+            reward: *reward,
+            termination,
+            episode_seed: prev.episode_seed,
+        }
+    }
+
+    fn sample(lp: &ClosedLoop, record: SubstepRecord) -> Sample {
+        let t = lp.plant().time();
+        Sample {
+            time: t,
+            state: *lp.plant().state(),
+            pose_ref: lp.reference().at(t).pose,
+            record,
+            terms: *lp.terms(),
+        }
+    }
+}
+
+/// Observation of the episode's current state; the base output is expressed in
+/// action units (force / action.force_scale or command / action.thruster_scale).
+fn write_observation(cfg: &RovConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
+    let n = prev_action.len();
+    let mut buf = [0.0; THRUSTERS];
+    match cfg.action_mode {
+        ActionMode::Force => {
+            for (b, (f, s)) in buf.iter_mut().zip(lp.base_force().iter().zip(cfg.action.force_scale)) {
+                *b = f / s;
+            }
+        }
+        ActionMode::Thrusters => {
+            for (b, u) in buf.iter_mut().zip(lp.base_commands()) {
+                *b = u / cfg.action.thruster_scale;
+            }
+        }
+    }
+    let base = cfg.has_base().then_some(&buf[..n]);
+    task::observe(
+        cfg,
+        lp.plant().state(),
+        lp.reference(),
+        lp.plant().time(),
+        prev_action,
+        base,
+        obs,
+    );
+}
+
+/// What the agent adds at every physics step for `action`.
+fn action_effect(cfg: &RovConfig, a: &Action) -> Residual {
+    match (cfg.action_mode, cfg.has_base()) {
+        (ActionMode::Force, false) => Residual::Force(std::array::from_fn(|i| a[i] * cfg.action.force_scale[i])),
+        (ActionMode::Force, true) => Residual::Force(std::array::from_fn(|i| a[i] * cfg.residual.force_scale[i])),
+        (ActionMode::Thrusters, false) => Residual::Thrusters(a.map(|x| x * cfg.action.thruster_scale)),
+        (ActionMode::Thrusters, true) => Residual::Thrusters(a.map(|x| x * cfg.residual.thruster_scale)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::CoreError;
+    use crate::sim::env_core::StepOutcome;
+    use crate::tasks::positioning::closed_loop::simulate;
+    use crate::tasks::positioning::config::Scenario;
+    use crate::vehicles::rov::control::RovBaseController;
+
+    fn run(cfg: &RovConfig, seed: u64, actions: &[Vec<f64>]) -> Vec<(Vec<f64>, StepOutcome, RovInfo)> {
+        let mut env = RovEnv::new(cfg.clone()).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(seed), &mut obs).unwrap();
+        actions
+            .iter()
+            .map(|a| {
+                let (o, i) = env.step(a, &mut obs).unwrap();
+                (obs.clone(), o, *i)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn same_seed_same_episode_bit_for_bit() {
+        let cfg = RovConfig::preset(Scenario::Randomized);
+        let actions: Vec<Vec<f64>> = (0..40).map(|k| vec![0.2, (k as f64 * 0.3).sin(), -0.1, 0.05]).collect();
+        let a = run(&cfg, 11, &actions);
+        assert_eq!(a, run(&cfg, 11, &actions));
+        let c = run(&cfg, 12, &actions);
+        assert_ne!(a[5].0, c[5].0);
+        assert_ne!(a[0].2.episode_seed, c[0].2.episode_seed);
+    }
+
+    #[test]
+    fn zero_residual_reproduces_the_controller_alone_bit_for_bit() {
+        for (mode, kind) in [
+            (ActionMode::Force, RovBaseController::Afsmc),
+            (ActionMode::Thrusters, RovBaseController::Smc),
+        ] {
+            let mut cfg = RovConfig::preset(Scenario::Randomized);
+            cfg.action_mode = mode;
+            cfg.base_controller = kind;
+            let steps = 40;
+            let zero = vec![vec![0.0; cfg.action_dim()]; steps];
+            let env = run(&cfg, 3, &zero);
+            let sim = simulate(&cfg, 3, (steps * cfg.substeps()) as u64).unwrap();
+            for (k, (_, _, info)) in env.iter().enumerate() {
+                let s = &sim[(k + 1) * cfg.substeps() - 1];
+                assert_eq!(info.state, s.state, "{mode:?} step {k}");
+                assert_eq!(info.thrust_command, s.record.thrust_command);
+                assert_eq!(info.base, s.terms);
+            }
+        }
+    }
+
+    #[test]
+    fn observation_layout_and_bounds() {
+        let mut cfg = RovConfig::preset(Scenario::Case1);
+        let dims = |c: &RovConfig| RovEnv::new(c.clone()).unwrap().observation_dim();
+        assert_eq!(dims(&cfg), 12 + 8 + 4);
+        cfg.base_controller = RovBaseController::Afsmc;
+        assert_eq!(dims(&cfg), 12 + 8 + 4 + 4);
+        cfg.action_mode = ActionMode::Thrusters;
+        assert_eq!(dims(&cfg), 12 + 8 + 8 + 8);
+        cfg.action_mode = ActionMode::Force;
+        let mut env = RovEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(0), &mut obs).unwrap();
+        // Case 1 at t = 0: body-frame pose error (2.5, 2, 0, pi/2) over the unit scales.
+        assert_eq!(&obs[..2], &[2.5, 2.0]);
+        assert!((obs[3] - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        let info = *env.step(&[0.0; 4], &mut obs).unwrap().1;
+        assert!(obs.iter().all(|v| v.abs() <= 5.0));
+        // The base output (last 4) is the held force over action.force_scale.
+        let base = env.closed_loop().unwrap().base_force()[0] / 40.0;
+        assert_eq!(obs[obs.len() - 4], base);
+        assert!(info.base.total[0] > 0.0 && info.dead_band_fraction <= 1.0);
+    }
+
+    #[test]
+    fn step_before_reset_and_bad_actions_are_errors() {
+        let mut env = RovEnv::new(RovConfig::default()).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        assert_eq!(env.step(&[0.0; 4], &mut obs).unwrap_err(), CoreError::ResetNeeded);
+        env.reset(Some(0), &mut obs).unwrap();
+        assert!(matches!(
+            env.step(&[0.0, f64::NAN, 0.0, 0.0], &mut obs),
+            Err(CoreError::Action { .. })
+        ));
+        assert!(matches!(env.step(&[0.0; 8], &mut obs), Err(CoreError::Action { .. })));
+        let mut short = vec![0.0; 3];
+        assert!(env.reset(None, &mut short).is_err());
+    }
+
+    #[test]
+    fn episode_truncates_at_episode_time() {
+        let mut cfg = RovConfig::preset(Scenario::Case1);
+        cfg.episode_time = 2.0;
+        cfg.base_controller = RovBaseController::Smc;
+        let mut env = RovEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(0), &mut obs).unwrap();
+        let mut steps = 0;
+        loop {
+            let (out, info) = env.step(&[0.0; 4], &mut obs).unwrap();
+            steps += 1;
+            assert!((0.0..=1.0).contains(&out.reward));
+            if out.terminated || out.truncated {
+                assert!(out.truncated, "terminated early: {:?}", info.termination);
+                assert!((info.time - 2.0).abs() < 1e-9);
+                break;
+            }
+        }
+        assert_eq!(steps, 40);
+        assert_eq!(env.step(&[0.0; 4], &mut obs).unwrap_err(), CoreError::EpisodeOver);
+    }
+
+    #[test]
+    fn divergence_and_envelope_terminate_with_finite_observations() {
+        let mut cfg = RovConfig::default();
+        cfg.action.force_scale = [1e300; 4];
+        let mut env = RovEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(0), &mut obs).unwrap();
+        let (out, info) = env.step(&[1.0; 4], &mut obs).unwrap();
+        assert!(out.terminated);
+        assert_eq!(info.termination, Some(Termination::Diverged));
+        assert!(obs.iter().all(|v| v.is_finite()) && out.reward.is_finite());
+
+        let mut cfg = RovConfig::preset(Scenario::Case1);
+        cfg.envelope.max_speed = 0.05;
+        let mut env = RovEnv::new(cfg).unwrap();
+        env.reset(Some(0), &mut obs).unwrap();
+        let end = (0..200).find_map(|_| {
+            let (out, info) = env.step(&[1.0, 0.0, 0.0, 0.0], &mut obs).unwrap();
+            out.terminated.then_some(info.termination)
+        });
+        assert_eq!(end, Some(Some(Termination::Speed)));
+    }
+}

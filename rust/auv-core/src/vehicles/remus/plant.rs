@@ -1,0 +1,128 @@
+//! The actuated plant of one episode: command -> saturation -> dead zone ->
+//! (+ disturbance) -> RK4 substep. No task logic lives here.
+
+use nalgebra::Vector3;
+
+use crate::integrate::rk4_step;
+use crate::vehicles::remus::actuators::{DeadZone, Saturation};
+use crate::vehicles::remus::disturbance::Disturbance;
+use crate::vehicles::remus::{rotate_trig, RemusModel, RemusState};
+
+/// One physics step's actuator and disturbance values.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Substep {
+    /// Force after saturation and the dead zone [N, N, N m].
+    pub tau_applied: [f64; 3],
+    /// Disturbance force held over the step [N, N, N m].
+    pub disturbance: [f64; 3],
+}
+
+pub use crate::sim::Diverged;
+
+/// The simulated vehicle with its actuators and disturbance.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct ActuatedPlant {
+    model: RemusModel,
+    dead_zone: DeadZone,
+    saturation: Saturation,
+    disturbance: Disturbance,
+    state: RemusState,
+    dt: f64,
+    steps: u64,
+    divergence_limit: f64,
+    /// sin and cos of the current pitch, carried from step to step (see [`ActuatedPlant::substep`]).
+    pitch_trig: (f64, f64),
+}
+
+/// Physics steps between exact re-evaluations of the carried sin/cos of the pitch.
+const TRIG_REANCHOR_STEPS: u64 = 1024;
+
+impl ActuatedPlant {
+    /// A plant at `state`, t = 0.
+    pub fn new(
+        model: RemusModel,
+        dead_zone: DeadZone,
+        saturation: Saturation,
+        disturbance: Disturbance,
+        state: RemusState,
+        dt: f64,
+        divergence_limit: f64,
+    ) -> Self {
+        Self {
+            model,
+            dead_zone,
+            saturation,
+            disturbance,
+            state,
+            dt,
+            steps: 0,
+            divergence_limit,
+            pitch_trig: state[2].sin_cos(),
+        }
+    }
+
+    /// Advances one physics step under command `tau_command` (held over the step).
+    pub fn substep(&mut self, tau_command: &[f64; 3]) -> Result<Substep, Diverged> {
+        let tau_applied = self.dead_zone.apply(&self.saturation.apply(tau_command));
+        let disturbance = self.disturbance.sample(self.time());
+        let force = Vector3::new(
+            tau_applied[0] + disturbance[0],
+            tau_applied[1] + disturbance[1],
+            tau_applied[2] + disturbance[2],
+        );
+        let model = &self.model;
+        let theta0 = self.state[2];
+        // The pitch moves by about q h per step, so every sin/cos the four RK4 stages and
+        // the next step need follows from the carried pair by angle addition; an exact
+        // libm evaluation every TRIG_REANCHOR_STEPS keeps rounding from accumulating.
+        let (sin0, cos0) = if self.steps % TRIG_REANCHOR_STEPS == 0 {
+            theta0.sin_cos()
+        } else {
+            self.pitch_trig
+        };
+        let next = rk4_step(&self.state, self.dt, |s| {
+            let (sin, cos) = rotate_trig(sin0, cos0, theta0, s[2]);
+            model.derivative_with_trig(s, &force, sin, cos)
+        });
+        if crate::sim::plant::diverged(&next, self.divergence_limit) {
+            return Err(Diverged);
+        }
+        self.pitch_trig = rotate_trig(sin0, cos0, theta0, next[2]);
+        self.state = next;
+        self.steps += 1;
+        Ok(Substep {
+            tau_applied,
+            disturbance,
+        })
+    }
+
+    /// [x, z, theta, u, w, q].
+    pub fn state(&self) -> &RemusState {
+        &self.state
+    }
+
+    /// Physics steps taken since the episode started.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Simulated time [s], counted in whole physics steps so it never drifts.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt
+    }
+
+    /// The episode's dead zone.
+    pub fn dead_zone(&self) -> &DeadZone {
+        &self.dead_zone
+    }
+
+    /// The simulated (true) model.
+    pub fn model(&self) -> &RemusModel {
+        &self.model
+    }
+
+    /// The disturbance process (its drawn parameters).
+    pub fn disturbance(&self) -> &Disturbance {
+        &self.disturbance
+    }
+}
