@@ -43,6 +43,10 @@ def pose_tracking(info: dict[str, Any]) -> Tracking:
     )
 
 
+def pitch_tracking(info: dict[str, Any]) -> Tracking:
+    return Tracking(info["pitch"], info["pitch_ref"], info["pitch_ref"] - info["pitch"])
+
+
 @dataclass(frozen=True)
 class EnvSpec:
     """One registered env.
@@ -105,6 +109,8 @@ SPECS: dict[str, EnvSpec] = {
             residual_variants={4: {}, 8: {"action_mode": "thrusters"}},
             suites={"test": "rov-test-v1"},
         ),
+        EnvSpec("AUVPitch-v0", "AUVPitch", "pitch", "Pitch", (), pitch_tracking, "pitch [rad]", "pitch-tracking",
+                "$\\theta_d - \\theta$ [mrad]", signed_error=True),
     )
 }
 

@@ -13,17 +13,15 @@ import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import auv_gym
-from auv_gym.baselines import CONTROLLERS
+from auv_gym.registry import SPECS
 from auv_gym.errors import ConfigError, ConfigTypeError, ResetNeededError, UnknownConfigKeyError
-from auv_gym.suite import load_suite
+from auv_gym.suite import Case, load_suite
 
 ENV_IDS = pytest.mark.parametrize("env_id", auv_gym.ENV_IDS)
-SUITES = {"AUVDepth-v0": "depth-test-v1", "ROVPositioning-v0": "rov-test-v1"}
-# A pinned start that differs from every randomized draw.
-PINNED = {
-    "AUVDepth-v0": {"initial": {"randomize": False, "depth_offset": 1.25}},
-    "ROVPositioning-v0": {"initial": {"randomize": False, "pose": [0.3, -0.2, 0.1, 0.05]}},
-}
+WITH_SUITES = pytest.mark.parametrize("env_id", [i for i in auv_gym.ENV_IDS if SPECS[i].suites])
+WITH_BASE = pytest.mark.parametrize("env_id", [i for i in auv_gym.ENV_IDS if SPECS[i].controllers])
+# A pinned start: every env's nominal initial state, which no randomized draw hits.
+PINNED = {"initial": {"randomize": False}}
 
 
 def rollout(env: gym.Env, steps: int, action_seed: int = 0, **reset_kwargs) -> list[np.ndarray]:
@@ -50,13 +48,13 @@ def same(a: list[np.ndarray], b: list[np.ndarray]) -> bool:
 @ENV_IDS
 def test_config_option_applies_to_one_episode_and_keeps_the_seed_sequence(env_id):
     plain, optioned = gym.make(env_id), gym.make(env_id)
-    pinned = gym.make(env_id, **PINNED[env_id])
+    pinned = gym.make(env_id, **PINNED)
     first = rollout(plain, 10, seed=3)
     assert same(rollout(optioned, 10, seed=3), first)
     # The pinned episode is the one a pinned env would draw from the same seed sequence.
     rollout(pinned, 10, seed=3)
     want_pinned = rollout(pinned, 10)
-    got_pinned = rollout(optioned, 10, options={"config": PINNED[env_id]})
+    got_pinned = rollout(optioned, 10, options={"config": PINNED})
     assert same(got_pinned, want_pinned)
     assert not same(got_pinned, rollout(plain, 10))
     # Without options the env's own configuration returns, and the sequence continued.
@@ -65,9 +63,8 @@ def test_config_option_applies_to_one_episode_and_keeps_the_seed_sequence(env_id
 
 
 @ENV_IDS
-def test_case_option_reproduces_the_suite_case(env_id):
-    suite = load_suite(SUITES[env_id])
-    case = suite.cases[1]
+def test_case_option_reproduces_the_case(env_id):
+    case = Case("pinned", "randomized", 12, PINNED)
     want = rollout(case.make_env(env_id), 20, seed=case.seed)
     env = gym.make(env_id)
     rollout(env, 3, seed=99)
@@ -79,10 +76,19 @@ def test_case_option_reproduces_the_suite_case(env_id):
     assert same(other, rollout(case.make_env(env_id), 20, seed=case.seed + 1))
 
 
+@WITH_SUITES
+def test_case_option_reproduces_a_shipped_suite_case(env_id):
+    suite = load_suite(SPECS[env_id].suites["test"])
+    case = suite.cases[1]
+    env = gym.make(env_id)
+    rollout(env, 3, seed=99)
+    assert same(rollout(env, 20, options={"case": case}), rollout(case.make_env(env_id), 20, seed=case.seed))
+
+
 @ENV_IDS
 def test_pickle_mid_optioned_episode_continues(env_id):
     env = gym.make(env_id).unwrapped
-    env.reset(seed=5, options={"config": PINNED[env_id]})
+    env.reset(seed=5, options={"config": PINNED})
     for _ in range(3):
         env.step(env.action_space.sample() * 0)
     for clone in (pickle.loads(pickle.dumps(env)), copy.deepcopy(env)):
@@ -115,22 +121,29 @@ def test_bad_options_name_the_field_and_leave_the_env_usable(env_id, options, er
     assert same(rollout(env, 5, seed=1), rollout(gym.make(env_id), 5, seed=1))
 
 
-@ENV_IDS
+@WITH_BASE
 def test_options_that_change_the_spaces_are_rejected(env_id):
     env = gym.make(env_id)
     with pytest.raises(ConfigError) as exc_info:
-        env.reset(options={"config": {"base_controller": CONTROLLERS[env_id][0]}})
+        env.reset(options={"config": {"base_controller": SPECS[env_id].controllers[0]}})
     assert exc_info.value.field == "options.config"
 
 
 # -- AutoresetMode.DISABLED --------------------------------------------------------------
 
 
-@ENV_IDS
-@pytest.mark.parametrize("config", [{}, {"base": True}], ids=["plain", "base"])
+def variants() -> list:
+    """(env_id, make kwargs) of every env, alone and on its last base controller."""
+    out = []
+    for env_id, spec in SPECS.items():
+        out.append(pytest.param(env_id, {}, id=f"{env_id}-plain"))
+        if spec.controllers:
+            out.append(pytest.param(env_id, {"base_controller": spec.controllers[-1]}, id=f"{env_id}-base"))
+    return out
+
+
+@pytest.mark.parametrize(("env_id", "config"), variants())
 def test_disabled_autoreset_matches_sync_vector_env(env_id, config):
-    if config:
-        config = {"base_controller": CONTROLLERS[env_id][-1]}
     short = {"episode_time": 0.2, **config}
     n = 3
     native = gym.make_vec(

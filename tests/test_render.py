@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 
 import auv_gym
+from auv_gym.registry import SPECS
 from auv_gym.errors import ConfigError
 
 pytest.importorskip("matplotlib")
 
-BASE = {"AUVDepth-v0": "ct-aftc-dzc", "ROVPositioning-v0": "afsmc"}
+# A base controller where the env has one, so the vehicle moves under a zero action.
+BASE = {env_id: {"base_controller": spec.controllers[-1]} if spec.controllers else {} for env_id, spec in SPECS.items()}
 SCENARIO = {"AUVDepth-v0": "paper", "ROVPositioning-v0": "case1"}
 
 
@@ -49,7 +51,7 @@ def test_frame_before_any_reset_is_valid(env_id):
 
 
 def test_frames_change_as_the_vehicle_moves(env_id):
-    env = make(env_id, scenario=SCENARIO[env_id], base_controller=BASE[env_id])
+    env = make(env_id, scenario=SCENARIO.get(env_id, "randomized"), **BASE[env_id])
     env.reset(seed=0)
     first = env.render()
     zero = np.zeros(env.action_space.shape, np.float32)

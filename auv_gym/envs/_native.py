@@ -4,6 +4,8 @@ dtype checks, pickling. Each env subclass names its core class and documents its
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from typing import Any
 
 import gymnasium as gym
@@ -19,9 +21,16 @@ from auv_gym.errors import ConfigError, ConfigTypeError, UnknownConfigKeyError
 RENDER_MODES = ("rgb_array", "human")
 
 
+def has_display() -> bool:
+    """Whether a window can open (render_mode="human")."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or sys.platform in ("darwin", "win32")
+
+
 class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     """Base of the single envs; see the subclasses for the spec."""
 
+    # "human" is listed even headless (make() would otherwise wrap rgb_array frames in
+    # Gymnasium's pygame HumanRendering); without a display it raises a ConfigError that says so.
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 20}
     _core_class: Any = None
     # "module:Class" of the env's renderer, imported only when a render_mode is set,

@@ -12,8 +12,6 @@ are static and only the numbers of a :class:`Readout` are redrawn.
 
 from __future__ import annotations
 
-import os
-import sys
 import time
 import weakref
 from collections.abc import Sequence
@@ -21,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from auv_gym.envs._native import has_display
 from auv_gym.errors import ConfigError
 
 WIDTH, HEIGHT, DPI = 640, 480, 100
@@ -77,8 +76,7 @@ class Window:
     """The on-screen window of ``render_mode="human"``: shows each frame, paced to real time."""
 
     def __init__(self, fps: float) -> None:
-        display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-        if not (display or sys.platform in ("darwin", "win32")):
+        if not has_display():
             raise ConfigError(
                 "render_mode='human' needs a display, but $DISPLAY is not set; use render_mode='rgb_array' "
                 "(env.render() returns the frame) or gymnasium.wrappers.RecordVideo to write a video",
