@@ -60,7 +60,7 @@ class NativeSB3VecEnv(VecEnv):
 
     Args:
         num_envs: number of envs.
-        scenario: ``"randomized"`` or ``"paper"``.
+        scenario: one of the env's scenarios (``"randomized"``, the default; see its docstring).
         seed: if given, seeds the first reset (env i gets ``seed + i``, as SB3 does).
         threads: worker threads across envs.
         max_episode_steps: extra truncation after this many steps.

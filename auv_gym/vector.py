@@ -99,7 +99,7 @@ class NativeVectorEnv(gym.vector.VectorEnv):
 
     Args:
         num_envs: number of envs.
-        scenario: ``"randomized"`` or ``"paper"``.
+        scenario: one of the env's scenarios (``"randomized"``, the default; see its docstring).
         autoreset_mode: ``NEXT_STEP`` (default), ``SAME_STEP`` (final data in
             ``info["final_obs"]`` / ``info["final_info"]``) or ``DISABLED`` (ended envs
             wait for ``reset(options={"reset_mask": mask})``; stepping one raises

@@ -1,6 +1,11 @@
-"""``ROVPositioning-v0`` through its Python surface: API conformance, spaces, info,
-seeding, the Paper B scenarios, the residual base controllers, Paper B's acceptance
-criteria, bad input, divergence and pickling.
+"""What is particular to ``ROVPositioning-v0`` through its Python surface: documented
+spaces and info, the Paper B scenarios, the residual base controllers, Paper B's
+acceptance criteria, the ROV's own bad configurations, divergence.
+
+The contract every env keeps (the Gymnasium and SB3 checkers on every scenario of the
+benchmark suites, seeding and determinism, bad actions, episode bookkeeping, the errors
+of every key of the default configuration, pickling) is in ``test_contract_single.py``
+and ``test_contract_config.py``, run on every registered env.
 
 Bad input must raise the package's own exception classes: ``pyo3_runtime.PanicException``
 derives from ``BaseException``, so it would escape ``pytest.raises`` and fail the test.
@@ -8,9 +13,7 @@ derives from ``BaseException``, so it would escape ``pytest.raises`` and fail th
 
 from __future__ import annotations
 
-import copy
 import math
-import pickle
 import warnings
 from typing import Any
 
@@ -22,15 +25,7 @@ from gymnasium import spaces
 import auv_gym
 from auv_gym.baselines import PAPER_B_CONTROLLERS, BaseControllerPolicy, simulate_rov
 from auv_gym.envs import ROVPositioningEnv
-from auv_gym.errors import (
-    ActionError,
-    ActionTypeError,
-    AuvGymError,
-    ConfigError,
-    ConfigTypeError,
-    ResetNeededError,
-    UnknownConfigKeyError,
-)
+from auv_gym.errors import ConfigError, ConfigTypeError, ResetNeededError, UnknownConfigKeyError
 
 ENV_ID = "ROVPositioning-v0"
 SCENARIOS = ("case1", "case2", "randomized")
@@ -48,6 +43,7 @@ INFO_SHAPES: dict[str, tuple[int, ...] | None] = {
     "disturbance": (4,),
     "command_tv": None,
     "dead_band_fraction": None,
+    **{f"reward_{term}": None for term in ("position", "yaw", "velocity", "effort", "rate")},
     "termination": None,
     "episode_seed": None,
 }
@@ -88,20 +84,6 @@ def wrap(a: np.ndarray) -> np.ndarray:
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
-def rollout(
-    env: Any, seed: int | None, n_steps: int, action_seed: int = 0, scale: float = 1.0
-) -> list[tuple]:
-    """``reset(seed)`` then ``n_steps`` random actions, resetting (unseeded) whenever an episode ends."""
-    rng = np.random.default_rng(action_seed)
-    out: list[tuple] = [env.reset(seed=seed)]
-    for _ in range(n_steps):
-        step = env.step(rng.uniform(-scale, scale, env.action_space.shape).astype(np.float32))
-        out.append(step)
-        if step[2] or step[3]:
-            out.append(env.reset())
-    return out
-
-
 def simulated_states(run: dict[str, np.ndarray]) -> np.ndarray:
     """simulate_rov's state at the end of every agent step."""
     every = PHYSICS_PER_AGENT_STEP
@@ -111,25 +93,25 @@ def simulated_states(run: dict[str, np.ndarray]) -> np.ndarray:
 # --------------------------------------------------------------------------- API checkers
 
 
-@MODES_AND_BASES
+# Thruster mode without a base controller is not one of the registry's residual variants,
+# so the contract tests do not check it.
 @pytest.mark.parametrize("scenario", SCENARIOS)
-def test_gymnasium_env_checker_passes_without_warnings(scenario, action_mode, base):
+def test_gymnasium_env_checker_passes_without_warnings_in_thruster_mode(scenario):
     from gymnasium.utils.env_checker import check_env
 
-    env = gymnasium.make(ENV_ID, scenario=scenario, action_mode=action_mode, base_controller=base)
+    env = gymnasium.make(ENV_ID, scenario=scenario, action_mode="thrusters")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(env.unwrapped)
+        check_env(env.unwrapped, skip_render_check=True)
     assert [str(w.message) for w in caught] == []
     env.close()
 
 
-@MODES_AND_BASES
 @pytest.mark.parametrize("scenario", SCENARIOS)
-def test_sb3_env_checker_passes_without_warnings(scenario, action_mode, base):
+def test_sb3_env_checker_passes_without_warnings_in_thruster_mode(scenario):
     sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
 
-    env = gymnasium.make(ENV_ID, scenario=scenario, action_mode=action_mode, base_controller=base)
+    env = gymnasium.make(ENV_ID, scenario=scenario, action_mode="thrusters")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         sb3_checker.check_env(env.unwrapped, warn=True)
@@ -140,30 +122,11 @@ def test_sb3_env_checker_passes_without_warnings(scenario, action_mode, base):
 # --------------------------------------------------------------------------- registration and spaces
 
 
-def test_registered_on_import():
-    assert ENV_ID in gymnasium.registry and ENV_ID in auv_gym.ENV_IDS
-    spec = gymnasium.spec(ENV_ID)
-    assert spec.max_episode_steps is None  # truncation is the env's own (episode_time)
-    assert spec.entry_point == "auv_gym.envs.rov:ROVPositioningEnv"
-    assert spec.vector_entry_point == "auv_gym.vector:ROVPositioningVectorEnv"
-
-
-@pytest.mark.parametrize("env_id", [ENV_ID, f"auv_gym:{ENV_ID}"])
-def test_make_spaces_and_first_observation(env_id):
-    env = gymnasium.make(env_id)
+def test_spaces_have_the_documented_sizes():
+    env = gymnasium.make(ENV_ID)
     assert isinstance(env.unwrapped, ROVPositioningEnv)
-    assert env.unwrapped.config == auv_gym.default_config(ENV_ID, "randomized")  # the default scenario
     assert env.action_space == spaces.Box(-1.0, 1.0, (4,), np.float32)
-    obs_space = env.observation_space
-    assert isinstance(obs_space, spaces.Box) and obs_space.dtype == np.float32
-    assert obs_space.shape == (24,)
-    assert np.all(obs_space.low == -5.0) and np.all(obs_space.high == 5.0)
-    obs, _ = env.reset(seed=0)
-    assert obs.dtype == np.float32 and obs_space.contains(obs)
-    obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
-    assert obs.dtype == np.float32 and obs_space.contains(obs)
-    assert isinstance(reward, float)
-    assert isinstance(terminated, bool) and isinstance(truncated, bool)
+    assert env.observation_space == spaces.Box(-5.0, 5.0, (24,), np.float32)
     env.close()
 
 
@@ -244,9 +207,6 @@ def test_info_keys_and_shapes(scenario, action_mode, base):
         assert np.all(reset_info[key] == 0.0), key
     *_, step_info = env.step(np.full(env.action_space.shape, 0.3, dtype=np.float32))
     _check_info(step_info, shapes)
-    assert set(step_info) == set(reset_info)
-    assert step_info["time"] == pytest.approx(env.control_dt) == pytest.approx(0.05)
-    assert step_info["episode_seed"] == reset_info["episode_seed"]
     assert step_info["termination"] is None
 
 
@@ -316,39 +276,10 @@ def test_force_mode_allocates_the_command():
     np.testing.assert_allclose(b @ (info["thrust_command"] * 0.9), info["tau_command"], atol=1e-12)
 
 
-# --------------------------------------------------------------------------- seeding and determinism
+# --------------------------------------------------------------------------- seeding
 
 
-@pytest.mark.parametrize(
-    "config", [{}, {"base_controller": "afsmc", "action_mode": "thrusters"}], ids=["plain", "afsmc"]
-)
-def test_same_seed_bit_identical_over_autoresets(assert_same_transitions, config):
-    kwargs = dict(episode_time=1.0, envelope=WIDE_ENVELOPE, **config)
-    a = rollout(ROVPositioningEnv("randomized", **kwargs), seed=123, n_steps=70)
-    b = rollout(ROVPositioningEnv("randomized", **kwargs), seed=123, n_steps=70)
-    assert_same_transitions(a, b)
-    # 20-step episodes: three unseeded resets, each a different episode.
-    resets = [t for t in a if len(t) == 2]
-    assert len(resets) == 4
-    assert len({t[1]["episode_seed"] for t in resets}) == 4
-    assert a[20][3] is True and a[20][2] is False and a[20][4]["time"] == pytest.approx(1.0)
-
-
-def test_same_seed_bit_identical_with_terminations(assert_same_transitions):
-    kwargs = dict(episode_time=2.0, envelope={"max_speed": 0.05})
-    a = rollout(ROVPositioningEnv("randomized", **kwargs), seed=7, n_steps=80)
-    b = rollout(ROVPositioningEnv("randomized", **kwargs), seed=7, n_steps=80)
-    assert sum(len(t) == 5 and t[2] for t in a) >= 2, "too few terminations to cover the path"
-    assert_same_transitions(a, b)
-
-
-def test_different_seeds_differ():
-    env = ROVPositioningEnv("randomized")
-    obs0, info0 = env.reset(seed=0)
-    obs1, info1 = env.reset(seed=1)
-    assert info0["episode_seed"] != info1["episode_seed"]
-    assert not np.array_equal(obs0, obs1)
-    assert not np.array_equal(info0["state"], info1["state"])
+def test_case1_seeds_differ_in_the_disturbance_only():
     # Case 1 starts the same for every seed, but the disturbance differs.
     env = ROVPositioningEnv("case1")
     _, i0 = env.reset(seed=0)
@@ -358,24 +289,6 @@ def test_different_seeds_differ():
     assert np.array_equal(i0["state"], i1["state"])
     assert not np.array_equal(s0["disturbance"], s1["disturbance"])
     assert not np.array_equal(s0["state"], s1["state"])
-
-
-def test_reset_with_same_seed_repeats_episode(assert_same_transitions):
-    env = ROVPositioningEnv("randomized", episode_time=1.0)
-    first = rollout(env, seed=42, n_steps=30)
-    env.reset()
-    env.step(np.ones(4))
-    second = rollout(env, seed=42, n_steps=30)
-    assert_same_transitions(first, second)
-
-
-def test_unseeded_resets_continue_the_sequence():
-    def seeds(env):
-        return [env.reset(seed=5)[1]["episode_seed"]] + [env.reset()[1]["episode_seed"] for _ in range(4)]
-
-    a = seeds(ROVPositioningEnv("randomized"))
-    assert len(set(a)) == 5
-    assert a == seeds(ROVPositioningEnv("randomized"))
 
 
 # --------------------------------------------------------------------------- scenarios
@@ -493,53 +406,7 @@ def test_reward_matches_documented_formula():
         assert not (terminated or truncated)
 
 
-def test_out_of_range_actions_are_clipped(assert_same_transitions):
-    big, unit = ROVPositioningEnv("randomized"), ROVPositioningEnv("randomized")
-    a, b = [big.reset(seed=11)], [unit.reset(seed=11)]
-    for _ in range(5):
-        a.append(big.step(np.array([5.0, -7.0, 100.0, -1e30])))
-        b.append(unit.step(np.array([1.0, -1.0, 1.0, -1.0])))
-    assert_same_transitions(a, b)
-
-
-@pytest.mark.parametrize(
-    "action",
-    [np.zeros(4, np.float16), np.zeros(4, np.float32), np.zeros(4, np.int8), [0, 0, 0, 0], (0.0,) * 4,
-     np.zeros(8)[::2], np.zeros(4, ">f8")],
-    ids=["float16", "float32", "int8", "int-list", "tuple", "strided", "big-endian"],
-)
-def test_real_numeric_action_forms_accepted(action):
-    env, ref = ROVPositioningEnv("case1"), ROVPositioningEnv("case1")
-    env.reset(seed=0)
-    ref.reset(seed=0)
-    obs, reward, *_ = env.step(action)
-    ref_obs, ref_reward, *_ = ref.step(np.zeros(4))
-    assert np.array_equal(obs, ref_obs) and reward == ref_reward
-
-
 # --------------------------------------------------------------------------- episode end
-
-
-def test_truncation_at_episode_time_then_reset_needed():
-    env = ROVPositioningEnv("case1", episode_time=1.0, base_controller="smc")
-    env.reset(seed=0)
-    for i in range(1, 21):
-        _, _, terminated, truncated, info = env.step(np.zeros(4))
-        assert terminated is False and truncated is (i == 20), i
-    assert info["time"] == pytest.approx(1.0, abs=1e-9) and info["termination"] is None
-    with pytest.raises(ResetNeededError):
-        env.step(np.zeros(4))
-    assert env.reset()[1]["time"] == 0.0
-
-
-def test_step_after_end_through_make_raises_package_error():
-    env = gymnasium.make(ENV_ID, scenario="case1", episode_time=0.1)
-    env.reset(seed=0)
-    env.step(np.zeros(4, np.float32))
-    assert env.step(np.zeros(4, np.float32))[3] is True
-    with pytest.raises(ResetNeededError):
-        env.step(np.zeros(4, np.float32))
-    env.close()
 
 
 @pytest.mark.parametrize(
@@ -771,98 +638,6 @@ def test_paper_b_runs_track_the_case1_target(paper_b_runs):
         np.testing.assert_allclose(final, CASE1_TARGET, atol=0.1, err_msg=name)
 
 
-# --------------------------------------------------------------------------- bad input: actions
-
-
-@pytest.fixture
-def started_env():
-    env = ROVPositioningEnv("case1")
-    env.reset(seed=0)
-    return env
-
-
-@pytest.mark.parametrize(
-    "action",
-    [np.zeros(3), np.zeros(5), np.zeros(8), np.zeros((4, 1)), np.zeros((1, 4)), 0.0, np.float32(0.5), [],
-     [[0.0] * 4]],
-    ids=["(3,)", "(5,)", "(8,)", "(4,1)", "(1,4)", "scalar", "np-scalar", "empty", "nested-list"],
-)
-def test_wrong_action_shape(started_env, action):
-    with pytest.raises(ActionError) as exc_info:
-        started_env.step(action)
-    assert isinstance(exc_info.value, ValueError)
-    assert "(4,)" in str(exc_info.value) and str(np.shape(action)) in str(exc_info.value)
-
-
-def test_wrong_action_shape_in_thruster_mode():
-    env = ROVPositioningEnv("case1", action_mode="thrusters", base_controller="afsmc")
-    env.reset(seed=0)
-    with pytest.raises(ActionError) as exc_info:
-        env.step(np.zeros(4))
-    assert "(8,)" in str(exc_info.value)
-
-
-@pytest.mark.parametrize(
-    "action",
-    ["abcd", b"abcd", ["a", "b", "c", "d"], np.array(["1", "2", "3", "4"]), np.zeros(4, dtype=object),
-     np.zeros(4, dtype=complex), [1j, 0.0, 0.0, 0.0], None, {"a": 1}, [0, 0, 0, 2**70], [object(), 0, 0, 0]],
-    ids=["str", "bytes", "str-list", "str-array", "object-array", "complex-array", "complex-list", "None",
-         "dict", "huge-int", "object-list"],
-)
-def test_non_numeric_action(started_env, action):
-    with pytest.raises(ActionTypeError) as exc_info:
-        started_env.step(action)
-    assert isinstance(exc_info.value, TypeError) and "action" in str(exc_info.value)
-
-
-@pytest.mark.parametrize(
-    ("action", "index"),
-    [([np.nan, 0, 0, 0], 0), ([0, np.inf, 0, 0], 1), ([0, 0, -np.inf, 0], 2),
-     (np.array([0, 0, 0, np.nan], np.float32), 3), ([1e400, 0, 0, 0], 0)],
-)
-def test_non_finite_action(started_env, action, index):
-    with pytest.raises(ActionError) as exc_info:
-        started_env.step(action)
-    assert f"action[{index}]" in str(exc_info.value)
-
-
-def test_bad_action_does_not_corrupt_the_episode():
-    env, ref = ROVPositioningEnv("randomized"), ROVPositioningEnv("randomized")
-    env.reset(seed=9)
-    ref.reset(seed=9)
-    for bad in ([np.nan, 0, 0, 0], np.zeros(3), "x", np.zeros(8)):
-        with pytest.raises((ActionError, ActionTypeError)):
-            env.step(bad)
-    action = np.array([0.2, -0.1, 0.3, 0.4])
-    got, want = env.step(action), ref.step(action)
-    assert np.array_equal(got[0], want[0]) and got[1] == want[1]
-    assert got[4]["time"] == want[4]["time"] == pytest.approx(0.05)
-
-
-def test_bad_action_through_make_raises_package_error():
-    env = gymnasium.make(ENV_ID)
-    env.reset(seed=0)
-    with pytest.raises(ActionError):
-        env.step(np.zeros(3, np.float32))
-    with pytest.raises(ActionTypeError):
-        env.step("abcd")
-    env.close()
-
-
-def test_step_before_reset():
-    env = ROVPositioningEnv("case1")
-    with pytest.raises(ResetNeededError) as exc_info:
-        env.step(np.zeros(4))
-    assert isinstance(exc_info.value, ValueError) and "reset" in str(exc_info.value)
-    with pytest.raises((ResetNeededError, ActionError)):
-        env.step(np.zeros(3))
-    # Nor has a copy of a fresh env.
-    fresh = ROVPositioningEnv("case1")
-    for clone in (pickle.loads(pickle.dumps(fresh)), copy.deepcopy(fresh)):
-        with pytest.raises(ResetNeededError):
-            clone.step(np.zeros(4))
-
-
 # --------------------------------------------------------------------------- bad input: configuration
 
 
@@ -875,8 +650,6 @@ def _raises(cls, scenario="case1", **config):
 @pytest.mark.parametrize(
     ("config", "field"),
     [
-        ({"foo": 1}, "foo"),
-        ({"physics_DT": 0.001}, "physics_DT"),
         ({"plant": {"mas": [80.0] * 4}}, "plant.mas"),
         ({"thrusters": {"dead_zone": {"m_lx": [1.0] * 8}}}, "thrusters.dead_zone.m_lx"),
         ({"controller": {"lamda": [1.0] * 4}}, "controller.lamda"),
@@ -893,32 +666,15 @@ def test_unknown_key(config, field):
 @pytest.mark.parametrize(
     ("config", "field"),
     [
-        ({"plant": {"mass": "heavy"}}, "plant.mass"),
         ({"plant": {"mass": [80.0, 80.0, 100.0]}}, "plant.mass"),
-        ({"plant": {"mass": 80.0}}, "plant.mass"),
-        ({"physics_dt": True}, "physics_dt"),
-        ({"control_dt": None}, "control_dt"),
-        ({"action_mode": 3}, "action_mode"),
-        ({"base_controller": 1}, "base_controller"),
         ({"thrusters": {"allocation": [[1.0] * 8] * 3}}, "thrusters.allocation"),
         ({"thrusters": {"dead_zone": {"delta_l": [-3.0] * 7}}}, "thrusters.dead_zone.delta_l"),
-        ({"thrusters": [1.0]}, "thrusters"),
-        ({"plant": "heavy"}, "plant"),
-        ({"observation": {"preview": "soon"}}, "observation.preview"),
-        ({"plant": {"coriolis": "yes"}}, "plant.coriolis"),
-        ({"physics_dt": object()}, "physics_dt"),
-        ({"physics_dt": 1j}, "physics_dt"),
     ],
     ids=lambda v: v if isinstance(v, str) else None,
 )
 def test_ill_typed_value(config, field):
     err = _raises(ConfigTypeError, **config)
     assert isinstance(err, TypeError) and err.field == field and field in str(err)
-
-
-def test_non_string_config_key():
-    err = _raises(ConfigTypeError, plant={1: 30.0})
-    assert err.field == "plant"
 
 
 @pytest.mark.parametrize(
@@ -936,11 +692,6 @@ def test_non_string_config_key():
         ({"thrusters": {"m_hat_l": [0.9] * 7 + [0.0]}}, "thrusters.m_hat_l[7]", "0"),
         ({"thrusters": {"allocation": [[0.0] * 8] * 4}}, "thrusters.allocation", "rank"),
         ({"thrusters": {"allocation": [[1.0] + [0.0] * 7] * 4}}, "thrusters.allocation", "rank"),
-        ({"physics_dt": 0.0}, "physics_dt", "0"),
-        ({"physics_dt": -0.001}, "physics_dt", "-0.001"),
-        ({"control_dt": 0.0}, "control_dt", "0"),
-        ({"control_dt": 0.0505}, "control_dt", "0.0505"),
-        ({"episode_time": -1.0}, "episode_time", "-1"),
         ({"disturbance": {"amplitude": [3.0, -1.0, 3.0, 3.0]}}, "disturbance.amplitude[1]", "-1"),
         ({"disturbance": {"time_constant": 0.0}}, "disturbance.time_constant", "0"),
         ({"action": {"force_scale": [40.0, 40.0, 0.0, 10.0]}}, "action.force_scale[2]", "0"),
@@ -971,14 +722,11 @@ def test_physically_invalid_value(config, field, value):
     [
         ({"plant": {"mass": [80.0, 80.0, math.nan, 8.0]}}, "plant.mass[2]"),
         ({"plant": {"quadratic_damping": [125.0, 175.0, 250.0, math.inf]}}, "plant.quadratic_damping[3]"),
-        ({"control_dt": math.inf}, "control_dt"),
-        ({"physics_dt": -math.inf}, "physics_dt"),
         ({"thrusters": {"dead_zone": {"delta_l": np.array([-3.0] * 7 + [np.nan])}}},
          "thrusters.dead_zone.delta_l[7]"),
         ({"thrusters": {"allocation": [[0.0] * 8, [0.0] * 8, [0.0] * 4 + [np.inf] + [0.0] * 3, [0.0] * 8]}},
          "thrusters.allocation[2][4]"),
         ({"disturbance": {"bias": [0.0, 0.0, 0.0, np.float32("nan")]}}, "disturbance.bias[3]"),
-        ({"reference": {"target": [math.nan, 0.0, 0.0, 0.0]}}, "reference.target[0]"),
         ({"controller": {"gamma": [1000.0, math.inf, 1000.0, 1000.0]}}, "controller.gamma[1]"),
     ],
 )
@@ -987,27 +735,15 @@ def test_non_finite_config_value(config, field):
     assert err.field == field and field in str(err)
 
 
-@pytest.mark.parametrize(
-    ("config", "field", "value"),
-    [
-        ({"action_mode": "torque"}, "action_mode", "torque"),
-        ({"base_controller": "pid"}, "base_controller", "pid"),
-        ({"base_controller": "AFSMC"}, "base_controller", "AFSMC"),
-        ({"disturbance": {"kind": "storm"}}, "disturbance.kind", "storm"),
-        ({"reference": {"kind": "circle"}}, "reference.kind", "circle"),
-        ({"reference": {"blend": "cubic"}}, "reference.blend", "cubic"),
-    ],
-)
-def test_unknown_option_name(config, field, value):
-    err = _raises(ConfigError, **config)
-    assert err.field == field and value in str(err)
+def test_option_names_are_case_sensitive():
+    err = _raises(ConfigError, base_controller="AFSMC")
+    assert err.field == "base_controller" and "AFSMC" in str(err)
 
 
-def test_unknown_scenario():
-    for make in (lambda: ROVPositioningEnv("case3"), lambda: gymnasium.make(ENV_ID, scenario="paper")):
-        with pytest.raises(ConfigError) as exc_info:
-            make()
-        assert exc_info.value.field == "scenario"
+def test_scenario_names_are_the_rovs_own_and_case_sensitive():
+    with pytest.raises(ConfigError) as exc_info:
+        gymnasium.make(ENV_ID, scenario="paper")  # the AUV's scenario
+    assert exc_info.value.field == "scenario"
     with pytest.raises(ConfigError) as exc_info:
         auv_gym.default_config(ENV_ID, "Case1")
     assert exc_info.value.field == "scenario" and "Case1" in str(exc_info.value)
@@ -1039,35 +775,3 @@ def test_bad_config_through_make_raises_package_error():
     with pytest.raises(ConfigError) as exc_info:
         gymnasium.make(ENV_ID, thrusters={"dead_zone": {"delta_l": [1.0] * 8}})
     assert exc_info.value.field == "thrusters.dead_zone.delta_l[0]"
-    with pytest.raises(ConfigError) as exc_info:
-        ROVPositioningEnv(render_mode="ansi")
-    assert exc_info.value.field == "render_mode"
-
-
-def test_huge_integer_config_value():
-    with pytest.raises(AuvGymError):
-        ROVPositioningEnv(physics_dt=10**400)
-
-
-# --------------------------------------------------------------------------- pickling
-
-
-@pytest.mark.parametrize("how", ["pickle", "deepcopy"])
-def test_pickle_and_deepcopy_rebuild_same_env(assert_same_transitions, how):
-    env = ROVPositioningEnv("case2", base_controller="afsmc", action_mode="thrusters",
-                            plant={"mass": [90.0, 80.0, 100.0, 8.0]}, disturbance={"kind": "gauss_markov"})
-    clone = pickle.loads(pickle.dumps(env)) if how == "pickle" else copy.deepcopy(env)
-    assert type(clone) is ROVPositioningEnv and clone is not env
-    assert clone.config == env.config
-    assert clone.config["plant"]["mass"][0] == 90.0 and clone.config["disturbance"]["kind"] == "gauss_markov"
-    assert clone.observation_space == env.observation_space and clone.action_space == env.action_space
-    assert_same_transitions(rollout(env, seed=4, n_steps=20), rollout(clone, seed=4, n_steps=20))
-
-
-def test_pickle_of_made_env(assert_same_transitions):
-    env = gymnasium.make(ENV_ID, scenario="randomized", reward={"position_weight": 0.5}, episode_time=0.5)
-    clone = pickle.loads(pickle.dumps(env))
-    assert clone.unwrapped.config == env.unwrapped.config
-    assert_same_transitions(rollout(env, seed=8, n_steps=25), rollout(clone, seed=8, n_steps=25))
-    env.close()
-    clone.close()

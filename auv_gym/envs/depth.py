@@ -152,7 +152,9 @@ class AUVDepthEnv(NativeSingleEnv):
     ``command_tv`` (the step's share of the command's total variation,
     :math:`\sum \|\tau_k - \tau_{k-1}\|_1` over its physics steps),
     ``dead_band_fraction`` (share of physics steps and channels with the command
-    inside the dead band),
+    inside the dead band), the weighted reward terms ``reward_depth``,
+    ``reward_precision``, ``reward_pitch``, ``reward_surge``, ``reward_effort`` and
+    ``reward_rate`` (each :math:`-w_i c_i`, so ``reward = 1 + sum(info["reward_*"])``),
     ``termination`` (None or the reason) and ``episode_seed``.
 
     ## Reset options

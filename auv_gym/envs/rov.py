@@ -90,8 +90,10 @@ class ROVPositioningEnv(NativeSingleEnv):
     ``time``, ``pose`` (4), ``pose_ref`` (4), ``state`` (8), ``tau_command`` (4),
     ``thrust_command`` (8, u), ``thrust_applied`` (8, after the dead zones),
     ``disturbance`` (4, mean over the step), ``command_tv`` (total variation of the
-    thruster commands over the step's physics steps), ``dead_band_fraction``,
-    ``termination``, ``episode_seed``; with a base controller ``base_command``,
+    thruster commands over the step's physics steps), ``dead_band_fraction``, the
+    weighted reward terms ``reward_position``, ``reward_yaw``, ``reward_velocity``,
+    ``reward_effort`` and ``reward_rate`` (each :math:`-w_i c_i`, so
+    ``reward = 1 + sum(info["reward_*"])``), ``termination``, ``episode_seed``; with a base controller ``base_command``,
     ``base_model``, ``base_fuzzy``, ``base_switching``, ``base_gain``, ``base_s``.
 
     ## Reset options
