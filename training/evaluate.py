@@ -65,11 +65,11 @@ class Policy:
 class ClassicalPolicy(Policy):
     """Paper A or B controller ``name``: the residual env with a zero residual."""
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, label: str | None = None, **overrides: Any) -> None:
         owner = env_of_controller(name)
         if owner is None:
             raise ValueError(f"unknown classical controller {name!r}")
-        super().__init__(label=name, env_kwargs={"base_controller": name}, classical=True)
+        super().__init__(label=label or name, env_kwargs={**overrides, "base_controller": name}, classical=True)
         self.dim = next(iter(owner.residual_variants))
 
     def act(self, obs: np.ndarray) -> np.ndarray:

@@ -43,11 +43,19 @@ impl TrackingError {
     }
 }
 
-/// The computed-torque command for `state` tracking `r` with the nominal `model`.
-pub fn computed_torque(model: &RemusModel, kp: f64, kv: f64, state: &RemusState, r: &EtaReference) -> Vector3<f64> {
+/// The computed-torque command for `state` tracking `r` with the nominal `model`
+/// and per-DOF gains `kp`, `kv`.
+pub fn computed_torque(
+    model: &RemusModel,
+    kp: &Vector3<f64>,
+    kv: &Vector3<f64>,
+    state: &RemusState,
+    r: &EtaReference,
+) -> Vector3<f64> {
     let nu = Vector3::new(state[3], state[4], state[5]);
     let err = TrackingError::of(state, r);
-    let accel = r.eta_ddot + kv * err.e_dot + kp * err.e - kinematics_rate(state[2], state[5]) * nu;
+    let accel = r.eta_ddot + kv.component_mul(&err.e_dot) + kp.component_mul(&err.e)
+        - kinematics_rate(state[2], state[5]) * nu;
     model.mass_matrix() * (kinematics_inverse(state[2]) * accel) + model.damping_force(&nu)
 }
 
@@ -66,7 +74,7 @@ mod tests {
             ..RemusParams::default()
         };
         let model = RemusModel::new(&p, "").unwrap();
-        let (kp, kv) = (10.0, 10.0);
+        let (kp, kv) = (Vector3::repeat(10.0), Vector3::repeat(10.0));
         let mut s: RemusState = [0.0, 2.0, 0.0, 2.0, 0.0, 0.0];
         let dt = 1e-4;
         for k in 0..20_000 {
@@ -76,7 +84,7 @@ mod tests {
                 eta_dot: Vector3::new(2.0, 0.0, 0.0),
                 eta_ddot: Vector3::zeros(),
             };
-            let tau = computed_torque(&model, kp, kv, &s, &r);
+            let tau = computed_torque(&model, &kp, &kv, &s, &r);
             s = rk4_step(&s, dt, |x| model.derivative(x, &tau));
         }
         // e(t) = e0 * (r2 e^{r1 t} - r1 e^{r2 t}) / (r2 - r1) with roots of s^2 + 10 s + 10.

@@ -2,7 +2,7 @@
 //! paper Eqs. 9, 18-19): `tau_f,i = b^+_i X+(tau_c,i) + b^-_i X-(tau_c,i)` with the
 //! e-modification law `b^'_i = Gamma2 [sigma_i X(tau_c,i) - kappa |E| b^_i]`.
 
-use nalgebra::{Matrix2, Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 /// Break-point estimates of the compensator.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -11,20 +11,21 @@ pub struct DeadZoneCompensator {
     kappa: f64,
     sigma_dz: f64,
     channelwise: bool,
-    pb: [f64; 2],
+    /// Per DOF, [P01, P11] of that DOF's Lyapunov solution: R_j = P01 e_j + P11 e_j'.
+    pb: [[f64; 2]; 3],
     b_plus: [f64; 3],
     b_minus: [f64; 3],
 }
 
 impl DeadZoneCompensator {
     /// A compensator with zero estimates.
-    pub fn new(gamma: f64, kappa: f64, sigma_dz: f64, channelwise: bool, p: &Matrix2<f64>) -> Self {
+    pub fn new(gamma: f64, kappa: f64, sigma_dz: f64, channelwise: bool, pb: [[f64; 2]; 3]) -> Self {
         Self {
             gamma,
             kappa,
             sigma_dz,
             channelwise,
-            pb: [p[(0, 1)], p[(1, 1)]],
+            pb,
             b_plus: [0.0; 3],
             b_minus: [0.0; 3],
         }
@@ -37,8 +38,10 @@ impl DeadZoneCompensator {
     }
 
     /// The compensation for designed command `tau_c`, then one forward-Euler step
-    /// of `dt` of the adaptive law. `e`, `e_dot`: per-DOF tracking errors; `error_norm`:
-    /// norm of all six; `jm`: J(theta) M^-1, which maps a force error into eta''.
+    /// of `dt` of the adaptive law on every channel not `frozen` (anti-windup).
+    /// `e`, `e_dot`: per-DOF tracking errors; `error_norm`: norm of all six; `jm`:
+    /// J(theta) M^-1, which maps a force error into eta''.
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         tau_c: &Vector3<f64>,
@@ -47,13 +50,17 @@ impl DeadZoneCompensator {
         error_norm: f64,
         jm: &Matrix3<f64>,
         dt: f64,
+        frozen: [bool; 3],
     ) -> Vector3<f64> {
-        let r = Vector3::from_fn(|j, _| self.pb[0] * e[j] + self.pb[1] * e_dot[j]);
+        let r = Vector3::from_fn(|j, _| self.pb[j][0] * e[j] + self.pb[j][1] * e_dot[j]);
         let sigma = if self.channelwise { r } else { jm.transpose() * r };
         let mut tau_f = Vector3::zeros();
         for i in 0..3 {
             let (xp, xm) = memberships(tau_c[i], self.sigma_dz);
             tau_f[i] = self.b_plus[i] * xp + self.b_minus[i] * xm;
+            if frozen[i] {
+                continue;
+            }
             let leak = self.kappa * error_norm;
             self.b_plus[i] += dt * self.gamma * (sigma[i] * xp - leak * self.b_plus[i]);
             self.b_minus[i] += dt * self.gamma * (sigma[i] * xm - leak * self.b_minus[i]);
@@ -93,14 +100,13 @@ mod tests {
 
     #[test]
     fn estimates_leak_to_zero_without_error_signal() {
-        let p = Matrix2::new(525.0, 25.0, 25.0, 27.5);
-        let mut c = DeadZoneCompensator::new(250.0, 0.2, 0.1, false, &p);
+        let mut c = DeadZoneCompensator::new(250.0, 0.2, 0.1, false, [[25.0, 27.5]; 3]);
         c.b_plus = [1.0; 3];
         for _ in 0..1000 {
             // Errors whose R vanishes (e' = -25/27.5 e) but whose norm drives the leak.
             let e = Vector3::new(1.0, 1.0, 1.0);
             let ed = -e * (25.0 / 27.5);
-            c.update(&Vector3::new(1.0, 1.0, 1.0), &e, &ed, 2.0, &Matrix3::identity(), 1e-3);
+            c.update(&Vector3::new(1.0, 1.0, 1.0), &e, &ed, 2.0, &Matrix3::identity(), 1e-3, [false; 3]);
         }
         assert!(c.b_plus.iter().all(|b| b.abs() < 1e-3));
     }

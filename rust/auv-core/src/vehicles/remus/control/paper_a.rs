@@ -28,6 +28,10 @@ pub enum BaseController {
     CtDzc,
     /// Example 4: both compensators.
     CtAftcDzc,
+    /// Not a baseline: computed torque on the episode's true plant (coefficients,
+    /// Coriolis terms) with the exact inverse of its true dead zone. It shows the
+    /// headroom that perfect model knowledge leaves; no disturbance knowledge.
+    Oracle,
 }
 
 impl BaseController {
@@ -47,6 +51,7 @@ impl BaseController {
             BaseController::CtAftc => "ct-aftc",
             BaseController::CtDzc => "ct-dzc",
             BaseController::CtAftcDzc => "ct-aftc-dzc",
+            BaseController::Oracle => "oracle",
         }
     }
 
@@ -110,14 +115,34 @@ impl Default for DeadZoneCompensatorConfig {
     }
 }
 
+/// A gain given once for all three DOF, or per DOF [surge, heave, pitch].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Gain {
+    /// The same gain on every DOF.
+    Same(f64),
+    /// One gain per DOF.
+    PerDof([f64; 3]),
+}
+
+impl Gain {
+    /// The three per-DOF values.
+    pub fn values(&self) -> [f64; 3] {
+        match *self {
+            Gain::Same(g) => [g; 3],
+            Gain::PerDof(g) => g,
+        }
+    }
+}
+
 /// Gains and options shared by the four controllers.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PaperAConfig {
-    /// Proportional gain kp (all three DOF). Paper A: 10.
-    pub kp: f64,
-    /// Derivative gain kv. Paper A: 10.
-    pub kv: f64,
+    /// Proportional gain kp [1/s^2]: one number for all DOF, or [surge, heave, pitch]. Paper A: 10.
+    pub kp: Gain,
+    /// Derivative gain kv [1/s], as `kp`. Paper A: 10.
+    pub kv: Gain,
     /// diag(Q) of the Lyapunov equation A^T P + P A = -Q. Paper A: [500, 500].
     pub q: [f64; 2],
     /// Controller period [s]: a whole number of physics steps (zero-order hold).
@@ -130,19 +155,25 @@ pub struct PaperAConfig {
     pub trajectory: TrajectoryCompensatorConfig,
     /// The dead-zone compensator.
     pub dead_zone: DeadZoneCompensatorConfig,
+    /// Freeze the adaptive laws on a channel while the command applied there
+    /// saturated at the previous physics step (conditional integration), so the
+    /// estimates cannot wind up against an actuator limit. Acts only when
+    /// `saturation.enabled`; the paper scenario has no limits.
+    pub anti_windup: bool,
 }
 
 impl Default for PaperAConfig {
     fn default() -> Self {
         Self {
-            kp: 10.0,
-            kv: 10.0,
+            kp: Gain::Same(10.0),
+            kv: Gain::Same(10.0),
             q: [500.0, 500.0],
             period: 0.001,
             pitch_ref: 0.0,
             model_coriolis: false,
             trajectory: TrajectoryCompensatorConfig::default(),
             dead_zone: DeadZoneCompensatorConfig::default(),
+            anti_windup: true,
         }
     }
 }
@@ -150,8 +181,8 @@ impl Default for PaperAConfig {
 impl PaperAConfig {
     /// Checks gains, memberships and the period (relative to `physics_dt`).
     pub fn validate(&self, prefix: &str, physics_dt: f64) -> CoreResult<()> {
-        check_positive(&format!("{prefix}kp"), &[self.kp])?;
-        check_positive(&format!("{prefix}kv"), &[self.kv])?;
+        check_positive(&format!("{prefix}kp"), &self.kp.values())?;
+        check_positive(&format!("{prefix}kv"), &self.kv.values())?;
         check_positive(&format!("{prefix}q"), &self.q)?;
         check_positive(&format!("{prefix}period"), &[self.period])?;
         let ratio = self.period / physics_dt;
@@ -235,21 +266,27 @@ pub struct ControlTerms {
 pub struct PaperAController {
     kind: BaseController,
     model: RemusModel,
-    kp: f64,
-    kv: f64,
+    kp: Vector3<f64>,
+    kv: Vector3<f64>,
     pitch_ref: f64,
     dt: f64,
     aftc: Option<TrajectoryCompensator>,
     dzc: Option<DeadZoneCompensator>,
+    /// The oracle's exact dead-zone inverse: the true (b-, b+).
+    inverse: Option<([f64; 3], [f64; 3])>,
+    anti_windup: bool,
+    /// Channels whose applied command saturated at the latest physics step.
+    saturated: [bool; 3],
 }
 
 impl PaperAController {
-    /// Builds `kind` around the nominal coefficients `nominal`. `kind` must not be `None`.
+    /// Builds `kind` around the nominal coefficients `nominal`. `kind` must be one
+    /// of the four examples (the oracle is built by [`PaperAController::oracle`]).
     pub fn new(kind: BaseController, cfg: &PaperAConfig, nominal: &RemusParams) -> CoreResult<Self> {
-        if kind == BaseController::None {
+        if matches!(kind, BaseController::None | BaseController::Oracle) {
             return Err(CoreError::config(
                 "base_controller",
-                "\"none\" has no controller to build",
+                format!("{:?} is not one of Paper A's examples", kind.name()),
             ));
         }
         let params = RemusParams {
@@ -257,27 +294,48 @@ impl PaperAController {
             ..*nominal
         };
         let model = RemusModel::new(&params, "plant.")?;
-        let a = lyapunov::error_dynamics(cfg.kp, cfg.kv);
-        let p = lyapunov::solve(&a, &Matrix2::new(cfg.q[0], 0.0, 0.0, cfg.q[1]))?;
+        let (kp, kv) = (cfg.kp.values(), cfg.kv.values());
+        // The compensators act on the errors of each DOF through P of that DOF's loop;
+        // the trajectory compensator only on depth (index 1).
+        let mut pb = [[0.0; 2]; 3];
+        for (j, row) in pb.iter_mut().enumerate() {
+            let a = lyapunov::error_dynamics(kp[j], kv[j]);
+            let p = lyapunov::solve(&a, &Matrix2::new(cfg.q[0], 0.0, 0.0, cfg.q[1]))?;
+            *row = [p[(0, 1)], p[(1, 1)]];
+        }
         let t = &cfg.trajectory;
         let aftc = kind.has_aftc().then(|| {
             let grid = GaussianGrid::new([t.centers_e.clone(), t.centers_e_dot.clone()], t.sigma);
-            TrajectoryCompensator::new(grid, t.gamma, cfg.kp, cfg.kv, &p)
+            TrajectoryCompensator::new(grid, t.gamma, kp[1], kv[1], pb[1])
         });
         let d = &cfg.dead_zone;
         let dzc = kind
             .has_dzc()
-            .then(|| DeadZoneCompensator::new(d.gamma, d.kappa, d.sigma, d.channelwise, &p));
+            .then(|| DeadZoneCompensator::new(d.gamma, d.kappa, d.sigma, d.channelwise, pb));
         Ok(Self {
             kind,
             model,
-            kp: cfg.kp,
-            kv: cfg.kv,
+            kp: Vector3::from(kp),
+            kv: Vector3::from(kv),
             pitch_ref: cfg.pitch_ref,
             dt: cfg.period,
             aftc,
             dzc,
+            inverse: None,
+            anti_windup: cfg.anti_windup,
+            saturated: [false; 3],
         })
+    }
+
+    /// The oracle: computed torque with `cfg`'s gains on the episode's true plant
+    /// `truth` (its Coriolis terms included) and the exact inverse of its true dead
+    /// zone `(b_minus, b_plus)`. Not a baseline: no real controller knows these.
+    pub fn oracle(cfg: &PaperAConfig, truth: &RemusParams, dead_zone: ([f64; 3], [f64; 3])) -> CoreResult<Self> {
+        let mut c = Self::new(BaseController::Ct, cfg, truth)?;
+        c.model = RemusModel::new(truth, "plant.")?;
+        c.kind = BaseController::Oracle;
+        c.inverse = Some(dead_zone);
+        Ok(c)
     }
 
     /// Which example this is.
@@ -285,8 +343,15 @@ impl PaperAController {
         self.kind
     }
 
+    /// Which channels saturated at the latest physics step (from the actuators);
+    /// with `anti_windup` the adaptive laws hold still on them at the next update.
+    pub fn set_saturated(&mut self, saturated: [bool; 3]) {
+        self.saturated = saturated;
+    }
+
     /// Zeroes every adaptive and filter state (at episode start).
     pub fn reset(&mut self) {
+        self.saturated = [false; 3];
         if let Some(a) = self.aftc.as_mut() {
             a.reset();
         }
@@ -299,8 +364,10 @@ impl PaperAController {
     pub fn compute(&mut self, state: &RemusState, target: &DepthTarget) -> ControlTerms {
         let (sin, cos) = state[2].sin_cos();
         let z_dot = -state[3] * sin + state[4] * cos;
+        let frozen = if self.anti_windup { self.saturated } else { [false; 3] };
         let filter = match self.aftc.as_mut() {
-            Some(a) => a.update(target.z - state[1], target.z_dot - z_dot, self.dt),
+            // The depth shift acts through every channel, so any saturation freezes it.
+            Some(a) => a.update(target.z - state[1], target.z_dot - z_dot, self.dt, frozen.contains(&true)),
             None => super::trajectory_compensator::FilterOutput {
                 y: 0.0,
                 y_dot: 0.0,
@@ -312,7 +379,7 @@ impl PaperAController {
             eta_dot: Vector3::new(target.x_dot, target.z_dot - filter.y_dot, 0.0),
             eta_ddot: Vector3::new(0.0, target.z_ddot - filter.y_ddot, 0.0),
         };
-        let tau_ct = computed_torque(&self.model, self.kp, self.kv, state, &r);
+        let tau_ct = computed_torque(&self.model, &self.kp, &self.kv, state, &r);
         let mut terms = ControlTerms {
             computed_torque: tau_ct.into(),
             y_f: filter.y,
@@ -322,10 +389,24 @@ impl PaperAController {
         if let Some(d) = self.dzc.as_mut() {
             let err = TrackingError::of(state, &r);
             let jm = kinematics(state[2]) * self.model.mass_inverse();
-            let tau_f = d.update(&tau_ct, &err.e, &err.e_dot, err.norm(), &jm, self.dt);
+            let tau_f = d.update(&tau_ct, &err.e, &err.e_dot, err.norm(), &jm, self.dt, frozen);
             total += tau_f;
             terms.tau_f = tau_f.into();
             (terms.b_minus_hat, terms.b_plus_hat) = d.estimates();
+        }
+        if let Some((b_minus, b_plus)) = self.inverse {
+            // applied = command - clip(command, b-, b+), so this command applies `total` exactly.
+            for i in 0..3 {
+                let shift = if total[i] > 0.0 {
+                    b_plus[i]
+                } else if total[i] < 0.0 {
+                    b_minus[i]
+                } else {
+                    0.0
+                };
+                terms.tau_f[i] = shift;
+                total[i] += shift;
+            }
         }
         terms.total = total.into();
         terms

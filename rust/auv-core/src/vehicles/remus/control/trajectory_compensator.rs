@@ -3,8 +3,6 @@
 //! `y_f'' + kv y_f' + kp y_f = theta^T xi(E1)` whose output shifts the depth
 //! reference to `z_r = z_d - y_f`, with `theta' = -Gamma1 (E1^T P b) xi(E1)`.
 
-use nalgebra::Matrix2;
-
 use super::fuzzy::GaussianGrid;
 
 /// Filter and adaptive-parameter state of the compensator.
@@ -34,15 +32,16 @@ pub struct FilterOutput {
 }
 
 impl TrajectoryCompensator {
-    /// A compensator at rest (theta = 0, y_f = 0).
-    pub fn new(grid: GaussianGrid, gamma: f64, kp: f64, kv: f64, p: &Matrix2<f64>) -> Self {
+    /// A compensator at rest (theta = 0, y_f = 0); `pb` = [P01, P11] of the depth loop's
+    /// Lyapunov solution.
+    pub fn new(grid: GaussianGrid, gamma: f64, kp: f64, kv: f64, pb: [f64; 2]) -> Self {
         let n = grid.len();
         Self {
             grid,
             gamma,
             kp,
             kv,
-            pb: [p[(0, 1)], p[(1, 1)]],
+            pb,
             theta: vec![0.0; n],
             xi: vec![0.0; n],
             y: 0.0,
@@ -58,8 +57,9 @@ impl TrajectoryCompensator {
     }
 
     /// The filter output for the actual depth error E1 = [e1, e1'] (e1 = z_d - z),
-    /// then one forward-Euler step of `dt` of the filter and the adaptive law.
-    pub fn update(&mut self, e1: f64, e1_dot: f64, dt: f64) -> FilterOutput {
+    /// then one forward-Euler step of `dt` of the filter and, unless `frozen`
+    /// (anti-windup), of the adaptive law.
+    pub fn update(&mut self, e1: f64, e1_dot: f64, dt: f64, frozen: bool) -> FilterOutput {
         self.grid.basis([e1, e1_dot], &mut self.xi);
         let u_f: f64 = self.theta.iter().zip(&self.xi).map(|(t, x)| t * x).sum();
         let out = FilterOutput {
@@ -67,9 +67,11 @@ impl TrajectoryCompensator {
             y_dot: self.y_dot,
             y_ddot: u_f - self.kv * self.y_dot - self.kp * self.y,
         };
-        let s = self.pb[0] * e1 + self.pb[1] * e1_dot;
-        for (t, x) in self.theta.iter_mut().zip(&self.xi) {
-            *t -= dt * self.gamma * s * x;
+        if !frozen {
+            let s = self.pb[0] * e1 + self.pb[1] * e1_dot;
+            for (t, x) in self.theta.iter_mut().zip(&self.xi) {
+                *t -= dt * self.gamma * s * x;
+            }
         }
         self.y += dt * out.y_dot;
         self.y_dot += dt * out.y_ddot;
