@@ -11,7 +11,8 @@ use crate::vehicles::remus::actuators::{DeadZone, Saturation};
 use crate::vehicles::remus::control::{BaseController, PaperAConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::params::is_hydrodynamic;
-use crate::vehicles::remus::{PlantScales, RemusModel, RemusParams};
+use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
+use crate::vehicles::remus::{RemusModel, RemusParams};
 
 /// Named presets of [`DepthConfig`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -32,68 +33,6 @@ impl Scenario {
                 "scenario",
                 format!("must be \"paper\" or \"randomized\", got {other:?}"),
             )),
-        }
-    }
-}
-
-/// How the simulated plant departs from the nominal model (`plant`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct UncertaintyConfig {
-    /// Fixed per-coefficient multipliers of the plant relative to the nominal model.
-    pub scale: PlantScales,
-    /// Draw extra multipliers per episode (on top of `scale`).
-    pub randomize: bool,
-    /// Relative half-width of the per-episode multiplier of each added-mass and
-    /// hydrodynamic coefficient: U(1 - r, 1 + r). In [0, 1).
-    pub hydro_range: f64,
-    /// Relative half-width for the rigid-body mass and inertia. In [0, 1).
-    pub rigid_range: f64,
-}
-
-impl Default for UncertaintyConfig {
-    fn default() -> Self {
-        Self {
-            scale: PlantScales::default(),
-            randomize: false,
-            hydro_range: 0.25,
-            rigid_range: 0.1,
-        }
-    }
-}
-
-/// The actuator dead zone and its per-episode randomization.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct DeadZoneConfig {
-    /// Lower break points b- [N, N, N m], each <= 0.
-    pub b_minus: [f64; 3],
-    /// Upper break points b+ [N, N, N m], each >= 0.
-    pub b_plus: [f64; 3],
-    /// Multiply each of the six break points by U(scale_range) per episode.
-    pub randomize: bool,
-    /// Range of the break-point multiplier; [0.5, 2.5] spans Paper A's narrow and wide zones.
-    pub scale_range: [f64; 2],
-}
-
-impl Default for DeadZoneConfig {
-    fn default() -> Self {
-        let dz = DeadZone::default();
-        Self {
-            b_minus: dz.b_minus,
-            b_plus: dz.b_plus,
-            randomize: false,
-            scale_range: [0.5, 2.5],
-        }
-    }
-}
-
-impl DeadZoneConfig {
-    /// The nominal (not randomized) dead zone.
-    pub fn nominal(&self) -> DeadZone {
-        DeadZone {
-            b_minus: self.b_minus,
-            b_plus: self.b_plus,
         }
     }
 }
@@ -506,14 +445,7 @@ impl DepthConfig {
         for (name, s) in u.scale.entries() {
             check_positive(&format!("uncertainty.scale.{name}"), &[s])?;
         }
-        for (name, r) in [("hydro_range", u.hydro_range), ("rigid_range", u.rigid_range)] {
-            if !(r.is_finite() && (0.0..1.0).contains(&r)) {
-                return Err(CoreError::config(
-                    format!("uncertainty.{name}"),
-                    format!("must be in [0, 1), got {r}"),
-                ));
-            }
-        }
+        u.validate_ranges()?;
         let plant = self.plant.scaled(&u.scale);
         RemusModel::new(&plant, "uncertainty.scale.").map_err(|e| reword(e, "the scaled plant"))?;
         if u.randomize {

@@ -1,13 +1,14 @@
 //! What one episode draws from its seed: the plant, the dead zone, the disturbance
 //! process, the reference and the initial state.
 
-use super::config::{DeadZoneConfig, DepthConfig, UncertaintyConfig};
+use super::config::DepthConfig;
 use crate::error::CoreResult;
 use crate::processes::depth_reference::DepthReference;
 use crate::rng::{self, Stream};
 use crate::vehicles::remus::actuators::DeadZone;
 use crate::vehicles::remus::disturbance::Disturbance;
-use crate::vehicles::remus::{RemusModel, RemusParams, RemusState};
+use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
+use crate::vehicles::remus::{RemusModel, RemusState};
 
 /// The random draws of one episode.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -28,8 +29,8 @@ impl EpisodeDraw {
     /// Draws everything for episode seed `seed`; each part uses its own stream.
     pub fn new(cfg: &DepthConfig, seed: u64) -> CoreResult<Self> {
         Ok(Self {
-            plant: draw_plant(cfg, seed)?,
-            dead_zone: draw_dead_zone(cfg, seed),
+            plant: draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
+            dead_zone: draw_dead_zone(&cfg.dead_zone, seed),
             disturbance: Disturbance::new(&cfg.disturbance, seed, cfg.physics_dt),
             reference: DepthReference::new(&cfg.reference, seed, cfg.episode_time + 60.0),
             initial_state: [0.0; 6],
@@ -53,45 +54,4 @@ impl EpisodeDraw {
         };
         self
     }
-}
-
-fn draw_plant(cfg: &DepthConfig, seed: u64) -> CoreResult<RemusModel> {
-    draw_remus(&cfg.uncertainty, &cfg.plant, seed)
-}
-
-/// The simulated REMUS of episode seed `seed`: `plant` scaled by `u.scale` and, when
-/// randomized, by U(1 +- range) per coefficient (stream Plant). Shared by every REMUS task.
-pub fn draw_remus(u: &UncertaintyConfig, plant: &RemusParams, seed: u64) -> CoreResult<RemusModel> {
-    let mut scales = u.scale;
-    if u.randomize {
-        let mut r = rng::stream(seed, Stream::Plant);
-        for (name, s) in scales.entries_mut() {
-            let half = if crate::vehicles::remus::params::is_hydrodynamic(name) {
-                u.hydro_range
-            } else {
-                u.rigid_range
-            };
-            *s *= rng::uniform(&mut r, 1.0 - half, 1.0 + half);
-        }
-    }
-    // Validation checked the extreme corners, so this cannot fail for a validated config.
-    RemusModel::new(&plant.scaled(&scales), "uncertainty.")
-}
-
-fn draw_dead_zone(cfg: &DepthConfig, seed: u64) -> DeadZone {
-    draw_remus_dead_zone(&cfg.dead_zone, seed)
-}
-
-/// The REMUS dead zone of episode seed `seed`: nominal break points, each scaled by
-/// U(scale_range) when randomized (stream DeadZone). Shared by every REMUS task.
-pub fn draw_remus_dead_zone(cfg: &DeadZoneConfig, seed: u64) -> DeadZone {
-    let mut dz = cfg.nominal();
-    if cfg.randomize {
-        let mut r = rng::stream(seed, Stream::DeadZone);
-        let [lo, hi] = cfg.scale_range;
-        for b in dz.b_minus.iter_mut().chain(dz.b_plus.iter_mut()) {
-            *b *= rng::uniform(&mut r, lo, hi);
-        }
-    }
-    dz
 }

@@ -6,9 +6,9 @@ use crate::error::CoreResult;
 use crate::processes::pitch_reference::PitchReference;
 use crate::rng::{self, Stream};
 use crate::sim::{Diverged, StepRecord};
-use crate::tasks::depth::episode::{draw_remus, draw_remus_dead_zone};
 use crate::vehicles::remus::disturbance::Disturbance;
 use crate::vehicles::remus::plant::ActuatedPlant;
+use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
 use crate::vehicles::remus::RemusState;
 
 /// What one physics step commanded and applied.
@@ -73,8 +73,8 @@ impl PitchLoop {
             i.pitch
         };
         let plant = ActuatedPlant::new(
-            draw_remus(&cfg.uncertainty, &cfg.plant, seed)?,
-            draw_remus_dead_zone(&cfg.dead_zone, seed),
+            draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
+            draw_dead_zone(&cfg.dead_zone, seed),
             cfg.saturation,
             Disturbance::new(&cfg.disturbance, seed, cfg.physics_dt),
             [0.0, 0.0, pitch, i.surge, 0.0, i.pitch_rate],

@@ -6,9 +6,9 @@ use serde::{Deserialize, Serialize};
 use crate::config::{check_non_negative, check_positive, check_range, check_total_weight};
 use crate::error::{CoreError, CoreResult};
 use crate::sim::Timing;
-use crate::tasks::depth::config::{DeadZoneConfig, UncertaintyConfig};
 use crate::vehicles::remus::actuators::Saturation;
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
+use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
 use crate::vehicles::remus::{RemusModel, RemusParams};
 
 /// Named presets of [`PitchConfig`].
@@ -259,17 +259,7 @@ impl PitchConfig {
     pub fn validate(&self) -> CoreResult<()> {
         crate::config::check_timing(self.physics_dt, self.control_dt, self.episode_time)?;
         RemusModel::new(&self.plant, "plant.")?;
-        for (name, r) in [
-            ("hydro_range", self.uncertainty.hydro_range),
-            ("rigid_range", self.uncertainty.rigid_range),
-        ] {
-            if !(r.is_finite() && (0.0..1.0).contains(&r)) {
-                return Err(CoreError::config(
-                    format!("uncertainty.{name}"),
-                    format!("must be in [0, 1), got {r}"),
-                ));
-            }
-        }
+        self.uncertainty.validate_ranges()?;
         self.dead_zone.nominal().validate("dead_zone.")?;
         check_range("dead_zone.scale_range", self.dead_zone.scale_range, 0.0)?;
         if self.saturation.enabled {

@@ -6,15 +6,16 @@ use serde::{Deserialize, Serialize};
 use super::task_config::{
     validate_task, ActionConfig, ActionMode, EnvelopeConfig, ObservationConfig, ResidualConfig, RewardConfig,
 };
-use crate::config::{check_non_negative, check_positive};
+use crate::config::check_non_negative;
 use crate::error::{CoreError, CoreResult};
 use crate::processes::pose_reference::{RovReferenceConfig, RovReferenceKind};
 use crate::sim::Timing;
 use crate::vehicles::rov::control::{RovBaseController, RovControllerConfig};
 use crate::vehicles::rov::disturbance::RovDisturbanceConfig;
 use crate::vehicles::rov::model::RovModel;
-use crate::vehicles::rov::params::{RovParams, RovScales};
+use crate::vehicles::rov::params::RovParams;
 use crate::vehicles::rov::thrusters::ThrusterConfig;
+use crate::vehicles::rov::uncertainty::UncertaintyConfig;
 
 /// Named presets of [`RovConfig`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -38,32 +39,6 @@ impl Scenario {
                 "scenario",
                 format!("must be \"case1\", \"case2\" or \"randomized\", got {other:?}"),
             )),
-        }
-    }
-}
-
-/// How the simulated plant departs from the nominal model (`plant`); the controllers
-/// keep their own estimates (`controller.mass_*_scale`, `controller.damping_scale`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct UncertaintyConfig {
-    /// Fixed per-coefficient multipliers of the plant relative to `plant`. Default 1.
-    pub scale: RovScales,
-    /// Draw extra multipliers per episode (stream Plant), on top of `scale`. Default false.
-    pub randomize: bool,
-    /// Half-width r of the mass multiplier U(1 - r, 1 + r), in [0, 1). Default 0.25 (B.6).
-    pub mass_range: f64,
-    /// Half-width of the linear and quadratic damping multipliers, in [0, 1). Default 0.25.
-    pub damping_range: f64,
-}
-
-impl Default for UncertaintyConfig {
-    fn default() -> Self {
-        Self {
-            scale: RovScales::default(),
-            randomize: false,
-            mass_range: 0.25,
-            damping_range: 0.25,
         }
     }
 }
@@ -222,7 +197,7 @@ impl RovConfig {
     pub fn validate(&self) -> CoreResult<()> {
         crate::config::check_timing(self.physics_dt, self.control_dt, self.episode_time)?;
         RovModel::new(&self.plant, "plant.")?;
-        self.validate_uncertainty()?;
+        self.uncertainty.validate(&self.plant)?;
         self.thrusters.validate("thrusters.")?;
         self.disturbance.validate("disturbance.")?;
         self.reference.validate("reference.")?;
@@ -235,24 +210,6 @@ impl RovConfig {
         )?;
         self.controller.validate("controller.", self.physics_dt)?;
         self.validate_initial()
-    }
-
-    fn validate_uncertainty(&self) -> CoreResult<()> {
-        let u = &self.uncertainty;
-        for (name, s) in u.scale.groups() {
-            check_positive(&format!("uncertainty.scale.{name}"), s)?;
-        }
-        for (name, r) in [("mass_range", u.mass_range), ("damping_range", u.damping_range)] {
-            if !(r.is_finite() && (0.0..1.0).contains(&r)) {
-                return Err(CoreError::config(
-                    format!("uncertainty.{name}"),
-                    format!("must be in [0, 1), got {r}"),
-                ));
-            }
-        }
-        // Multipliers in (0, 2) keep a valid plant valid; only overflow could break it.
-        RovModel::new(&self.plant.scaled(&u.scale), "uncertainty.scale.")?;
-        Ok(())
     }
 
     fn validate_initial(&self) -> CoreResult<()> {

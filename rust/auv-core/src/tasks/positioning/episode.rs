@@ -8,6 +8,7 @@ use crate::rng::{self, Stream};
 use crate::vehicles::rov::disturbance::RovDisturbance;
 use crate::vehicles::rov::model::{RovModel, RovState};
 use crate::vehicles::rov::thrusters::ThrusterDeadZone;
+use crate::vehicles::rov::uncertainty::draw_plant;
 
 /// The random draws of one episode.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -28,30 +29,13 @@ impl EpisodeDraw {
     /// Draws everything for episode seed `seed` (a validated config).
     pub fn new(cfg: &RovConfig, seed: u64) -> CoreResult<Self> {
         Ok(Self {
-            plant: draw_plant(cfg, seed)?,
+            plant: draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
             dead_zone: cfg.thrusters.draw_dead_zone(seed),
             disturbance: RovDisturbance::new(&cfg.disturbance, seed, cfg.physics_dt),
             reference: RovReference::new(&cfg.reference, seed),
             initial_state: draw_initial(cfg, seed),
         })
     }
-}
-
-/// Plant = nominal x scale x (randomized) U(1 +- range); draws mass[0..4], then
-/// quadratic_damping[0..4], then linear_damping[0..4].
-fn draw_plant(cfg: &RovConfig, seed: u64) -> CoreResult<RovModel> {
-    let u = &cfg.uncertainty;
-    let mut scales = u.scale;
-    if u.randomize {
-        let mut r = rng::stream(seed, Stream::Plant);
-        for (name, group) in scales.groups_mut() {
-            let half = if name == "mass" { u.mass_range } else { u.damping_range };
-            for s in group.iter_mut() {
-                *s *= rng::uniform(&mut r, 1.0 - half, 1.0 + half);
-            }
-        }
-    }
-    RovModel::new(&cfg.plant.scaled(&scales), "uncertainty.")
 }
 
 /// Initial pose and velocity, plus U(-range, range) offsets when randomized (pose first).

@@ -20,8 +20,9 @@ pub use crate::vehicles::rov::params::{RovParams, RovScales};
 pub use crate::vehicles::rov::thrusters::{
     map_generalized_force, ThrusterConfig, ThrusterDeadZone, ThrusterDeadZoneConfig,
 };
+pub use crate::vehicles::rov::uncertainty::UncertaintyConfig;
 pub use closed_loop::{simulate, ClosedLoop, Residual, Sample, SubstepRecord};
-pub use config::{resolve_config, InitialConfig, RovConfig, Scenario, UncertaintyConfig};
+pub use config::{resolve_config, InitialConfig, RovConfig, Scenario};
 pub use env::{RovEnv, RovInfo, RovTask};
 pub use task::Termination;
 pub use task_config::{ActionConfig, ActionMode, EnvelopeConfig, ObservationConfig, ResidualConfig, RewardConfig};

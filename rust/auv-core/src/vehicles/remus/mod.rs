@@ -7,6 +7,7 @@ pub mod disturbance;
 pub mod model;
 pub mod params;
 pub mod plant;
+pub mod uncertainty;
 
 pub use model::{kinematics, kinematics_inverse, kinematics_rate, rotate_trig, RemusModel, RemusState};
 pub use params::{PlantScales, RemusParams};

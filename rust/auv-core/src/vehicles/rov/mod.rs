@@ -9,6 +9,7 @@ pub mod model;
 pub mod params;
 pub mod plant;
 pub mod thrusters;
+pub mod uncertainty;
 
 pub use allocation::{Allocation, THRUSTERS};
 pub use control::{RovBaseController, RovControlTerms, RovController, RovControllerConfig};
