@@ -14,6 +14,7 @@ pub mod error;
 pub mod integrate;
 pub mod processes;
 pub mod rng;
+pub mod serde_array;
 pub mod sim;
 pub mod tasks;
 pub mod vehicles;

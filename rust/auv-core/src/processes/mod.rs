@@ -1,5 +1,9 @@
-//! Time processes an episode draws from its seed: reference trajectories.
+//! Time processes an episode draws from its seed, written once for any vehicle:
+//! reference trajectories, the disturbance and the actuator nonlinearities (generic
+//! over the channel count).
 
+pub mod actuators;
 pub mod depth_reference;
+pub mod disturbance;
 pub mod pitch_reference;
 pub mod pose_reference;

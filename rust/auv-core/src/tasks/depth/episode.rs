@@ -6,7 +6,7 @@ use crate::error::CoreResult;
 use crate::processes::depth_reference::DepthReference;
 use crate::rng::{self, Stream};
 use crate::vehicles::remus::actuators::DeadZone;
-use crate::vehicles::remus::disturbance::Disturbance;
+use crate::vehicles::remus::disturbance::RemusDisturbance;
 use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
 use crate::vehicles::remus::{RemusModel, RemusState};
 
@@ -18,7 +18,7 @@ pub struct EpisodeDraw {
     /// The dead zone of this episode.
     pub dead_zone: DeadZone,
     /// The disturbance process.
-    pub disturbance: Disturbance,
+    pub disturbance: RemusDisturbance,
     /// The depth reference.
     pub reference: DepthReference,
     /// [x, z, theta, u, w, q] at t = 0.
@@ -31,7 +31,7 @@ impl EpisodeDraw {
         Ok(Self {
             plant: draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
             dead_zone: draw_dead_zone(&cfg.dead_zone, seed),
-            disturbance: Disturbance::new(&cfg.disturbance, seed, cfg.physics_dt),
+            disturbance: cfg.disturbance.process(seed, cfg.physics_dt),
             reference: DepthReference::new(&cfg.reference, seed, cfg.episode_time + 60.0),
             initial_state: [0.0; 6],
         }

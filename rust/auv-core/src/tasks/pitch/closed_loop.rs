@@ -6,7 +6,6 @@ use crate::error::CoreResult;
 use crate::processes::pitch_reference::PitchReference;
 use crate::rng::{self, Stream};
 use crate::sim::{Diverged, StepRecord};
-use crate::vehicles::remus::disturbance::Disturbance;
 use crate::vehicles::remus::plant::ActuatedPlant;
 use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
 use crate::vehicles::remus::RemusState;
@@ -76,7 +75,7 @@ impl PitchLoop {
             draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
             draw_dead_zone(&cfg.dead_zone, seed),
             cfg.saturation,
-            Disturbance::new(&cfg.disturbance, seed, cfg.physics_dt),
+            cfg.disturbance.process(seed, cfg.physics_dt),
             [0.0, 0.0, pitch, i.surge, 0.0, i.pitch_rate],
             cfg.physics_dt,
             cfg.envelope.divergence_limit,

@@ -31,7 +31,7 @@ impl EpisodeDraw {
         Ok(Self {
             plant: draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
             dead_zone: cfg.thrusters.draw_dead_zone(seed),
-            disturbance: RovDisturbance::new(&cfg.disturbance, seed, cfg.physics_dt),
+            disturbance: cfg.disturbance.process(seed, cfg.physics_dt),
             reference: RovReference::new(&cfg.reference, seed),
             initial_state: draw_initial(cfg, seed),
         })

@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 
 use crate::integrate::rk4_step;
 use crate::vehicles::remus::actuators::{DeadZone, Saturation};
-use crate::vehicles::remus::disturbance::Disturbance;
+use crate::vehicles::remus::disturbance::RemusDisturbance;
 use crate::vehicles::remus::{rotate_trig, RemusModel, RemusState};
 
 /// One physics step's actuator and disturbance values.
@@ -25,7 +25,7 @@ pub struct ActuatedPlant {
     model: RemusModel,
     dead_zone: DeadZone,
     saturation: Saturation,
-    disturbance: Disturbance,
+    disturbance: RemusDisturbance,
     state: RemusState,
     dt: f64,
     steps: u64,
@@ -43,7 +43,7 @@ impl ActuatedPlant {
         model: RemusModel,
         dead_zone: DeadZone,
         saturation: Saturation,
-        disturbance: Disturbance,
+        disturbance: RemusDisturbance,
         state: RemusState,
         dt: f64,
         divergence_limit: f64,
@@ -122,7 +122,7 @@ impl ActuatedPlant {
     }
 
     /// The disturbance process (its drawn parameters).
-    pub fn disturbance(&self) -> &Disturbance {
+    pub fn disturbance(&self) -> &RemusDisturbance {
         &self.disturbance
     }
 }

@@ -1,12 +1,12 @@
-//! The 4-channel body-frame disturbance d [N, N, N, N m] of Paper B (B.3), drawn from
-//! the episode's disturbance stream and held over one physics step (all RK4 stages).
+//! The ROV's `disturbance` config section: Paper B's 4-channel body-frame disturbance
+//! d [N, N, N, N m] (B.3), the generic [`crate::processes::disturbance::Disturbance`]
+//! plus a constant bias, held over one physics step (all RK4 stages).
 
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{check_non_negative, check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
+use crate::processes::disturbance::{Disturbance, DisturbanceKind, DisturbanceParams};
 use crate::rng::{self, Stream};
 
 /// Which random process acts on the vehicle (on top of the constant `bias`).
@@ -73,78 +73,64 @@ impl RovDisturbanceConfig {
     }
 }
 
-/// One episode's disturbance process.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct RovDisturbance {
-    kind: RovDisturbanceKind,
-    amplitude: [f64; 4],
-    bias: [f64; 4],
-    decay: f64,
-    state: [f64; 4],
-    rng: ChaCha8Rng,
-}
-
-impl RovDisturbance {
-    /// The process of the episode with seed `seed`, for physics step `dt`. Parameter
+impl RovDisturbanceConfig {
+    /// The process of the episode with seed `seed`, for physics step `dt` [s]. Parameter
     /// draws (amplitudes, then biases) come first on the stream, then the samples.
-    pub fn new(cfg: &RovDisturbanceConfig, seed: u64, dt: f64) -> Self {
+    pub fn process(&self, seed: u64, dt: f64) -> RovDisturbance {
         let mut rng = rng::stream(seed, Stream::Disturbance);
-        let (mut amplitude, mut bias) = (cfg.amplitude, cfg.bias);
-        if cfg.randomize {
-            let [lo, hi] = cfg.amplitude_scale_range;
+        let (mut amplitude, mut bias) = (self.amplitude, self.bias);
+        if self.randomize {
+            let [lo, hi] = self.amplitude_scale_range;
             for a in amplitude.iter_mut() {
                 *a *= rng::uniform(&mut rng, lo, hi);
             }
-            for (b, r) in bias.iter_mut().zip(cfg.bias_range) {
+            for (b, r) in bias.iter_mut().zip(self.bias_range) {
                 *b += rng::symmetric(&mut rng, r);
             }
         }
-        let mut state = [0.0; 4];
-        if cfg.kind == RovDisturbanceKind::GaussMarkov {
-            for (s, a) in state.iter_mut().zip(amplitude) {
-                *s = a * normal(&mut rng);
-            }
-        }
-        Self {
-            kind: cfg.kind,
+        let kind = match self.kind {
+            RovDisturbanceKind::None => DisturbanceKind::None,
+            RovDisturbanceKind::Uniform => DisturbanceKind::Uniform,
+            RovDisturbanceKind::GaussMarkov => DisturbanceKind::GaussMarkov,
+        };
+        let params = DisturbanceParams {
+            kind,
             amplitude,
+            frequency: 0.0,
+            phase: [0.0; 4],
+            time_constant: self.time_constant,
+        };
+        RovDisturbance {
+            random: Disturbance::new(&params, rng, dt),
             bias,
-            decay: (-dt / cfg.time_constant).exp(),
-            state,
-            rng,
         }
     }
+}
 
-    /// The disturbance held over the next physics step; advances the process.
-    pub fn sample(&mut self) -> [f64; 4] {
-        let random = match self.kind {
-            RovDisturbanceKind::None => [0.0; 4],
-            RovDisturbanceKind::Uniform => std::array::from_fn(|i| rng::symmetric(&mut self.rng, self.amplitude[i])),
-            RovDisturbanceKind::GaussMarkov => {
-                let out = self.state;
-                let gain = (1.0 - self.decay * self.decay).sqrt();
-                for i in 0..4 {
-                    self.state[i] = self.decay * self.state[i] + self.amplitude[i] * gain * normal(&mut self.rng);
-                }
-                out
-            }
-        };
+/// One episode's disturbance d: the generic random process plus the constant bias.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct RovDisturbance {
+    random: Disturbance<4>,
+    bias: [f64; 4],
+}
+
+impl RovDisturbance {
+    /// The disturbance held over the physics step that starts at `t` [s]; advances the process.
+    #[inline]
+    pub fn sample(&mut self, t: f64) -> [f64; 4] {
+        let random = self.random.sample(t);
         std::array::from_fn(|i| random[i] + self.bias[i])
     }
 
     /// The per-channel size drawn for this episode.
     pub fn amplitude(&self) -> [f64; 4] {
-        self.amplitude
+        self.random.amplitude()
     }
 
     /// The constant part drawn for this episode.
     pub fn bias(&self) -> [f64; 4] {
         self.bias
     }
-}
-
-fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    StandardNormal.sample(rng)
 }
 
 #[cfg(test)]
@@ -154,12 +140,12 @@ mod tests {
     #[test]
     fn uniform_is_bounded_seeded_and_centred() {
         let cfg = RovDisturbanceConfig::default();
-        let mut a = RovDisturbance::new(&cfg, 1, 1e-3);
-        let mut b = RovDisturbance::new(&cfg, 1, 1e-3);
+        let mut a = cfg.process(1, 1e-3);
+        let mut b = cfg.process(1, 1e-3);
         let mut sum = [0.0; 4];
         for _ in 0..20_000 {
-            let x = a.sample();
-            assert_eq!(x, b.sample());
+            let x = a.sample(0.0);
+            assert_eq!(x, b.sample(0.0));
             assert!(x.iter().all(|v| v.abs() <= 3.0));
             for i in 0..4 {
                 sum[i] += x[i];
@@ -176,10 +162,10 @@ mod tests {
             bias_range: [2.0; 4],
             ..RovDisturbanceConfig::default()
         };
-        let mut d = RovDisturbance::new(&cfg, 9, 1e-3);
+        let mut d = cfg.process(9, 1e-3);
         let b = d.bias();
         assert!(b.iter().all(|v| v.abs() <= 2.0) && b != [0.0; 4]);
-        assert_eq!(d.sample(), b);
+        assert_eq!(d.sample(0.0), b);
     }
 
     #[test]

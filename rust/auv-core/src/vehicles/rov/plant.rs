@@ -67,7 +67,7 @@ impl RovPlant {
         let u = limit_commands(u, self.limit);
         let thrust_applied = self.dead_zone.apply(&u);
         let tau_applied = self.allocation.force(&thrust_applied);
-        let disturbance = self.disturbance.sample();
+        let disturbance = self.disturbance.sample(self.time());
         // M v' + k + h + d = tau: d enters with a minus sign (B.1).
         let force: [f64; 4] = std::array::from_fn(|i| tau_applied[i] - disturbance[i]);
         let model = &self.model;
