@@ -60,7 +60,7 @@ impl ClosedLoop {
         let plant = ActuatedPlant::new(
             draw.plant,
             draw.dead_zone,
-            cfg.saturation,
+            cfg.saturation.process(),
             draw.disturbance,
             draw.initial_state,
             cfg.physics_dt,

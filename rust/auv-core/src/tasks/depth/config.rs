@@ -7,7 +7,7 @@ use crate::config::{check_non_negative, check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
 use crate::processes::depth_reference::{ReferenceConfig, ReferenceProfile};
 use crate::sim::Timing;
-use crate::vehicles::remus::actuators::{DeadZone, Saturation};
+use crate::vehicles::remus::actuators::{DeadZone, SaturationConfig};
 use crate::vehicles::remus::control::{BaseController, PaperAConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::params::is_hydrodynamic;
@@ -265,7 +265,7 @@ pub struct DepthConfig {
     /// Actuator dead zone.
     pub dead_zone: DeadZoneConfig,
     /// Actuator saturation (before the dead zone).
-    pub saturation: Saturation,
+    pub saturation: SaturationConfig,
     /// External disturbance.
     pub disturbance: DisturbanceConfig,
     /// Depth reference.
@@ -307,7 +307,7 @@ impl DepthConfig {
             plant: RemusParams::default(),
             uncertainty: UncertaintyConfig::default(),
             dead_zone: DeadZoneConfig::default(),
-            saturation: Saturation::default(),
+            saturation: SaturationConfig::default(),
             disturbance: DisturbanceConfig::default(),
             reference: ReferenceConfig::default(),
             initial: InitialConfig::default(),

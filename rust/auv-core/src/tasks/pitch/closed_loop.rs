@@ -74,7 +74,7 @@ impl PitchLoop {
         let plant = ActuatedPlant::new(
             draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
             draw_dead_zone(&cfg.dead_zone, seed),
-            cfg.saturation,
+            cfg.saturation.process(),
             cfg.disturbance.process(seed, cfg.physics_dt),
             [0.0, 0.0, pitch, i.surge, 0.0, i.pitch_rate],
             cfg.physics_dt,

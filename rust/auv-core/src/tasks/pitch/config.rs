@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{check_non_negative, check_positive, check_range, check_total_weight};
 use crate::error::{CoreError, CoreResult};
 use crate::sim::Timing;
-use crate::vehicles::remus::actuators::Saturation;
+use crate::vehicles::remus::actuators::SaturationConfig;
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
 use crate::vehicles::remus::{RemusModel, RemusParams};
@@ -189,7 +189,7 @@ pub struct PitchConfig {
     /// Actuator dead zone on [X, Z, M] (as in `AUVDepth-v0`).
     pub dead_zone: DeadZoneConfig,
     /// Actuator saturation (before the dead zone).
-    pub saturation: Saturation,
+    pub saturation: SaturationConfig,
     /// External disturbance on [X, Z, M].
     pub disturbance: DisturbanceConfig,
     /// Constant surge force X [N] held over the episode (the action is the pitch moment). Default 0.
@@ -224,7 +224,7 @@ impl PitchConfig {
             plant: RemusParams::default(),
             uncertainty: UncertaintyConfig::default(),
             dead_zone: DeadZoneConfig::default(),
-            saturation: Saturation::default(),
+            saturation: SaturationConfig::default(),
             disturbance: DisturbanceConfig::default(),
             surge_force: 0.0,
             action_scale: 50.0,

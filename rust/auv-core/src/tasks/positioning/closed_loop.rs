@@ -93,7 +93,7 @@ impl ClosedLoop {
             draw.plant,
             allocation.clone(),
             draw.dead_zone,
-            cfg.thrusters.limit(),
+            cfg.thrusters.saturation(),
             draw.disturbance,
             draw.initial_state,
             cfg.physics_dt,

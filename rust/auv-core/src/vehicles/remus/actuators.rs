@@ -1,89 +1,43 @@
-//! Actuator nonlinearities on the commanded generalized forces: an optional
-//! symmetric saturation followed by Paper A's asymmetric unit-slope dead zone (A.2).
+//! The REMUS actuators on [X, Z, M] [N, N, N m]: an optional symmetric saturation
+//! followed by Paper A's asymmetric unit-slope dead zone (A.2), both the generic
+//! per-channel processes of [`crate::processes::actuators`]; here the REMUS's
+//! values and its `saturation` config section.
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CoreError, CoreResult};
+pub use crate::processes::actuators::Saturation;
 
-/// Per-channel unit-slope dead zone `D(tau) = tau - clip(tau, b_minus, b_plus)`.
+/// The REMUS dead zone on [X, Z, M] (break points [N, N, N m]).
+pub type DeadZone = crate::processes::actuators::DeadZone<3>;
+
+/// Paper A's narrow dead zone (A.2), the default.
+pub fn narrow_dead_zone() -> DeadZone {
+    DeadZone {
+        b_minus: [-2.5, -2.5, -1.2],
+        b_plus: [2.0, 2.0, 1.0],
+    }
+}
+
+/// Paper A's wide dead zone, about 2.5x the narrow widths (A.2).
+pub fn wide_dead_zone() -> DeadZone {
+    DeadZone {
+        b_minus: [-6.0, -6.0, -2.5],
+        b_plus: [5.0, 5.0, 2.0],
+    }
+}
+
+/// Symmetric actuator limits |tau_i| <= limit_i, applied before the dead zone (`saturation`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct DeadZone {
-    /// Lower break points b- [N, N, N m], each <= 0. Default: Paper A's narrow dead zone.
-    pub b_minus: [f64; 3],
-    /// Upper break points b+ [N, N, N m], each >= 0.
-    pub b_plus: [f64; 3],
-}
-
-impl Default for DeadZone {
-    fn default() -> Self {
-        Self {
-            b_minus: [-2.5, -2.5, -1.2],
-            b_plus: [2.0, 2.0, 1.0],
-        }
-    }
-}
-
-impl DeadZone {
-    /// Paper A's wide dead zone, about 2.5x the default widths (A.2).
-    pub fn wide() -> Self {
-        Self {
-            b_minus: [-6.0, -6.0, -2.5],
-            b_plus: [5.0, 5.0, 2.0],
-        }
-    }
-
-    /// Rejects b- > 0, b+ < 0 and non-finite break points.
-    pub fn validate(&self, prefix: &str) -> CoreResult<()> {
-        for i in 0..3 {
-            let (lo, hi) = (self.b_minus[i], self.b_plus[i]);
-            if !(lo.is_finite() && lo <= 0.0) {
-                return Err(CoreError::config(
-                    format!("{prefix}b_minus[{i}]"),
-                    format!("must be finite and <= 0, got {lo}"),
-                ));
-            }
-            if !(hi.is_finite() && hi >= 0.0) {
-                return Err(CoreError::config(
-                    format!("{prefix}b_plus[{i}]"),
-                    format!("must be finite and >= 0, got {hi}"),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    /// The force that reaches the vehicle for command `tau`.
-    pub fn apply(&self, tau: &[f64; 3]) -> [f64; 3] {
-        std::array::from_fn(|i| {
-            let t = tau[i];
-            if t >= self.b_plus[i] {
-                t - self.b_plus[i]
-            } else if t <= self.b_minus[i] {
-                t - self.b_minus[i]
-            } else {
-                0.0
-            }
-        })
-    }
-
-    /// Whether channel `i` of `tau` lies strictly inside the dead band.
-    pub fn in_band(&self, tau: &[f64; 3], i: usize) -> bool {
-        tau[i] > self.b_minus[i] && tau[i] < self.b_plus[i]
-    }
-}
-
-/// Symmetric actuator limits |tau_i| <= limit_i, applied before the dead zone.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Saturation {
+pub struct SaturationConfig {
     /// Whether the limits are applied (off in Paper A's scenario).
     pub enabled: bool,
     /// Limits [N, N, N m], each > 0.
     pub limit: [f64; 3],
 }
 
-impl Default for Saturation {
+impl Default for SaturationConfig {
     fn default() -> Self {
         Self {
             enabled: false,
@@ -92,7 +46,7 @@ impl Default for Saturation {
     }
 }
 
-impl Saturation {
+impl SaturationConfig {
     /// Rejects non-positive or non-finite limits.
     pub fn validate(&self, prefix: &str) -> CoreResult<()> {
         for (i, &l) in self.limit.iter().enumerate() {
@@ -106,12 +60,9 @@ impl Saturation {
         Ok(())
     }
 
-    /// The command clipped to the limits (unchanged when disabled).
-    pub fn apply(&self, tau: &[f64; 3]) -> [f64; 3] {
-        if !self.enabled {
-            return *tau;
-        }
-        std::array::from_fn(|i| tau[i].clamp(-self.limit[i], self.limit[i]))
+    /// The saturation process (no limits when disabled).
+    pub fn process(&self) -> Saturation<3> {
+        Saturation::new(self.enabled.then_some(self.limit))
     }
 }
 
@@ -120,20 +71,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn dead_zone_has_the_three_branches_of_a2() {
-        let dz = DeadZone::default();
-        // Above b+: shifted by b+; inside: zero; below b-: shifted by b-.
-        assert_eq!(dz.apply(&[5.0, 2.0, 1.5]), [3.0, 0.0, 0.5]);
-        assert_eq!(dz.apply(&[1.9, -2.4, 0.0]), [0.0, 0.0, 0.0]);
-        assert_eq!(dz.apply(&[-3.0, -2.5, -2.2])[..2], [-0.5, 0.0]);
-        assert!((dz.apply(&[0.0, 0.0, -2.2])[2] + 1.0).abs() < 1e-12);
-        assert!(dz.in_band(&[1.9, 0.0, 0.0], 0));
-        assert!(!dz.in_band(&[2.0, 0.0, 0.0], 0));
-    }
-
-    #[test]
     fn dead_zone_is_continuous_and_unit_slope_outside_the_band() {
-        let dz = DeadZone::wide();
+        let dz = wide_dead_zone();
         for i in 0..3 {
             let eps = 1e-9;
             let mut at = [0.0; 3];
@@ -145,31 +84,20 @@ mod tests {
             b[i] = -21.0;
             assert!((dz.apply(&a)[i] - dz.apply(&b)[i] - 1.0).abs() < 1e-12);
         }
-    }
-
-    #[test]
-    fn dead_zone_validation_names_the_channel() {
-        let dz = DeadZone {
-            b_minus: [-1.0, 0.5, -1.0],
-            ..DeadZone::default()
-        };
-        let err = dz.validate("dead_zone.").unwrap_err();
-        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "dead_zone.b_minus[1]"));
-        let dz = DeadZone {
-            b_plus: [1.0, 1.0, -0.1],
-            ..DeadZone::default()
-        };
-        assert!(dz.validate("").is_err());
+        assert!((narrow_dead_zone().apply(&[0.0, 0.0, -2.2])[2] + 1.0).abs() < 1e-12);
     }
 
     #[test]
     fn saturation_clips_only_when_enabled() {
-        let mut s = Saturation {
+        let mut s = SaturationConfig {
             enabled: false,
             limit: [1.0, 1.0, 1.0],
         };
-        assert_eq!(s.apply(&[5.0, -5.0, 0.5]), [5.0, -5.0, 0.5]);
+        assert_eq!(s.process().apply(&[5.0, -5.0, 0.5]), [5.0, -5.0, 0.5]);
         s.enabled = true;
-        assert_eq!(s.apply(&[5.0, -5.0, 0.5]), [1.0, -1.0, 0.5]);
+        assert_eq!(s.process().apply(&[5.0, -5.0, 0.5]), [1.0, -1.0, 0.5]);
+        s.limit[1] = -1.0;
+        let err = s.validate("saturation.").unwrap_err();
+        assert!(matches!(err, CoreError::Config { ref field, .. } if field == "saturation.limit[1]"));
     }
 }

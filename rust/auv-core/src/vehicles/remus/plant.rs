@@ -24,7 +24,7 @@ pub use crate::sim::Diverged;
 pub struct ActuatedPlant {
     model: RemusModel,
     dead_zone: DeadZone,
-    saturation: Saturation,
+    saturation: Saturation<3>,
     disturbance: RemusDisturbance,
     state: RemusState,
     dt: f64,
@@ -42,7 +42,7 @@ impl ActuatedPlant {
     pub fn new(
         model: RemusModel,
         dead_zone: DeadZone,
-        saturation: Saturation,
+        saturation: Saturation<3>,
         disturbance: RemusDisturbance,
         state: RemusState,
         dt: f64,

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::actuators::DeadZone;
+use super::actuators::{narrow_dead_zone, DeadZone};
 use super::params::is_hydrodynamic;
 use super::{PlantScales, RemusModel, RemusParams};
 use crate::error::{CoreError, CoreResult};
@@ -52,7 +52,7 @@ pub struct DeadZoneConfig {
 
 impl Default for DeadZoneConfig {
     fn default() -> Self {
-        let dz = DeadZone::default();
+        let dz = narrow_dead_zone();
         Self {
             b_minus: dz.b_minus,
             b_plus: dz.b_plus,

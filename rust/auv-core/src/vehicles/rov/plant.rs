@@ -4,7 +4,7 @@
 use super::allocation::{Allocation, THRUSTERS};
 use super::disturbance::RovDisturbance;
 use super::model::{RovModel, RovState};
-use super::thrusters::{limit_commands, ThrusterDeadZone};
+use super::thrusters::{Saturation, ThrusterDeadZone};
 use crate::integrate::rk4_step;
 
 /// One physics step's actuator and disturbance values.
@@ -28,7 +28,7 @@ pub struct RovPlant {
     model: RovModel,
     allocation: Allocation,
     dead_zone: ThrusterDeadZone,
-    limit: Option<f64>,
+    saturation: Saturation<THRUSTERS>,
     disturbance: RovDisturbance,
     state: RovState,
     dt: f64,
@@ -43,7 +43,7 @@ impl RovPlant {
         model: RovModel,
         allocation: Allocation,
         dead_zone: ThrusterDeadZone,
-        limit: Option<f64>,
+        saturation: Saturation<THRUSTERS>,
         disturbance: RovDisturbance,
         state: RovState,
         dt: f64,
@@ -53,7 +53,7 @@ impl RovPlant {
             model,
             allocation,
             dead_zone,
-            limit,
+            saturation,
             disturbance,
             state,
             dt,
@@ -64,7 +64,7 @@ impl RovPlant {
 
     /// Advances one physics step under thruster commands `u` = Omega|Omega| (held over the step).
     pub fn substep(&mut self, u: &[f64; THRUSTERS]) -> Result<PlantStep, Diverged> {
-        let u = limit_commands(u, self.limit);
+        let u = self.saturation.apply(u);
         let thrust_applied = self.dead_zone.apply(&u);
         let tau_applied = self.allocation.force(&thrust_applied);
         let disturbance = self.disturbance.sample(self.time());

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::allocation::{default_matrix, Allocation, THRUSTERS};
 use crate::config::{check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
+pub use crate::processes::actuators::Saturation;
 use crate::rng::{self, Stream};
 
 /// Per-thruster dead-zone parameters (normalized units, slope about 1 N per unit).
@@ -145,9 +146,9 @@ impl ThrusterConfig {
         }
     }
 
-    /// The command limit in force (`None` when `saturate` is off).
-    pub fn limit(&self) -> Option<f64> {
-        self.saturate.then_some(self.command_limit)
+    /// The command limit |u_j| <= command_limit on every thruster (none when `saturate` is off).
+    pub fn saturation(&self) -> Saturation<THRUSTERS> {
+        Saturation::uniform(self.saturate.then_some(self.command_limit))
     }
 }
 
@@ -255,20 +256,12 @@ pub fn map_generalized_force(
     allocation: &Allocation,
     conversion: &CommandConversion,
     dead_zone: &ThrusterDeadZone,
-    limit: Option<f64>,
+    saturation: &Saturation<THRUSTERS>,
     tau: &[f64; 4],
 ) -> ([f64; THRUSTERS], [f64; THRUSTERS], [f64; 4]) {
-    let u = limit_commands(&conversion.commands(&allocation.thrusts(tau)), limit);
+    let u = saturation.apply(&conversion.commands(&allocation.thrusts(tau)));
     let t = dead_zone.apply(&u);
     (u, t, allocation.force(&t))
-}
-
-/// Commands clipped to [-limit, limit] when a limit is set.
-pub fn limit_commands(u: &[f64; THRUSTERS], limit: Option<f64>) -> [f64; THRUSTERS] {
-    match limit {
-        Some(l) => u.map(|x| x.clamp(-l, l)),
-        None => *u,
-    }
 }
 
 #[cfg(test)]
@@ -325,7 +318,7 @@ mod tests {
         let alloc = Allocation::new(&cfg.allocation, "").unwrap();
         let dz = cfg.nominal_dead_zone();
         for tau in [[10.0, -4.0, 3.0, 0.7], [-25.0, 13.0, -8.0, -2.2], [0.0; 4]] {
-            let (_, _, out) = map_generalized_force(&alloc, &cfg.conversion(), &dz, None, &tau);
+            let (_, _, out) = map_generalized_force(&alloc, &cfg.conversion(), &dz, &Saturation::new(None), &tau);
             for i in 0..4 {
                 assert!((out[i] - tau[i]).abs() < 1e-9, "{out:?} vs {tau:?}");
             }
@@ -338,10 +331,22 @@ mod tests {
         let alloc = Allocation::new(&cfg.allocation, "").unwrap();
         let dz = cfg.nominal_dead_zone();
         // 1 N of heave spreads 0.25 N over four thrusters: all inside the band.
-        let (u, t, out) = map_generalized_force(&alloc, &cfg.conversion(), &dz, None, &[0.0, 0.0, 1.0, 0.0]);
+        let (u, t, out) = map_generalized_force(
+            &alloc,
+            &cfg.conversion(),
+            &dz,
+            &Saturation::new(None),
+            &[0.0, 0.0, 1.0, 0.0],
+        );
         assert!((u[4] - 0.25 / 0.9).abs() < 1e-12);
         assert!(t.iter().all(|&x| x == 0.0) && out.iter().all(|&x| x == 0.0));
-        let (u, _, _) = map_generalized_force(&alloc, &cfg.conversion(), &dz, Some(1.0), &[0.0, 0.0, -40.0, 0.0]);
+        let (u, _, _) = map_generalized_force(
+            &alloc,
+            &cfg.conversion(),
+            &dz,
+            &Saturation::uniform(Some(1.0)),
+            &[0.0, 0.0, -40.0, 0.0],
+        );
         assert_eq!(u[4], -1.0);
         assert!((propeller_speed(-4.0) + 2.0).abs() < 1e-15);
     }
