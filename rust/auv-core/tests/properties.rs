@@ -17,6 +17,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use auv_core::batch::{AutoresetMode, Batch};
+use auv_core::sim::TaskConfig;
 use auv_core::{depth, rov, CoreError, CoreResult, EnvCore, StepOutcome};
 use proptest::prelude::*;
 use proptest::sample::{select, Index};

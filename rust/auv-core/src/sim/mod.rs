@@ -3,6 +3,7 @@
 //! standalone closed-loop runs, timing, reward terms and the info field table.
 
 pub mod batch;
+pub mod config;
 pub mod env;
 pub mod env_core;
 pub mod hold;
@@ -13,6 +14,7 @@ pub mod simulate;
 pub mod task;
 pub mod timing;
 
+pub use config::TaskConfig;
 pub use env::Env;
 pub use hold::{Controller, ZeroOrderHold};
 pub use info::{InfoFields, Value};

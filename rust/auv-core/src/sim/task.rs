@@ -6,6 +6,7 @@
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
+use super::config::TaskConfig;
 use super::info::InfoFields;
 use super::plant::Diverged;
 use super::reward::RewardTerms;
@@ -53,7 +54,7 @@ pub struct StepSummary<R> {
 /// One vehicle-and-task pair: the only code an env writes beyond its physics.
 pub trait Task: Sized + 'static {
     /// The complete configuration (its JSON schema is the env's `config`).
-    type Config: Clone + PartialEq + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned;
+    type Config: TaskConfig;
     /// The vehicle under its base controller for one episode.
     type Loop: Clone + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned;
     /// What the agent adds at every physics step.
@@ -71,20 +72,32 @@ pub trait Task: Sized + 'static {
     const ENV_ID: &'static str;
 
     /// The configuration of preset `scenario` with the JSON object `overrides` merged
-    /// in, unknown keys rejected, validated.
-    fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<Self::Config>;
+    /// in, unknown keys rejected, validated ([`TaskConfig::resolve`]).
+    fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<Self::Config> {
+        Self::Config::resolve(scenario, overrides)
+    }
     /// Checks every value; the error names the first offending field.
-    fn validate(cfg: &Self::Config) -> CoreResult<()>;
+    fn validate(cfg: &Self::Config) -> CoreResult<()> {
+        cfg.validate()
+    }
     /// Every observation component lies in [-clip, clip].
-    fn observation_clip(cfg: &Self::Config) -> f64;
+    fn observation_clip(cfg: &Self::Config) -> f64 {
+        cfg.observation_clip()
+    }
     /// Physics step, agent step and episode length.
-    fn timing(cfg: &Self::Config) -> Timing;
+    fn timing(cfg: &Self::Config) -> Timing {
+        cfg.timing()
+    }
     /// Action length.
-    fn action_dim(cfg: &Self::Config) -> usize;
+    fn action_dim(cfg: &Self::Config) -> usize {
+        cfg.action_dim()
+    }
+    /// Whether a base controller runs under the agent.
+    fn has_base(cfg: &Self::Config) -> bool {
+        cfg.has_base()
+    }
     /// Observation length.
     fn observation_dim(cfg: &Self::Config) -> usize;
-    /// Whether a base controller runs under the agent.
-    fn has_base(cfg: &Self::Config) -> bool;
     /// Actuator channels counted by the dead-band fraction.
     fn dead_band_channels(cfg: &Self::Config) -> usize;
 

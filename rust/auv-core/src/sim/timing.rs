@@ -12,6 +12,15 @@ pub struct Timing {
 }
 
 impl Timing {
+    /// The timing of a config's `physics_dt`, `control_dt` and `episode_time` [s].
+    pub fn of(physics_dt: f64, control_dt: f64, episode_time: f64) -> Self {
+        Self {
+            physics_dt,
+            control_dt,
+            episode_time,
+        }
+    }
+
     /// Physics steps per agent step.
     pub fn substeps(&self) -> usize {
         (self.control_dt / self.physics_dt).round().max(1.0) as usize

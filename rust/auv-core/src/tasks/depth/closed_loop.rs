@@ -6,6 +6,7 @@ use super::config::DepthConfig;
 use super::episode::EpisodeDraw;
 use crate::error::CoreResult;
 use crate::processes::depth_reference::DepthReference;
+use crate::sim::TaskConfig;
 use crate::sim::{StepRecord, ZeroOrderHold};
 use crate::vehicles::remus::control::{ControlTerms, DepthTarget, PaperAController};
 use crate::vehicles::remus::plant::{ActuatedPlant, Diverged};

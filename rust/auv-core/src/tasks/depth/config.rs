@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{check_non_negative, check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
 use crate::processes::depth_reference::{ReferenceConfig, ReferenceProfile};
-use crate::sim::Timing;
+use crate::sim::{TaskConfig, Timing};
 use crate::vehicles::remus::actuators::{DeadZone, SaturationConfig};
 use crate::vehicles::remus::control::{BaseController, PaperAConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
@@ -26,14 +26,7 @@ pub enum Scenario {
 impl Scenario {
     /// Parses `"paper"` or `"randomized"`.
     pub fn from_name(name: &str) -> CoreResult<Self> {
-        match name {
-            "paper" => Ok(Scenario::Paper),
-            "randomized" => Ok(Scenario::Randomized),
-            other => Err(CoreError::config(
-                "scenario",
-                format!("must be \"paper\" or \"randomized\", got {other:?}"),
-            )),
-        }
+        DepthConfig::scenario(name)
     }
 }
 
@@ -297,6 +290,41 @@ impl Default for DepthConfig {
     }
 }
 
+impl TaskConfig for DepthConfig {
+    type Scenario = Scenario;
+    const SCENARIOS: &'static [(&'static str, Scenario)] =
+        &[("paper", Scenario::Paper), ("randomized", Scenario::Randomized)];
+
+    fn preset(scenario: Scenario) -> Self {
+        DepthConfig::preset(scenario)
+    }
+
+    fn validate(&self) -> CoreResult<()> {
+        DepthConfig::validate(self)
+    }
+
+    fn timing(&self) -> Timing {
+        Timing::of(self.physics_dt, self.control_dt, self.episode_time)
+    }
+
+    fn observation_clip(&self) -> f64 {
+        self.observation.clip
+    }
+
+    fn action_dim(&self) -> usize {
+        // 1 in reference-residual mode, else 3.
+        if self.has_base() && self.residual_mode == ResidualMode::Reference {
+            1
+        } else {
+            3
+        }
+    }
+
+    fn has_base(&self) -> bool {
+        self.base_controller != BaseController::None
+    }
+}
+
 impl DepthConfig {
     /// The defaults of a scenario.
     pub fn preset(scenario: Scenario) -> Self {
@@ -339,39 +367,6 @@ impl DepthConfig {
             }
         }
         cfg
-    }
-
-    /// Physics step, agent step and episode length.
-    pub fn timing(&self) -> Timing {
-        Timing {
-            physics_dt: self.physics_dt,
-            control_dt: self.control_dt,
-            episode_time: self.episode_time,
-        }
-    }
-
-    /// Physics steps per agent step (validated to be a whole number).
-    pub fn substeps(&self) -> usize {
-        self.timing().substeps()
-    }
-
-    /// Agent steps per episode.
-    pub fn max_steps(&self) -> u64 {
-        self.timing().max_steps()
-    }
-
-    /// Length of the action: 1 in reference-residual mode, else 3.
-    pub fn action_dim(&self) -> usize {
-        if self.base_controller != BaseController::None && self.residual_mode == ResidualMode::Reference {
-            1
-        } else {
-            3
-        }
-    }
-
-    /// Whether a base controller runs under the agent.
-    pub fn has_base(&self) -> bool {
-        self.base_controller != BaseController::None
     }
 
     /// Checks every value; the error names the first offending field.
@@ -514,9 +509,7 @@ impl DepthConfig {
 /// The configuration of `scenario` with the JSON object `overrides` merged in,
 /// parsed with unknown keys rejected and validated.
 pub fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<DepthConfig> {
-    let cfg: DepthConfig = crate::config::resolve(&DepthConfig::preset(Scenario::from_name(scenario)?), overrides)?;
-    cfg.validate()?;
-    Ok(cfg)
+    DepthConfig::resolve(scenario, overrides)
 }
 
 fn reword(err: CoreError, what: &str) -> CoreError {

@@ -8,7 +8,7 @@ use super::episode::EpisodeDraw;
 use super::task::{self, Termination};
 use crate::error::CoreResult;
 use crate::sim::info::{reward_fields, InfoFields, Value};
-use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, Timing};
+use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, TaskConfig};
 use crate::vehicles::remus::control::ControlTerms;
 
 /// Physical quantities of the latest reset or step (the Python `info`).
@@ -89,32 +89,8 @@ impl Task for DepthTask {
 
     const ENV_ID: &'static str = "AUVDepth-v0";
 
-    fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<DepthConfig> {
-        super::config::resolve_config(scenario, overrides)
-    }
-
-    fn validate(cfg: &DepthConfig) -> CoreResult<()> {
-        cfg.validate()
-    }
-
-    fn observation_clip(cfg: &DepthConfig) -> f64 {
-        cfg.observation.clip
-    }
-
-    fn timing(cfg: &DepthConfig) -> Timing {
-        cfg.timing()
-    }
-
-    fn action_dim(cfg: &DepthConfig) -> usize {
-        cfg.action_dim()
-    }
-
     fn observation_dim(cfg: &DepthConfig) -> usize {
         task::observation_dim(cfg)
-    }
-
-    fn has_base(cfg: &DepthConfig) -> bool {
-        cfg.has_base()
     }
 
     fn dead_band_channels(_: &DepthConfig) -> usize {

@@ -5,6 +5,7 @@ use super::config::DepthConfig;
 use crate::processes::depth_reference::DepthReference;
 use crate::sim::reward::{effort_and_rate, unit};
 use crate::sim::RewardTerms;
+use crate::sim::TaskConfig;
 use crate::vehicles::remus::RemusState;
 
 /// Why an episode terminated.

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{check_non_negative, check_positive, check_range, check_total_weight};
 use crate::error::{CoreError, CoreResult};
-use crate::sim::Timing;
+use crate::sim::{TaskConfig, Timing};
 use crate::vehicles::remus::actuators::SaturationConfig;
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
@@ -23,14 +23,7 @@ pub enum Scenario {
 impl Scenario {
     /// Parses `"nominal"` or `"randomized"`.
     pub fn from_name(name: &str) -> CoreResult<Self> {
-        match name {
-            "nominal" => Ok(Scenario::Nominal),
-            "randomized" => Ok(Scenario::Randomized),
-            other => Err(CoreError::config(
-                "scenario",
-                format!("must be \"nominal\" or \"randomized\", got {other:?}"),
-            )),
-        }
+        PitchConfig::scenario(name)
     }
 }
 
@@ -214,6 +207,33 @@ impl Default for PitchConfig {
     }
 }
 
+impl TaskConfig for PitchConfig {
+    type Scenario = Scenario;
+    const SCENARIOS: &'static [(&'static str, Scenario)] =
+        &[("nominal", Scenario::Nominal), ("randomized", Scenario::Randomized)];
+
+    fn preset(scenario: Scenario) -> Self {
+        PitchConfig::preset(scenario)
+    }
+
+    fn validate(&self) -> CoreResult<()> {
+        PitchConfig::validate(self)
+    }
+
+    fn timing(&self) -> Timing {
+        Timing::of(self.physics_dt, self.control_dt, self.episode_time)
+    }
+
+    fn observation_clip(&self) -> f64 {
+        self.observation.clip
+    }
+
+    fn action_dim(&self) -> usize {
+        // The pitch moment.
+        1
+    }
+}
+
 impl PitchConfig {
     /// The defaults of a scenario.
     pub fn preset(scenario: Scenario) -> Self {
@@ -244,15 +264,6 @@ impl PitchConfig {
             cfg.initial.randomize = true;
         }
         cfg
-    }
-
-    /// Physics step, agent step and episode length.
-    pub fn timing(&self) -> Timing {
-        Timing {
-            physics_dt: self.physics_dt,
-            control_dt: self.control_dt,
-            episode_time: self.episode_time,
-        }
     }
 
     /// Checks every value; the error names the first offending field.
@@ -311,7 +322,5 @@ impl PitchConfig {
 /// The configuration of `scenario` with the JSON object `overrides` merged in,
 /// parsed with unknown keys rejected and validated.
 pub fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<PitchConfig> {
-    let cfg: PitchConfig = crate::config::resolve(&PitchConfig::preset(Scenario::from_name(scenario)?), overrides)?;
-    cfg.validate()?;
-    Ok(cfg)
+    PitchConfig::resolve(scenario, overrides)
 }

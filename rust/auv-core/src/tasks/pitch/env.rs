@@ -6,7 +6,7 @@ use super::config::PitchConfig;
 use crate::error::CoreResult;
 use crate::sim::info::{reward_fields, InfoFields, Value};
 use crate::sim::reward::{effort_and_rate, unit};
-use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, Timing};
+use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task};
 
 /// Why an episode terminated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -102,32 +102,8 @@ impl Task for PitchTask {
 
     const ENV_ID: &'static str = "AUVPitch-v0";
 
-    fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<PitchConfig> {
-        super::config::resolve_config(scenario, overrides)
-    }
-
-    fn validate(cfg: &PitchConfig) -> CoreResult<()> {
-        cfg.validate()
-    }
-
-    fn observation_clip(cfg: &PitchConfig) -> f64 {
-        cfg.observation.clip
-    }
-
-    fn timing(cfg: &PitchConfig) -> Timing {
-        cfg.timing()
-    }
-
-    fn action_dim(_: &PitchConfig) -> usize {
-        1
-    }
-
     fn observation_dim(_: &PitchConfig) -> usize {
         OBS_DIM
-    }
-
-    fn has_base(_: &PitchConfig) -> bool {
-        false
     }
 
     fn dead_band_channels(_: &PitchConfig) -> usize {

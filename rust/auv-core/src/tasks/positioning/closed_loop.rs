@@ -6,6 +6,7 @@ use super::config::RovConfig;
 use super::episode::EpisodeDraw;
 use crate::error::CoreResult;
 use crate::processes::pose_reference::RovReference;
+use crate::sim::TaskConfig;
 use crate::sim::ZeroOrderHold;
 use crate::vehicles::rov::allocation::{Allocation, THRUSTERS};
 use crate::vehicles::rov::control::{RovControlTerms, RovController};

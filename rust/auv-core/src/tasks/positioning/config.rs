@@ -9,7 +9,7 @@ use super::task_config::{
 use crate::config::check_non_negative;
 use crate::error::{CoreError, CoreResult};
 use crate::processes::pose_reference::{RovReferenceConfig, RovReferenceKind};
-use crate::sim::Timing;
+use crate::sim::{TaskConfig, Timing};
 use crate::vehicles::rov::control::{RovBaseController, RovControllerConfig};
 use crate::vehicles::rov::disturbance::RovDisturbanceConfig;
 use crate::vehicles::rov::model::RovModel;
@@ -31,15 +31,7 @@ pub enum Scenario {
 impl Scenario {
     /// Parses `"case1"`, `"case2"` or `"randomized"`.
     pub fn from_name(name: &str) -> CoreResult<Self> {
-        match name {
-            "case1" => Ok(Scenario::Case1),
-            "case2" => Ok(Scenario::Case2),
-            "randomized" => Ok(Scenario::Randomized),
-            other => Err(CoreError::config(
-                "scenario",
-                format!("must be \"case1\", \"case2\" or \"randomized\", got {other:?}"),
-            )),
-        }
+        RovConfig::scenario(name)
     }
 }
 
@@ -117,6 +109,43 @@ impl Default for RovConfig {
     }
 }
 
+impl TaskConfig for RovConfig {
+    type Scenario = Scenario;
+    const SCENARIOS: &'static [(&'static str, Scenario)] = &[
+        ("case1", Scenario::Case1),
+        ("case2", Scenario::Case2),
+        ("randomized", Scenario::Randomized),
+    ];
+
+    fn preset(scenario: Scenario) -> Self {
+        RovConfig::preset(scenario)
+    }
+
+    fn validate(&self) -> CoreResult<()> {
+        RovConfig::validate(self)
+    }
+
+    fn timing(&self) -> Timing {
+        Timing::of(self.physics_dt, self.control_dt, self.episode_time)
+    }
+
+    fn observation_clip(&self) -> f64 {
+        self.observation.clip
+    }
+
+    fn action_dim(&self) -> usize {
+        // 4 forces or 8 thruster commands.
+        match self.action_mode {
+            ActionMode::Force => 4,
+            ActionMode::Thrusters => 8,
+        }
+    }
+
+    fn has_base(&self) -> bool {
+        self.base_controller != RovBaseController::None
+    }
+}
+
 impl RovConfig {
     /// The defaults of a scenario.
     pub fn preset(scenario: Scenario) -> Self {
@@ -159,38 +188,6 @@ impl RovConfig {
             }
         }
         cfg
-    }
-
-    /// Physics step, agent step and episode length.
-    pub fn timing(&self) -> Timing {
-        Timing {
-            physics_dt: self.physics_dt,
-            control_dt: self.control_dt,
-            episode_time: self.episode_time,
-        }
-    }
-
-    /// Physics steps per agent step (validated to be a whole number).
-    pub fn substeps(&self) -> usize {
-        self.timing().substeps()
-    }
-
-    /// Agent steps per episode.
-    pub fn max_steps(&self) -> u64 {
-        self.timing().max_steps()
-    }
-
-    /// Action length: 4 forces or 8 thruster commands.
-    pub fn action_dim(&self) -> usize {
-        match self.action_mode {
-            ActionMode::Force => 4,
-            ActionMode::Thrusters => 8,
-        }
-    }
-
-    /// Whether a base controller runs under the agent.
-    pub fn has_base(&self) -> bool {
-        self.base_controller != RovBaseController::None
     }
 
     /// Checks every value; the error names the first offending field.
@@ -240,9 +237,7 @@ impl RovConfig {
 /// The configuration of `scenario` with the JSON object `overrides` merged in,
 /// parsed with unknown keys rejected and validated.
 pub fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<RovConfig> {
-    let cfg: RovConfig = crate::config::resolve(&RovConfig::preset(Scenario::from_name(scenario)?), overrides)?;
-    cfg.validate()?;
-    Ok(cfg)
+    RovConfig::resolve(scenario, overrides)
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@ use super::task::{self, Termination};
 use super::task_config::ActionMode;
 use crate::error::CoreResult;
 use crate::sim::info::{reward_fields, InfoFields, Value};
-use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, Timing};
+use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, TaskConfig};
 use crate::vehicles::rov::allocation::THRUSTERS;
 use crate::vehicles::rov::control::RovControlTerms;
 use crate::vehicles::rov::model::pose;
@@ -92,32 +92,8 @@ impl Task for RovTask {
 
     const ENV_ID: &'static str = "ROVPositioning-v0";
 
-    fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<RovConfig> {
-        super::config::resolve_config(scenario, overrides)
-    }
-
-    fn validate(cfg: &RovConfig) -> CoreResult<()> {
-        cfg.validate()
-    }
-
-    fn observation_clip(cfg: &RovConfig) -> f64 {
-        cfg.observation.clip
-    }
-
-    fn timing(cfg: &RovConfig) -> Timing {
-        cfg.timing()
-    }
-
-    fn action_dim(cfg: &RovConfig) -> usize {
-        cfg.action_dim()
-    }
-
     fn observation_dim(cfg: &RovConfig) -> usize {
         task::observation_dim(cfg)
-    }
-
-    fn has_base(cfg: &RovConfig) -> bool {
-        cfg.has_base()
     }
 
     fn dead_band_channels(_: &RovConfig) -> usize {

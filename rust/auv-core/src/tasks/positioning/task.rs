@@ -5,6 +5,7 @@ use super::config::RovConfig;
 use crate::processes::pose_reference::{RovRefPoint, RovReference};
 use crate::sim::reward::{effort_and_rate, unit};
 use crate::sim::RewardTerms;
+use crate::sim::TaskConfig;
 use crate::vehicles::rov::model::{body_to_inertial, body_velocity, inertial_to_body, wrap_angle, RovState};
 
 /// Why an episode terminated.

@@ -1,0 +1,87 @@
+//! What the skeleton needs of every task's configuration, written once: named
+//! presets, JSON overrides merged in and validated, timing and the action size.
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use super::Timing;
+use crate::error::{CoreError, CoreResult};
+
+/// A task's complete configuration (its JSON schema is the env's `config`).
+pub trait TaskConfig: Clone + PartialEq + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned {
+    /// The named presets.
+    type Scenario: Copy + 'static;
+    /// Every preset with its name, e.g. `("paper", Scenario::Paper)`.
+    const SCENARIOS: &'static [(&'static str, Self::Scenario)];
+
+    /// The defaults of a preset.
+    fn preset(scenario: Self::Scenario) -> Self;
+    /// Checks every value; the error names the first offending field.
+    fn validate(&self) -> CoreResult<()>;
+    /// Physics step, agent step and episode length [s].
+    fn timing(&self) -> Timing;
+    /// Every observation component lies in [-clip, clip].
+    fn observation_clip(&self) -> f64;
+    /// Action length.
+    fn action_dim(&self) -> usize;
+    /// Whether a base controller runs under the agent (none by default).
+    fn has_base(&self) -> bool {
+        false
+    }
+
+    /// Physics steps per agent step (validated to be a whole number).
+    fn substeps(&self) -> usize {
+        self.timing().substeps()
+    }
+    /// Agent steps per episode.
+    fn max_steps(&self) -> u64 {
+        self.timing().max_steps()
+    }
+    /// The preset called `name` (error field `scenario`).
+    fn scenario(name: &str) -> CoreResult<Self::Scenario> {
+        scenario_from_name(name, Self::SCENARIOS)
+    }
+    /// The configuration of preset `scenario` with the JSON object `overrides` merged
+    /// in, parsed with unknown keys rejected and validated.
+    fn resolve(scenario: &str, overrides: &str) -> CoreResult<Self> {
+        let cfg: Self = crate::config::resolve(&Self::preset(Self::scenario(scenario)?), overrides)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+/// The entry of `names` called `name`; else a `scenario` error listing the names
+/// (`must be "a", "b" or "c", got "d"`).
+pub fn scenario_from_name<S: Copy>(name: &str, names: &[(&str, S)]) -> CoreResult<S> {
+    if let Some((_, s)) = names.iter().find(|(n, _)| *n == name) {
+        return Ok(*s);
+    }
+    let quoted: Vec<String> = names.iter().map(|(n, _)| format!("{n:?}")).collect();
+    let list = match quoted.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
+    };
+    Err(CoreError::config("scenario", format!("must be {list}, got {name:?}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scenario_errors_list_every_name() {
+        let names = [("case1", 1), ("case2", 2), ("randomized", 3)];
+        assert_eq!(scenario_from_name("case2", &names).unwrap(), 2);
+        let err = scenario_from_name("case3", &names).unwrap_err();
+        assert_eq!(
+            err,
+            CoreError::config("scenario", r#"must be "case1", "case2" or "randomized", got "case3""#)
+        );
+        let err = scenario_from_name("x", &names[..2]).unwrap_err();
+        assert_eq!(
+            err,
+            CoreError::config("scenario", r#"must be "case1" or "case2", got "x""#)
+        );
+    }
+}
