@@ -7,39 +7,13 @@ use super::episode::EpisodeDraw;
 use crate::error::CoreResult;
 use crate::processes::depth_reference::DepthReference;
 use crate::sim::TaskConfig;
-use crate::sim::{StepRecord, ZeroOrderHold};
+use crate::sim::{CommandRecord, ZeroOrderHold};
 use crate::vehicles::remus::control::{ControlTerms, DepthTarget, PaperAController};
 use crate::vehicles::remus::plant::{ActuatedPlant, Diverged};
 
-/// What one physics step commanded and applied.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SubstepRecord {
-    /// Command entering the actuators [N, N, N m].
-    pub command: [f64; 3],
-    /// Force after saturation and dead zone.
-    pub tau_applied: [f64; 3],
-    /// Disturbance held over the step.
-    pub disturbance: [f64; 3],
-    /// |command - previous command|_1: this step's share of the total variation
-    /// (0 at the first step of an episode: leaving rest is not chattering).
-    pub command_change: f64,
-    /// Channels whose command sat strictly inside the dead band (0 to 3).
-    pub channels_in_band: u32,
-}
-
-impl StepRecord for SubstepRecord {
-    fn disturbance(&self) -> &[f64] {
-        &self.disturbance
-    }
-
-    fn command_change(&self) -> f64 {
-        self.command_change
-    }
-
-    fn channels_in_band(&self) -> u32 {
-        self.channels_in_band
-    }
-}
+/// What one physics step commanded and applied on [X, Z, M] [N, N, N m]; the command
+/// change is |command - previous|_1 and up to 3 channels count in the band.
+pub type SubstepRecord = CommandRecord<3>;
 
 /// Plant, reference and base controller of one episode.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]

@@ -5,39 +5,14 @@ use super::config::PitchConfig;
 use crate::error::CoreResult;
 use crate::processes::pitch_reference::PitchReference;
 use crate::rng::{self, Stream};
-use crate::sim::{Diverged, StepRecord};
+use crate::sim::{CommandRecord, Diverged};
 use crate::vehicles::remus::plant::ActuatedPlant;
 use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
 use crate::vehicles::remus::RemusState;
 
-/// What one physics step commanded and applied.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct PitchRecord {
-    /// Command [X, Z, M] entering the actuators [N, N, N m].
-    pub command: [f64; 3],
-    /// Force after saturation and the dead zone [N, N, N m].
-    pub tau_applied: [f64; 3],
-    /// Disturbance held over the step [N, N, N m].
-    pub disturbance: [f64; 3],
-    /// |M - M_prev| [N m] (0 at the first step).
-    pub command_change: f64,
-    /// 1 if the pitch moment sat strictly inside its dead band, else 0.
-    pub channels_in_band: u32,
-}
-
-impl StepRecord for PitchRecord {
-    fn disturbance(&self) -> &[f64] {
-        &self.disturbance
-    }
-
-    fn command_change(&self) -> f64 {
-        self.command_change
-    }
-
-    fn channels_in_band(&self) -> u32 {
-        self.channels_in_band
-    }
-}
+/// What one physics step commanded and applied on [X, Z, M] [N, N, N m]; the command
+/// change is |M - M_prev| [N m] and only the pitch moment counts in the band (0 or 1).
+pub type PitchRecord = CommandRecord<3>;
 
 /// One physics step of a standalone run.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -1,0 +1,38 @@
+//! The physics-step record of a closed loop whose command, applied force and
+//! disturbance share one set of `N` generalized-force channels (the REMUS tasks).
+
+use super::task::StepRecord;
+
+/// What one physics step commanded and applied, on `N` channels (units of the
+/// vehicle's generalized forces, e.g. [N, N, N m]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CommandRecord<const N: usize> {
+    /// Command entering the actuators.
+    #[serde(with = "crate::serde_array")]
+    pub command: [f64; N],
+    /// Force after saturation and the dead zone.
+    #[serde(with = "crate::serde_array")]
+    pub tau_applied: [f64; N],
+    /// Disturbance held over the step.
+    #[serde(with = "crate::serde_array")]
+    pub disturbance: [f64; N],
+    /// This step's share of the command's total variation (0 at the first step of an
+    /// episode: leaving rest is not chattering); which channels count is the task's.
+    pub command_change: f64,
+    /// Channels whose command sat strictly inside the dead band.
+    pub channels_in_band: u32,
+}
+
+impl<const N: usize> StepRecord for CommandRecord<N> {
+    fn disturbance(&self) -> &[f64] {
+        &self.disturbance
+    }
+
+    fn command_change(&self) -> f64 {
+        self.command_change
+    }
+
+    fn channels_in_band(&self) -> u32 {
+        self.channels_in_band
+    }
+}
