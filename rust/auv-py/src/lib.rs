@@ -9,6 +9,7 @@ mod errors;
 mod native;
 mod pitch;
 mod rov;
+mod simulate;
 
 use errors::to_py_err;
 
