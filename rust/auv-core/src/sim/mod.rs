@@ -3,20 +3,24 @@
 //! standalone closed-loop runs, timing, reward terms and the info field table.
 
 pub mod batch;
+pub mod config;
 pub mod env;
 pub mod env_core;
 pub mod hold;
 pub mod info;
 pub mod plant;
+pub mod record;
 pub mod reward;
 pub mod simulate;
 pub mod task;
 pub mod timing;
 
+pub use config::TaskConfig;
 pub use env::Env;
 pub use hold::{Controller, ZeroOrderHold};
 pub use info::{InfoFields, Value};
 pub use plant::Diverged;
+pub use record::CommandRecord;
 pub use reward::RewardTerms;
 pub use simulate::simulate;
 pub use task::{Action, StepRecord, StepSummary, Task, Termination, MAX_ACTION};

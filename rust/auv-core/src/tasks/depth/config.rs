@@ -6,12 +6,13 @@ use serde::{Deserialize, Serialize};
 use crate::config::{check_non_negative, check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
 use crate::processes::depth_reference::{ReferenceConfig, ReferenceProfile};
-use crate::sim::Timing;
-use crate::vehicles::remus::actuators::{DeadZone, Saturation};
+use crate::sim::{TaskConfig, Timing};
+use crate::vehicles::remus::actuators::{DeadZone, SaturationConfig};
 use crate::vehicles::remus::control::{BaseController, PaperAConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::params::is_hydrodynamic;
-use crate::vehicles::remus::{PlantScales, RemusModel, RemusParams};
+use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
+use crate::vehicles::remus::{RemusModel, RemusParams};
 
 /// Named presets of [`DepthConfig`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -25,76 +26,7 @@ pub enum Scenario {
 impl Scenario {
     /// Parses `"paper"` or `"randomized"`.
     pub fn from_name(name: &str) -> CoreResult<Self> {
-        match name {
-            "paper" => Ok(Scenario::Paper),
-            "randomized" => Ok(Scenario::Randomized),
-            other => Err(CoreError::config(
-                "scenario",
-                format!("must be \"paper\" or \"randomized\", got {other:?}"),
-            )),
-        }
-    }
-}
-
-/// How the simulated plant departs from the nominal model (`plant`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct UncertaintyConfig {
-    /// Fixed per-coefficient multipliers of the plant relative to the nominal model.
-    pub scale: PlantScales,
-    /// Draw extra multipliers per episode (on top of `scale`).
-    pub randomize: bool,
-    /// Relative half-width of the per-episode multiplier of each added-mass and
-    /// hydrodynamic coefficient: U(1 - r, 1 + r). In [0, 1).
-    pub hydro_range: f64,
-    /// Relative half-width for the rigid-body mass and inertia. In [0, 1).
-    pub rigid_range: f64,
-}
-
-impl Default for UncertaintyConfig {
-    fn default() -> Self {
-        Self {
-            scale: PlantScales::default(),
-            randomize: false,
-            hydro_range: 0.25,
-            rigid_range: 0.1,
-        }
-    }
-}
-
-/// The actuator dead zone and its per-episode randomization.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct DeadZoneConfig {
-    /// Lower break points b- [N, N, N m], each <= 0.
-    pub b_minus: [f64; 3],
-    /// Upper break points b+ [N, N, N m], each >= 0.
-    pub b_plus: [f64; 3],
-    /// Multiply each of the six break points by U(scale_range) per episode.
-    pub randomize: bool,
-    /// Range of the break-point multiplier; [0.5, 2.5] spans Paper A's narrow and wide zones.
-    pub scale_range: [f64; 2],
-}
-
-impl Default for DeadZoneConfig {
-    fn default() -> Self {
-        let dz = DeadZone::default();
-        Self {
-            b_minus: dz.b_minus,
-            b_plus: dz.b_plus,
-            randomize: false,
-            scale_range: [0.5, 2.5],
-        }
-    }
-}
-
-impl DeadZoneConfig {
-    /// The nominal (not randomized) dead zone.
-    pub fn nominal(&self) -> DeadZone {
-        DeadZone {
-            b_minus: self.b_minus,
-            b_plus: self.b_plus,
-        }
+        DepthConfig::scenario(name)
     }
 }
 
@@ -326,7 +258,7 @@ pub struct DepthConfig {
     /// Actuator dead zone.
     pub dead_zone: DeadZoneConfig,
     /// Actuator saturation (before the dead zone).
-    pub saturation: Saturation,
+    pub saturation: SaturationConfig,
     /// External disturbance.
     pub disturbance: DisturbanceConfig,
     /// Depth reference.
@@ -358,6 +290,41 @@ impl Default for DepthConfig {
     }
 }
 
+impl TaskConfig for DepthConfig {
+    type Scenario = Scenario;
+    const SCENARIOS: &'static [(&'static str, Scenario)] =
+        &[("paper", Scenario::Paper), ("randomized", Scenario::Randomized)];
+
+    fn preset(scenario: Scenario) -> Self {
+        DepthConfig::preset(scenario)
+    }
+
+    fn validate(&self) -> CoreResult<()> {
+        DepthConfig::validate(self)
+    }
+
+    fn timing(&self) -> Timing {
+        Timing::of(self.physics_dt, self.control_dt, self.episode_time)
+    }
+
+    fn observation_clip(&self) -> f64 {
+        self.observation.clip
+    }
+
+    fn action_dim(&self) -> usize {
+        // 1 in reference-residual mode, else 3.
+        if self.has_base() && self.residual_mode == ResidualMode::Reference {
+            1
+        } else {
+            3
+        }
+    }
+
+    fn has_base(&self) -> bool {
+        self.base_controller != BaseController::None
+    }
+}
+
 impl DepthConfig {
     /// The defaults of a scenario.
     pub fn preset(scenario: Scenario) -> Self {
@@ -368,7 +335,7 @@ impl DepthConfig {
             plant: RemusParams::default(),
             uncertainty: UncertaintyConfig::default(),
             dead_zone: DeadZoneConfig::default(),
-            saturation: Saturation::default(),
+            saturation: SaturationConfig::default(),
             disturbance: DisturbanceConfig::default(),
             reference: ReferenceConfig::default(),
             initial: InitialConfig::default(),
@@ -400,39 +367,6 @@ impl DepthConfig {
             }
         }
         cfg
-    }
-
-    /// Physics step, agent step and episode length.
-    pub fn timing(&self) -> Timing {
-        Timing {
-            physics_dt: self.physics_dt,
-            control_dt: self.control_dt,
-            episode_time: self.episode_time,
-        }
-    }
-
-    /// Physics steps per agent step (validated to be a whole number).
-    pub fn substeps(&self) -> usize {
-        self.timing().substeps()
-    }
-
-    /// Agent steps per episode.
-    pub fn max_steps(&self) -> u64 {
-        self.timing().max_steps()
-    }
-
-    /// Length of the action: 1 in reference-residual mode, else 3.
-    pub fn action_dim(&self) -> usize {
-        if self.base_controller != BaseController::None && self.residual_mode == ResidualMode::Reference {
-            1
-        } else {
-            3
-        }
-    }
-
-    /// Whether a base controller runs under the agent.
-    pub fn has_base(&self) -> bool {
-        self.base_controller != BaseController::None
     }
 
     /// Checks every value; the error names the first offending field.
@@ -506,14 +440,7 @@ impl DepthConfig {
         for (name, s) in u.scale.entries() {
             check_positive(&format!("uncertainty.scale.{name}"), &[s])?;
         }
-        for (name, r) in [("hydro_range", u.hydro_range), ("rigid_range", u.rigid_range)] {
-            if !(r.is_finite() && (0.0..1.0).contains(&r)) {
-                return Err(CoreError::config(
-                    format!("uncertainty.{name}"),
-                    format!("must be in [0, 1), got {r}"),
-                ));
-            }
-        }
+        u.validate_ranges()?;
         let plant = self.plant.scaled(&u.scale);
         RemusModel::new(&plant, "uncertainty.scale.").map_err(|e| reword(e, "the scaled plant"))?;
         if u.randomize {
@@ -582,9 +509,7 @@ impl DepthConfig {
 /// The configuration of `scenario` with the JSON object `overrides` merged in,
 /// parsed with unknown keys rejected and validated.
 pub fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<DepthConfig> {
-    let cfg: DepthConfig = crate::config::resolve(&DepthConfig::preset(Scenario::from_name(scenario)?), overrides)?;
-    cfg.validate()?;
-    Ok(cfg)
+    DepthConfig::resolve(scenario, overrides)
 }
 
 fn reword(err: CoreError, what: &str) -> CoreError {

@@ -5,10 +5,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{check_non_negative, check_positive, check_range, check_total_weight};
 use crate::error::{CoreError, CoreResult};
-use crate::sim::Timing;
-use crate::tasks::depth::config::{DeadZoneConfig, UncertaintyConfig};
-use crate::vehicles::remus::actuators::Saturation;
+use crate::sim::{TaskConfig, Timing};
+use crate::vehicles::remus::actuators::SaturationConfig;
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
+use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
 use crate::vehicles::remus::{RemusModel, RemusParams};
 
 /// Named presets of [`PitchConfig`].
@@ -23,14 +23,7 @@ pub enum Scenario {
 impl Scenario {
     /// Parses `"nominal"` or `"randomized"`.
     pub fn from_name(name: &str) -> CoreResult<Self> {
-        match name {
-            "nominal" => Ok(Scenario::Nominal),
-            "randomized" => Ok(Scenario::Randomized),
-            other => Err(CoreError::config(
-                "scenario",
-                format!("must be \"nominal\" or \"randomized\", got {other:?}"),
-            )),
-        }
+        PitchConfig::scenario(name)
     }
 }
 
@@ -189,7 +182,7 @@ pub struct PitchConfig {
     /// Actuator dead zone on [X, Z, M] (as in `AUVDepth-v0`).
     pub dead_zone: DeadZoneConfig,
     /// Actuator saturation (before the dead zone).
-    pub saturation: Saturation,
+    pub saturation: SaturationConfig,
     /// External disturbance on [X, Z, M].
     pub disturbance: DisturbanceConfig,
     /// Constant surge force X [N] held over the episode (the action is the pitch moment). Default 0.
@@ -214,6 +207,33 @@ impl Default for PitchConfig {
     }
 }
 
+impl TaskConfig for PitchConfig {
+    type Scenario = Scenario;
+    const SCENARIOS: &'static [(&'static str, Scenario)] =
+        &[("nominal", Scenario::Nominal), ("randomized", Scenario::Randomized)];
+
+    fn preset(scenario: Scenario) -> Self {
+        PitchConfig::preset(scenario)
+    }
+
+    fn validate(&self) -> CoreResult<()> {
+        PitchConfig::validate(self)
+    }
+
+    fn timing(&self) -> Timing {
+        Timing::of(self.physics_dt, self.control_dt, self.episode_time)
+    }
+
+    fn observation_clip(&self) -> f64 {
+        self.observation.clip
+    }
+
+    fn action_dim(&self) -> usize {
+        // The pitch moment.
+        1
+    }
+}
+
 impl PitchConfig {
     /// The defaults of a scenario.
     pub fn preset(scenario: Scenario) -> Self {
@@ -224,7 +244,7 @@ impl PitchConfig {
             plant: RemusParams::default(),
             uncertainty: UncertaintyConfig::default(),
             dead_zone: DeadZoneConfig::default(),
-            saturation: Saturation::default(),
+            saturation: SaturationConfig::default(),
             disturbance: DisturbanceConfig::default(),
             surge_force: 0.0,
             action_scale: 50.0,
@@ -246,30 +266,11 @@ impl PitchConfig {
         cfg
     }
 
-    /// Physics step, agent step and episode length.
-    pub fn timing(&self) -> Timing {
-        Timing {
-            physics_dt: self.physics_dt,
-            control_dt: self.control_dt,
-            episode_time: self.episode_time,
-        }
-    }
-
     /// Checks every value; the error names the first offending field.
     pub fn validate(&self) -> CoreResult<()> {
         crate::config::check_timing(self.physics_dt, self.control_dt, self.episode_time)?;
         RemusModel::new(&self.plant, "plant.")?;
-        for (name, r) in [
-            ("hydro_range", self.uncertainty.hydro_range),
-            ("rigid_range", self.uncertainty.rigid_range),
-        ] {
-            if !(r.is_finite() && (0.0..1.0).contains(&r)) {
-                return Err(CoreError::config(
-                    format!("uncertainty.{name}"),
-                    format!("must be in [0, 1), got {r}"),
-                ));
-            }
-        }
+        self.uncertainty.validate_ranges()?;
         self.dead_zone.nominal().validate("dead_zone.")?;
         check_range("dead_zone.scale_range", self.dead_zone.scale_range, 0.0)?;
         if self.saturation.enabled {
@@ -321,7 +322,5 @@ impl PitchConfig {
 /// The configuration of `scenario` with the JSON object `overrides` merged in,
 /// parsed with unknown keys rejected and validated.
 pub fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<PitchConfig> {
-    let cfg: PitchConfig = crate::config::resolve(&PitchConfig::preset(Scenario::from_name(scenario)?), overrides)?;
-    cfg.validate()?;
-    Ok(cfg)
+    PitchConfig::resolve(scenario, overrides)
 }
