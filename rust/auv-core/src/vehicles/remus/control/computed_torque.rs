@@ -54,8 +54,8 @@ pub fn computed_torque(
 ) -> Vector3<f64> {
     let nu = Vector3::new(state[3], state[4], state[5]);
     let err = TrackingError::of(state, r);
-    let accel = r.eta_ddot + kv.component_mul(&err.e_dot) + kp.component_mul(&err.e)
-        - kinematics_rate(state[2], state[5]) * nu;
+    let accel =
+        r.eta_ddot + kv.component_mul(&err.e_dot) + kp.component_mul(&err.e) - kinematics_rate(state[2], state[5]) * nu;
     model.mass_matrix() * (kinematics_inverse(state[2]) * accel) + model.damping_force(&nu)
 }
 

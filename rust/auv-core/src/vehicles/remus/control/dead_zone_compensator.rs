@@ -106,7 +106,15 @@ mod tests {
             // Errors whose R vanishes (e' = -25/27.5 e) but whose norm drives the leak.
             let e = Vector3::new(1.0, 1.0, 1.0);
             let ed = -e * (25.0 / 27.5);
-            c.update(&Vector3::new(1.0, 1.0, 1.0), &e, &ed, 2.0, &Matrix3::identity(), 1e-3, [false; 3]);
+            c.update(
+                &Vector3::new(1.0, 1.0, 1.0),
+                &e,
+                &ed,
+                2.0,
+                &Matrix3::identity(),
+                1e-3,
+                [false; 3],
+            );
         }
         assert!(c.b_plus.iter().all(|b| b.abs() < 1e-3));
     }
