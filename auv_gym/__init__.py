@@ -31,12 +31,16 @@ __version__: str = _core.__version__
 
 
 
-def default_config(env_id: str = "AUVDepth-v0", scenario: str = "randomized") -> dict[str, Any]:
-    """The complete default configuration of ``env_id`` for ``scenario`` as a plain dict.
+def default_config(env_id: str = "AUVDepth-v0", scenario: str | None = None) -> dict[str, Any]:
+    """The complete default configuration of ``env_id`` for ``scenario`` (the env's
+    default scenario when None) as a plain dict.
 
     Edit it and pass it back: ``gymnasium.make(env_id, scenario=scenario, **cfg)``.
     """
-    return from_json(_core.default_config(env_id, scenario))
+    spec = SPECS.get(env_id)
+    if spec is None:
+        return from_json(_core.default_config(env_id, scenario or "randomized"))  # names the known ids
+    return from_json(_core.default_config(spec.core_id, scenario or spec.default_scenario))
 
 
 def _register() -> None:
@@ -44,7 +48,12 @@ def _register() -> None:
     # episode_time can never disagree with a registered step count.
     for env_id, spec in SPECS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=spec.entry_point, vector_entry_point=spec.vector_entry_point)
+            gymnasium.register(
+                id=env_id,
+                entry_point=spec.entry_point,
+                vector_entry_point=spec.vector_entry_point,
+                kwargs={"scenario": spec.default_scenario},
+            )
 
 
 _register()

@@ -7,10 +7,13 @@ measured), so adding an env is its class file plus one :class:`EnvSpec` here.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+import json
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+
+from auv_gym import _core
 
 
 def _wrap(angle: float) -> float:
@@ -78,6 +81,20 @@ class EnvSpec:
     that select it; the first is the default."""
     suites: dict[str, str] = field(default_factory=dict)
     """Benchmark suites by role (``"val"``, ``"test"``)."""
+    default_scenario: str = "randomized"
+    """The scenario ``make`` uses unless told otherwise."""
+    rust_id: str = ""
+    """The core's name of the task (``default_config``); the id itself when empty."""
+    oracle: str | None = None
+    """The env's oracle controller (not a baseline: it knows the true plant), if any."""
+    tv_key: str = "command_tv"
+    """The info key whose sum is the benchmark's total variation."""
+    effort_key: str = "tau_command"
+    """The info key whose squared norm, integrated, is the benchmark's effort."""
+
+    @property
+    def core_id(self) -> str:
+        return self.rust_id or self.id
 
     @property
     def entry_point(self) -> str:
@@ -94,23 +111,41 @@ PAPER_A_CONTROLLERS = ("ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc")
 PAPER_B_CONTROLLERS = ("smc", "afsmc")
 """Paper B's boundary-layer sliding-mode controller and its adaptive fuzzy version."""
 
+def tuned_presets(core: str) -> tuple[str, ...]:
+    """The tuned controller presets compiled into the core for task family ``core``."""
+    return tuple(sorted(json.loads(_core.tuned_presets()).get(core, {})))
+
+
+_AUV_V0 = EnvSpec(
+    "AUVDepth-v0", "AUVDepth", "depth", "Depth", PAPER_A_CONTROLLERS, depth_tracking, "depth [m]", "depth-tracking",
+    "$z_d - z$ [mm]", signed_error=True, down_positive=True,
+    residual_variants={3: {}, 1: {"residual_mode": "reference"}},
+    suites={"val": "depth-val-v1", "test": "depth-test-v1"},
+)
+_ROV_V0 = EnvSpec(
+    "ROVPositioning-v0", "ROVPositioning", "rov", "Rov", PAPER_B_CONTROLLERS, pose_tracking,
+    "distance from the origin [m]", "position-tracking (error norm)", "position error norm [mm]", signed_error=False,
+    residual_variants={4: {}, 8: {"action_mode": "thrusters"}},
+    suites={"test": "rov-test-v1"},
+)
+# v1: the fair benchmark. The same task in its "benchmark" scenario: one set of actuator
+# limits for every command, the tracking-v1 reward, tuned presets among the baselines,
+# and TV and effort measured on the applied force.
+_V1 = {"default_scenario": "benchmark", "tv_key": "applied_tv", "effort_key": "tau_applied"}
+
 SPECS: dict[str, EnvSpec] = {
     spec.id: spec
     for spec in (
-        EnvSpec(
-            "AUVDepth-v0", "AUVDepth", "depth", "Depth", PAPER_A_CONTROLLERS, depth_tracking, "depth [m]", "depth-tracking",
-            "$z_d - z$ [mm]", signed_error=True, down_positive=True,
-            residual_variants={3: {}, 1: {"residual_mode": "reference"}},
-            suites={"val": "depth-val-v1", "test": "depth-test-v1"},
-        ),
-        EnvSpec(
-            "ROVPositioning-v0", "ROVPositioning", "rov", "Rov", PAPER_B_CONTROLLERS, pose_tracking,
-            "distance from the origin [m]", "position-tracking (error norm)", "position error norm [mm]", signed_error=False,
-            residual_variants={4: {}, 8: {"action_mode": "thrusters"}},
-            suites={"test": "rov-test-v1"},
-        ),
+        _AUV_V0,
+        _ROV_V0,
         EnvSpec("AUVPitch-v0", "AUVPitch", "pitch", "Pitch", (), pitch_tracking, "pitch [rad]", "pitch-tracking",
                 "$\\theta_d - \\theta$ [mrad]", signed_error=True),
+        replace(_AUV_V0, id="AUVDepth-v1", rust_id=_AUV_V0.id, oracle="oracle",
+                controllers=PAPER_A_CONTROLLERS + tuned_presets("Depth"),
+                suites={"val": "depth-val-v2", "test": "depth-test-v2"}, **_V1),
+        replace(_ROV_V0, id="ROVPositioning-v1", rust_id=_ROV_V0.id,
+                controllers=PAPER_B_CONTROLLERS + tuned_presets("Rov"),
+                suites={"val": "rov-val-v2", "test": "rov-test-v2"}, **_V1),
     )
 }
 
@@ -128,5 +163,13 @@ def spec(env_id: str) -> EnvSpec:
 
 
 def env_of_controller(name: str) -> EnvSpec | None:
-    """The env whose base controller ``name`` is."""
-    return next((s for s in SPECS.values() if name in s.controllers), None)
+    """The first registered env whose base controller (or oracle) ``name`` is."""
+    return next((s for s in SPECS.values() if name in s.controllers or name == s.oracle), None)
+
+
+def stems() -> dict[str, EnvSpec]:
+    """One spec per class stem (the first registered): versions of a task share classes."""
+    out: dict[str, EnvSpec] = {}
+    for s in SPECS.values():
+        out.setdefault(s.stem, s)
+    return out

@@ -27,7 +27,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from auv_gym import _core
 from auv_gym._actions import as_batch_actions
 from auv_gym._config import to_json
-from auv_gym.registry import SPECS, EnvSpec
+from auv_gym.registry import SPECS, EnvSpec, stems
 from auv_gym.vector import NativeBatch, check_num_envs
 
 
@@ -180,7 +180,7 @@ def _sb3_class(spec: EnvSpec) -> type[NativeSB3VecEnv]:
         (NativeSB3VecEnv,),
         {
             "__module__": __name__,
-            "__doc__": f"N ``{spec.id}`` envs in one Rust batch, for stable-baselines3.",
+            "__doc__": f"N ``{spec.stem}`` envs in one Rust batch, for stable-baselines3.",
             "_batch_class": getattr(_core, f"{spec.core}Batch"),
             "_env_class": getattr(importlib.import_module(module), name),
         },
@@ -188,16 +188,18 @@ def _sb3_class(spec: EnvSpec) -> type[NativeSB3VecEnv]:
 
 
 # One class per registered env, by name (``AUVDepthSB3VecEnv``, ...), also for pickling.
-SB3_VEC_ENVS = {env_id: _sb3_class(spec) for env_id, spec in SPECS.items()}
-globals().update({cls.__name__: cls for cls in SB3_VEC_ENVS.values()})
+_CLASSES = {stem: _sb3_class(spec) for stem, spec in stems().items()}
+SB3_VEC_ENVS = {env_id: _CLASSES[spec.stem] for env_id, spec in SPECS.items()}
+globals().update({cls.__name__: cls for cls in _CLASSES.values()})
 
 
 def make_sb3_vec_env(env_id: str, num_envs: int = 8, **kwargs: Any) -> NativeSB3VecEnv:
     """The native SB3 VecEnv of a registered auv-gym env id."""
     try:
-        return SB3_VEC_ENVS[env_id](num_envs, **kwargs)
+        cls = SB3_VEC_ENVS[env_id]
     except KeyError:
         from auv_gym.errors import ConfigError
 
-        err = ConfigError(f"no native SB3 VecEnv for {env_id!r}; known: {sorted(SB3_VEC_ENVS)}", field="env_id")
-        raise err from None
+        raise ConfigError(f"no native SB3 VecEnv for {env_id!r}; known: {sorted(SB3_VEC_ENVS)}", field="env_id") from None
+    # Versions of a task share a class; the id picks its default scenario (as make() does).
+    return cls(num_envs, **{"scenario": SPECS[env_id].default_scenario, **kwargs})

@@ -23,7 +23,7 @@ from auv_gym._actions import as_batch_actions
 from auv_gym._config import to_json
 from auv_gym._seeding import master_seed, master_seed_of
 from auv_gym.errors import ConfigError, UnknownConfigKeyError
-from auv_gym.registry import SPECS, EnvSpec
+from auv_gym.registry import SPECS, EnvSpec, stems
 
 
 def normalize_seeds(seed: int | list[int | None] | None, num_envs: int) -> list[int | None]:
@@ -221,7 +221,7 @@ def _vector_class(spec: EnvSpec) -> type[NativeVectorEnv]:
         (NativeVectorEnv,),
         {
             "__module__": __name__,
-            "__doc__": f"N ``{spec.id}`` envs in one Rust batch (see :class:`auv_gym.envs.{spec.stem}Env`).",
+            "__doc__": f"N ``{spec.stem}`` envs in one Rust batch (see :class:`auv_gym.envs.{spec.stem}Env`).",
             "_batch_class": getattr(_core, f"{spec.core}Batch"),
         },
     )
@@ -229,5 +229,6 @@ def _vector_class(spec: EnvSpec) -> type[NativeVectorEnv]:
 
 # One class per registered env, by name (``AUVDepthVectorEnv``, ...), for the
 # registry's vector entry points and for pickling.
-VECTOR_ENVS = {env_id: _vector_class(spec) for env_id, spec in SPECS.items()}
-globals().update({cls.__name__: cls for cls in VECTOR_ENVS.values()})
+_CLASSES = {stem: _vector_class(spec) for stem, spec in stems().items()}
+VECTOR_ENVS = {env_id: _CLASSES[spec.stem] for env_id, spec in SPECS.items()}
+globals().update({cls.__name__: cls for cls in _CLASSES.values()})

@@ -176,11 +176,12 @@ def registry_configs(env_id: str) -> dict[str, dict[str, Any]]:
 @functools.cache
 def registry_scenarios(env_id: str) -> tuple[str, ...]:
     """The scenarios of ``env_id`` the contract tests run on: those its benchmark suites
-    (the registry's ``suites``) use, the default ``"randomized"`` first."""
+    (the registry's ``suites``) use, the env's default scenario first."""
     from auv_gym.suite import load_suite
 
+    default = SPECS[env_id].default_scenario
     used = {case.scenario for name in SPECS[env_id].suites.values() for case in load_suite(name).cases}
-    return ("randomized", *sorted(used - {"randomized"}))
+    return (default, *sorted(used - {default}))
 
 
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
@@ -221,12 +222,13 @@ def env_class() -> Callable[[str], type]:
 
 @pytest.fixture
 def make_bare() -> Iterator[Callable[..., Any]]:
-    """Factory ``make_bare(env_id, scenario="randomized", **config)`` of bare single envs
-    (the class itself, no Gymnasium wrappers), closed at teardown."""
+    """Factory ``make_bare(env_id, scenario=None, **config)`` of bare single envs (the
+    class itself, no Gymnasium wrappers; the env's default scenario unless given),
+    closed at teardown."""
     envs: list[Any] = []
 
-    def _make(env_id: str, scenario: str = "randomized", **config: Any) -> Any:
-        env = _env_class(env_id)(scenario, **config)
+    def _make(env_id: str, scenario: str | None = None, **config: Any) -> Any:
+        env = _env_class(env_id)(scenario or SPECS[env_id].default_scenario, **config)
         envs.append(env)
         return env
 

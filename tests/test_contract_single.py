@@ -111,7 +111,7 @@ def test_make_spaces_and_first_observation(env_id, env_config, prefix, env_class
     env = gymnasium.make(prefix + env_id, **env_config)
     assert isinstance(env.unwrapped, env_class(env_id))
     # The default scenario, with the keywords on top.
-    assert env.unwrapped.config == {**auv_gym.default_config(env_id, "randomized"), **env_config}
+    assert env.unwrapped.config == {**auv_gym.default_config(env_id), **env_config}
     act = env.action_space
     assert isinstance(act, spaces.Box) and act.dtype == np.float32 and len(act.shape) == 1
     assert np.all(act.low == -1.0) and np.all(act.high == 1.0)

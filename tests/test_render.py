@@ -51,7 +51,7 @@ def test_frame_before_any_reset_is_valid(env_id):
 
 
 def test_frames_change_as_the_vehicle_moves(env_id):
-    env = make(env_id, scenario=SCENARIO.get(env_id, "randomized"), **BASE[env_id])
+    env = make(env_id, scenario=SCENARIO.get(env_id, SPECS[env_id].default_scenario), **BASE[env_id])
     env.reset(seed=0)
     first = env.render()
     zero = np.zeros(env.action_space.shape, np.float32)

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 import auv_gym
+from auv_gym import registry
 from auv_gym.suite import SUITES_DIR, cases_checksum
 
 RIGID = {"mass", "iy"}
@@ -64,40 +65,56 @@ def draw_case(rng: np.random.Generator, cfg: dict[str, Any], case_id: str, seed:
     }
 
 
-def make_rov_suite(name: str, seed: int, n: int) -> dict[str, Any]:
-    """Paper B's two cases plus ``n`` randomized episodes. ROV cases are seeds of the
-    randomized scenario (stable while the Rust streams are), not explicit draws."""
-    cases: list[dict[str, Any]] = [
-        {"id": "paper-b-case1", "scenario": "case1", "seed": seed, "config": {}, "tags": ["paper"]},
-        {"id": "paper-b-case2", "scenario": "case2", "seed": seed, "config": {}, "tags": ["paper"]},
-    ]
-    cases += [{"id": f"{name}-{k:03d}", "scenario": "randomized", "seed": seed + 1 + k, "config": {}} for k in range(n)]
+def _version(name: str) -> int:
+    """The suite version its name ends with (``depth-val-v2`` -> 2)."""
+    tail = name.rsplit("-v", 1)[-1]
+    return int(tail) if tail.isdigit() else 1
+
+
+def _generator(env_id: str, name: str, seed: int, n: int, with_paper: bool) -> str:
+    env = "" if env_id == "AUVDepth-v0" else f" --env {env_id}"
+    return f"python -m training.make_suite{env} --name {name} --seed {seed} --cases {n}" + ("" if with_paper else " --no-paper")
+
+
+def make_rov_suite(name: str, seed: int, n: int, env_id: str = "ROVPositioning-v0", with_paper: bool = True) -> dict[str, Any]:
+    """Paper B's two cases (optional) plus ``n`` episodes of the env's default scenario.
+    ROV cases are seeds of that scenario (stable while the Rust streams are), not
+    explicit draws."""
+    scenario = registry.spec(env_id).default_scenario
+    cases: list[dict[str, Any]] = []
+    if with_paper:
+        cases += [
+            {"id": "paper-b-case1", "scenario": "case1", "seed": seed, "config": {}, "tags": ["paper"]},
+            {"id": "paper-b-case2", "scenario": "case2", "seed": seed, "config": {}, "tags": ["paper"]},
+        ]
+    cases += [{"id": f"{name}-{k:03d}", "scenario": scenario, "seed": seed + 1 + k, "config": {}} for k in range(n)]
+    papers = "Paper B's Cases 1 and 2 plus " if with_paper else ""
     return {
         "name": name,
-        "version": 1,
-        "env_id": "ROVPositioning-v0",
-        "description": f"Paper B's Cases 1 and 2 plus {n} randomized episodes with seeds from {seed + 1}",
-        "generator": f"python -m training.make_suite --env ROVPositioning-v0 --name {name} --seed {seed} --cases {n}",
+        "version": _version(name),
+        "env_id": env_id,
+        "description": f"{papers}{n} {scenario} episodes of {env_id} with seeds from {seed + 1}",
+        "generator": _generator(env_id, name, seed, n, with_paper),
         "checksum": cases_checksum(cases),
         "cases": cases,
     }
 
 
-def make_suite(name: str, seed: int, n: int, with_paper: bool) -> dict[str, Any]:
-    cfg = auv_gym.default_config("AUVDepth-v0", "randomized")
+def make_suite(name: str, seed: int, n: int, with_paper: bool, env_id: str = "AUVDepth-v0") -> dict[str, Any]:
+    scenario = registry.spec(env_id).default_scenario
+    cfg = auv_gym.default_config(env_id, scenario)
     rng = np.random.default_rng(seed)
     cases = []
     if with_paper:
         cases.append({"id": "paper-a", "scenario": "paper", "seed": seed, "config": {}, "tags": ["paper"]})
-    cases += [draw_case(rng, cfg, f"{name}-{k:03d}", seed + 1 + k) for k in range(n)]
+    cases += [dict(draw_case(rng, cfg, f"{name}-{k:03d}", seed + 1 + k), scenario=scenario) for k in range(n)]
     return {
         "name": name,
-        "version": 1,
-        "env_id": "AUVDepth-v0",
-        "description": f"{n} cases drawn from the AUVDepth-v0 randomized ranges with numpy seed {seed}"
+        "version": _version(name),
+        "env_id": env_id,
+        "description": f"{n} cases drawn from the {env_id} {scenario} ranges with numpy seed {seed}"
         + (", plus Paper A's case" if with_paper else ""),
-        "generator": f"python -m training.make_suite --name {name} --seed {seed} --cases {n}"
-        + ("" if with_paper else " --no-paper"),
+        "generator": _generator(env_id, name, seed, n, with_paper),
         "checksum": cases_checksum(cases),
         "cases": cases,
     }
@@ -105,17 +122,18 @@ def make_suite(name: str, seed: int, n: int, with_paper: bool) -> dict[str, Any]
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m training.make_suite", description=__doc__)
-    p.add_argument("--env", default="AUVDepth-v0", choices=["AUVDepth-v0", "ROVPositioning-v0"])
+    p.add_argument("--env", default="AUVDepth-v0",
+                   choices=["AUVDepth-v0", "ROVPositioning-v0", "AUVDepth-v1", "ROVPositioning-v1"])
     p.add_argument("--name", required=True)
     p.add_argument("--seed", type=int, required=True)
     p.add_argument("--cases", type=int, default=40)
-    p.add_argument("--no-paper", action="store_true", help="leave Paper A's case out")
+    p.add_argument("--no-paper", action="store_true", help="leave the paper cases out")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
-    if args.env == "ROVPositioning-v0":
-        suite = make_rov_suite(args.name, args.seed, args.cases)
+    if args.env.startswith("ROVPositioning"):
+        suite = make_rov_suite(args.name, args.seed, args.cases, args.env, not args.no_paper)
     else:
-        suite = make_suite(args.name, args.seed, args.cases, not args.no_paper)
+        suite = make_suite(args.name, args.seed, args.cases, not args.no_paper, args.env)
     out = args.out or SUITES_DIR / f"{args.name}.json"
     out.write_text(json.dumps(suite, indent=1) + "\n")
     print(f"wrote {out} ({len(suite['cases'])} cases, checksum {suite['checksum'][:12]})")

@@ -11,6 +11,16 @@ use crate::error::{CoreError, CoreResult};
 /// `defaults` with the JSON object `overrides` merged in (nested objects merge key
 /// by key; anything else replaces), parsed back into `T`.
 pub fn resolve<T: Serialize + DeserializeOwned>(defaults: &T, overrides: &str) -> CoreResult<T> {
+    resolve_in(defaults, overrides, None)
+}
+
+/// [`resolve`], with a tuned `base_controller` of preset `family` expanded first
+/// (see [`crate::presets`]).
+pub fn resolve_in<T: Serialize + DeserializeOwned>(
+    defaults: &T,
+    overrides: &str,
+    family: Option<&str>,
+) -> CoreResult<T> {
     let overrides: Value = serde_json::from_str(overrides).map_err(|e| CoreError::ConfigType {
         field: "<config>".into(),
         reason: format!("not valid JSON: {e}"),
@@ -21,6 +31,10 @@ pub fn resolve<T: Serialize + DeserializeOwned>(defaults: &T, overrides: &str) -
             reason: "overrides must be a mapping of keys to values".into(),
         });
     }
+    let overrides = match family {
+        Some(f) => crate::presets::expand(f, overrides)?,
+        None => overrides,
+    };
     let mut merged = serde_json::to_value(defaults).map_err(|e| CoreError::config("<defaults>", e.to_string()))?;
     merge(&mut merged, overrides, "")?;
     parse(merged)
@@ -47,6 +61,24 @@ fn classify(field: String, reason: String) -> CoreError {
         CoreError::ConfigType { field, reason }
     } else {
         CoreError::Config { field, reason }
+    }
+}
+
+/// Merges `overrides` into `base` key by key, without the section checks of a
+/// configuration (for data that is merged before it is checked).
+pub fn merge_values(base: &mut Value, overrides: Value) {
+    match (base, overrides) {
+        (Value::Object(base), Value::Object(over)) => {
+            for (key, value) in over {
+                match base.get_mut(&key) {
+                    Some(slot) => merge_values(slot, value),
+                    None => {
+                        base.insert(key, value);
+                    }
+                }
+            }
+        }
+        (slot, value) => *slot = value,
     }
 }
 

@@ -12,6 +12,7 @@
 pub mod config;
 pub mod error;
 pub mod integrate;
+pub mod presets;
 pub mod processes;
 pub mod rng;
 pub mod serde_array;

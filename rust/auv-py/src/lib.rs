@@ -37,6 +37,12 @@ fn default_config(env_id: &str, scenario: &str) -> PyResult<String> {
     Ok(cfg)
 }
 
+/// The tuned controller presets compiled into the core (`presets/tuned.json`), as JSON.
+#[pyfunction]
+fn tuned_presets() -> &'static str {
+    auv_core::presets::TUNED_JSON
+}
+
 /// `"A", "B"`: the ids an error message lists.
 fn known(ids: &[&str]) -> String {
     ids.iter().map(|id| format!("{id:?}")).collect::<Vec<_>>().join(", ")
@@ -52,6 +58,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pitch::PyPitchEnv>()?;
     m.add_class::<pitch::PyPitchBatch>()?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(tuned_presets, m)?)?;
     m.add_function(wrap_pyfunction!(depth::simulate_base, m)?)?;
     m.add_function(wrap_pyfunction!(rov::simulate_rov, m)?)?;
     Ok(())

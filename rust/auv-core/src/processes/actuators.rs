@@ -24,6 +24,15 @@ impl<const N: usize> Saturation<N> {
         Self::new(limit.map(|l| [l; N]))
     }
 
+    /// Which channels of `x` are at or beyond their limit (none without limits).
+    #[inline]
+    pub fn saturated(&self, x: &[f64; N]) -> [bool; N] {
+        match &self.limit {
+            Some(l) => std::array::from_fn(|i| x[i].abs() >= l[i]),
+            None => [false; N],
+        }
+    }
+
     /// The command clipped to the limits (unchanged without limits).
     #[inline]
     pub fn apply(&self, x: &[f64; N]) -> [f64; N] {

@@ -13,6 +13,9 @@ pub trait TaskConfig: Clone + PartialEq + std::fmt::Debug + Send + Sync + Serial
     type Scenario: Copy + 'static;
     /// Every preset with its name, e.g. `("paper", Scenario::Paper)`.
     const SCENARIOS: &'static [(&'static str, Self::Scenario)];
+    /// The family of this task's tuned controller presets in `presets/tuned.json`
+    /// (`base_controller = "<name>-tuned"`), if its controllers have any.
+    const TUNED_FAMILY: Option<&'static str> = None;
 
     /// The defaults of a preset.
     fn preset(scenario: Self::Scenario) -> Self;
@@ -44,7 +47,8 @@ pub trait TaskConfig: Clone + PartialEq + std::fmt::Debug + Send + Sync + Serial
     /// The configuration of preset `scenario` with the JSON object `overrides` merged
     /// in, parsed with unknown keys rejected and validated.
     fn resolve(scenario: &str, overrides: &str) -> CoreResult<Self> {
-        let cfg: Self = crate::config::resolve(&Self::preset(Self::scenario(scenario)?), overrides)?;
+        let preset = Self::preset(Self::scenario(scenario)?);
+        let cfg: Self = crate::config::resolve_in(&preset, overrides, Self::TUNED_FAMILY)?;
         cfg.validate()?;
         Ok(cfg)
     }

@@ -70,6 +70,11 @@ impl<C: Controller> ZeroOrderHold<C> {
         self.controller.as_ref()
     }
 
+    /// The controller, if any, to hand it measurements between updates.
+    pub fn controller_mut(&mut self) -> Option<&mut C> {
+        self.controller.as_mut()
+    }
+
     /// The held terms (zeros without a controller or before the first update).
     pub fn terms(&self) -> &C::Terms {
         &self.terms

@@ -8,6 +8,7 @@ pub mod env;
 pub mod env_core;
 pub mod hold;
 pub mod info;
+pub mod objective;
 pub mod plant;
 pub mod record;
 pub mod reward;

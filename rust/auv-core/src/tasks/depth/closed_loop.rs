@@ -8,7 +8,7 @@ use crate::error::CoreResult;
 use crate::processes::depth_reference::DepthReference;
 use crate::sim::TaskConfig;
 use crate::sim::{CommandRecord, ZeroOrderHold};
-use crate::vehicles::remus::control::{ControlTerms, DepthTarget, PaperAController};
+use crate::vehicles::remus::control::{BaseController, ControlTerms, DepthTarget, PaperAController};
 use crate::vehicles::remus::plant::{ActuatedPlant, Diverged};
 
 /// What one physics step commanded and applied on [X, Z, M] [N, N, N m]; the command
@@ -27,10 +27,15 @@ pub struct ClosedLoop {
 impl ClosedLoop {
     /// Builds the episode `draw` with the base controller of `cfg` (if any), reset.
     pub fn new(cfg: &DepthConfig, draw: EpisodeDraw) -> CoreResult<Self> {
-        let controller = if cfg.has_base() {
-            Some(PaperAController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?)
-        } else {
-            None
+        let controller = match cfg.base_controller {
+            BaseController::None => None,
+            BaseController::Oracle => Some(PaperAController::oracle(
+                &cfg.controller,
+                &cfg.plant,
+                draw.plant.clone(),
+                (draw.dead_zone.b_minus, draw.dead_zone.b_plus),
+            )?),
+            kind => Some(PaperAController::new(kind, &cfg.controller, &cfg.plant)?),
         };
         let plant = ActuatedPlant::new(
             draw.plant,
@@ -77,6 +82,9 @@ impl ClosedLoop {
             return Err(Diverged);
         }
         let sub = self.plant.substep(&command)?;
+        if let Some(c) = self.base.controller_mut() {
+            c.set_saturated(self.plant.saturation().saturated(&command));
+        }
         let command_change = self
             .last_command
             .map_or(0.0, |last| (0..3).map(|i| (command[i] - last[i]).abs()).sum());

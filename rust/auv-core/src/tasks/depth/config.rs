@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{check_non_negative, check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
 use crate::processes::depth_reference::{ReferenceConfig, ReferenceProfile};
+use crate::sim::objective::{RewardKind, TrackingRewardConfig};
 use crate::sim::{TaskConfig, Timing};
 use crate::vehicles::remus::actuators::{DeadZone, SaturationConfig};
 use crate::vehicles::remus::control::{BaseController, PaperAConfig};
@@ -21,7 +22,15 @@ pub enum Scenario {
     Paper,
     /// Initial offset, reference profile, plant, dead zone and disturbance drawn per episode.
     Randomized,
+    /// The fair benchmark (the default of `AUVDepth-v1`): `randomized` with one set of
+    /// actuator limits for every command (`BENCHMARK_LIMITS`), the agent's action and
+    /// residual spanning them, and the tracking-v1 reward.
+    Benchmark,
 }
+
+/// Actuator limits of the benchmark [N, N, N m]: the paper-gain controllers still
+/// succeed on every validation case under them and saturate in large depth transients.
+pub const BENCHMARK_LIMITS: [f64; 3] = [100.0, 1000.0, 200.0];
 
 impl Scenario {
     /// Parses `"paper"` or `"randomized"`.
@@ -133,6 +142,12 @@ impl Default for ObservationConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RewardConfig {
+    /// `"shaped-v0"` (the terms below) or `"tracking-v1"` (minus the benchmark
+    /// objective, weights in `tracking`; see `sim::objective`). Default: shaped-v0,
+    /// tracking-v1 in the `benchmark` scenario.
+    pub kind: RewardKind,
+    /// Weights of the tracking-v1 objective.
+    pub tracking: TrackingRewardConfig,
     /// Weight of c_depth = min(|z_d - z| / depth_scale, 1): a gradient from anywhere in the envelope.
     pub depth_weight: f64,
     /// Depth error at which c_depth saturates [m].
@@ -158,6 +173,8 @@ pub struct RewardConfig {
 impl Default for RewardConfig {
     fn default() -> Self {
         Self {
+            kind: RewardKind::ShapedV0,
+            tracking: TrackingRewardConfig::default(),
             depth_weight: 0.4,
             depth_scale: 4.0,
             precision_weight: 0.2,
@@ -292,8 +309,12 @@ impl Default for DepthConfig {
 
 impl TaskConfig for DepthConfig {
     type Scenario = Scenario;
-    const SCENARIOS: &'static [(&'static str, Scenario)] =
-        &[("paper", Scenario::Paper), ("randomized", Scenario::Randomized)];
+    const TUNED_FAMILY: Option<&'static str> = Some("Depth");
+    const SCENARIOS: &'static [(&'static str, Scenario)] = &[
+        ("paper", Scenario::Paper),
+        ("randomized", Scenario::Randomized),
+        ("benchmark", Scenario::Benchmark),
+    ];
 
     fn preset(scenario: Scenario) -> Self {
         DepthConfig::preset(scenario)
@@ -358,13 +379,21 @@ impl DepthConfig {
                 }
                 cfg.reference.profile = ReferenceProfile::Constant;
             }
-            Scenario::Randomized => {
+            Scenario::Randomized | Scenario::Benchmark => {
                 cfg.uncertainty.randomize = true;
                 cfg.dead_zone.randomize = true;
                 cfg.disturbance.kind = DisturbanceKind::GaussMarkov;
                 cfg.disturbance.randomize = true;
                 cfg.initial.randomize = true;
             }
+        }
+        if scenario == Scenario::Benchmark {
+            cfg.saturation.enabled = true;
+            cfg.saturation.limit = BENCHMARK_LIMITS;
+            cfg.action.scale = BENCHMARK_LIMITS;
+            // Full authority: base plus residual may reach any command within the limits.
+            cfg.residual.force_scale = BENCHMARK_LIMITS;
+            cfg.reward.kind = RewardKind::TrackingV1;
         }
         cfg
     }
@@ -404,6 +433,7 @@ impl DepthConfig {
             ));
         }
         let r = &self.reward;
+        r.tracking.validate("reward.tracking.")?;
         check_non_negative("reward.depth_weight", &[r.depth_weight])?;
         check_non_negative("reward.precision_weight", &[r.precision_weight])?;
         check_positive("reward.precision_scale", &[r.precision_scale])?;

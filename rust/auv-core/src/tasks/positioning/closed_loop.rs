@@ -79,6 +79,8 @@ pub struct ClosedLoop {
     base_force: [f64; 4],
     /// None at the start of an episode: leaving rest is not chattering.
     last_command: Option<[f64; THRUSTERS]>,
+    /// Per inertial DOF, the thrusters acting on it (for the base's anti-windup).
+    dof_thrusters: [[bool; THRUSTERS]; 4],
 }
 
 impl ClosedLoop {
@@ -108,6 +110,7 @@ impl ClosedLoop {
             conversion: cfg.thrusters.conversion(),
             base_force: [0.0; 4],
             last_command: None,
+            dof_thrusters: dof_thrusters(&cfg.thrusters.allocation),
         })
     }
 
@@ -135,6 +138,11 @@ impl ClosedLoop {
             return Err(Diverged);
         }
         let step = self.plant.substep(&u)?;
+        if let Some(c) = self.base.controller_mut() {
+            let sat = self.plant.saturation().saturated(&u);
+            let map = &self.dof_thrusters;
+            c.set_saturated(std::array::from_fn(|i| (0..THRUSTERS).any(|j| sat[j] && map[i][j])));
+        }
         let command_change = self
             .last_command
             .map_or(0.0, |last| (0..THRUSTERS).map(|j| (u[j] - last[j]).abs()).sum());
@@ -201,4 +209,19 @@ pub struct Sample {
 /// early if the plant diverges.
 pub fn simulate(cfg: &RovConfig, seed: u64, steps: u64) -> CoreResult<Vec<Sample>> {
     crate::sim::simulate::<super::env::RovTask>(cfg, seed, steps)
+}
+
+/// Which thrusters act on each inertial DOF, from the allocation matrix B (body
+/// frame): the body surge and sway rotate into both inertial x and y with the yaw.
+fn dof_thrusters(b: &[[f64; THRUSTERS]; 4]) -> [[bool; THRUSTERS]; 4] {
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let horizontal = b[0][j] != 0.0 || b[1][j] != 0.0;
+            if i < 2 {
+                horizontal
+            } else {
+                b[i][j] != 0.0
+            }
+        })
+    })
 }

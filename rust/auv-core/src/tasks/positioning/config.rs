@@ -9,6 +9,7 @@ use super::task_config::{
 use crate::config::check_non_negative;
 use crate::error::{CoreError, CoreResult};
 use crate::processes::pose_reference::{RovReferenceConfig, RovReferenceKind};
+use crate::sim::objective::RewardKind;
 use crate::sim::{TaskConfig, Timing};
 use crate::vehicles::rov::control::{RovBaseController, RovControllerConfig};
 use crate::vehicles::rov::disturbance::RovDisturbanceConfig;
@@ -26,7 +27,20 @@ pub enum Scenario {
     Case2,
     /// Random waypoint path, plant, dead zones, disturbance and initial state, 30 s.
     Randomized,
+    /// The fair benchmark (the default of `ROVPositioning-v1`): `randomized` with every
+    /// thruster command limited to `BENCHMARK_COMMAND_LIMIT`, the agent's action and
+    /// residual spanning the limits, and the tracking-v1 reward.
+    Benchmark,
 }
+
+/// Thruster command limit of the benchmark [units of Omega|Omega|]: AFSMC saturates in
+/// large transients and still succeeds on every case.
+pub const BENCHMARK_COMMAND_LIMIT: f64 = 30.0;
+/// About the largest body force the limited thrusters deliver through their nominal
+/// dead zones along each axis of the default layout (surge: 0.707 x (2 x 28 + 2 x 21.6);
+/// heave: between 4 x 21.6 down and 4 x 28 up; yaw: 0.354 x the same): the agent's full
+/// force range in the benchmark [N, N, N, N m].
+pub const BENCHMARK_FORCE_RANGE: [f64; 4] = [70.0, 70.0, 100.0, 35.0];
 
 impl Scenario {
     /// Parses `"case1"`, `"case2"` or `"randomized"`.
@@ -111,10 +125,12 @@ impl Default for RovConfig {
 
 impl TaskConfig for RovConfig {
     type Scenario = Scenario;
+    const TUNED_FAMILY: Option<&'static str> = Some("Rov");
     const SCENARIOS: &'static [(&'static str, Scenario)] = &[
         ("case1", Scenario::Case1),
         ("case2", Scenario::Case2),
         ("randomized", Scenario::Randomized),
+        ("benchmark", Scenario::Benchmark),
     ];
 
     fn preset(scenario: Scenario) -> Self {
@@ -174,7 +190,7 @@ impl RovConfig {
                 cfg.reference.kind = RovReferenceKind::Waypoints;
                 cfg.episode_time = 180.0;
             }
-            Scenario::Randomized => {
+            Scenario::Randomized | Scenario::Benchmark => {
                 cfg.episode_time = 30.0;
                 cfg.reference.kind = RovReferenceKind::Waypoints;
                 cfg.reference.randomize = true;
@@ -186,6 +202,15 @@ impl RovConfig {
                 cfg.disturbance.bias_range = [2.0, 2.0, 2.0, 0.5];
                 cfg.initial.randomize = true;
             }
+        }
+        if scenario == Scenario::Benchmark {
+            cfg.thrusters.saturate = true;
+            cfg.thrusters.command_limit = BENCHMARK_COMMAND_LIMIT;
+            cfg.action.force_scale = BENCHMARK_FORCE_RANGE;
+            cfg.action.thruster_scale = BENCHMARK_COMMAND_LIMIT;
+            cfg.residual.force_scale = BENCHMARK_FORCE_RANGE;
+            cfg.residual.thruster_scale = BENCHMARK_COMMAND_LIMIT;
+            cfg.reward.kind = RewardKind::TrackingV1;
         }
         cfg
     }

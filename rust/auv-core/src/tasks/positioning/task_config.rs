@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{check_non_negative, check_positive};
 use crate::error::{CoreError, CoreResult};
+use crate::sim::objective::{RewardKind, TrackingRewardConfig};
 
 /// What the agent's action commands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -89,6 +90,12 @@ impl Default for ObservationConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RewardConfig {
+    /// `"shaped-v0"` (the terms below) or `"tracking-v1"` (minus the benchmark objective
+    /// with e = |p_d - p| + |wrap(psi_d - psi)| (1 m per rad), weights in `tracking`; see
+    /// `sim::objective`). Default shaped-v0; tracking-v1 in the `benchmark` scenario.
+    pub kind: RewardKind,
+    /// Weights of the tracking-v1 objective.
+    pub tracking: TrackingRewardConfig,
     /// Weight of c_pos = min(|p_d - p| / position_scale, 1) (3-D distance). Default 0.6.
     pub position_weight: f64,
     /// Distance at which c_pos saturates [m], > 0. Default 2.
@@ -110,6 +117,8 @@ pub struct RewardConfig {
 impl Default for RewardConfig {
     fn default() -> Self {
         Self {
+            kind: RewardKind::ShapedV0,
+            tracking: TrackingRewardConfig::default(),
             position_weight: 0.6,
             position_scale: 2.0,
             yaw_weight: 0.1,
@@ -198,6 +207,7 @@ pub fn validate_task(
         check_non_negative(&format!("reward.{name}"), &[v])?;
     }
     crate::config::check_total_weight("reward", r.total_weight())?;
+    r.tracking.validate("reward.tracking.")?;
     for (name, v) in [
         ("position_scale", r.position_scale),
         ("yaw_scale", r.yaw_scale),

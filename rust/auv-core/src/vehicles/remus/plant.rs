@@ -111,6 +111,11 @@ impl ActuatedPlant {
         self.steps as f64 * self.dt
     }
 
+    /// The actuator limits.
+    pub fn saturation(&self) -> &Saturation<3> {
+        &self.saturation
+    }
+
     /// The episode's dead zone.
     pub fn dead_zone(&self) -> &DeadZone {
         &self.dead_zone

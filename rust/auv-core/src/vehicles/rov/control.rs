@@ -65,6 +65,10 @@ pub struct RovControllerConfig {
     pub period: f64,
     /// Wrap the yaw error into [-pi, pi). Default true.
     pub wrap_yaw: bool,
+    /// Freeze a DOF's fuzzy adaptation while a thruster acting on it saturated at the
+    /// previous physics step (conditional integration). Acts only with
+    /// `thrusters.saturate`; Paper B's cases have no limit. Default true.
+    pub anti_windup: bool,
 }
 
 impl Default for RovControllerConfig {
@@ -83,6 +87,7 @@ impl Default for RovControllerConfig {
             centers: vec![-3.0, -1.0, -0.5, 0.0, 0.5, 1.0, 3.0],
             period: 0.002,
             wrap_yaw: true,
+            anti_windup: true,
         }
     }
 }
@@ -175,6 +180,9 @@ pub struct RovController {
     wrap_yaw: bool,
     dt: f64,
     fuzzy: Option<[AdaptiveTsk; 4]>,
+    anti_windup: bool,
+    /// DOFs (inertial x, y, z, psi) whose thrusters saturated at the latest physics step.
+    saturated: [bool; 4],
 }
 
 impl RovController {
@@ -201,6 +209,8 @@ impl RovController {
             wrap_yaw: cfg.wrap_yaw,
             dt: cfg.period,
             fuzzy,
+            anti_windup: cfg.anti_windup,
+            saturated: [false; 4],
         })
     }
 
@@ -214,8 +224,15 @@ impl RovController {
         &self.est
     }
 
+    /// Which DOFs saturated at the latest physics step; with `anti_windup` their
+    /// adaptive laws hold still at the next update.
+    pub fn set_saturated(&mut self, saturated: [bool; 4]) {
+        self.saturated = saturated;
+    }
+
     /// D_hat(0) = 0.
     pub fn reset(&mut self) {
+        self.saturated = [false; 4];
         if let Some(f) = self.fuzzy.as_mut() {
             f.iter_mut().for_each(AdaptiveTsk::reset);
         }
@@ -245,7 +262,7 @@ impl RovController {
             let a = r.acceleration[i] - self.lambda[i] * e_dot;
             let (k_hat, h_hat, m_hat) = (f.coriolis[i], f.damping[i], f.mass[i]);
             let d_hat = match self.fuzzy.as_mut() {
-                Some(fz) => fz[i].step(s, self.dt),
+                Some(fz) => fz[i].step(s, self.dt, self.anti_windup && self.saturated[i]),
                 None => 0.0,
             };
             let p = self.p_gain * (k_hat.abs() + h_hat.abs()) + self.p_offset[i];

@@ -85,11 +85,11 @@ impl AdaptiveTsk {
     }
 
     /// d_hat(s) with the current rule outputs, then one forward-Euler step of the
-    /// adaptive law over `dt` (skipped for a non-finite s).
-    pub fn step(&mut self, s: f64, dt: f64) -> f64 {
+    /// adaptive law over `dt` (skipped for a non-finite s, or while `frozen`: anti-windup).
+    pub fn step(&mut self, s: f64, dt: f64, frozen: bool) -> f64 {
         memberships(&self.centers, s, &mut self.psi);
         let out = self.d_hat.iter().zip(&self.psi).map(|(d, p)| d * p).sum();
-        if s.is_finite() {
+        if s.is_finite() && !frozen {
             for (d, p) in self.d_hat.iter_mut().zip(&self.psi) {
                 *d -= self.gamma * s * p * dt;
             }
@@ -138,11 +138,11 @@ mod tests {
     #[test]
     fn adaptation_integrates_minus_gamma_s_psi() {
         let mut f = AdaptiveTsk::new(&PAPER, 1000.0);
-        assert_eq!(f.step(0.25, 0.002), 0.0);
+        assert_eq!(f.step(0.25, 0.002, false), 0.0);
         // D_hat_3 = D_hat_4 = -1000 * 0.25 * 0.5 * 0.002.
         assert!((f.rule_outputs()[3] + 0.25).abs() < 1e-12);
-        assert!((f.step(0.25, 0.002) + 0.25).abs() < 1e-12);
-        f.step(f64::NAN, 0.002);
+        assert!((f.step(0.25, 0.002, false) + 0.25).abs() < 1e-12);
+        f.step(f64::NAN, 0.002, false);
         assert!(f.rule_outputs().iter().all(|d| d.is_finite()));
         f.reset();
         assert!(f.rule_outputs().iter().all(|&d| d == 0.0));

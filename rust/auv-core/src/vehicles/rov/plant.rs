@@ -85,6 +85,11 @@ impl RovPlant {
         })
     }
 
+    /// The thruster command limits.
+    pub fn saturation(&self) -> &Saturation<THRUSTERS> {
+        &self.saturation
+    }
+
     /// [x, y, z, psi, v_x, v_y, v_z, w_z].
     pub fn state(&self) -> &RovState {
         &self.state

@@ -356,12 +356,17 @@ impl PaperAController {
         })
     }
 
-    /// The oracle: computed torque with `cfg`'s gains on the episode's true plant
-    /// `truth` (its Coriolis terms included) and the exact inverse of its true dead
-    /// zone `(b_minus, b_plus)`. Not a baseline: no real controller knows these.
-    pub fn oracle(cfg: &PaperAConfig, truth: &RemusParams, dead_zone: ([f64; 3], [f64; 3])) -> CoreResult<Self> {
-        let mut c = Self::new(BaseController::Ct, cfg, truth)?;
-        c.model = RemusModel::new(truth, "plant.")?;
+    /// The oracle: computed torque with `cfg`'s gains on the episode's true plant model
+    /// `truth` (its coefficients and Coriolis terms) and the exact inverse of its true
+    /// dead zone `(b_minus, b_plus)`. Not a baseline: no real controller knows these.
+    pub fn oracle(
+        cfg: &PaperAConfig,
+        nominal: &RemusParams,
+        truth: RemusModel,
+        dead_zone: ([f64; 3], [f64; 3]),
+    ) -> CoreResult<Self> {
+        let mut c = Self::new(BaseController::Ct, cfg, nominal)?;
+        c.model = truth;
         c.kind = BaseController::Oracle;
         c.inverse = Some(dead_zone);
         Ok(c)

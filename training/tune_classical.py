@@ -1,0 +1,215 @@
+"""Tune a classical controller's gains on a validation suite (Optuna, TPE):
+
+    python -m training.tune_classical --env AUVDepth-v1 --controller ct --suite depth-val-v2 \\
+        --trials 200 --seed 0 --storage runs/tune_classical/ct.journal --write
+
+minimizes the mean IAE over the suite's cases (position plus yaw IAE for the ROV)
+subject to a mean total variation no higher than the same controller's with the
+paper's gains, under the env's own actuator limits. Only validation suites are
+accepted (a name with ``-val-``): test suites are for final numbers. The search
+resumes from ``--storage`` (an Optuna journal file). ``--write`` stores the best
+feasible gains as the preset ``<controller>-tuned`` in
+``rust/auv-core/presets/tuned.json`` with its provenance (suite, objective, trials,
+seed, date); the core reads that file, so a rebuild makes the preset a
+``base_controller`` name.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auv_gym import registry
+from auv_gym.suite import Suite, load_suite
+from training.evaluate import ClassicalPolicy, case_metrics, run_case
+
+PRESETS_FILE = Path(__file__).resolve().parents[1] / "rust" / "auv-core" / "presets" / "tuned.json"
+
+Space = Callable[[Any], dict[str, Any]]
+"""Maps an Optuna trial to the ``controller`` overrides it proposes."""
+
+
+def _per_dof(trial: Any, name: str, low: float, high: float, dofs: tuple[str, ...]) -> list[float]:
+    return [trial.suggest_float(f"{name}_{d}", low, high, log=True) for d in dofs]
+
+
+def paper_a_space(controller: str) -> Space:
+    """Per-DOF kp and kv for every Paper A controller; the compensators' adaptation
+    gains where they are present, and for the trajectory compensator q2, which sets
+    the rate its adaptation pins the depth error to (see the README's reading)."""
+
+    def space(trial: Any) -> dict[str, Any]:
+        dofs = ("surge", "heave", "pitch")
+        out: dict[str, Any] = {"kp": _per_dof(trial, "kp", 1.0, 100.0, dofs), "kv": _per_dof(trial, "kv", 1.0, 40.0, dofs)}
+        if "aftc" in controller:
+            out["trajectory"] = {"gamma": trial.suggest_float("aftc_gamma", 0.1, 100.0, log=True)}
+            out["q"] = [500.0, trial.suggest_float("q2", 1.0, 1e5, log=True)]
+        if "dzc" in controller:
+            out["dead_zone"] = {
+                "gamma": trial.suggest_float("dzc_gamma", 1.0, 2000.0, log=True),
+                "kappa": trial.suggest_float("dzc_kappa", 0.0, 1.0),
+            }
+        return out
+
+    return space
+
+
+def paper_b_space(controller: str) -> Space:
+    """lambda, eta and phi of SMC/AFSMC, one value for the three translations and one for yaw."""
+
+    def space(trial: Any) -> dict[str, Any]:
+        def pair(name: str, low: float, high: float) -> list[float]:
+            xyz = trial.suggest_float(f"{name}_xyz", low, high, log=True)
+            yaw = trial.suggest_float(f"{name}_yaw", low, high, log=True)
+            return [xyz, xyz, xyz, yaw]
+
+        return {"lambda": pair("lambda", 0.1, 10.0), "eta": pair("eta", 0.01, 10.0), "phi": pair("phi", 0.005, 1.0)}
+
+    return space
+
+
+SPACES: dict[str, Callable[[str], Space]] = {
+    **{name: paper_a_space for name in registry.PAPER_A_CONTROLLERS},
+    **{name: paper_b_space for name in registry.PAPER_B_CONTROLLERS},
+}
+
+
+def suite_scores(suite: Suite, controller: str, overrides: dict[str, Any], cases: int | None = None,
+                 report: Callable[[int, float], None] | None = None) -> dict[str, float]:
+    """Mean objective (IAE, plus yaw IAE where the env has one), IAE, TV and success of
+    ``controller`` with ``controller=overrides`` over the first ``cases`` cases."""
+    policy = ClassicalPolicy(controller, controller=overrides) if overrides else ClassicalPolicy(controller)
+    rows = []
+    for k, case in enumerate(suite.cases[:cases]):
+        rows.append(case_metrics(run_case(policy, case, suite.env_id)))
+        if report is not None:
+            report(k, float(np.mean([r["iae"] + r["iae_yaw"] for r in rows])))
+    mean = {m: float(np.mean([r[m] for r in rows])) for m in ("iae", "iae_yaw", "total_variation", "success")}
+    mean["objective"] = mean["iae"] + mean["iae_yaw"]
+    return mean
+
+
+def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | None, cases: int | None = None):
+    """The Optuna study (resumed from ``storage``) and the reference scores of the paper gains."""
+    import optuna
+
+    if controller not in registry.spec(suite.env_id).controllers:
+        raise SystemExit(f"{controller!r} is not a controller of {suite.env_id}")
+    reference = suite_scores(suite, controller, {}, cases)
+    space = SPACES[controller](controller)
+
+    def objective(trial: optuna.Trial) -> float:
+        overrides = space(trial)
+
+        def report(k: int, value: float) -> None:
+            trial.report(value, k)
+            if trial.should_prune():
+                raise optuna.TrialPruned()
+
+        scores = suite_scores(suite, controller, overrides, cases, report)
+        trial.set_user_attr("scores", scores)
+        trial.set_user_attr("overrides", overrides)
+        trial.set_user_attr("tv_excess", scores["total_variation"] - reference["total_variation"])
+        trial.set_constraint("tv_excess", trial.user_attrs["tv_excess"])
+        return scores["objective"] if np.isfinite(scores["objective"]) else 1e9
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    backend = None
+    if storage is not None:
+        storage.parent.mkdir(parents=True, exist_ok=True)
+        from optuna.storages import JournalStorage
+        from optuna.storages.journal import JournalFileBackend
+
+        backend = JournalStorage(JournalFileBackend(str(storage)))
+    study = optuna.create_study(
+        study_name=f"{suite.name}/{controller}",
+        storage=backend,
+        load_if_exists=True,
+        direction="minimize",
+        sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=20),
+        pruner=optuna.pruners.MedianPruner(n_startup_trials=20, n_warmup_steps=max(1, len(suite.cases[:cases]) // 2)),
+    )
+    done = len([t for t in study.trials if t.state.is_finished()])
+    if trials > done:
+        study.optimize(objective, n_trials=trials - done)
+    return study, reference
+
+
+def best_feasible(study: Any) -> Any | None:
+    import optuna
+
+    feasible = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE
+                and t.user_attrs.get("tv_excess", 1.0) <= 0.0]
+    return min(feasible, key=lambda t: t.value) if feasible else None
+
+
+def write_preset(env_id: str, controller: str, trial: Any, reference: dict[str, float], suite: Suite,
+                 trials: int, seed: int, path: Path = PRESETS_FILE) -> dict[str, Any]:
+    """Stores ``<controller>-tuned`` in the presets file, keyed by env family, with provenance."""
+    data = json.loads(path.read_text()) if path.exists() else {}
+    entry = {
+        "base_controller": controller,
+        "controller": trial.user_attrs["overrides"],
+        "provenance": {
+            "suite": suite.name,
+            "suite_checksum": suite.checksum,
+            "env_id": env_id,
+            "objective": "mean IAE (+ yaw IAE) subject to mean TV <= the paper gains' mean TV",
+            "trials": trials,
+            "seed": seed,
+            "date": datetime.date.today().isoformat(),
+            "scores": trial.user_attrs["scores"],
+            "paper_gains": reference,
+            "command": f"python -m training.tune_classical --env {env_id} --controller {controller} "
+                       f"--suite {suite.name} --trials {trials} --seed {seed} --write",
+        },
+    }
+    family = registry.spec(env_id).core
+    data.setdefault(family, {})[f"{controller}-tuned"] = entry
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+    return entry
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--env", default="AUVDepth-v1", help="env id (its suite's env id must match)")
+    p.add_argument("--controller", required=True, help="classical controller to tune, e.g. ct or afsmc")
+    p.add_argument("--suite", required=True, help="a validation suite (name with '-val-') or a JSON file")
+    p.add_argument("--trials", type=int, default=200)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--cases", type=int, default=None, help="use only the first N cases (smoke runs)")
+    p.add_argument("--storage", type=Path, default=None, help="Optuna journal file: the search resumes from it")
+    p.add_argument("--write", action="store_true", help=f"store the best gains in {PRESETS_FILE.name}")
+    p.add_argument("--presets", type=Path, default=PRESETS_FILE, help=argparse.SUPPRESS)
+    args = p.parse_args(argv)
+    suite = load_suite(args.suite)
+    if "-val-" not in suite.name:
+        p.error(f"{suite.name!r} is not a validation suite: tune on validation cases only")
+    if suite.env_id != args.env:
+        p.error(f"suite {suite.name} is for {suite.env_id}, not {args.env}")
+    study, reference = tune(suite, args.controller, args.trials, args.seed, args.storage, args.cases)
+    best = best_feasible(study)
+    print(f"paper gains: objective {reference['objective']:.4f}, TV {reference['total_variation']:.0f}")
+    if best is None:
+        print("no trial met the TV constraint")
+        return 1
+    s = best.user_attrs["scores"]
+    print(f"best feasible (trial {best.number} of {len(study.trials)}): objective {s['objective']:.4f} "
+          f"({100 * (s['objective'] / reference['objective'] - 1):+.1f} %), TV {s['total_variation']:.0f}")
+    print(json.dumps(best.user_attrs["overrides"]))
+    if args.write:
+        write_preset(args.env, args.controller, best, reference, suite, args.trials, args.seed, args.presets)
+        print(f"wrote {args.controller}-tuned to {args.presets}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
