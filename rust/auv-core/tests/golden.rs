@@ -138,42 +138,42 @@ fn run_env<E: EnvCore>(env: &mut E, seed: u64, tr: &mut Trace, info: impl Fn(&mu
 
 fn depth_info(tr: &mut Trace, i: &depth::DepthInfo) {
     tr.f("time", i.time);
-    tr.f("depth", i.depth);
-    tr.f("depth_ref", i.depth_ref);
-    tr.f("pitch", i.pitch);
-    tr.fs("state", &i.state);
-    tr.fs("tau_command", &i.tau_command);
-    tr.fs("tau_applied", &i.tau_applied);
-    tr.fs("disturbance", &i.disturbance);
+    tr.f("depth", i.task.depth);
+    tr.f("depth_ref", i.task.depth_ref);
+    tr.f("pitch", i.task.pitch);
+    tr.fs("state", &i.task.state);
+    tr.fs("tau_command", &i.last.command);
+    tr.fs("tau_applied", &i.last.tau_applied);
+    tr.fs("disturbance", i.disturbance());
     tr.f("command_tv", i.command_tv);
     tr.f("dead_band_fraction", i.dead_band_fraction);
-    tr.fs("base_command", &i.base.total);
-    tr.fs("base_computed_torque", &i.base.computed_torque);
-    tr.f("base_y_f", i.base.y_f);
-    tr.fs("base_tau_f", &i.base.tau_f);
-    tr.fs("base_b_minus_hat", &i.base.b_minus_hat);
-    tr.fs("base_b_plus_hat", &i.base.b_plus_hat);
+    tr.fs("base_command", &i.task.base.total);
+    tr.fs("base_computed_torque", &i.task.base.computed_torque);
+    tr.f("base_y_f", i.task.base.y_f);
+    tr.fs("base_tau_f", &i.task.base.tau_f);
+    tr.fs("base_b_minus_hat", &i.task.base.b_minus_hat);
+    tr.fs("base_b_plus_hat", &i.task.base.b_plus_hat);
     tr.w("termination", termination_code(i.termination.map(|t| t.as_str())));
     tr.w("episode_seed", i.episode_seed);
 }
 
 fn rov_info(tr: &mut Trace, i: &rov::RovInfo) {
     tr.f("time", i.time);
-    tr.fs("pose", &i.pose);
-    tr.fs("pose_ref", &i.pose_ref);
-    tr.fs("state", &i.state);
-    tr.fs("tau_command", &i.tau_command);
-    tr.fs("thrust_command", &i.thrust_command);
-    tr.fs("thrust_applied", &i.thrust_applied);
-    tr.fs("disturbance", &i.disturbance);
+    tr.fs("pose", &i.task.pose);
+    tr.fs("pose_ref", &i.task.pose_ref);
+    tr.fs("state", &i.task.state);
+    tr.fs("tau_command", &i.last.tau_command);
+    tr.fs("thrust_command", &i.last.thrust_command);
+    tr.fs("thrust_applied", &i.last.thrust_applied);
+    tr.fs("disturbance", i.disturbance());
     tr.f("command_tv", i.command_tv);
     tr.f("dead_band_fraction", i.dead_band_fraction);
-    tr.fs("base_command", &i.base.total);
-    tr.fs("base_model", &i.base.model);
-    tr.fs("base_fuzzy", &i.base.fuzzy);
-    tr.fs("base_switching", &i.base.switching);
-    tr.fs("base_gain", &i.base.gain);
-    tr.fs("base_s", &i.base.s);
+    tr.fs("base_command", &i.task.base.total);
+    tr.fs("base_model", &i.task.base.model);
+    tr.fs("base_fuzzy", &i.task.base.fuzzy);
+    tr.fs("base_switching", &i.task.base.switching);
+    tr.fs("base_gain", &i.task.base.gain);
+    tr.fs("base_s", &i.task.base.s);
     tr.w("termination", termination_code(i.termination.map(|t| t.as_str())));
     tr.w("episode_seed", i.episode_seed);
 }

@@ -1,7 +1,7 @@
 //! What the binding needs from each env kind, and the two macros that generate the
 //! single-env and batch Python classes from it, so every env gets the same surface.
 
-use auv_core::sim::{Env, InfoFields, Task, Value};
+use auv_core::sim::{Env, EnvInfo, InfoFields, Task, Value};
 use auv_core::{CoreError, CoreResult, EnvCore};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -64,7 +64,7 @@ impl<T: Task> NativeEnv for Env<T> {
         config_to_json(self.config())
     }
 
-    fn info_dict<'py>(py: Python<'py>, info: &T::Info, has_base: bool) -> PyResult<Bound<'py, PyDict>> {
+    fn info_dict<'py>(py: Python<'py>, info: &EnvInfo<T>, has_base: bool) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         let mut result = Ok(());
         info.fields(has_base, &mut |name, value| {
@@ -80,8 +80,8 @@ impl<T: Task> NativeEnv for Env<T> {
         result.map(|()| d)
     }
 
-    fn info_arrays<'py>(py: Python<'py>, infos: &[T::Info], has_base: bool) -> PyResult<Bound<'py, PyDict>> {
-        let template = T::Info::default();
+    fn info_arrays<'py>(py: Python<'py>, infos: &[EnvInfo<T>], has_base: bool) -> PyResult<Bound<'py, PyDict>> {
+        let template = EnvInfo::<T>::default();
         let mut columns: Vec<(String, Column)> = Vec::new();
         infos.first().unwrap_or(&template).fields(has_base, &mut |name, value| {
             columns.push((name.to_string(), Column::of(&value)));
@@ -108,8 +108,8 @@ impl<T: Task> NativeEnv for Env<T> {
         Ok(d)
     }
 
-    fn empty_info() -> T::Info {
-        T::Info::default()
+    fn empty_info() -> EnvInfo<T> {
+        EnvInfo::<T>::default()
     }
 }
 

@@ -2,10 +2,14 @@
 //! divergence, truncation and termination, the reward terms and the info, written
 //! once for every [`Task`]. `Env<T>` is what the batch and the binding drive.
 
-use super::task::{Action, StepRecord, StepSummary, Task, Termination, MAX_ACTION};
+use super::info::StepInfo;
+use super::task::{Action, StepRecord, Task, Termination, MAX_ACTION};
 use crate::error::{CoreError, CoreResult};
 use crate::rng::SeedSequence;
 use crate::sim::env_core::{EnvCore, StepOutcome};
+
+/// The info of an env of task `T` (the Python `info`): the common fields around the task's own.
+pub type EnvInfo<T> = StepInfo<<T as Task>::Info, <T as Task>::Record, <T as Task>::Termination>;
 
 #[derive(serde::Serialize, serde::Deserialize)]
 #[serde(bound = "")]
@@ -14,7 +18,7 @@ struct Episode<T: Task> {
     prev_action: Action,
     steps: u64,
     done: bool,
-    info: T::Info,
+    info: EnvInfo<T>,
 }
 
 impl<T: Task> Clone for Episode<T> {
@@ -121,14 +125,19 @@ impl<T: Task> Env<T> {
 
     /// Starts a new episode. `Some(seed)` restarts the seed sequence first; either
     /// way the episode uses the sequence's next seed. Writes the first observation.
-    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&T::Info> {
+    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&EnvInfo<T>> {
         crate::sim::env_core::check_obs_len(obs, self.observation_dim())?;
         if let Some(s) = seed {
             self.seeds = SeedSequence::new(s);
         }
         let episode_seed = self.seeds.next_episode_seed();
         let lp = T::episode(&self.cfg, episode_seed)?;
-        let info = T::reset_info(&self.cfg, &lp, episode_seed);
+        let info = StepInfo {
+            time: T::time(&lp),
+            task: T::info(&self.cfg, &lp),
+            episode_seed,
+            ..StepInfo::default()
+        };
         let ep = self.episode.insert(Episode {
             lp,
             prev_action: [0.0; MAX_ACTION],
@@ -142,7 +151,7 @@ impl<T: Task> Env<T> {
 
     /// One agent step with a normalized action in [-1, 1]^n (finite values outside
     /// are clipped). Writes the next observation into `obs`.
-    pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &T::Info)> {
+    pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &EnvInfo<T>)> {
         crate::sim::env_core::check_obs_len(obs, self.observation_dim())?;
         let n = self.action_dim;
         let action = crate::sim::env_core::parse_action::<MAX_ACTION>(action, n)?;
@@ -189,13 +198,17 @@ impl<T: Task> Env<T> {
         ep.done = terminated || truncated;
         ep.prev_action = action;
         let count = f64::from(done_substeps.max(1));
-        let summary = StepSummary {
-            last,
+        ep.info = StepInfo {
+            time: T::time(&ep.lp),
+            task: T::info(cfg, &ep.lp),
+            last: last.unwrap_or(ep.info.last),
             disturbance: dist_sum.map(|d| d / count),
             command_tv: tv,
             dead_band_fraction: f64::from(in_band) / (T::dead_band_channels(cfg) as f64 * count),
+            reward,
+            termination,
+            episode_seed: ep.info.episode_seed,
         };
-        ep.info = T::step_info(cfg, &ep.lp, &ep.info, &summary, &reward, termination);
         T::observe(cfg, &ep.lp, &ep.prev_action[..n], obs);
         Ok((
             StepOutcome {
@@ -214,7 +227,7 @@ impl<T: Task> Env<T> {
 }
 
 impl<T: Task> EnvCore for Env<T> {
-    type Info = T::Info;
+    type Info = EnvInfo<T>;
 
     fn observation_dim(&self) -> usize {
         Env::observation_dim(self)
@@ -224,11 +237,11 @@ impl<T: Task> EnvCore for Env<T> {
         Env::action_dim(self)
     }
 
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&T::Info> {
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> CoreResult<&EnvInfo<T>> {
         Env::reset(self, seed, obs)
     }
 
-    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &T::Info)> {
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &EnvInfo<T>)> {
         Env::step(self, action, obs)
     }
 }

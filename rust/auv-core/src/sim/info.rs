@@ -1,6 +1,17 @@
 //! The info of an env declared once: each info type lists its fields (name, shape and
 //! value) in one method, from which the binding builds both the single-env dict and
 //! the batch's dict of arrays, and the reward terms appear as `reward_<term>`.
+//!
+//! [`StepInfo`] is the info of every env: the quantities common to all tasks (time,
+//! the last physics step's command, the mean disturbance, the step statistics, the
+//! reward terms, termination and episode seed), filled by the generic env, around the
+//! task's own fields ([`TaskInfo`]: state, reference, base-controller terms).
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use super::reward::RewardTerms;
+use super::task::{StepRecord, Termination, MAX_ACTION};
 
 /// One info field's value.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,9 +33,78 @@ pub trait InfoFields {
     fn fields(&self, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>));
 }
 
-/// Visits the reward terms of `terms` named `names` as `reward_<name>` fields.
-pub fn reward_fields(names: &[&str], terms: &super::reward::RewardTerms, f: &mut dyn FnMut(&str, Value<'_>)) {
-    for (k, name) in names.iter().enumerate() {
-        f(name, Value::Float(terms.contribution(k)));
+/// A task's own info fields (its state, reference and base-controller terms) and the
+/// info keys of its reward terms; [`StepInfo`] adds everything the tasks share.
+pub trait TaskInfo:
+    InfoFields + Copy + Default + PartialEq + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned
+{
+    /// Info keys of the reward terms (`reward_<term>`), in the order the reward subtracts them.
+    const REWARD_TERMS: &'static [&'static str];
+}
+
+/// The info of an env after reset or step: the fields every task reports, written by
+/// the generic env ([`super::env::Env`]), and the task's own fields `task`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StepInfo<I, R, X> {
+    /// Simulated time [s].
+    pub time: f64,
+    /// The task's own fields.
+    pub task: I,
+    /// The last completed physics step (zeros after reset; the previous one when a
+    /// step diverges at its first physics step): its command entering the actuators
+    /// and applied command are the info's ([`StepRecord::command_fields`]).
+    pub last: R,
+    /// Disturbance averaged over the step's physics steps (zeros after reset),
+    /// zero-padded past the record's channels ([`StepInfo::disturbance()`]).
+    pub(crate) disturbance: [f64; MAX_ACTION],
+    /// Sum over the step's physics steps of the command change: its share of the total variation.
+    pub command_tv: f64,
+    /// Fraction of (physics step, channel) pairs of the step whose command sat inside the dead band.
+    pub dead_band_fraction: f64,
+    /// The step's weighted reward costs (zeros after reset), as `reward_<term>`.
+    pub reward: RewardTerms,
+    /// Why the episode terminated, if it did.
+    pub termination: Option<X>,
+    /// The episode seed that determined this episode.
+    pub episode_seed: u64,
+}
+
+impl<I: Default, R: Default, X> Default for StepInfo<I, R, X> {
+    fn default() -> Self {
+        Self {
+            time: 0.0,
+            task: I::default(),
+            last: R::default(),
+            disturbance: [0.0; MAX_ACTION],
+            command_tv: 0.0,
+            dead_band_fraction: 0.0,
+            reward: RewardTerms::default(),
+            termination: None,
+            episode_seed: 0,
+        }
+    }
+}
+
+impl<I, R: StepRecord, X> StepInfo<I, R, X> {
+    /// The mean disturbance on the record's channels (one per generalized force).
+    pub fn disturbance(&self) -> &[f64] {
+        let n = self.last.disturbance().len();
+        self.disturbance.get(..n).unwrap_or(&self.disturbance)
+    }
+}
+
+impl<I: TaskInfo, R: StepRecord, X: Termination> InfoFields for StepInfo<I, R, X> {
+    fn fields(&self, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>)) {
+        f("time", Value::Float(self.time));
+        self.task.fields(has_base, f);
+        self.last.command_fields(f);
+        f("disturbance", Value::Floats(self.disturbance()));
+        f("command_tv", Value::Float(self.command_tv));
+        f("dead_band_fraction", Value::Float(self.dead_band_fraction));
+        for (k, name) in I::REWARD_TERMS.iter().enumerate() {
+            f(name, Value::Float(self.reward.contribution(k)));
+        }
+        f("termination", Value::Label(self.termination.map(|t| t.as_str())));
+        f("episode_seed", Value::Int(self.episode_seed));
     }
 }

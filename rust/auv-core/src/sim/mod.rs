@@ -16,12 +16,12 @@ pub mod task;
 pub mod timing;
 
 pub use config::TaskConfig;
-pub use env::Env;
+pub use env::{Env, EnvInfo};
 pub use hold::{Controller, ZeroOrderHold};
-pub use info::{InfoFields, Value};
+pub use info::{InfoFields, StepInfo, TaskInfo, Value};
 pub use plant::Diverged;
 pub use record::CommandRecord;
 pub use reward::RewardTerms;
 pub use simulate::simulate;
-pub use task::{Action, StepRecord, StepSummary, Task, Termination, MAX_ACTION};
+pub use task::{Action, StepRecord, Task, Termination, MAX_ACTION};
 pub use timing::Timing;

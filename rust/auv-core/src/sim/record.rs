@@ -1,6 +1,7 @@
 //! The physics-step record of a closed loop whose command, applied force and
 //! disturbance share one set of `N` generalized-force channels (the REMUS tasks).
 
+use super::info::Value;
 use super::task::StepRecord;
 
 /// What one physics step commanded and applied, on `N` channels (units of the
@@ -23,6 +24,18 @@ pub struct CommandRecord<const N: usize> {
     pub channels_in_band: u32,
 }
 
+impl<const N: usize> Default for CommandRecord<N> {
+    fn default() -> Self {
+        Self {
+            command: [0.0; N],
+            tau_applied: [0.0; N],
+            disturbance: [0.0; N],
+            command_change: 0.0,
+            channels_in_band: 0,
+        }
+    }
+}
+
 impl<const N: usize> StepRecord for CommandRecord<N> {
     fn disturbance(&self) -> &[f64] {
         &self.disturbance
@@ -34,5 +47,10 @@ impl<const N: usize> StepRecord for CommandRecord<N> {
 
     fn channels_in_band(&self) -> u32 {
         self.channels_in_band
+    }
+
+    fn command_fields(&self, f: &mut dyn FnMut(&str, Value<'_>)) {
+        f("tau_command", Value::Floats(&self.command));
+        f("tau_applied", Value::Floats(&self.tau_applied));
     }
 }

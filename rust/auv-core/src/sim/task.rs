@@ -1,13 +1,14 @@
 //! What a vehicle-and-task pair gives the generic env ([`super::env::Env`]): its
 //! configuration, the closed loop of one episode, the residual mapping, the
-//! observation, the named reward terms, the envelope and the info. The env owns the
-//! seeding, the substep loop, divergence, truncation and the reward on divergence.
+//! observation, the named reward terms, the envelope and the task's own info fields.
+//! The env owns the seeding, the substep loop, divergence, truncation, the reward on
+//! divergence and the info fields every task shares ([`super::info::StepInfo`]).
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use super::config::TaskConfig;
-use super::info::InfoFields;
+use super::info::{TaskInfo, Value};
 use super::plant::Diverged;
 use super::reward::RewardTerms;
 use super::timing::Timing;
@@ -28,27 +29,19 @@ pub trait Termination: Copy + PartialEq + std::fmt::Debug + Send + Sync + Serial
     fn as_str(&self) -> &'static str;
 }
 
-/// What one physics step of a closed loop reports to the env's step statistics.
-pub trait StepRecord: Copy {
+/// What one physics step of a closed loop reports to the env's step statistics and info.
+pub trait StepRecord:
+    Copy + Default + PartialEq + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned
+{
     /// Disturbance held over the step (one entry per generalized force).
     fn disturbance(&self) -> &[f64];
     /// |command - previous command|_1: this step's share of the command total variation.
     fn command_change(&self) -> f64;
     /// Actuator channels whose command sat strictly inside the dead band.
     fn channels_in_band(&self) -> u32;
-}
-
-/// What the substeps of one agent step add up to (the env writes it, the task's info reads it).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepSummary<R> {
-    /// The last physics step that completed (None if the first one diverged).
-    pub last: Option<R>,
-    /// Disturbance averaged over the completed physics steps (zero-padded).
-    pub disturbance: [f64; MAX_ACTION],
-    /// Sum of the completed physics steps' command changes.
-    pub command_tv: f64,
-    /// Fraction of (physics step, actuator channel) pairs inside the dead band.
-    pub dead_band_fraction: f64,
+    /// Visits the info fields of the command entering the actuators and of what they
+    /// applied (zeros for the default record, the info after reset).
+    fn command_fields(&self, f: &mut dyn FnMut(&str, Value<'_>));
 }
 
 /// One vehicle-and-task pair: the only code an env writes beyond its physics.
@@ -63,8 +56,9 @@ pub trait Task: Sized + 'static {
     type Record: StepRecord;
     /// Why an episode terminated.
     type Termination: Termination;
-    /// The physical quantities reported after reset and step (the Python `info`).
-    type Info: InfoFields + Copy + Default + PartialEq + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned;
+    /// The task's own fields of the info reported after reset and step (the Python
+    /// `info` is [`super::info::StepInfo`] around them).
+    type Info: TaskInfo;
     /// One physics step of a standalone closed-loop run ([`super::simulate::simulate`]).
     type Sample: Copy;
 
@@ -119,17 +113,10 @@ pub trait Task: Sized + 'static {
     /// The envelope violation of the state reached, if any.
     fn check_envelope(cfg: &Self::Config, lp: &Self::Loop) -> Option<Self::Termination>;
 
-    /// The info right after reset.
-    fn reset_info(cfg: &Self::Config, lp: &Self::Loop, episode_seed: u64) -> Self::Info;
-    /// The info after a step; `prev` is the info of the step before.
-    fn step_info(
-        cfg: &Self::Config,
-        lp: &Self::Loop,
-        prev: &Self::Info,
-        summary: &StepSummary<Self::Record>,
-        reward: &RewardTerms,
-        termination: Option<Self::Termination>,
-    ) -> Self::Info;
+    /// Simulated time of the state reached [s].
+    fn time(lp: &Self::Loop) -> f64;
+    /// The task's own info fields of the state reached (after reset and after every step).
+    fn info(cfg: &Self::Config, lp: &Self::Loop) -> Self::Info;
     /// One standalone sample after a physics step.
     fn sample(lp: &Self::Loop, record: Self::Record) -> Self::Sample;
 }

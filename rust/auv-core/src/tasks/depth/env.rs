@@ -7,15 +7,13 @@ use super::config::{DepthConfig, ResidualMode};
 use super::episode::EpisodeDraw;
 use super::task::{self, Termination};
 use crate::error::CoreResult;
-use crate::sim::info::{reward_fields, InfoFields, Value};
-use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, TaskConfig};
+use crate::sim::info::{InfoFields, TaskInfo, Value};
+use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig};
 use crate::vehicles::remus::control::ControlTerms;
 
-/// Physical quantities of the latest reset or step (the Python `info`).
+/// The depth task's own info fields; [`crate::sim::StepInfo`] adds the common ones.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct DepthInfo {
-    /// Simulated time [s].
-    pub time: f64,
+pub struct DepthFields {
     /// z [m].
     pub depth: f64,
     /// z_d [m] (without any residual reference shift).
@@ -24,38 +22,16 @@ pub struct DepthInfo {
     pub pitch: f64,
     /// [x, z, theta, u, w, q].
     pub state: [f64; 6],
-    /// Command entering the actuators at the last physics step [N, N, N m] (zeros after reset).
-    pub tau_command: [f64; 3],
-    /// Force after saturation and the dead zone at the last physics step [N, N, N m].
-    pub tau_applied: [f64; 3],
-    /// Disturbance averaged over the last step's physics steps [N, N, N m].
-    pub disturbance: [f64; 3],
-    /// Sum over the step's physics steps of |command change|_1 [N]: its share of the total variation.
-    pub command_tv: f64,
-    /// Fraction of (physics step, channel) pairs of the step whose command sat inside the dead band.
-    pub dead_band_fraction: f64,
     /// Base-controller terms at the last physics step (zeros without a base).
     pub base: ControlTerms,
-    /// The step's weighted reward costs (zeros after reset), as `reward_<term>`.
-    pub reward: RewardTerms,
-    /// Why the episode terminated, if it did.
-    pub termination: Option<Termination>,
-    /// The episode seed that determined this episode.
-    pub episode_seed: u64,
 }
 
-impl InfoFields for DepthInfo {
+impl InfoFields for DepthFields {
     fn fields(&self, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>)) {
-        f("time", Value::Float(self.time));
         f("depth", Value::Float(self.depth));
         f("depth_ref", Value::Float(self.depth_ref));
         f("pitch", Value::Float(self.pitch));
         f("state", Value::Floats(&self.state));
-        f("tau_command", Value::Floats(&self.tau_command));
-        f("tau_applied", Value::Floats(&self.tau_applied));
-        f("disturbance", Value::Floats(&self.disturbance));
-        f("command_tv", Value::Float(self.command_tv));
-        f("dead_band_fraction", Value::Float(self.dead_band_fraction));
         if has_base {
             let b = &self.base;
             f("base_command", Value::Floats(&b.total));
@@ -65,11 +41,16 @@ impl InfoFields for DepthInfo {
             f("base_b_minus_hat", Value::Floats(&b.b_minus_hat));
             f("base_b_plus_hat", Value::Floats(&b.b_plus_hat));
         }
-        reward_fields(task::REWARD_TERMS, &self.reward, f);
-        f("termination", Value::Label(self.termination.map(|t| t.as_str())));
-        f("episode_seed", Value::Int(self.episode_seed));
     }
 }
+
+impl TaskInfo for DepthFields {
+    const REWARD_TERMS: &'static [&'static str] = task::REWARD_TERMS;
+}
+
+/// The info of `AUVDepth-v0` after reset or step (the Python `info`): [`DepthFields`]
+/// and the fields every task reports.
+pub type DepthInfo = EnvInfo<DepthTask>;
 
 /// The depth-tracking task on the REMUS.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -84,7 +65,7 @@ impl Task for DepthTask {
     type Residual = ([f64; 3], f64);
     type Record = SubstepRecord;
     type Termination = Termination;
-    type Info = DepthInfo;
+    type Info = DepthFields;
     type Sample = Sample;
 
     const ENV_ID: &'static str = "AUVDepth-v0";
@@ -135,45 +116,18 @@ impl Task for DepthTask {
         task::check_envelope(cfg, lp.plant().state(), z_ref)
     }
 
-    fn reset_info(_: &DepthConfig, lp: &ClosedLoop, episode_seed: u64) -> DepthInfo {
-        let state = *lp.plant().state();
-        DepthInfo {
-            time: 0.0,
-            depth: state[1],
-            depth_ref: lp.reference().at(0.0).z,
-            pitch: state[2],
-            state,
-            episode_seed,
-            ..DepthInfo::default()
-        }
+    fn time(lp: &ClosedLoop) -> f64 {
+        lp.plant().time()
     }
 
-    fn step_info(
-        _: &DepthConfig,
-        lp: &ClosedLoop,
-        prev: &DepthInfo,
-        summary: &StepSummary<SubstepRecord>,
-        reward: &RewardTerms,
-        termination: Option<Termination>,
-    ) -> DepthInfo {
+    fn info(_: &DepthConfig, lp: &ClosedLoop) -> DepthFields {
         let state = *lp.plant().state();
-        let t = lp.plant().time();
-        let d = &summary.disturbance;
-        DepthInfo {
-            time: t,
+        DepthFields {
             depth: state[1],
-            depth_ref: lp.reference().at(t).z,
+            depth_ref: lp.reference().at(lp.plant().time()).z,
             pitch: state[2],
             state,
-            tau_command: summary.last.map_or(prev.tau_command, |l| l.command),
-            tau_applied: summary.last.map_or(prev.tau_applied, |l| l.tau_applied),
-            disturbance: [d[0], d[1], d[2]],
-            command_tv: summary.command_tv,
-            dead_band_fraction: summary.dead_band_fraction,
             base: *lp.terms(),
-            reward: *reward,
-            termination,
-            episode_seed: prev.episode_seed,
         }
     }
 

@@ -8,5 +8,5 @@ pub mod task;
 
 pub use closed_loop::{simulate, ClosedLoop, Sample};
 pub use config::{resolve_config, DepthConfig, ResidualMode, Scenario};
-pub use env::{DepthEnv, DepthInfo, DepthTask};
+pub use env::{DepthEnv, DepthFields, DepthInfo, DepthTask};
 pub use task::Termination;

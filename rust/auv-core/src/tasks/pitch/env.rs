@@ -4,9 +4,9 @@
 use super::closed_loop::{PitchLoop, PitchRecord, PitchSample};
 use super::config::PitchConfig;
 use crate::error::CoreResult;
-use crate::sim::info::{reward_fields, InfoFields, Value};
+use crate::sim::info::{InfoFields, TaskInfo, Value};
 use crate::sim::reward::{effort_and_rate, unit};
-use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task};
+use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task};
 
 /// Why an episode terminated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -34,52 +34,32 @@ impl crate::sim::Termination for Termination {
 /// Info keys of the reward terms, in the order the reward subtracts them.
 pub const REWARD_TERMS: &[&str] = &["reward_pitch", "reward_pitch_rate", "reward_effort", "reward_rate"];
 
-/// Physical quantities of the latest reset or step (the Python `info`).
+/// The pitch task's own info fields; [`crate::sim::StepInfo`] adds the common ones.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct PitchInfo {
-    /// Simulated time [s].
-    pub time: f64,
+pub struct PitchFields {
     /// theta [rad].
     pub pitch: f64,
     /// theta_d [rad].
     pub pitch_ref: f64,
     /// [x, z, theta, u, w, q].
     pub state: [f64; 6],
-    /// Command [X, Z, M] at the last physics step [N, N, N m] (zeros after reset).
-    pub tau_command: [f64; 3],
-    /// Force after saturation and the dead zone at the last physics step [N, N, N m].
-    pub tau_applied: [f64; 3],
-    /// Disturbance averaged over the step's physics steps [N, N, N m].
-    pub disturbance: [f64; 3],
-    /// Sum over the step's physics steps of |M - M_prev| [N m].
-    pub command_tv: f64,
-    /// Fraction of the step's physics steps whose pitch moment sat inside the dead band.
-    pub dead_band_fraction: f64,
-    /// The step's weighted reward costs, as `reward_<term>`.
-    pub reward: RewardTerms,
-    /// Why the episode terminated, if it did.
-    pub termination: Option<Termination>,
-    /// The episode seed that determined this episode.
-    pub episode_seed: u64,
 }
 
-impl InfoFields for PitchInfo {
+impl InfoFields for PitchFields {
     fn fields(&self, _has_base: bool, f: &mut dyn FnMut(&str, Value<'_>)) {
-        f("time", Value::Float(self.time));
         f("pitch", Value::Float(self.pitch));
         f("pitch_ref", Value::Float(self.pitch_ref));
         f("state", Value::Floats(&self.state));
-        f("tau_command", Value::Floats(&self.tau_command));
-        f("tau_applied", Value::Floats(&self.tau_applied));
-        f("disturbance", Value::Floats(&self.disturbance));
-        f("command_tv", Value::Float(self.command_tv));
-        f("dead_band_fraction", Value::Float(self.dead_band_fraction));
-        reward_fields(REWARD_TERMS, &self.reward, f);
-        let label = self.termination.map(|t| crate::sim::Termination::as_str(&t));
-        f("termination", Value::Label(label));
-        f("episode_seed", Value::Int(self.episode_seed));
     }
 }
+
+impl TaskInfo for PitchFields {
+    const REWARD_TERMS: &'static [&'static str] = REWARD_TERMS;
+}
+
+/// The info of `AUVPitch-v0` after reset or step (the Python `info`): [`PitchFields`]
+/// and the fields every task reports.
+pub type PitchInfo = EnvInfo<PitchTask>;
 
 /// Pitch tracking with the pitch moment on the REMUS.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -97,7 +77,7 @@ impl Task for PitchTask {
     type Residual = f64;
     type Record = PitchRecord;
     type Termination = Termination;
-    type Info = PitchInfo;
+    type Info = PitchFields;
     type Sample = PitchSample;
 
     const ENV_ID: &'static str = "AUVPitch-v0";
@@ -176,41 +156,16 @@ impl Task for PitchTask {
         }
     }
 
-    fn reset_info(_: &PitchConfig, lp: &PitchLoop, episode_seed: u64) -> PitchInfo {
-        let state = *lp.plant().state();
-        PitchInfo {
-            pitch: state[2],
-            pitch_ref: lp.reference().at(0.0).0,
-            state,
-            episode_seed,
-            ..PitchInfo::default()
-        }
+    fn time(lp: &PitchLoop) -> f64 {
+        lp.plant().time()
     }
 
-    fn step_info(
-        _: &PitchConfig,
-        lp: &PitchLoop,
-        prev: &PitchInfo,
-        summary: &StepSummary<PitchRecord>,
-        reward: &RewardTerms,
-        termination: Option<Termination>,
-    ) -> PitchInfo {
+    fn info(_: &PitchConfig, lp: &PitchLoop) -> PitchFields {
         let state = *lp.plant().state();
-        let t = lp.plant().time();
-        let d = &summary.disturbance;
-        PitchInfo {
-            time: t,
+        PitchFields {
             pitch: state[2],
-            pitch_ref: lp.reference().at(t).0,
+            pitch_ref: lp.reference().at(lp.plant().time()).0,
             state,
-            tau_command: summary.last.map_or(prev.tau_command, |l| l.command),
-            tau_applied: summary.last.map_or(prev.tau_applied, |l| l.tau_applied),
-            disturbance: [d[0], d[1], d[2]],
-            command_tv: summary.command_tv,
-            dead_band_fraction: summary.dead_band_fraction,
-            reward: *reward,
-            termination,
-            episode_seed: prev.episode_seed,
         }
     }
 

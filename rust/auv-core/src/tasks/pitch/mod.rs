@@ -8,4 +8,4 @@ pub mod env;
 
 pub use closed_loop::{PitchLoop, PitchRecord, PitchSample};
 pub use config::{resolve_config, PitchConfig, Scenario};
-pub use env::{PitchEnv, PitchInfo, PitchTask, Termination};
+pub use env::{PitchEnv, PitchFields, PitchInfo, PitchTask, Termination};

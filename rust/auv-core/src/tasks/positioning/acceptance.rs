@@ -84,7 +84,9 @@ fn afsmc_base_alone_completes_randomized_episodes() {
                 info.termination, info.time
             );
             if info.time > 5.0 {
-                let e: f64 = (0..3).map(|i| (info.pose_ref[i] - info.pose[i]).powi(2)).sum();
+                let e: f64 = (0..3)
+                    .map(|i| (info.task.pose_ref[i] - info.task.pose[i]).powi(2))
+                    .sum();
                 worst = worst.max(e.sqrt());
             }
             if out.truncated {

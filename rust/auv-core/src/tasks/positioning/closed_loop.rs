@@ -35,7 +35,7 @@ impl Residual {
 }
 
 /// What one physics step commanded and applied.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct SubstepRecord {
     /// Requested body-frame force [N, N, N, N m]: base + residual in force mode; in
     /// thruster mode B (m_hat u), the force the commands ask for under the controller's slopes.
@@ -65,6 +65,13 @@ impl crate::sim::StepRecord for SubstepRecord {
 
     fn channels_in_band(&self) -> u32 {
         self.channels_in_band
+    }
+
+    fn command_fields(&self, f: &mut dyn FnMut(&str, crate::sim::Value<'_>)) {
+        use crate::sim::Value::Floats;
+        f("tau_command", Floats(&self.tau_command));
+        f("thrust_command", Floats(&self.thrust_command));
+        f("thrust_applied", Floats(&self.thrust_applied));
     }
 }
 

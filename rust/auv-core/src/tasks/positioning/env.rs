@@ -8,57 +8,31 @@ use super::episode::EpisodeDraw;
 use super::task::{self, Termination};
 use super::task_config::ActionMode;
 use crate::error::CoreResult;
-use crate::sim::info::{reward_fields, InfoFields, Value};
-use crate::sim::{Action, Diverged, Env, RewardTerms, StepSummary, Task, TaskConfig};
+use crate::sim::info::{InfoFields, TaskInfo, Value};
+use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig};
 use crate::vehicles::rov::allocation::THRUSTERS;
 use crate::vehicles::rov::control::RovControlTerms;
 use crate::vehicles::rov::model::pose;
 
-/// Physical quantities of the latest reset or step (the Python `info`).
+/// The positioning task's own info fields; [`crate::sim::StepInfo`] adds the common
+/// ones (its command fields: `tau_command`, `thrust_command`, `thrust_applied`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct RovInfo {
-    /// Simulated time [s].
-    pub time: f64,
+pub struct RovFields {
     /// [x, y, z, psi] [m, m, m, rad].
     pub pose: [f64; 4],
     /// Reference pose x_d [m, m, m, rad].
     pub pose_ref: [f64; 4],
     /// [x, y, z, psi, v_x, v_y, v_z, w_z].
     pub state: [f64; 8],
-    /// Requested body-frame force at the last physics step [N, N, N, N m] (zeros after reset).
-    pub tau_command: [f64; 4],
-    /// Thruster commands u = Omega|Omega| at the last physics step [units].
-    pub thrust_command: [f64; THRUSTERS],
-    /// Thrust after limit and dead zone at the last physics step [N].
-    pub thrust_applied: [f64; THRUSTERS],
-    /// Disturbance averaged over the step's physics steps [N, N, N, N m].
-    pub disturbance: [f64; 4],
-    /// Sum over the step's physics steps of |u - u_prev|_1 [units].
-    pub command_tv: f64,
-    /// Fraction of (physics step, thruster) pairs of the step whose command sat inside the dead band.
-    pub dead_band_fraction: f64,
     /// Base-controller terms (inertial frame) at the last update (zeros without a base).
     pub base: RovControlTerms,
-    /// The step's weighted reward costs (zeros after reset), as `reward_<term>`.
-    pub reward: RewardTerms,
-    /// Why the episode terminated, if it did.
-    pub termination: Option<Termination>,
-    /// The episode seed that determined this episode.
-    pub episode_seed: u64,
 }
 
-impl InfoFields for RovInfo {
+impl InfoFields for RovFields {
     fn fields(&self, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>)) {
-        f("time", Value::Float(self.time));
         f("pose", Value::Floats(&self.pose));
         f("pose_ref", Value::Floats(&self.pose_ref));
         f("state", Value::Floats(&self.state));
-        f("tau_command", Value::Floats(&self.tau_command));
-        f("thrust_command", Value::Floats(&self.thrust_command));
-        f("thrust_applied", Value::Floats(&self.thrust_applied));
-        f("disturbance", Value::Floats(&self.disturbance));
-        f("command_tv", Value::Float(self.command_tv));
-        f("dead_band_fraction", Value::Float(self.dead_band_fraction));
         if has_base {
             let b = &self.base;
             f("base_command", Value::Floats(&b.total));
@@ -68,11 +42,16 @@ impl InfoFields for RovInfo {
             f("base_gain", Value::Floats(&b.gain));
             f("base_s", Value::Floats(&b.s));
         }
-        reward_fields(task::REWARD_TERMS, &self.reward, f);
-        f("termination", Value::Label(self.termination.map(|t| t.as_str())));
-        f("episode_seed", Value::Int(self.episode_seed));
     }
 }
+
+impl TaskInfo for RovFields {
+    const REWARD_TERMS: &'static [&'static str] = task::REWARD_TERMS;
+}
+
+/// The info of `ROVPositioning-v0` after reset or step (the Python `info`):
+/// [`RovFields`] and the fields every task reports.
+pub type RovInfo = EnvInfo<RovTask>;
 
 /// The positioning task on Paper B's ROV.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -87,7 +66,7 @@ impl Task for RovTask {
     type Residual = Residual;
     type Record = SubstepRecord;
     type Termination = Termination;
-    type Info = RovInfo;
+    type Info = RovFields;
     type Sample = Sample;
 
     const ENV_ID: &'static str = "ROVPositioning-v0";
@@ -134,45 +113,17 @@ impl Task for RovTask {
         task::check_envelope(cfg, lp.plant().state(), &r)
     }
 
-    fn reset_info(_: &RovConfig, lp: &ClosedLoop, episode_seed: u64) -> RovInfo {
-        let state = *lp.plant().state();
-        RovInfo {
-            time: 0.0,
-            pose: pose(&state),
-            pose_ref: lp.reference().at(0.0).pose,
-            state,
-            episode_seed,
-            ..RovInfo::default()
-        }
+    fn time(lp: &ClosedLoop) -> f64 {
+        lp.plant().time()
     }
 
-    fn step_info(
-        _: &RovConfig,
-        lp: &ClosedLoop,
-        prev: &RovInfo,
-        summary: &StepSummary<SubstepRecord>,
-        reward: &RewardTerms,
-        termination: Option<Termination>,
-    ) -> RovInfo {
+    fn info(_: &RovConfig, lp: &ClosedLoop) -> RovFields {
         let state = *lp.plant().state();
-        let t = lp.plant().time();
-        let d = &summary.disturbance;
-        let last = summary.last;
-        RovInfo {
-            time: t,
+        RovFields {
             pose: pose(&state),
-            pose_ref: lp.reference().at(t).pose,
+            pose_ref: lp.reference().at(lp.plant().time()).pose,
             state,
-            tau_command: last.map_or(prev.tau_command, |l| l.tau_command),
-            thrust_command: last.map_or(prev.thrust_command, |l| l.thrust_command),
-            thrust_applied: last.map_or(prev.thrust_applied, |l| l.thrust_applied),
-            disturbance: [d[0], d[1], d[2], d[3]],
-            command_tv: summary.command_tv,
-            dead_band_fraction: summary.dead_band_fraction,
             base: *lp.terms(),
-            reward: *reward,
-            termination,
-            episode_seed: prev.episode_seed,
         }
     }
 
@@ -275,9 +226,9 @@ mod tests {
             let sim = simulate(&cfg, 3, (steps * cfg.substeps()) as u64).unwrap();
             for (k, (_, _, info)) in env.iter().enumerate() {
                 let s = &sim[(k + 1) * cfg.substeps() - 1];
-                assert_eq!(info.state, s.state, "{mode:?} step {k}");
-                assert_eq!(info.thrust_command, s.record.thrust_command);
-                assert_eq!(info.base, s.terms);
+                assert_eq!(info.task.state, s.state, "{mode:?} step {k}");
+                assert_eq!(info.last.thrust_command, s.record.thrust_command);
+                assert_eq!(info.task.base, s.terms);
             }
         }
     }
@@ -303,7 +254,7 @@ mod tests {
         // The base output (last 4) is the held force over action.force_scale.
         let base = env.closed_loop().unwrap().base_force()[0] / 40.0;
         assert_eq!(obs[obs.len() - 4], base);
-        assert!(info.base.total[0] > 0.0 && info.dead_band_fraction <= 1.0);
+        assert!(info.task.base.total[0] > 0.0 && info.dead_band_fraction <= 1.0);
     }
 
     #[test]

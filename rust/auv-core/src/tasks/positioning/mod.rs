@@ -23,6 +23,6 @@ pub use crate::vehicles::rov::thrusters::{
 pub use crate::vehicles::rov::uncertainty::UncertaintyConfig;
 pub use closed_loop::{simulate, ClosedLoop, Residual, Sample, SubstepRecord};
 pub use config::{resolve_config, InitialConfig, RovConfig, Scenario};
-pub use env::{RovEnv, RovInfo, RovTask};
+pub use env::{RovEnv, RovFields, RovInfo, RovTask};
 pub use task::Termination;
 pub use task_config::{ActionConfig, ActionMode, EnvelopeConfig, ObservationConfig, ResidualConfig, RewardConfig};
