@@ -189,9 +189,10 @@ def test_info_is_consistent_between_reset_and_step(env_id, env_scenario, env_con
 
 def test_reward_is_the_sum_of_its_named_terms(env_id, env_config, make_bare, terminating):
     """Every env reports its weighted reward terms as ``reward_<term>`` in info (as
-    Gymnasium's MuJoCo envs do), and the reward is 1 plus their sum, diverged and
-    terminal steps included."""
+    Gymnasium's MuJoCo envs do), and the reward is their sum plus 1 (``shaped-v0``) or
+    0 (``tracking-v1``: minus the objective), diverged and terminal steps included."""
     env = make_bare(env_id, **env_config, **terminating(env_id, env_config))
+    base = 0.0 if env.config["reward"].get("kind") == "tracking-v1" else 1.0
     _, info = env.reset(seed=1)
     terms = sorted(k for k in info if k.startswith("reward_"))
     assert len(terms) >= 2, f"{env_id} reports no reward terms"
@@ -201,7 +202,7 @@ def test_reward_is_the_sum_of_its_named_terms(env_id, env_config, make_bare, ter
     for _ in range(60):
         _, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, env.action_space.shape))
         assert all(info[k] <= 0.0 for k in terms), {k: info[k] for k in terms}
-        assert reward == pytest.approx(1.0 + sum(info[k] for k in terms), abs=1e-12)
+        assert reward == pytest.approx(base + sum(info[k] for k in terms), abs=1e-12)
         if terminated or truncated:
             ends += 1
             env.reset()

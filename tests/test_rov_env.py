@@ -42,6 +42,7 @@ INFO_SHAPES: dict[str, tuple[int, ...] | None] = {
     "thrust_applied": (8,),
     "disturbance": (4,),
     "command_tv": None,
+    "applied_tv": None,
     "dead_band_fraction": None,
     **{f"reward_{term}": None for term in ("position", "yaw", "velocity", "effort", "rate")},
     "termination": None,

@@ -26,8 +26,9 @@ where
     fn info_dict<'py>(py: Python<'py>, info: &Self::Info, has_base: bool) -> PyResult<Bound<'py, PyDict>>;
     /// Many infos as a dict of arrays with a leading env axis.
     fn info_arrays<'py>(py: Python<'py>, infos: &[Self::Info], has_base: bool) -> PyResult<Bound<'py, PyDict>>;
-    /// The info of an env that has none yet (zeros).
-    fn empty_info() -> Self::Info;
+    /// The info of an env that has none for this call (zeros), laid out like `like`
+    /// (the same reward terms), so every env of a batch has the same info fields.
+    fn empty_info(like: Option<&Self::Info>) -> Self::Info;
     /// Whether two envs were built from the same configuration.
     fn same_config(&self, other: &Self) -> bool;
     /// Replaces the configuration (same spaces), keeping the seed sequence.
@@ -108,8 +109,8 @@ impl<T: Task> NativeEnv for Env<T> {
         Ok(d)
     }
 
-    fn empty_info() -> EnvInfo<T> {
-        EnvInfo::<T>::default()
+    fn empty_info(like: Option<&EnvInfo<T>>) -> EnvInfo<T> {
+        like.map_or_else(EnvInfo::<T>::default, EnvInfo::<T>::empty_like)
     }
 }
 
@@ -315,7 +316,7 @@ macro_rules! batch_class {
                     .slots()
                     .map(|s| {
                         let info = if finals { if s.has_final { s.final_info } else { None } } else { s.info };
-                        info.unwrap_or_else(<$env as $crate::native::NativeEnv>::empty_info)
+                        info.unwrap_or_else(|| <$env as $crate::native::NativeEnv>::empty_info(s.info.as_ref()))
                     })
                     .collect()
             }

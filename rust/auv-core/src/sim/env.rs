@@ -2,7 +2,10 @@
 //! divergence, truncation and termination, the reward terms and the info, written
 //! once for every [`Task`]. `Env<T>` is what the batch and the binding drive.
 
+use super::config::TaskConfig;
 use super::info::StepInfo;
+use super::objective::{RewardKind, StepMeasures};
+use super::reward::RewardTerms;
 use super::task::{Action, StepRecord, Task, Termination, MAX_ACTION};
 use crate::error::{CoreError, CoreResult};
 use crate::rng::SeedSequence;
@@ -132,10 +135,15 @@ impl<T: Task> Env<T> {
         }
         let episode_seed = self.seeds.next_episode_seed();
         let lp = T::episode(&self.cfg, episode_seed)?;
+        let reward_kind = match T::objective(&self.cfg, &lp) {
+            Some(_) => RewardKind::TrackingV1,
+            None => RewardKind::ShapedV0,
+        };
         let info = StepInfo {
             time: T::time(&lp),
             task: T::info(&self.cfg, &lp),
             episode_seed,
+            reward_kind,
             ..StepInfo::default()
         };
         let ep = self.episode.insert(Episode {
@@ -163,7 +171,7 @@ impl<T: Task> Env<T> {
         let residual = T::residual(cfg, &action);
         let mut last = None;
         let mut dist_sum = [0.0; MAX_ACTION];
-        let (mut tv, mut in_band, mut done_substeps) = (0.0, 0u32, 0u32);
+        let (mut tv, mut applied_tv, mut in_band, mut done_substeps) = (0.0, 0.0, 0u32, 0u32);
         let mut diverged = false;
         for _ in 0..self.substeps {
             match T::substep(&mut ep.lp, &residual) {
@@ -172,6 +180,7 @@ impl<T: Task> Env<T> {
                         *sum += d;
                     }
                     tv += rec.command_change();
+                    applied_tv += rec.applied_change();
                     in_band += rec.channels_in_band();
                     done_substeps += 1;
                     last = Some(rec);
@@ -188,24 +197,44 @@ impl<T: Task> Env<T> {
         } else {
             T::check_envelope(cfg, &ep.lp)
         };
-        let reward = if diverged {
-            T::diverged_reward(cfg)
-        } else {
-            T::reward(cfg, &ep.lp, &action[..n], &ep.prev_action[..n])
-        };
         let terminated = termination.is_some();
         let truncated = !terminated && ep.steps >= self.max_steps;
+        let last = last.unwrap_or(ep.info.last);
+        let (reward, reward_kind) = match T::objective(cfg, &ep.lp) {
+            Some(o) => {
+                let timing = cfg.timing();
+                let remaining = if terminated {
+                    (timing.episode_time - T::time(&ep.lp)).max(0.0)
+                } else {
+                    0.0
+                };
+                let costs = o.costs(&StepMeasures {
+                    dt: timing.control_dt,
+                    applied_tv,
+                    applied: last.applied(),
+                    remaining,
+                });
+                (RewardTerms::objective(&costs), RewardKind::TrackingV1)
+            }
+            None if diverged => (T::diverged_reward(cfg), RewardKind::ShapedV0),
+            None => (
+                T::reward(cfg, &ep.lp, &action[..n], &ep.prev_action[..n]),
+                RewardKind::ShapedV0,
+            ),
+        };
         ep.done = terminated || truncated;
         ep.prev_action = action;
         let count = f64::from(done_substeps.max(1));
         ep.info = StepInfo {
             time: T::time(&ep.lp),
             task: T::info(cfg, &ep.lp),
-            last: last.unwrap_or(ep.info.last),
+            last,
             disturbance: dist_sum.map(|d| d / count),
             command_tv: tv,
+            applied_tv,
             dead_band_fraction: f64::from(in_band) / (T::dead_band_channels(cfg) as f64 * count),
             reward,
+            reward_kind,
             termination,
             episode_seed: ep.info.episode_seed,
         };

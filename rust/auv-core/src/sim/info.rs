@@ -10,6 +10,7 @@
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
+use super::objective::{RewardKind, TRACKING_REWARD_TERMS};
 use super::reward::RewardTerms;
 use super::task::{StepRecord, Termination, MAX_ACTION};
 
@@ -59,10 +60,14 @@ pub struct StepInfo<I, R, X> {
     pub(crate) disturbance: [f64; MAX_ACTION],
     /// Sum over the step's physics steps of the command change: its share of the total variation.
     pub command_tv: f64,
+    /// The same for what the actuators applied (after saturation and the dead zone).
+    pub applied_tv: f64,
     /// Fraction of (physics step, channel) pairs of the step whose command sat inside the dead band.
     pub dead_band_fraction: f64,
     /// The step's weighted reward costs (zeros after reset), as `reward_<term>`.
     pub reward: RewardTerms,
+    /// Which reward the costs belong to (their names).
+    pub reward_kind: RewardKind,
     /// Why the episode terminated, if it did.
     pub termination: Option<X>,
     /// The episode seed that determined this episode.
@@ -77,10 +82,22 @@ impl<I: Default, R: Default, X> Default for StepInfo<I, R, X> {
             last: R::default(),
             disturbance: [0.0; MAX_ACTION],
             command_tv: 0.0,
+            applied_tv: 0.0,
             dead_band_fraction: 0.0,
             reward: RewardTerms::default(),
+            reward_kind: RewardKind::ShapedV0,
             termination: None,
             episode_seed: 0,
+        }
+    }
+}
+
+impl<I: Default, R: Default, X> StepInfo<I, R, X> {
+    /// Zeros with this info's field layout (its reward terms).
+    pub fn empty_like(&self) -> Self {
+        Self {
+            reward_kind: self.reward_kind,
+            ..Self::default()
         }
     }
 }
@@ -100,8 +117,13 @@ impl<I: TaskInfo, R: StepRecord, X: Termination> InfoFields for StepInfo<I, R, X
         self.last.command_fields(f);
         f("disturbance", Value::Floats(self.disturbance()));
         f("command_tv", Value::Float(self.command_tv));
+        f("applied_tv", Value::Float(self.applied_tv));
         f("dead_band_fraction", Value::Float(self.dead_band_fraction));
-        for (k, name) in I::REWARD_TERMS.iter().enumerate() {
+        let names = match self.reward_kind {
+            RewardKind::ShapedV0 => I::REWARD_TERMS,
+            RewardKind::TrackingV1 => &TRACKING_REWARD_TERMS,
+        };
+        for (k, name) in names.iter().enumerate() {
             f(name, Value::Float(self.reward.contribution(k)));
         }
         f("termination", Value::Label(self.termination.map(|t| t.as_str())));

@@ -15,6 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::task::MAX_ACTION;
 use crate::config::check_non_negative;
 use crate::error::CoreResult;
 
@@ -54,35 +55,57 @@ impl TrackingRewardConfig {
         check_non_negative(&format!("{prefix}tv_weight"), &[self.tv_weight])?;
         check_non_negative(&format!("{prefix}effort_weight"), &[self.effort_weight])
     }
+}
 
-    /// The weighted costs of one agent step of length `dt` [s], in the order
-    /// [tracking, tv, effort, termination]: `error` the step's tracking error at its
-    /// end, `applied_tv` the applied force's variation over its physics steps,
-    /// `applied` the applied force at its end with per-channel `scale`, and
-    /// `remaining` the episode time left after a termination [s] (0 otherwise)
-    /// charged at `error_bound`.
-    pub fn costs(
-        &self,
-        dt: f64,
-        error: f64,
-        applied_tv: f64,
-        applied: &[f64],
-        scale: &[f64],
-        remaining: f64,
-        error_bound: f64,
-    ) -> [f64; 4] {
-        let effort: f64 = applied.iter().zip(scale).map(|(t, s)| (t / s) * (t / s)).sum();
+/// What the tracking-v1 reward needs of a task at the end of an agent step.
+#[derive(Debug, Clone, Copy)]
+pub struct ObjectiveInputs<'a> {
+    /// The objective's weights.
+    pub weights: &'a TrackingRewardConfig,
+    /// The tracking error the benchmark integrates (e.g. z_d - z) [m].
+    pub error: f64,
+    /// The error charged per second left after a termination [m].
+    pub error_bound: f64,
+    /// Per applied channel, the force that counts as 1 in the effort (the actuator
+    /// limits where they apply); entries past the record's channels are unused.
+    pub effort_scale: [f64; MAX_ACTION],
+}
+
+/// What the generic env measured over one agent step.
+#[derive(Debug, Clone, Copy)]
+pub struct StepMeasures<'a> {
+    /// Agent step [s].
+    pub dt: f64,
+    /// Variation of the applied force over the step's physics steps.
+    pub applied_tv: f64,
+    /// The applied force at the end of the step, per channel.
+    pub applied: &'a [f64],
+    /// Episode time left after a termination [s] (0 otherwise).
+    pub remaining: f64,
+}
+
+impl ObjectiveInputs<'_> {
+    /// The weighted costs of one agent step, in the order [tracking, tv, effort,
+    /// termination]: |e| dt, tv_weight x applied TV, effort_weight x |applied/scale|^2 dt,
+    /// and the time left after a termination charged at `error_bound`.
+    pub fn costs(&self, m: &StepMeasures<'_>) -> [f64; 4] {
+        let effort: f64 = m
+            .applied
+            .iter()
+            .zip(&self.effort_scale)
+            .map(|(t, s)| (t / s) * (t / s))
+            .sum();
         [
-            error.abs() * dt,
-            self.tv_weight * applied_tv,
-            self.effort_weight * effort * dt,
-            error_bound * remaining,
+            self.error.abs() * m.dt,
+            self.weights.tv_weight * m.applied_tv,
+            self.weights.effort_weight * effort * m.dt,
+            self.error_bound * m.remaining,
         ]
     }
 }
 
-/// The reward terms' names of `"tracking-v1"`, as `reward_<name>` in info.
-pub const TRACKING_TERMS: [&str; 4] = ["tracking", "tv", "effort", "termination"];
+/// The info keys of the `"tracking-v1"` reward terms, in the order of [`TrackingRewardConfig::costs`].
+pub const TRACKING_REWARD_TERMS: [&str; 4] = ["reward_tracking", "reward_tv", "reward_effort", "reward_termination"];
 
 #[cfg(test)]
 mod tests {
@@ -90,13 +113,27 @@ mod tests {
 
     #[test]
     fn costs_are_the_objective_increments() {
-        let cfg = TrackingRewardConfig::default();
-        let c = cfg.costs(0.05, -0.2, 30.0, &[10.0, -100.0], &[100.0, 1000.0], 0.0, 10.0);
+        let weights = TrackingRewardConfig::default();
+        let mut effort_scale = [1.0; MAX_ACTION];
+        effort_scale[..2].copy_from_slice(&[100.0, 1000.0]);
+        let o = ObjectiveInputs {
+            weights: &weights,
+            error: -0.2,
+            error_bound: 10.0,
+            effort_scale,
+        };
+        let m = StepMeasures {
+            dt: 0.05,
+            applied_tv: 30.0,
+            applied: &[10.0, -100.0],
+            remaining: 0.0,
+        };
+        let c = o.costs(&m);
         assert_eq!(c[0], 0.2 * 0.05);
         assert_eq!(c[1], 1e-4 * 30.0);
         assert!((c[2] - 0.1 * (0.01 + 0.01) * 0.05).abs() < 1e-18);
         assert_eq!(c[3], 0.0);
-        let end = cfg.costs(0.05, 0.0, 0.0, &[0.0], &[1.0], 2.5, 10.0);
+        let end = o.costs(&StepMeasures { remaining: 2.5, ..m });
         assert_eq!(end[3], 25.0);
     }
 

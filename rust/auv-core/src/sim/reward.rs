@@ -28,6 +28,13 @@ impl RewardTerms {
         out
     }
 
+    /// Minus the costs (the tracking-v1 objective's increment): `0 - costs[0] - ...`.
+    pub fn objective(costs: &[f64]) -> Self {
+        let mut out = Self::new(costs);
+        out.total = -costs.iter().sum::<f64>();
+        out
+    }
+
     /// Every cost at its maximum (a diverged step): the terms are the weights and the
     /// reward is `1 - total_weight` with the task's own weight sum.
     pub fn saturated(weights: &[f64], total_weight: f64) -> Self {

@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use super::config::TaskConfig;
 use super::info::{TaskInfo, Value};
+pub use super::objective::ObjectiveInputs;
 use super::plant::Diverged;
 use super::reward::RewardTerms;
 use super::timing::Timing;
@@ -39,6 +40,10 @@ pub trait StepRecord:
     fn command_change(&self) -> f64;
     /// Actuator channels whose command sat strictly inside the dead band.
     fn channels_in_band(&self) -> u32;
+    /// What the actuators applied (after saturation and the dead zone), per channel.
+    fn applied(&self) -> &[f64];
+    /// |applied - previous applied|_1: this step's share of the applied total variation.
+    fn applied_change(&self) -> f64;
     /// Visits the info fields of the command entering the actuators and of what they
     /// applied (zeros for the default record, the info after reset).
     fn command_fields(&self, f: &mut dyn FnMut(&str, Value<'_>));
@@ -110,6 +115,12 @@ pub trait Task: Sized + 'static {
     fn reward(cfg: &Self::Config, lp: &Self::Loop, action: &[f64], prev_action: &[f64]) -> RewardTerms;
     /// The reward terms of a diverged step: every cost at its maximum.
     fn diverged_reward(cfg: &Self::Config) -> RewardTerms;
+    /// With `reward.kind = "tracking-v1"`, what the benchmark objective needs of the
+    /// state reached (the env then pays minus its increment, [`super::objective`]);
+    /// `None` (the default): the shaped reward of [`Task::reward`].
+    fn objective<'a>(_cfg: &'a Self::Config, _lp: &Self::Loop) -> Option<ObjectiveInputs<'a>> {
+        None
+    }
     /// The envelope violation of the state reached, if any.
     fn check_envelope(cfg: &Self::Config, lp: &Self::Loop) -> Option<Self::Termination>;
 

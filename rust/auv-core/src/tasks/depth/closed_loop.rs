@@ -6,6 +6,7 @@ use super::config::DepthConfig;
 use super::episode::EpisodeDraw;
 use crate::error::CoreResult;
 use crate::processes::depth_reference::DepthReference;
+use crate::sim::record::l1_change;
 use crate::sim::TaskConfig;
 use crate::sim::{CommandRecord, ZeroOrderHold};
 use crate::vehicles::remus::control::{BaseController, ControlTerms, DepthTarget, PaperAController};
@@ -22,6 +23,7 @@ pub struct ClosedLoop {
     reference: DepthReference,
     base: ZeroOrderHold<PaperAController>,
     last_command: Option<[f64; 3]>,
+    last_applied: Option<[f64; 3]>,
 }
 
 impl ClosedLoop {
@@ -51,6 +53,7 @@ impl ClosedLoop {
             reference: draw.reference,
             base: ZeroOrderHold::new(controller, &cfg.timing()),
             last_command: None,
+            last_applied: None,
         })
     }
 
@@ -95,6 +98,7 @@ impl ClosedLoop {
             tau_applied: sub.tau_applied,
             disturbance: sub.disturbance,
             command_change,
+            applied_change: l1_change(&mut self.last_applied, &sub.tau_applied),
             channels_in_band,
         })
     }

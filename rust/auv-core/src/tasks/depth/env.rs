@@ -8,7 +8,9 @@ use super::episode::EpisodeDraw;
 use super::task::{self, Termination};
 use crate::error::CoreResult;
 use crate::sim::info::{InfoFields, TaskInfo, Value};
-use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig};
+use crate::sim::objective::RewardKind;
+use crate::sim::task::ObjectiveInputs;
+use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig, MAX_ACTION};
 use crate::vehicles::remus::control::ControlTerms;
 
 /// The depth task's own info fields; [`crate::sim::StepInfo`] adds the common ones.
@@ -109,6 +111,25 @@ impl Task for DepthTask {
 
     fn diverged_reward(cfg: &DepthConfig) -> RewardTerms {
         task::diverged_reward(cfg)
+    }
+
+    fn objective<'a>(cfg: &'a DepthConfig, lp: &ClosedLoop) -> Option<ObjectiveInputs<'a>> {
+        (cfg.reward.kind == RewardKind::TrackingV1).then(|| {
+            let z_ref = lp.reference().at(lp.plant().time()).z;
+            let scale = if cfg.saturation.enabled {
+                cfg.saturation.limit
+            } else {
+                cfg.action.scale
+            };
+            let mut effort_scale = [1.0; MAX_ACTION];
+            effort_scale[..3].copy_from_slice(&scale);
+            ObjectiveInputs {
+                weights: &cfg.reward.tracking,
+                error: z_ref - lp.plant().state()[1],
+                error_bound: cfg.envelope.max_depth_error,
+                effort_scale,
+            }
+        })
     }
 
     fn check_envelope(cfg: &DepthConfig, lp: &ClosedLoop) -> Option<Termination> {

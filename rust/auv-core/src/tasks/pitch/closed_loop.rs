@@ -5,6 +5,7 @@ use super::config::PitchConfig;
 use crate::error::CoreResult;
 use crate::processes::pitch_reference::PitchReference;
 use crate::rng::{self, Stream};
+use crate::sim::record::l1_change;
 use crate::sim::{CommandRecord, Diverged};
 use crate::vehicles::remus::plant::ActuatedPlant;
 use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
@@ -34,6 +35,7 @@ pub struct PitchLoop {
     reference: PitchReference,
     surge_force: f64,
     last_moment: Option<f64>,
+    last_applied: Option<[f64; 3]>,
 }
 
 impl PitchLoop {
@@ -60,6 +62,7 @@ impl PitchLoop {
             reference: PitchReference::new(r.offset, r.amplitude, r.period, r.randomize, seed),
             surge_force: cfg.surge_force,
             last_moment: None,
+            last_applied: None,
         })
     }
 
@@ -77,6 +80,7 @@ impl PitchLoop {
             tau_applied: sub.tau_applied,
             disturbance: sub.disturbance,
             command_change,
+            applied_change: l1_change(&mut self.last_applied, &sub.tau_applied),
             channels_in_band: u32::from(self.plant.dead_zone().in_band(&command, 2)),
         })
     }

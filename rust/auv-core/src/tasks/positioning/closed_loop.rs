@@ -6,6 +6,7 @@ use super::config::RovConfig;
 use super::episode::EpisodeDraw;
 use crate::error::CoreResult;
 use crate::processes::pose_reference::RovReference;
+use crate::sim::record::l1_change;
 use crate::sim::TaskConfig;
 use crate::sim::ZeroOrderHold;
 use crate::vehicles::rov::allocation::{Allocation, THRUSTERS};
@@ -50,6 +51,8 @@ pub struct SubstepRecord {
     pub disturbance: [f64; 4],
     /// |u - u_previous|_1: this step's share of the command total variation [units].
     pub command_change: f64,
+    /// |T - T_previous|_1 of the applied thrust [N].
+    pub applied_change: f64,
     /// Thrusters whose command sat strictly inside the dead band (0 to 8).
     pub channels_in_band: u32,
 }
@@ -65,6 +68,14 @@ impl crate::sim::StepRecord for SubstepRecord {
 
     fn channels_in_band(&self) -> u32 {
         self.channels_in_band
+    }
+
+    fn applied(&self) -> &[f64] {
+        &self.thrust_applied
+    }
+
+    fn applied_change(&self) -> f64 {
+        self.applied_change
     }
 
     fn command_fields(&self, f: &mut dyn FnMut(&str, crate::sim::Value<'_>)) {
@@ -86,6 +97,7 @@ pub struct ClosedLoop {
     base_force: [f64; 4],
     /// None at the start of an episode: leaving rest is not chattering.
     last_command: Option<[f64; THRUSTERS]>,
+    last_applied: Option<[f64; THRUSTERS]>,
     /// Per inertial DOF, the thrusters acting on it (for the base's anti-windup).
     dof_thrusters: [[bool; THRUSTERS]; 4],
 }
@@ -117,6 +129,7 @@ impl ClosedLoop {
             conversion: cfg.thrusters.conversion(),
             base_force: [0.0; 4],
             last_command: None,
+            last_applied: None,
             dof_thrusters: dof_thrusters(&cfg.thrusters.allocation),
         })
     }
@@ -161,6 +174,7 @@ impl ClosedLoop {
             tau_applied: step.tau_applied,
             disturbance: step.disturbance,
             command_change,
+            applied_change: l1_change(&mut self.last_applied, &step.thrust_applied),
             channels_in_band: step.in_band,
         })
     }

@@ -9,10 +9,12 @@ use super::task::{self, Termination};
 use super::task_config::ActionMode;
 use crate::error::CoreResult;
 use crate::sim::info::{InfoFields, TaskInfo, Value};
-use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig};
+use crate::sim::objective::RewardKind;
+use crate::sim::task::ObjectiveInputs;
+use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig, MAX_ACTION};
 use crate::vehicles::rov::allocation::THRUSTERS;
 use crate::vehicles::rov::control::RovControlTerms;
-use crate::vehicles::rov::model::pose;
+use crate::vehicles::rov::model::{pose, wrap_angle};
 
 /// The positioning task's own info fields; [`crate::sim::StepInfo`] adds the common
 /// ones (its command fields: `tau_command`, `thrust_command`, `thrust_applied`).
@@ -106,6 +108,27 @@ impl Task for RovTask {
 
     fn diverged_reward(cfg: &RovConfig) -> RewardTerms {
         task::diverged_reward(cfg)
+    }
+
+    fn objective<'a>(cfg: &'a RovConfig, lp: &ClosedLoop) -> Option<ObjectiveInputs<'a>> {
+        (cfg.reward.kind == RewardKind::TrackingV1).then(|| {
+            let p = pose(lp.plant().state());
+            let r = lp.reference().at(lp.plant().time()).pose;
+            let position: f64 = (0..3).map(|i| (r[i] - p[i]) * (r[i] - p[i])).sum::<f64>().sqrt();
+            let t = &cfg.thrusters;
+            let scale = if t.saturate {
+                t.command_limit
+            } else {
+                cfg.action.thruster_scale
+            };
+            ObjectiveInputs {
+                weights: &cfg.reward.tracking,
+                // 1 m per rad of yaw error: the benchmark's position plus yaw IAE.
+                error: position + wrap_angle(r[3] - p[3]).abs(),
+                error_bound: cfg.envelope.max_position_error + std::f64::consts::PI,
+                effort_scale: [scale; MAX_ACTION],
+            }
+        })
     }
 
     fn check_envelope(cfg: &RovConfig, lp: &ClosedLoop) -> Option<Termination> {
