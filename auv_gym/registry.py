@@ -92,6 +92,10 @@ class EnvSpec:
     effort_key: str = "tau_command"
     """The info key whose squared norm, integrated, is the benchmark's effort."""
 
+    def is_oracle(self, name: str) -> bool:
+        """Whether ``name`` is this env's oracle (its tuned preset included)."""
+        return self.oracle is not None and name in (self.oracle, f"{self.oracle}-tuned")
+
     @property
     def core_id(self) -> str:
         return self.rust_id or self.id
@@ -141,11 +145,11 @@ SPECS: dict[str, EnvSpec] = {
         EnvSpec("AUVPitch-v0", "AUVPitch", "pitch", "Pitch", (), pitch_tracking, "pitch [rad]", "pitch-tracking",
                 "$\\theta_d - \\theta$ [mrad]", signed_error=True),
         replace(_AUV_V0, id="AUVDepth-v1", rust_id=_AUV_V0.id, oracle="oracle",
-                controllers=PAPER_A_CONTROLLERS + tuned_presets("Depth"),
+                controllers=PAPER_A_CONTROLLERS + tuple(n for n in tuned_presets("Depth") if not n.startswith("oracle")),
                 suites={"val": "depth-val-v2", "test": "depth-test-v2"}, **_V1),
         replace(_ROV_V0, id="ROVPositioning-v1", rust_id=_ROV_V0.id,
                 controllers=PAPER_B_CONTROLLERS + tuned_presets("Rov"),
-                suites={"val": "rov-val-v2", "test": "rov-test-v2"}, **_V1),
+                suites={"val": "rov-val-v2", "test": "rov-test-v2"}, **{**_V1, "effort_key": "thrust_applied"}),
     )
 }
 
@@ -164,7 +168,7 @@ def spec(env_id: str) -> EnvSpec:
 
 def env_of_controller(name: str) -> EnvSpec | None:
     """The first registered env whose base controller (or oracle) ``name`` is."""
-    return next((s for s in SPECS.values() if name in s.controllers or name == s.oracle), None)
+    return next((s for s in SPECS.values() if name in s.controllers or s.is_oracle(name)), None)
 
 
 def stems() -> dict[str, EnvSpec]:

@@ -28,7 +28,7 @@ from training.evaluate import ClassicalPolicy, PPOPolicy, Trace, case_metrics, r
 from training.stats import bootstrap_ci, paired_difference
 
 METRICS = (
-    "iae", "ise", "itae", "rmse", "max_steady_error", "settling_time", "overshoot", "effort",
+    "objective", "iae", "ise", "itae", "rmse", "max_steady_error", "settling_time", "overshoot", "effort",
     "total_variation", "dead_band_fraction", "saturation_fraction", "success", "return", "iae_yaw",
 )
 
@@ -47,6 +47,7 @@ def evaluate(suite: Suite, specs: list[str], best: bool = True) -> dict[str, Any
     for spec in specs:
         label, dirs = parse_policy(spec)
         policies = [ClassicalPolicy(label)] if not dirs else [PPOPolicy(label, Path(d), best) for d in dirs]
+        oracle = bool(policies[0].oracle)
         per_seed = []
         traces: dict[str, Trace] = {}
         for k, policy in enumerate(policies):
@@ -59,7 +60,8 @@ def evaluate(suite: Suite, specs: list[str], best: bool = True) -> dict[str, Any
             per_seed.append({m: np.array([r[m] for r in rows]) for m in METRICS})
         mean = {m: np.mean([s[m] for s in per_seed], axis=0) for m in METRICS}
         results[label] = {
-            "classical": not dirs,
+            "classical": not dirs and not oracle,
+            "oracle": oracle,
             "runs": dirs,
             "per_case": mean,
             "per_seed": per_seed,
@@ -74,6 +76,7 @@ def summarize(suite: Suite, results: dict[str, Any]) -> dict[str, Any]:
     classical = [k for k, v in results.items() if v["classical"]]
     best = min(classical, key=lambda k: np.nanmean(results[k]["per_case"]["iae"])) if classical else None
     summary["best_classical"] = best
+    summary["oracles"] = [k for k, v in results.items() if v.get("oracle")]
     for label, res in results.items():
         entry: dict[str, Any] = {"runs": res["runs"], "metrics": {}, "vs_best_classical": {}, "per_seed": []}
         for m in METRICS:
@@ -99,7 +102,7 @@ def claim(summary: dict[str, Any], results: dict[str, Any]) -> list[dict[str, An
     (interval of the TV difference not above 0), pooled and seed by seed?"""
     out = []
     for label, entry in summary["policies"].items():
-        if results[label]["classical"]:
+        if results[label]["classical"] or results[label].get("oracle"):
             continue
         vs = entry["vs_best_classical"]
         iae_lower = vs["iae"]["ci95"][1] < 0
@@ -146,7 +149,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.limit:
         suite = Suite(suite.name, suite.version, suite.env_id, suite.cases[: args.limit], suite.description, suite.raw)
     validate_cases(suite)
-    specs = args.policy or list(registry.spec(suite.env_id).controllers)
+    env = registry.spec(suite.env_id)
+    oracle = env.oracle
+    if oracle and f"{oracle}-tuned" in registry.tuned_presets(env.core):
+        oracle = f"{oracle}-tuned"  # the oracle with gains tuned like the baselines'
+    specs = args.policy or list(env.controllers) + ([oracle] if oracle else [])
     results = evaluate(suite, specs, best=not args.final)
     summary = summarize(suite, results)
     curves = [d for spec in specs for d in parse_policy(spec)[1]]

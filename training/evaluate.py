@@ -40,11 +40,19 @@ class Trace:
     error: np.ndarray
     yaw_error: np.ndarray
     tau: np.ndarray
+    """Per agent step, the force the benchmark's effort integrates (the env spec's
+    ``effort_key``: commanded in v0, applied after saturation and dead zone in v1)."""
     command_tv: np.ndarray
+    """Per agent step, its share of the benchmark's total variation (the spec's ``tv_key``)."""
     dead_band: np.ndarray
     rewards: np.ndarray
     termination: str | None
     dt: float
+    objective: tuple[float, float, np.ndarray] | None = None
+    """(tv_weight, effort_weight, effort_scale) of the env's tracking-v1 objective, if it pays one."""
+    saturated: np.ndarray | None = None
+    """Per agent step, the share of actuator channels whose command was at or beyond its
+    limit at the step's last physics step (None without limits)."""
 
 
 @dataclass
@@ -54,6 +62,8 @@ class Policy:
     label: str
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     classical: bool = False
+    oracle: bool = False
+    """Knows the true plant: shown for headroom, never a baseline."""
 
     def start(self) -> None:
         """Called at the start of every episode."""
@@ -69,7 +79,8 @@ class ClassicalPolicy(Policy):
         owner = env_of_controller(name)
         if owner is None:
             raise ValueError(f"unknown classical controller {name!r}")
-        super().__init__(label=label or name, env_kwargs={**overrides, "base_controller": name}, classical=True)
+        super().__init__(label=label or name, env_kwargs={**overrides, "base_controller": name}, classical=True,
+                         oracle=owner.is_oracle(name))
         self.dim = next(iter(owner.residual_variants))
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -115,7 +126,11 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
     rows: dict[str, list[Any]] = {k: [] for k in ("time", "value", "ref", "err", "yaw", "tau", "tv", "band", "reward")}
     termination = None
     dt = env.unwrapped.control_dt
-    tracking = spec(env_id).tracking
+    env_spec = spec(env_id)
+    tracking = env_spec.tracking
+    objective = _objective_weights(env.unwrapped.config)
+    limits = _command_limits(env.unwrapped.config)
+    saturated: list[float] = []
     while True:
         obs, reward, terminated, truncated, info = env.step(policy.act(obs))
         rows["time"].append(info["time"])
@@ -124,9 +139,12 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
         rows["ref"].append(tracked.reference)
         rows["err"].append(tracked.error)
         rows["yaw"].append(tracked.angle_error)
-        rows["tau"].append(info["tau_command"])
-        rows["tv"].append(info["command_tv"])
+        rows["tau"].append(info[env_spec.effort_key])
+        rows["tv"].append(info[env_spec.tv_key])
         rows["band"].append(info["dead_band_fraction"])
+        if limits is not None:
+            key, limit = limits
+            saturated.append(float((np.abs(info[key]) >= limit * (1 - 1e-12)).mean()))
         rows["reward"].append(reward)
         if terminated or truncated:
             termination = info["termination"]
@@ -135,11 +153,36 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
     return Trace(
         time=np.array(rows["time"]), value=np.array(rows["value"]), reference=np.array(rows["ref"]),
         error=np.array(rows["err"]), yaw_error=np.array(rows["yaw"]), tau=np.array(rows["tau"]), command_tv=np.array(rows["tv"]), dead_band=np.array(rows["band"]),
-        rewards=np.array(rows["reward"]), termination=termination, dt=dt,
+        rewards=np.array(rows["reward"]), termination=termination, dt=dt, objective=objective,
+        saturated=np.array(saturated) if limits is not None else None,
     )
 
 
-def case_metrics(trace: Trace, saturation_limit: np.ndarray | None = None) -> dict[str, float]:
+def _command_limits(cfg: dict[str, Any]) -> tuple[str, np.ndarray] | None:
+    """The info key of the command the actuator limits clip, and the limits (None without)."""
+    if "saturation" in cfg:
+        return ("tau_command", np.asarray(cfg["saturation"]["limit"], float)) if cfg["saturation"]["enabled"] else None
+    if "thrusters" in cfg:
+        t = cfg["thrusters"]
+        return ("thrust_command", np.full(8, float(t["command_limit"]))) if t["saturate"] else None
+    return None
+
+
+def _objective_weights(cfg: dict[str, Any]) -> tuple[float, float, np.ndarray] | None:
+    """The tracking-v1 objective's weights and effort scale of a resolved env config
+    (the actuator limits where they apply), as the core uses them."""
+    reward = cfg.get("reward", {})
+    if reward.get("kind") != "tracking-v1":
+        return None
+    if "saturation" in cfg:
+        scale = cfg["saturation"]["limit"] if cfg["saturation"]["enabled"] else cfg["action"]["scale"]
+    else:
+        t = cfg["thrusters"]
+        scale = [t["command_limit"] if t["saturate"] else cfg["action"]["thruster_scale"]] * 8
+    return reward["tracking"]["tv_weight"], reward["tracking"]["effort_weight"], np.asarray(scale, float)
+
+
+def case_metrics(trace: Trace) -> dict[str, float]:
     """The comparison's metrics of one episode (see the report's definitions)."""
     e = trace.error
     t = trace.time
@@ -155,10 +198,15 @@ def case_metrics(trace: Trace, saturation_limit: np.ndarray | None = None) -> di
     full = tracking_metrics(t, e, trace.dt, steady_window=(0.0, np.inf))
     tail = t >= t[-1] - 2.0
     terminated = trace.termination is not None
-    saturated = 0.0
-    if saturation_limit is not None:
-        saturated = float((np.abs(trace.tau) >= saturation_limit * (1 - 1e-12)).mean())
+    saturated = float(trace.saturated.mean()) if trace.saturated is not None and trace.saturated.size else 0.0
+    iae_yaw = float(np.abs(trace.yaw_error).sum() * trace.dt)
+    objective = float("nan")
+    if trace.objective is not None:
+        tv_weight, effort_weight, scale = trace.objective
+        normalized = float(((trace.tau / scale) ** 2).sum() * trace.dt)
+        objective = full.iae + iae_yaw + tv_weight * float(trace.command_tv.sum()) + effort_weight * normalized
     return {
+        "objective": objective,
         "iae": full.iae,
         "ise": full.ise,
         "itae": full.itae,
@@ -172,6 +220,6 @@ def case_metrics(trace: Trace, saturation_limit: np.ndarray | None = None) -> di
         "saturation_fraction": saturated,
         "success": float((not terminated) and np.abs(e[tail]).max() <= SUCCESS_ERROR_M),
         "return": float(trace.rewards.sum()),
-        "iae_yaw": float(np.abs(trace.yaw_error).sum() * trace.dt),
+        "iae_yaw": iae_yaw,
         "terminated": float(terminated),
     }

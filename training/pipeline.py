@@ -1,7 +1,8 @@
 """The main job: train residual PPO over ct-aftc-dzc and PPO from scratch on
 AUVDepth-v0 for several seeds, then compare both with Paper A's four controllers
 on the test suite and write the report; then Paper B's SMC and AFSMC on the ROV
-suite (``compare_rov/``).
+suite (``compare_rov/``), and the fair benchmark's classical, tuned and oracle
+controllers on the v2 test suites (``compare_fair/``, ``compare_fair_rov/``).
 
     python -m training.pipeline --budget quick --out runs/main     # README's main command (< 15 min on 2 cores)
     python -m training.pipeline --budget full --out runs/full      # RESULTS.md's numbers
@@ -65,6 +66,10 @@ def run(out: Path, budget: str, seeds: list[int], jobs: int, limit: int | None, 
     # Paper B's controllers on the ROV suite (classical only: no ROV agent is trained here).
     rov = ["--suite", "rov-test-v1", "--out", str(out / "compare_rov"), "--policy", "smc", "--policy", "afsmc"]
     compare.main(rov + (["--limit", str(limit)] if limit else []))
+    # The fair benchmark (v1 envs, v2 test suites): every classical controller, the tuned
+    # presets and the oracle under the shared actuator limits (learned agents: next issue).
+    for suite, folder in (("depth-test-v2", "compare_fair"), ("rov-test-v2", "compare_fair_rov")):
+        compare.main(["--suite", suite, "--out", str(out / folder)] + (["--limit", str(limit)] if limit else []))
     return out / "compare" / "report.md"
 
 

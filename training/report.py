@@ -50,12 +50,13 @@ def plots(out: Path, suite: Suite, results: dict[str, Any], summary: dict[str, A
         lo = [summary["policies"][k]["metrics"][metric]["ci95"][0] * scale for k in labels]
         hi = [summary["policies"][k]["metrics"][metric]["ci95"][1] * scale for k in labels]
         err = np.array([np.subtract(means, lo), np.subtract(hi, means)])
-        colors = ["tab:blue" if results[k]["classical"] else "tab:orange" for k in labels]
+        colors = ["tab:gray" if results[k].get("oracle") else "tab:blue" if results[k]["classical"] else "tab:orange"
+                  for k in labels]
         ax.bar(range(len(labels)), means, yerr=err, color=colors, capsize=3)
         ax.set_xticks(range(len(labels)), labels, rotation=30, ha="right", fontsize=8)
         ax.set_title(title, fontsize=10)
     fig.suptitle(f"{suite.name}: means over {len(suite.cases)} cases with 95 % bootstrap intervals "
-                 "(blue: classical, orange: learned)")
+                 "(blue: classical, orange: learned, grey: oracle)")
     fig.tight_layout()
     fig.savefig(out / "metrics.png", dpi=100)
     plt.close(fig)
@@ -111,22 +112,27 @@ def _fmt(entry: dict[str, Any], scale: float = 1.0, digits: int = 3) -> str:
 
 
 def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
-    what = registry.spec(suite.env_id).error_name
+    env = registry.spec(suite.env_id)
+    what = env.error_name
     lines = [
         f"# Policy comparison on `{suite.name}` ({suite.env_id})",
         "",
         f"{summary['cases']} cases (suite checksum `{summary['checksum'][:16]}`), every policy on exactly the same cases. "
         "Means over cases with 95 % percentile-bootstrap intervals in brackets.",
         "",
-        "| policy | IAE [m s] | max steady error [mm] | TV | effort [N² s] | dead band [%] | success [%] | return |",
-        "|---|---|---|---|---|---|---|---|",
+        "| policy | IAE [m s] | max steady error [mm] | TV | effort [N² s] | dead band [%] | at limit [%] | success [%] "
+        "| return | objective J |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
+    oracles = summary.get("oracles", [])
     for label, entry in summary["policies"].items():
         m = entry["metrics"]
+        name = f"{label} (oracle: not a baseline)" if label in oracles else label
         lines.append(
-            f"| {label} | {_fmt(m['iae'])} | {_fmt(m['max_steady_error'], 1e3, 2)} | {_fmt(m['total_variation'], 1, 0)} "
-            f"| {_fmt(m['effort'], 1, 0)} | {_fmt(m['dead_band_fraction'], 100, 1)} | {_fmt(m['success'], 100, 0)} "
-            f"| {_fmt(m['return'], 1, 1)} |"
+            f"| {name} | {_fmt(m['iae'])} | {_fmt(m['max_steady_error'], 1e3, 2)} | {_fmt(m['total_variation'], 1, 0)} "
+            f"| {_fmt(m['effort'], 1, 0)} | {_fmt(m['dead_band_fraction'], 100, 1)} "
+            f"| {_fmt(m['saturation_fraction'], 100, 2)} | {_fmt(m['success'], 100, 0)} "
+            f"| {_fmt(m['return'], 1, 1)} | {_fmt(m['objective'])} |"
         )
     best = summary["best_classical"]
     if best is not None:
@@ -175,9 +181,16 @@ def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
         "(yaw separately in `iae_yaw` of results.json); IAE, ISE, ITAE and effort are rectangle sums.",
         "- Max steady error: max |e| over samples at least 4 s after the latest reference change (t = 0 counts).",
         "- Settling time (2 % band of the initial error, at least 1 mm) and overshoot: over the first reference segment.",
-        "- TV: the sum of |u_k - u_{k-1}|_1 over every 1 ms physics step (from `info['command_tv']`), with u the "
-        "generalized forces [N, N, N m] for the AUV and the eight thruster commands for the ROV.",
+        f"- TV: the sum of |u_k - u_{{k-1}}|_1 over every 1 ms physics step (from `info['{env.tv_key}']`), with u "
+        "the generalized forces [N, N, N m] for the AUV and the eight thrusters for the ROV"
+        + (", as applied (after saturation and the dead zone)." if env.tv_key == "applied_tv" else ", as commanded."),
+        f"- Effort: the integral of |tau|^2 with tau = `info['{env.effort_key}']` at the agent rate.",
+        "- Objective J (the -v1 envs' benchmark, whose return is -J): IAE (+ yaw IAE for the ROV, 1 m per rad) "
+        "+ tv_weight x TV + effort_weight x the integral of |tau / actuator limit|^2, with the weights of "
+        "`reward.tracking`; empty for the -v0 envs.",
         "- Dead band: share of physics steps and channels with the command inside the dead band.",
+        "- At limit: share of agent steps and actuator channels whose command was at or beyond its limit "
+        "(0 without limits).",
         "- Success: no termination and |e| <= 0.1 m over the last 2 s.",
         "",
     ]

@@ -4,8 +4,8 @@
         --trials 200 --seed 0 --storage runs/tune_classical/ct.journal --write
 
 minimizes the mean IAE over the suite's cases (position plus yaw IAE for the ROV)
-subject to a mean total variation no higher than the same controller's with the
-paper's gains, under the env's own actuator limits. Only validation suites are
+subject to a mean total variation no higher, and terminations and success no worse,
+than the same controller's with the paper's gains, under the env's own actuator limits. Only validation suites are
 accepted (a name with ``-val-``): test suites are for final numbers. The search
 resumes from ``--storage`` (an Optuna journal file). ``--write`` stores the best
 feasible gains as the preset ``<controller>-tuned`` in
@@ -76,7 +76,7 @@ def paper_b_space(controller: str) -> Space:
 
 
 SPACES: dict[str, Callable[[str], Space]] = {
-    **{name: paper_a_space for name in registry.PAPER_A_CONTROLLERS},
+    **{name: paper_a_space for name in (*registry.PAPER_A_CONTROLLERS, "oracle")},
     **{name: paper_b_space for name in registry.PAPER_B_CONTROLLERS},
 }
 
@@ -91,7 +91,8 @@ def suite_scores(suite: Suite, controller: str, overrides: dict[str, Any], cases
         rows.append(case_metrics(run_case(policy, case, suite.env_id)))
         if report is not None:
             report(k, float(np.mean([r["iae"] + r["iae_yaw"] for r in rows])))
-    mean = {m: float(np.mean([r[m] for r in rows])) for m in ("iae", "iae_yaw", "total_variation", "success")}
+    metrics = ("iae", "iae_yaw", "total_variation", "success", "terminated")
+    mean = {m: float(np.mean([r[m] for r in rows])) for m in metrics}
     mean["objective"] = mean["iae"] + mean["iae_yaw"]
     return mean
 
@@ -100,7 +101,8 @@ def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | 
     """The Optuna study (resumed from ``storage``) and the reference scores of the paper gains."""
     import optuna
 
-    if controller not in registry.spec(suite.env_id).controllers:
+    env = registry.spec(suite.env_id)
+    if controller not in env.controllers and controller != env.oracle:
         raise SystemExit(f"{controller!r} is not a controller of {suite.env_id}")
     reference = suite_scores(suite, controller, {}, cases)
     space = SPACES[controller](controller)
@@ -116,8 +118,16 @@ def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | 
         scores = suite_scores(suite, controller, overrides, cases, report)
         trial.set_user_attr("scores", scores)
         trial.set_user_attr("overrides", overrides)
-        trial.set_user_attr("tv_excess", scores["total_variation"] - reference["total_variation"])
-        trial.set_constraint("tv_excess", trial.user_attrs["tv_excess"])
+        # Feasible: no more TV, no more terminations and no lower success than the paper
+        # gains (a terminated episode would otherwise look good: its IAE stops early).
+        excess = {
+            "tv_excess": scores["total_variation"] - reference["total_variation"],
+            "terminated_excess": scores["terminated"] - reference["terminated"],
+            "success_deficit": reference["success"] - scores["success"],
+        }
+        for key, value in excess.items():
+            trial.set_user_attr(key, value)
+            trial.set_constraint(key, value)
         return scores["objective"] if np.isfinite(scores["objective"]) else 1e9
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -145,8 +155,9 @@ def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | 
 def best_feasible(study: Any) -> Any | None:
     import optuna
 
+    keys = ("tv_excess", "terminated_excess", "success_deficit")
     feasible = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE
-                and t.user_attrs.get("tv_excess", 1.0) <= 0.0]
+                and all(t.user_attrs.get(k, 1.0) <= 0.0 for k in keys)]
     return min(feasible, key=lambda t: t.value) if feasible else None
 
 
@@ -161,7 +172,7 @@ def write_preset(env_id: str, controller: str, trial: Any, reference: dict[str, 
             "suite": suite.name,
             "suite_checksum": suite.checksum,
             "env_id": env_id,
-            "objective": "mean IAE (+ yaw IAE) subject to mean TV <= the paper gains' mean TV",
+            "objective": "mean IAE (+ yaw IAE) subject to mean TV, terminations and success no worse than the paper gains'",
             "trials": trials,
             "seed": seed,
             "date": datetime.date.today().isoformat(),
@@ -178,11 +189,32 @@ def write_preset(env_id: str, controller: str, trial: Any, reference: dict[str, 
     return entry
 
 
+def write_oracle_preset(env_id: str, source: str, path: Path = PRESETS_FILE) -> dict[str, Any]:
+    """``oracle-tuned``: the oracle with the gains of the tuned preset ``source`` (e.g.
+    ``ct-tuned``), so it shows what perfect model knowledge adds to that baseline."""
+    env = registry.spec(env_id)
+    data = json.loads(path.read_text())
+    family = data.get(env.core, {})
+    if source not in family:
+        raise SystemExit(f"no tuned preset {source!r} in {path}; known: {sorted(family)}")
+    gains = {k: v for k, v in family[source]["controller"].items() if k in ("kp", "kv")}
+    family["oracle-tuned"] = {
+        "base_controller": env.oracle,
+        "controller": gains,
+        "provenance": {"gains_of": source, "env_id": env_id, "date": datetime.date.today().isoformat(),
+                       "command": f"python -m training.tune_classical --env {env_id} --oracle-from {source}"},
+    }
+    path.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+    return family["oracle-tuned"]
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--env", default="AUVDepth-v1", help="env id (its suite's env id must match)")
-    p.add_argument("--controller", required=True, help="classical controller to tune, e.g. ct or afsmc")
-    p.add_argument("--suite", required=True, help="a validation suite (name with '-val-') or a JSON file")
+    p.add_argument("--controller", help="classical controller to tune, e.g. ct or afsmc")
+    p.add_argument("--suite", help="a validation suite (name with '-val-') or a JSON file")
+    p.add_argument("--oracle-from", default=None, metavar="PRESET",
+                   help="instead of tuning: store oracle-tuned with the gains of this tuned preset (e.g. ct-tuned)")
     p.add_argument("--trials", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--cases", type=int, default=None, help="use only the first N cases (smoke runs)")
@@ -190,6 +222,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--write", action="store_true", help=f"store the best gains in {PRESETS_FILE.name}")
     p.add_argument("--presets", type=Path, default=PRESETS_FILE, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args.oracle_from:
+        entry = write_oracle_preset(args.env, args.oracle_from, args.presets)
+        print(f"wrote oracle-tuned ({json.dumps(entry['controller'])}) to {args.presets}")
+        return 0
+    if not (args.controller and args.suite):
+        p.error("--controller and --suite are required (or --oracle-from)")
     suite = load_suite(args.suite)
     if "-val-" not in suite.name:
         p.error(f"{suite.name!r} is not a validation suite: tune on validation cases only")
@@ -199,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     best = best_feasible(study)
     print(f"paper gains: objective {reference['objective']:.4f}, TV {reference['total_variation']:.0f}")
     if best is None:
-        print("no trial met the TV constraint")
+        print("no trial met the constraints (TV, terminations, success)")
         return 1
     s = best.user_attrs["scores"]
     print(f"best feasible (trial {best.number} of {len(study.trials)}): objective {s['objective']:.4f} "

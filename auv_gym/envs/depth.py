@@ -60,7 +60,22 @@ class AUVDepthEnv(NativeSingleEnv):
 
     ## Rewards
 
-    :math:`r = 1 - \sum_i w_i c_i`, each cost in [0, 1], so with the default weights
+    ``reward.kind="tracking-v1"`` (the default of ``AUVDepth-v1``): minus the benchmark
+    objective's increment, so the episode return is exactly :math:`-J` with
+
+    .. math:: J = \mathrm{IAE} + \lambda_{tv} \mathrm{TV} + \lambda_e \int \|\tau_{applied} \oslash L\|^2 dt
+
+    (IAE the rectangle sum of :math:`|z_d - z|` over agent steps, TV the total
+    variation of the applied force over every physics step, L the actuator limits,
+    :math:`\lambda_{tv}` = ``reward.tracking.tv_weight`` (1e-4 m s/N),
+    :math:`\lambda_e` = ``reward.tracking.effort_weight`` (0.1 m)). Every term acts on
+    what reaches the plant, never on the agent's action, so a residual is never
+    charged for its own size. A terminated episode is charged the time left at
+    ``envelope.max_depth_error``, so ending early never pays. Info terms:
+    ``reward_tracking``, ``reward_tv``, ``reward_effort``, ``reward_termination``.
+
+    ``reward.kind="shaped-v0"`` (the default of ``AUVDepth-v0``, kept to reproduce its
+    results): :math:`r = 1 - \sum_i w_i c_i`, each cost in [0, 1], so with the default weights
     (summing to 1) every reward lies in [0, 1] and ending early never pays:
 
     - :math:`c_{depth} = \min(|z_d - z| / 4\,\mathrm{m}, 1)`, weight 0.4 (a gradient from anywhere)
@@ -150,7 +165,8 @@ class AUVDepthEnv(NativeSingleEnv):
     ``tau_command`` (3, what the actuators were asked for), ``tau_applied`` (3,
     after saturation and dead zone), ``disturbance`` (3, mean over the step),
     ``command_tv`` (the step's share of the command's total variation,
-    :math:`\sum \|\tau_k - \tau_{k-1}\|_1` over its physics steps),
+    :math:`\sum \|\tau_k - \tau_{k-1}\|_1` over its physics steps), ``applied_tv``
+    (the same for the applied force),
     ``dead_band_fraction`` (share of physics steps and channels with the command
     inside the dead band), the weighted reward terms ``reward_depth``,
     ``reward_precision``, ``reward_pitch``, ``reward_surge``, ``reward_effort`` and
@@ -194,9 +210,32 @@ class AUVDepthEnv(NativeSingleEnv):
     plant, dead zone, disturbance, reference and initial state from separate ChaCha8
     streams of its episode seed. Later resets without a seed continue the sequence.
 
+    ## Benchmark scenario
+
+    ``scenario="benchmark"`` (the default of ``AUVDepth-v1``) is ``randomized`` with one
+    set of actuator limits for every command, classical, learned or base plus residual:
+    saturation at :math:`L` = [100 N, 1000 N, 200 N m] before the dead zone. The agent's
+    full action range maps onto the limits (``action.scale`` = L), and a residual has the
+    same authority (``residual.force_scale`` = L: base plus residual may reach any command
+    within the limits; the saturation clips the sum). Under these limits Paper A's
+    controllers with the paper gains succeed on every validation case and saturate in
+    large depth transients (heave about 1 % of the time). The adaptive laws freeze on a
+    saturated channel (``controller.anti_windup``, conditional integration).
+
+    Besides the four examples, ``base_controller`` takes ``"<example>-tuned"`` (gains
+    tuned on ``depth-val-v2`` under the limits by ``python -m training.tune_classical``,
+    compiled in with their provenance; ``controller`` keys still override them) and
+    ``"oracle"``: computed torque on the episode's true plant (coefficients, Coriolis
+    terms) with the exact inverse of its true dead zone, which shows the headroom of
+    perfect model knowledge and is never a baseline. ``controller.kp`` and ``kv`` take one
+    number or one per DOF [surge, heave, pitch].
+
     ## Version History
 
-    - v0: initial release.
+    - v1: the fair benchmark: the ``benchmark`` scenario (shared actuator limits,
+      anti-windup, full-authority residual) and the ``tracking-v1`` reward by default;
+      ``applied_tv`` in info; suites ``depth-val-v2`` / ``depth-test-v2``.
+    - v0: initial release (``randomized``, unlimited actuators, ``shaped-v0``).
     """
 
     _core_class = _core.DepthEnv

@@ -90,7 +90,8 @@ class ROVPositioningEnv(NativeSingleEnv):
     ``time``, ``pose`` (4), ``pose_ref`` (4), ``state`` (8), ``tau_command`` (4),
     ``thrust_command`` (8, u), ``thrust_applied`` (8, after the dead zones),
     ``disturbance`` (4, mean over the step), ``command_tv`` (total variation of the
-    thruster commands over the step's physics steps), ``dead_band_fraction``, the
+    thruster commands over the step's physics steps), ``applied_tv`` (of the applied
+    thrust), ``dead_band_fraction``, the
     weighted reward terms ``reward_position``, ``reward_yaw``, ``reward_velocity``,
     ``reward_effort`` and ``reward_rate`` (each :math:`-w_i c_i`, so
     ``reward = 1 + sum(info["reward_*"])``), ``termination``, ``episode_seed``; with a base controller ``base_command``,
@@ -124,8 +125,26 @@ class ROVPositioningEnv(NativeSingleEnv):
     commands, marked where a command sits inside its dead zone.
     Without a render mode nothing is drawn or imported.
 
+    ## Benchmark scenario and reward
+
+    ``scenario="benchmark"`` (the default of ``ROVPositioning-v1``) is ``randomized``
+    with every thruster command limited to 30 (``thrusters.saturate``,
+    ``command_limit``) for every command path; the agent's full range maps onto it
+    (``action.thruster_scale`` = 30, ``action.force_scale`` = [70, 70, 100, 35], about
+    the largest body force the limited thrusters deliver), and a residual has the same
+    authority. AFSMC's fuzzy adaptation freezes on a DOF while a thruster acting on it
+    saturates (``controller.anti_windup``). The default reward there is
+    ``reward.kind="tracking-v1"``: minus the increment of
+    :math:`J = \mathrm{IAE}_{pos} + \mathrm{IAE}_{yaw} + \lambda_{tv} \mathrm{TV} +
+    \lambda_e \int \|T_{applied} / 30\|^2 dt` (position error norm plus yaw error at
+    1 m per rad; TV of the applied thrust), terminations charged the time left at
+    ``envelope.max_position_error`` + pi. ``base_controller`` also takes
+    ``"smc-tuned"`` / ``"afsmc-tuned"`` (lambda, eta, phi tuned on ``rov-val-v2``).
+
     ## Version History
 
+    - v1: the fair benchmark (``benchmark`` scenario, ``tracking-v1`` reward, anti-windup,
+      ``applied_tv``); suites ``rov-val-v2`` / ``rov-test-v2``.
     - v0: initial release.
     """
 

@@ -173,6 +173,9 @@ pub struct PaperAConfig {
     /// Derivative gain kv [1/s], as `kp`. Paper A: 10.
     pub kv: Gain,
     /// diag(Q) of the Lyapunov equation A^T P + P A = -Q. Paper A: [500, 500].
+    /// With the trajectory compensator the depth error settles along
+    /// p12 e1 + p22 e1' = 0, at the rate kv q1 / (q1 + kp q2): keep it near the CT slow
+    /// pole when raising kp (see trajectory_compensator.rs).
     pub q: [f64; 2],
     /// Controller period [s]: a whole number of physics steps (zero-order hold).
     pub period: f64,

@@ -2,6 +2,18 @@
 //! A.4 Example 2, paper Eqs. 10-17): a second-order low-pass filter
 //! `y_f'' + kv y_f' + kp y_f = theta^T xi(E1)` whose output shifts the depth
 //! reference to `z_r = z_d - y_f`, with `theta' = -Gamma1 (E1^T P b) xi(E1)`.
+//!
+//! Design property (not a bug): because the filter equals the CT error dynamics,
+//! the actual error obeys `e1'' + kv e1' + kp e1 = rho + u_f`, and the gradient law
+//! is an integral action on `s = E1^T P b = p12 e1 + p22 e1'`. With Gamma1 = 20 its
+//! loop gain (about Gamma1 |xi|^2 p22 = 90 s^-2) exceeds kp, so `s = 0` becomes an
+//! attracting surface and e1 decays at `lambda = p12/p22 = kv q1 / (q1 + kp q2)`
+//! instead of at the CT poles. With the fixed Q = diag(500, 500) this is
+//! `kv / (1 + kp)`: 0.91 s^-1 at the paper's kp = kv = 10 (close to the CT slow pole
+//! 1.13 s^-1), but 0.38 s^-1 at kp = 25, kv = 10 (CT: 5 s^-1), so raising kp slows
+//! the compensated loop (depth-test-v1 IAE 2.99 against 1.49). Choosing q2 with the
+//! gains, q2 = q1 (kv / lambda - 1) / kp with lambda near the CT slow pole, removes
+//! the slowdown (IAE 0.48 at kp = 25); the tuner searches q2 for this reason.
 
 use super::fuzzy::GaussianGrid;
 
