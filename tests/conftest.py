@@ -167,7 +167,9 @@ def registry_configs(env_id: str) -> dict[str, dict[str, Any]]:
     spec = SPECS[env_id]
     configs: dict[str, dict[str, Any]] = {"plain": {}}
     if spec.controllers:
-        base = spec.controllers[-1]
+        # The last paper controller: a tuned preset is the same controller with other
+        # gains (its expansion is tested in test_benchmark.py).
+        base = [c for c in spec.controllers if not c.endswith("-tuned")][-1]
         for length, kwargs in spec.residual_variants.items():
             configs[f"{base}-a{length}"] = {"base_controller": base, **kwargs}
     return configs

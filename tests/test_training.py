@@ -74,7 +74,7 @@ def test_reloaded_model_reproduces_its_evaluation_exactly(tiny_run):
     suite = load_suite("depth-val-v1")
     first = [case_metrics(run_case(PPOPolicy("p", tiny_run), c, suite.env_id)) for c in suite.cases[:2]]
     again = [case_metrics(run_case(PPOPolicy("p", tiny_run), c, suite.env_id)) for c in suite.cases[:2]]
-    assert first == again
+    np.testing.assert_equal(first, again)  # NaN-aware: v0 envs have no benchmark objective
     # ... and the EvalCallback's numbers for the best model (float32 rewards in SB3's monitor).
     evals = np.load(tiny_run / "evaluations.npz")
     best = evals["results"].mean(axis=1).argmax()
