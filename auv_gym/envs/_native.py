@@ -71,7 +71,24 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         return self._core.control_dt
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        """Starts an episode; see the class docstring's "Reset options" for ``options``."""
+        """Starts an episode. ``options`` applies to that one episode:
+
+        - ``{"config": {...}}``: configuration overrides (the ``make`` keywords, nested
+          dicts merging key by key) on top of the env's own. The episode is the one an
+          env made with those overrides draws from the same seed sequence, so a reset
+          without a seed continues the sequence.
+        - ``{"case": case}``: one benchmark case (an ``auv_gym.suite.Case``, or a dict
+          with ``scenario``, ``seed`` and ``config``), with the case's own seed unless
+          ``seed`` is given: the episode of ``case.make_env(env_id, **make_kwargs)``
+          reset with that seed, bit for bit (the env's own keywords, such as a base
+          controller, win).
+
+        The next reset without options returns to the env's own configuration. Options
+        that would change the observation or action space (a base controller, a
+        residual mode) raise :class:`~auv_gym.errors.ConfigError` with
+        ``field="options.config"``; unknown option keys raise
+        :class:`~auv_gym.errors.UnknownConfigKeyError`.
+        """
         source, case_seed = _episode_source(self._scenario, self._make_config, options)
         if source != self._episode_source:
             scenario, config = source or (self._scenario, self._make_config)
@@ -100,7 +117,10 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                 self._frames.show()
 
     def render(self) -> np.ndarray | None:
-        """``rgb_array``: the current frame, uint8 (H, W, 3); ``human``: draws it in a window."""
+        """``render_mode="rgb_array"``: the current frame, uint8 (480, 640, 3), one per
+        agent step (``metadata["render_fps"]`` is ``1 / control_dt``, so videos play in
+        real time); ``"human"``: the same frame in a matplotlib window, where a display
+        exists. Without a render mode nothing is drawn or imported."""
         if self._frames is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to make()")
             return None

@@ -175,33 +175,20 @@ class AUVDepthEnv(NativeSingleEnv):
 
     ## Reset options
 
-    ``reset(seed=None, options=None)`` takes, for that one episode:
-
-    - ``options={"config": {...}}``: configuration overrides (the ``make`` keywords,
-      nested dicts merging key by key) on top of the env's own, e.g. a pinned start
-      ``{"initial": {"randomize": False, "depth_offset": 1.5}}`` or a fixed
-      reference ``{"reference": {"profile": "constant", "depth": 3.0}}``.
-      The episode is the one an env made with those overrides draws from the same
-      seed sequence, so a reset without a seed continues the sequence.
-    - ``options={"case": case}``: one benchmark case (an ``auv_gym.suite.Case``, or a
-      dict with ``scenario``, ``seed`` and ``config``), with the case's own seed unless
-      ``seed`` is given: the episode of ``case.make_env(env_id, **make_kwargs)`` reset
-      with that seed, bit for bit (the env's own keywords, such as a base controller, win).
-
-    The next reset without options returns to the env's own configuration. Options
-    that would change the observation or action space (a base controller, a residual
-    mode) raise :class:`~auv_gym.errors.ConfigError` with ``field="options.config"``;
-    unknown option keys raise :class:`~auv_gym.errors.UnknownConfigKeyError`.
+    ``options={"config": {...}}`` overrides the configuration for one episode, e.g.
+    a pinned start ``{"initial": {"randomize": False, "depth_offset": 1.5}}`` or a
+    fixed reference ``{"reference": {"profile": "constant", "depth": 3.0}}``;
+    ``options={"case": case}`` replays one benchmark case bit for bit.
+    The next plain reset returns to the env's own configuration; see
+    :meth:`auv_gym.envs._native.NativeSingleEnv.reset` for exactly what is kept and rejected.
 
     ## Rendering
 
-    ``render_mode="rgb_array"`` returns one uint8 (H, W, 3) frame per agent step
-    (``metadata["render_fps"]`` is ``1 / control_dt``, so videos play in real time);
-    ``"human"`` draws the same frame in a matplotlib window where a display exists.
+    ``render_mode="rgb_array"`` or ``"human"`` (see
+    :meth:`~auv_gym.envs._native.NativeSingleEnv.render`).
     The AUV frame is a side view: the vehicle at its depth and pitch, the depth
     reference behind (history) and ahead (the observation's preview points), the
     commanded and applied force arrows per channel, and the dead band.
-    Without a render mode nothing is drawn or imported.
 
     ## Seeding
 

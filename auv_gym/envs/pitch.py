@@ -75,9 +75,8 @@ class AUVPitchEnv(NativeSingleEnv):
 
     ## Reset options
 
-    ``reset(options={"config": {...}})`` and ``reset(options={"case": case})`` work as
-    in ``AUVDepth-v0`` (one episode with overrides; the next plain reset returns to the
-    env's own configuration).
+    ``reset(options={"config": {...}})`` and ``reset(options={"case": case})``: see
+    :meth:`auv_gym.envs._native.NativeSingleEnv.reset`.
 
     ## Rendering
 
