@@ -107,7 +107,8 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     def step(self, action):
         out = self._core.step(as_action(action, self._core.action_dim))
-        self._after("step", out[0], out[4])
+        if self._frames is not None:  # one attribute test per step without a render mode
+            self._after("step", out[0], out[4])
         return out
 
     def _after(self, event: str, obs: np.ndarray, info: dict[str, Any]) -> None:
