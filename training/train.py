@@ -24,6 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 import auv_gym
+from auv_gym import registry
 from auv_gym.suite import load_suite
 from training import hyperparams
 
@@ -63,7 +64,7 @@ def train(
     seed: int = 0,
     timesteps: int | None = None,
     hyperparams_file: Path = hyperparams.DEFAULT_FILE,
-    eval_suite: str = "depth-val-v1",
+    eval_suite: str | None = None,
     eval_cases: int | None = None,
     eval_freq: int = 20_000,
     checkpoint_freq: int = 100_000,
@@ -87,11 +88,17 @@ def train(
         env_id, base, residual_mode, seed = run["env_id"], run["base"], run["residual_mode"], run["seed"]
         env_kwargs = run["env_kwargs"]
         params = run["hyperparams"]
+        eval_suite = eval_suite or run["eval_suite"]
     else:
         params = hyperparams.load(env_id, residual=base is not None, path=hyperparams_file)
         env_kwargs = dict(env_kwargs or {})
         if base is not None:
             env_kwargs.update(base_controller=base, residual_mode=residual_mode)
+    if eval_suite is None:
+        suites = registry.spec(env_id).suites
+        if "val" not in suites:
+            raise SystemExit(f"{env_id} has no validation suite; pass --eval-suite")
+        eval_suite = suites["val"]
     total = int(timesteps if timesteps is not None else params["n_timesteps"])
     n_envs = int(params["n_envs"])
     out.mkdir(parents=True, exist_ok=True)
@@ -183,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the YAML")
     p.add_argument("--hyperparams", type=Path, default=hyperparams.DEFAULT_FILE)
-    p.add_argument("--eval-suite", default="depth-val-v1")
+    p.add_argument("--eval-suite", default=None, help="default: the env's validation suite (registry)")
     p.add_argument("--eval-cases", type=int, default=None, help="use only the first N validation cases")
     p.add_argument("--eval-freq", type=int, default=20_000, help="timesteps between evaluations")
     p.add_argument("--checkpoint-freq", type=int, default=100_000)
