@@ -123,7 +123,7 @@ def tuned_presets(core: str) -> tuple[str, ...]:
 _AUV_V0 = EnvSpec(
     "AUVDepth-v0", "AUVDepth", "depth", "Depth", PAPER_A_CONTROLLERS, depth_tracking, "depth [m]", "depth-tracking",
     "$z_d - z$ [mm]", signed_error=True, down_positive=True,
-    residual_variants={3: {}, 1: {"residual_mode": "reference"}},
+    residual_variants={3: {}, 1: {"residual_mode": "reference"}, 6: {"residual_mode": "gains"}},
     suites={"val": "depth-val-v1", "test": "depth-test-v1"},
 )
 _ROV_V0 = EnvSpec(

@@ -208,3 +208,23 @@ def test_v2_suites_are_pinned():
         assert isinstance(suite, Suite) and suite.version == 2 and suite.env_id.endswith("-v1")
         assert all(case.scenario == "benchmark" for case in suite.cases)
     assert set(load_suite("depth-val-v2").raw["cases"][0]) == {"id", "scenario", "seed", "config"}
+
+
+@pytest.mark.parametrize("env_id", ["AUVDepth-v0", "AUVDepth-v1"])
+def test_neutral_gain_schedule_is_the_base_controller_bit_for_bit(env_id):
+    def states(mode: str, action: np.ndarray) -> list[np.ndarray]:
+        env = gym.make(env_id, base_controller="ct-aftc-dzc", residual_mode=mode)
+        assert env.action_space.shape == action.shape
+        env.reset(seed=2)
+        return [env.step(action)[4]["state"].copy() for _ in range(80)]
+
+    base = states("force", np.zeros(3, np.float32))
+    assert all(np.array_equal(a, b) for a, b in zip(states("gains", np.zeros(6, np.float32)), base))
+    faster = states("gains", np.full(6, 0.5, np.float32))
+    assert not np.array_equal(faster[-1], base[-1])
+
+
+def test_gain_range_is_validated():
+    with pytest.raises(ConfigError) as err:
+        gym.make("AUVDepth-v1", base_controller="ct", residual_mode="gains", residual={"gain_range": 1.0})
+    assert err.value.field == "residual.gain_range"

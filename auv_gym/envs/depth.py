@@ -150,7 +150,12 @@ class AUVDepthEnv(NativeSingleEnv):
       :math:`\tau_{base} + a \cdot` ``residual.force_scale`` (default
       [10 N, 50 N, 10 N m]) at every physics step;
     - ``residual_mode="reference"``: ``Box(-1, 1, (1,))``, the base tracks
-      :math:`z_d + a \cdot` ``residual.reference_scale`` (1 m) instead of :math:`z_d`.
+      :math:`z_d + a \cdot` ``residual.reference_scale`` (1 m) instead of :math:`z_d`;
+    - ``residual_mode="gains"``: ``Box(-1, 1, (6,))``, gain scheduling: the base's
+      computed-torque gains become :math:`k_{p,i} g^{a_i}` and :math:`k_{v,i} g^{a_{3+i}}`
+      (surge, heave, pitch) with :math:`g` = ``residual.gain_range`` (4, so factors in
+      [0.25, 4]); :math:`a = 0` is the base itself, bit for bit. The compensators keep
+      the P matrix and filter of the configured gains.
 
     A zero residual reproduces the controller alone bit for bit. The observation
     gains three components, the base command divided by ``action.scale`` (clipped),

@@ -103,6 +103,14 @@ impl ClosedLoop {
         })
     }
 
+    /// Multiplies the base's nominal kp and kv per DOF by these factors from now on
+    /// (gain scheduling by the agent; no effect without a base).
+    pub fn schedule_gains(&mut self, kp: [f64; 3], kv: [f64; 3]) {
+        if let Some(c) = self.base.controller_mut() {
+            c.scale_gains(kp, kv);
+        }
+    }
+
     /// The plant.
     pub fn plant(&self) -> &ActuatedPlant {
         &self.plant

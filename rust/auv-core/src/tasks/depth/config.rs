@@ -237,6 +237,10 @@ pub enum ResidualMode {
     Force,
     /// The action (1) shifts the depth reference the base tracks: z_r = z_d + a * residual.reference_scale.
     Reference,
+    /// The action (6) schedules the base's gains: kp_i and kv_i times
+    /// `residual.gain_range ^ a` ([surge, heave, pitch] kp, then kv), so a = 0 is the
+    /// base itself and a = +-1 multiplies or divides by `gain_range` (default 4).
+    Gains,
 }
 
 /// Scaling of the residual action.
@@ -247,6 +251,9 @@ pub struct ResidualConfig {
     pub force_scale: [f64; 3],
     /// Reference shift for residual +1 [m] (`residual_mode = "reference"`).
     pub reference_scale: f64,
+    /// Largest gain factor of `residual_mode = "gains"`, > 1: factors span
+    /// [1 / gain_range, gain_range] (default 4: x[0.25, 4]).
+    pub gain_range: f64,
 }
 
 impl Default for ResidualConfig {
@@ -254,6 +261,7 @@ impl Default for ResidualConfig {
         Self {
             force_scale: [10.0, 50.0, 10.0],
             reference_scale: 1.0,
+            gain_range: 4.0,
         }
     }
 }
@@ -333,11 +341,11 @@ impl TaskConfig for DepthConfig {
     }
 
     fn action_dim(&self) -> usize {
-        // 1 in reference-residual mode, else 3.
-        if self.has_base() && self.residual_mode == ResidualMode::Reference {
-            1
-        } else {
-            3
+        // 1 in reference-residual mode, 6 in gains mode, else 3.
+        match (self.has_base(), self.residual_mode) {
+            (true, ResidualMode::Reference) => 1,
+            (true, ResidualMode::Gains) => 6,
+            _ => 3,
         }
     }
 
@@ -453,6 +461,13 @@ impl DepthConfig {
         check_positive("envelope.divergence_limit", &[e.divergence_limit])?;
         check_positive("residual.force_scale", &self.residual.force_scale)?;
         check_positive("residual.reference_scale", &[self.residual.reference_scale])?;
+        let g = self.residual.gain_range;
+        if !(g.is_finite() && g > 1.0 && g <= 100.0) {
+            return Err(CoreError::config(
+                "residual.gain_range",
+                format!("must be in (1, 100], got {g}"),
+            ));
+        }
         self.controller.validate("controller.", self.physics_dt)?;
         self.validate_initial()?;
         Ok(())

@@ -64,7 +64,7 @@ pub type DepthEnv = Env<DepthTask>;
 impl Task for DepthTask {
     type Config = DepthConfig;
     type Loop = ClosedLoop;
-    type Residual = ([f64; 3], f64);
+    type Residual = DepthResidual;
     type Record = SubstepRecord;
     type Termination = Termination;
     type Info = DepthFields;
@@ -84,16 +84,19 @@ impl Task for DepthTask {
         ClosedLoop::new(cfg, EpisodeDraw::new(cfg, seed)?)
     }
 
-    fn residual(cfg: &DepthConfig, action: &Action) -> ([f64; 3], f64) {
+    fn residual(cfg: &DepthConfig, action: &Action) -> DepthResidual {
         action_effect(cfg, action)
     }
 
-    fn zero_residual(_: &DepthConfig) -> ([f64; 3], f64) {
-        ([0.0; 3], 0.0)
+    fn zero_residual(_: &DepthConfig) -> DepthResidual {
+        DepthResidual::default()
     }
 
-    fn substep(lp: &mut ClosedLoop, residual: &([f64; 3], f64)) -> Result<SubstepRecord, Diverged> {
-        lp.substep(&residual.0, residual.1)
+    fn substep(lp: &mut ClosedLoop, residual: &DepthResidual) -> Result<SubstepRecord, Diverged> {
+        if let Some((kp, kv)) = residual.gains {
+            lp.schedule_gains(kp, kv);
+        }
+        lp.substep(&residual.force, residual.ref_shift)
     }
 
     fn observe(cfg: &DepthConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
@@ -165,14 +168,44 @@ impl Task for DepthTask {
 }
 
 /// The force added at every physics step and the depth-reference shift for `action`.
-fn action_effect(cfg: &DepthConfig, action: &Action) -> ([f64; 3], f64) {
+fn action_effect(cfg: &DepthConfig, action: &Action) -> DepthResidual {
+    let neutral = DepthResidual::default();
     if !cfg.has_base() {
-        return (std::array::from_fn(|i| action[i] * cfg.action.scale[i]), 0.0);
+        let force = std::array::from_fn(|i| action[i] * cfg.action.scale[i]);
+        return DepthResidual { force, ..neutral };
     }
     match cfg.residual_mode {
-        ResidualMode::Force => (std::array::from_fn(|i| action[i] * cfg.residual.force_scale[i]), 0.0),
-        ResidualMode::Reference => ([0.0; 3], action[0] * cfg.residual.reference_scale),
+        ResidualMode::Force => DepthResidual {
+            force: std::array::from_fn(|i| action[i] * cfg.residual.force_scale[i]),
+            ..neutral
+        },
+        ResidualMode::Reference => DepthResidual {
+            ref_shift: action[0] * cfg.residual.reference_scale,
+            ..neutral
+        },
+        ResidualMode::Gains => {
+            // a = 0 gives exactly 1 (powf(0) = 1), so the neutral action is the base itself.
+            let factor = |a: f64| cfg.residual.gain_range.powf(a);
+            DepthResidual {
+                gains: Some((
+                    std::array::from_fn(|i| factor(action[i])),
+                    std::array::from_fn(|i| factor(action[3 + i])),
+                )),
+                ..neutral
+            }
+        }
     }
+}
+
+/// What the agent changes at every physics step of an agent step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DepthResidual {
+    /// Added to the base command (or the whole command without a base) [N, N, N m].
+    pub force: [f64; 3],
+    /// Shift of the depth the base tracks [m].
+    pub ref_shift: f64,
+    /// Gain factors (kp, kv per DOF) of the base (`residual_mode = "gains"`).
+    pub gains: Option<([f64; 3], [f64; 3])>,
 }
 
 #[cfg(test)]
@@ -255,5 +288,47 @@ mod tests {
         assert_eq!(info.termination, Some(Termination::Diverged));
         assert!(obs.iter().all(|v| v.is_finite()));
         assert!(out.reward.is_finite());
+    }
+
+    fn trajectory(mode: ResidualMode, action: &[f64], steps: usize) -> Vec<[f64; 6]> {
+        let cfg: DepthConfig = crate::sim::TaskConfig::resolve(
+            "benchmark",
+            r#"{"base_controller": "ct-aftc-dzc", "residual_mode": "force"}"#,
+        )
+        .unwrap();
+        let cfg = DepthConfig {
+            residual_mode: mode,
+            ..cfg
+        };
+        let mut env = DepthEnv::new(cfg).unwrap();
+        let mut obs = vec![0.0; env.observation_dim()];
+        env.reset(Some(4), &mut obs).unwrap();
+        (0..steps)
+            .map(|_| env.step(action, &mut obs).unwrap().1.task.state)
+            .collect()
+    }
+
+    #[test]
+    fn neutral_gains_reproduce_the_base_bit_for_bit() {
+        let base = trajectory(ResidualMode::Force, &[0.0; 3], 60);
+        assert_eq!(trajectory(ResidualMode::Gains, &[0.0; 6], 60), base);
+        assert_ne!(
+            trajectory(ResidualMode::Gains, &[0.5, 0.5, 0.5, -0.5, -0.5, -0.5], 60),
+            base
+        );
+    }
+
+    #[test]
+    fn gain_factors_span_the_configured_range() {
+        let cfg = DepthConfig {
+            base_controller: crate::vehicles::remus::control::BaseController::Ct,
+            residual_mode: ResidualMode::Gains,
+            ..DepthConfig::default()
+        };
+        let mut action = [0.0; crate::sim::MAX_ACTION];
+        action[..6].copy_from_slice(&[1.0, -1.0, 0.0, 0.5, -0.5, 1.0]);
+        let (kp, kv) = action_effect(&cfg, &action).gains.unwrap();
+        assert_eq!(kp, [4.0, 0.25, 1.0]);
+        assert_eq!(kv, [2.0, 0.5, 4.0]);
     }
 }

@@ -300,6 +300,8 @@ pub struct PaperAController {
     model: RemusModel,
     kp: Vector3<f64>,
     kv: Vector3<f64>,
+    /// The configured gains, which `scale_gains` multiplies.
+    nominal_gains: (Vector3<f64>, Vector3<f64>),
     pitch_ref: f64,
     dt: f64,
     aftc: Option<TrajectoryCompensator>,
@@ -349,6 +351,7 @@ impl PaperAController {
             model,
             kp: Vector3::from(kp),
             kv: Vector3::from(kv),
+            nominal_gains: (Vector3::from(kp), Vector3::from(kv)),
             pitch_ref: cfg.pitch_ref,
             dt: cfg.period,
             aftc,
@@ -378,6 +381,13 @@ impl PaperAController {
     /// Which example this is.
     pub fn kind(&self) -> BaseController {
         self.kind
+    }
+
+    /// The computed-torque gains become the configured ones times `kp` and `kv` per
+    /// DOF (gain scheduling); the compensators keep the P of the configured gains.
+    pub fn scale_gains(&mut self, kp: [f64; 3], kv: [f64; 3]) {
+        self.kp = self.nominal_gains.0.component_mul(&Vector3::from(kp));
+        self.kv = self.nominal_gains.1.component_mul(&Vector3::from(kv));
     }
 
     /// Which channels saturated at the latest physics step (from the actuators);
