@@ -186,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--env", default="AUVDepth-v0")
     p.add_argument("--base", default=None, help="base controller for residual RL (e.g. ct-aftc-dzc)")
-    p.add_argument("--residual-mode", default="force", choices=["force", "reference"])
+    p.add_argument("--residual-mode", default="force", choices=["force", "reference", "gains"])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the YAML")
     p.add_argument("--hyperparams", type=Path, default=hyperparams.DEFAULT_FILE)
