@@ -126,7 +126,7 @@ class Renderer:
     (move the artists to the latest observation and info; run only when a frame is
     asked for, so an env that never renders pays almost nothing)."""
 
-    def __init__(self, env: Any, title: str) -> None:
+    def __init__(self, env: Any, title: str = "") -> None:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
@@ -138,9 +138,20 @@ class Renderer:
         self._latest: tuple[np.ndarray, dict[str, Any]] | None = None
         self.overlays: list[Readout] = []
         self._background: Any = None
-        self._title = title
-        self._title_text = self.figure.text(0.01, 0.985, title, fontsize=8.5, va="top", weight="bold")
+        self._title = self._heading(env, title)
+        self._title_text = self.figure.text(0.01, 0.985, self._title, fontsize=8.5, va="top", weight="bold")
         self._caption = ""
+
+    @staticmethod
+    def _heading(env: Any, detail: str) -> str:
+        """"<env id>, base controller <name>" (+ ``detail``): the id once ``make`` has set
+        the spec (at reset), the base controller as the user named it (a tuned preset too)."""
+        spec = getattr(env, "spec", None)
+        name = spec.id if spec is not None else type(env).__name__
+        base = getattr(env, "_make_config", {}).get("base_controller") or env.config.get("base_controller")
+        if base not in (None, "none"):
+            name += f", base controller {base}"
+        return f"{name}, {detail}" if detail else name
 
     @property
     def caption(self) -> str:
@@ -166,6 +177,8 @@ class Renderer:
         env = self._env()
         if env is not None:
             self.restart(env.config)
+            self._title = self._heading(env, "")
+            self.caption = self._caption
         self.invalidate()
         self.step(obs, info)
 

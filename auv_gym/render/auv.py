@@ -65,8 +65,7 @@ class AUVRenderer(Renderer):
         from matplotlib.patches import Patch, Polygon
 
         cfg = env.config
-        base = cfg.get("base_controller", "none")
-        super().__init__(env, "AUVDepth-v0" + ("" if base in (None, "none") else f", base controller {base}"))
+        super().__init__(env)
         self._hull = hull()
         self._history: deque[tuple[float, float, float]] = deque(maxlen=int(np.ceil(30.0 / env.control_dt)))
         preview = max(cfg["observation"]["preview"], default=1.0)

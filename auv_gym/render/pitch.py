@@ -26,7 +26,7 @@ class PitchRenderer(Renderer):
     def __init__(self, env: Any) -> None:
         from matplotlib.patches import Polygon
 
-        super().__init__(env, "AUVPitch-v0")
+        super().__init__(env)
         cfg = env.config
         self._hull = hull()
         self._history: deque[tuple[float, float, float]] = deque(maxlen=int(np.ceil(WINDOW / env.control_dt)))

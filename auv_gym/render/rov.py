@@ -75,9 +75,7 @@ class ROVRenderer(Renderer):
         from matplotlib.patches import Polygon
 
         cfg = env.config
-        base = cfg.get("base_controller", "none")
-        title = "ROVPositioning-v0" + ("" if base in (None, "none") else f", base controller {base}")
-        super().__init__(env, title)
+        super().__init__(env)
         self._preview = len(cfg["observation"]["preview"])
         self._horizontal, self._position, self._direction = layout(cfg["thrusters"]["allocation"])
         self._limit = 3.0 * max(float(cfg["action"]["thruster_scale"]), 20.0)
