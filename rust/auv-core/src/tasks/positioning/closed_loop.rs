@@ -4,6 +4,7 @@
 
 use super::config::RovConfig;
 use super::episode::EpisodeDraw;
+use super::task_config::ActionMode;
 use crate::error::CoreResult;
 use crate::processes::pose_reference::RovReference;
 use crate::sim::record::l1_change;
@@ -22,15 +23,25 @@ pub enum Residual {
     Force([f64; 4]),
     /// Thruster commands [units], added to the base commands after allocation.
     Thrusters([f64; THRUSTERS]),
+    /// Factors on the base's sliding-surface slopes and switching gains (x, y, z, psi).
+    Gains {
+        /// lambda_i factors.
+        lambda: [f64; 4],
+        /// K_i factors.
+        switching: [f64; 4],
+    },
 }
 
 impl Residual {
-    /// The zero residual of an action mode with `n` components (4 = force, else thrusters).
-    pub fn zero(n: usize) -> Self {
-        if n == 4 {
-            Residual::Force([0.0; 4])
-        } else {
-            Residual::Thrusters([0.0; THRUSTERS])
+    /// The neutral residual of `mode`: the base controller alone.
+    pub fn zero(mode: ActionMode) -> Self {
+        match mode {
+            ActionMode::Force => Residual::Force([0.0; 4]),
+            ActionMode::Thrusters => Residual::Thrusters([0.0; THRUSTERS]),
+            ActionMode::Gains => Residual::Gains {
+                lambda: [1.0; 4],
+                switching: [1.0; 4],
+            },
         }
     }
 }
@@ -136,12 +147,16 @@ impl ClosedLoop {
 
     /// One physics step with the agent's `residual` held over it.
     pub fn substep(&mut self, residual: &Residual) -> Result<SubstepRecord, Diverged> {
+        if let (Residual::Gains { lambda, switching }, Some(c)) = (residual, self.base.controller_mut()) {
+            c.schedule_gains(*lambda, *switching);
+        }
         let (reference, t, state) = (&self.reference, self.plant.time(), self.plant.state());
         if self.base.update(self.plant.steps(), state, || reference.at(t)) {
             // tau = J^T tau_bar (Eq. 17), held with the controller's zero-order hold.
             self.base_force = inertial_to_body(state[3], &self.base.terms().total);
         }
         let (tau_command, u) = match residual {
+            Residual::Gains { .. } => (self.base_force, self.conversion.commands(&self.allocation.thrusts(&self.base_force))),
             Residual::Force(f) => {
                 let tau: [f64; 4] = std::array::from_fn(|i| self.base_force[i] + f[i]);
                 (tau, self.conversion.commands(&self.allocation.thrusts(&tau)))

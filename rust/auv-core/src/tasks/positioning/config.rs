@@ -150,10 +150,10 @@ impl TaskConfig for RovConfig {
     }
 
     fn action_dim(&self) -> usize {
-        // 4 forces or 8 thruster commands.
+        // 4 forces, 8 thruster commands, or 8 gain factors.
         match self.action_mode {
             ActionMode::Force => 4,
-            ActionMode::Thrusters => 8,
+            ActionMode::Thrusters | ActionMode::Gains => 8,
         }
     }
 
@@ -231,6 +231,12 @@ impl RovConfig {
             &self.envelope,
         )?;
         self.controller.validate("controller.", self.physics_dt)?;
+        if self.action_mode == ActionMode::Gains && !self.has_base() {
+            return Err(CoreError::config(
+                "action_mode",
+                "\"gains\" schedules a base controller's gains: set base_controller",
+            ));
+        }
         self.validate_initial()
     }
 

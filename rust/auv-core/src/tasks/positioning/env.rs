@@ -90,7 +90,7 @@ impl Task for RovTask {
     }
 
     fn zero_residual(cfg: &RovConfig) -> Residual {
-        Residual::zero(cfg.action_dim())
+        Residual::zero(cfg.action_mode)
     }
 
     fn substep(lp: &mut ClosedLoop, residual: &Residual) -> Result<SubstepRecord, Diverged> {
@@ -165,10 +165,10 @@ impl Task for RovTask {
 /// Observation of the episode's current state; the base output is expressed in
 /// action units (force / action.force_scale or command / action.thruster_scale).
 fn write_observation(cfg: &RovConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
-    let n = prev_action.len();
+    let n = task::base_output_dim(cfg);
     let mut buf = [0.0; THRUSTERS];
     match cfg.action_mode {
-        ActionMode::Force => {
+        ActionMode::Force | ActionMode::Gains => {
             for (b, (f, s)) in buf.iter_mut().zip(lp.base_force().iter().zip(cfg.action.force_scale)) {
                 *b = f / s;
             }
@@ -198,6 +198,14 @@ fn action_effect(cfg: &RovConfig, a: &Action) -> Residual {
         (ActionMode::Force, true) => Residual::Force(std::array::from_fn(|i| a[i] * cfg.residual.force_scale[i])),
         (ActionMode::Thrusters, false) => Residual::Thrusters(a.map(|x| x * cfg.action.thruster_scale)),
         (ActionMode::Thrusters, true) => Residual::Thrusters(a.map(|x| x * cfg.residual.thruster_scale)),
+        // Validation requires a base in gains mode; without one the factors are unused.
+        (ActionMode::Gains, _) => {
+            let factor = |x: f64| cfg.residual.gain_range.powf(x);
+            Residual::Gains {
+                lambda: std::array::from_fn(|i| factor(a[i])),
+                switching: std::array::from_fn(|i| factor(a[4 + i])),
+            }
+        }
     }
 }
 
@@ -239,6 +247,8 @@ mod tests {
         for (mode, kind) in [
             (ActionMode::Force, RovBaseController::Afsmc),
             (ActionMode::Thrusters, RovBaseController::Smc),
+            (ActionMode::Gains, RovBaseController::Afsmc),
+            (ActionMode::Gains, RovBaseController::Smc),
         ] {
             let mut cfg = RovConfig::preset(Scenario::Randomized);
             cfg.action_mode = mode;
@@ -265,6 +275,8 @@ mod tests {
         assert_eq!(dims(&cfg), 12 + 8 + 4 + 4);
         cfg.action_mode = ActionMode::Thrusters;
         assert_eq!(dims(&cfg), 12 + 8 + 8 + 8);
+        cfg.action_mode = ActionMode::Gains;
+        assert_eq!(dims(&cfg), 12 + 8 + 8 + 4);
         cfg.action_mode = ActionMode::Force;
         let mut env = RovEnv::new(cfg).unwrap();
         let mut obs = vec![0.0; env.observation_dim()];
@@ -278,6 +290,34 @@ mod tests {
         let base = env.closed_loop().unwrap().base_force()[0] / 40.0;
         assert_eq!(obs[obs.len() - 4], base);
         assert!(info.task.base.total[0] > 0.0 && info.dead_band_fraction <= 1.0);
+    }
+
+    #[test]
+    fn gains_mode_scales_lambda_and_the_switching_gain_within_the_range() {
+        let mut cfg = RovConfig::preset(Scenario::Case1);
+        cfg.base_controller = RovBaseController::Smc;
+        cfg.action_mode = ActionMode::Gains;
+        let effect = |a: &[f64]| {
+            let mut full = [0.0; crate::sim::task::MAX_ACTION];
+            full[..8].copy_from_slice(a);
+            action_effect(&cfg, &full)
+        };
+        let Residual::Gains { lambda, switching } = effect(&[1.0, -1.0, 0.5, 0.0, -1.0, 1.0, 0.0, -0.5]) else {
+            panic!("gains mode gives a gains residual");
+        };
+        assert_eq!(lambda, [4.0, 0.25, 2.0, 1.0]);
+        assert_eq!(switching, [0.25, 4.0, 1.0, 0.5]);
+        // A steeper x slope changes the x sliding variable of the agent step.
+        let first = |a: [f64; 8]| {
+            let mut env = RovEnv::new(cfg.clone()).unwrap();
+            let mut obs = vec![0.0; env.observation_dim()];
+            env.reset(Some(0), &mut obs).unwrap();
+            env.step(&a, &mut obs).unwrap().1.task.base
+        };
+        let (neutral, steep) = (first([0.0; 8]), first([1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+        assert_ne!(neutral.s[0], steep.s[0]);
+        cfg.base_controller = RovBaseController::None;
+        assert!(RovEnv::new(cfg.clone()).is_err(), "gains mode needs a base controller");
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! of the state, the reference and the actions, so the batch env can reuse them.
 
 use super::config::RovConfig;
+use super::task_config::ActionMode;
 use crate::processes::pose_reference::{RovRefPoint, RovReference};
 use crate::sim::reward::{effort_and_rate, unit};
 use crate::sim::RewardTerms;
@@ -44,7 +45,16 @@ impl crate::sim::Termination for Termination {
 /// Number of observation components for `cfg`.
 pub fn observation_dim(cfg: &RovConfig) -> usize {
     let n = cfg.action_dim();
-    12 + 4 * cfg.observation.preview.len() + n + if cfg.has_base() { n } else { 0 }
+    12 + 4 * cfg.observation.preview.len() + n + if cfg.has_base() { base_output_dim(cfg) } else { 0 }
+}
+
+/// Length of the base output in the observation: its force (force and gains modes)
+/// or its thruster commands.
+pub fn base_output_dim(cfg: &RovConfig) -> usize {
+    match cfg.action_mode {
+        ActionMode::Thrusters => 8,
+        ActionMode::Force | ActionMode::Gains => 4,
+    }
 }
 
 /// Pose error x_d - x (yaw wrapped) rotated into the body frame.

@@ -15,6 +15,11 @@ pub enum ActionMode {
     Force,
     /// 8 thruster commands u = Omega|Omega|, bypassing the allocation.
     Thrusters,
+    /// Gain scheduling of the base controller (requires one): 8 factors
+    /// `residual.gain_range ^ a`, on lambda_i (x, y, z, psi) and then on the switching
+    /// gain K_i, so a = 0 is the base itself and a = +-1 multiplies or divides by
+    /// `gain_range` (default 4: x[0.25, 4]).
+    Gains,
 }
 
 /// Scaling of the normalized action without a base controller.
@@ -44,6 +49,8 @@ pub struct ResidualConfig {
     pub force_scale: [f64; 4],
     /// Thruster command for residual +1, added after allocation [units], > 0. Default 5.
     pub thruster_scale: f64,
+    /// Largest gain factor of `action_mode = "gains"`, in (1, 100]. Default 4.
+    pub gain_range: f64,
 }
 
 impl Default for ResidualConfig {
@@ -51,6 +58,7 @@ impl Default for ResidualConfig {
         Self {
             force_scale: [10.0, 10.0, 10.0, 2.5],
             thruster_scale: 5.0,
+            gain_range: 4.0,
         }
     }
 }
@@ -175,6 +183,13 @@ pub fn validate_task(
     check_positive("action.thruster_scale", &[action.thruster_scale])?;
     check_positive("residual.force_scale", &residual.force_scale)?;
     check_positive("residual.thruster_scale", &[residual.thruster_scale])?;
+    let g = residual.gain_range;
+    if !(g.is_finite() && g > 1.0 && g <= 100.0) {
+        return Err(CoreError::config(
+            "residual.gain_range",
+            format!("must be in (1, 100], got {g}"),
+        ));
+    }
     for (name, v) in [
         ("position_scale", o.position_scale),
         ("yaw_scale", o.yaw_scale),

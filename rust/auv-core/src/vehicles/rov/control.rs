@@ -173,6 +173,10 @@ pub struct RovController {
     est: RovParams,
     g: [f64; 4],
     lambda: [f64; 4],
+    /// The configured slopes, which `schedule_gains` scales.
+    design_lambda: [f64; 4],
+    /// Factor on the switching gain K_i (1 unless scheduled).
+    switching_scale: [f64; 4],
     phi: [f64; 4],
     eta: [f64; 4],
     p_gain: f64,
@@ -202,6 +206,8 @@ impl RovController {
             est,
             g,
             lambda: cfg.lambda,
+            design_lambda: cfg.lambda,
+            switching_scale: [1.0; 4],
             phi: cfg.phi,
             eta: cfg.eta,
             p_gain: cfg.p_gain,
@@ -230,9 +236,19 @@ impl RovController {
         self.saturated = saturated;
     }
 
-    /// D_hat(0) = 0.
+    /// Gain scheduling: lambda_i = lambda_i,design * `lambda[i]` and K_i times
+    /// `switching[i]` from the next update on. Factors of exactly 1 give the
+    /// configured controller bit for bit.
+    pub fn schedule_gains(&mut self, lambda: [f64; 4], switching: [f64; 4]) {
+        self.lambda = std::array::from_fn(|i| self.design_lambda[i] * lambda[i]);
+        self.switching_scale = switching;
+    }
+
+    /// D_hat(0) = 0, and the configured gains.
     pub fn reset(&mut self) {
         self.saturated = [false; 4];
+        self.lambda = self.design_lambda;
+        self.switching_scale = [1.0; 4];
         if let Some(f) = self.fuzzy.as_mut() {
             f.iter_mut().for_each(AdaptiveTsk::reset);
         }
@@ -267,7 +283,8 @@ impl RovController {
             };
             let p = self.p_gain * (k_hat.abs() + h_hat.abs()) + self.p_offset[i];
             let g = self.g[i];
-            let gain = p + self.eta[i] * g * m_hat + d_hat.abs() + m_hat * (g - 1.0) * a.abs();
+            let gain =
+                (p + self.eta[i] * g * m_hat + d_hat.abs() + m_hat * (g - 1.0) * a.abs()) * self.switching_scale[i];
             t.model[i] = k_hat + h_hat + m_hat * a;
             t.fuzzy[i] = d_hat;
             t.switching[i] = -gain * sat(s / self.phi[i]);
@@ -362,6 +379,24 @@ mod tests {
         assert!(last > 0.0);
         c.reset();
         assert_eq!(c.compute(&state, &r).fuzzy[2], 0.0);
+    }
+
+    #[test]
+    fn scheduled_gains_scale_lambda_and_k_and_reset_restores_them() {
+        let nominal = RovParams::default();
+        let cfg = RovControllerConfig::default();
+        let mut c = RovController::new(RovBaseController::Smc, &cfg, &nominal).unwrap();
+        let state: RovState = [0.3, -0.2, 0.1, 0.2, 0.1, 0.05, -0.02, 0.01];
+        let r = at_rest([0.0; 4]);
+        let neutral = c.compute(&state, &r);
+        c.schedule_gains([2.0, 1.0, 1.0, 1.0], [1.0, 3.0, 1.0, 1.0]);
+        let scheduled = c.compute(&state, &r);
+        let e0 = state[0];
+        assert!((scheduled.s[0] - neutral.s[0] - cfg.lambda[0] * e0).abs() < 1e-12);
+        assert_eq!(scheduled.s[1], neutral.s[1]);
+        assert!((scheduled.gain[1] - 3.0 * neutral.gain[1]).abs() < 1e-12 * neutral.gain[1].abs().max(1.0));
+        c.reset();
+        assert_eq!(c.compute(&state, &r), neutral);
     }
 
     #[test]
