@@ -94,25 +94,34 @@ class BaseControllerPolicy:
     thruster commands).
     """
 
-    def __init__(self, controller: str, action_dim: int | None = None, env_id: str | None = None) -> None:
+    def __init__(
+        self, controller: str, action_dim: int | None = None, env_id: str | None = None, mode: str | None = None
+    ) -> None:
         owner = env_of_controller(controller) if env_id is None else SPECS.get(env_id)
         if owner is None or controller not in owner.controllers:
             known = CONTROLLERS if owner is None else owner.controllers
             raise ConfigError(f"unknown controller {controller!r}; choose one of {known}", field="base_controller")
         variants = owner.residual_variants
-        if action_dim is None:
-            action_dim = next(iter(variants))
-        if action_dim not in variants:
-            raise ConfigError(
-                f"{owner.id} has no residual of length {action_dim}; lengths: {list(variants)}", field="action_dim"
-            )
+        if mode is None:
+            # The first mode of that length (thruster commands before gains on the ROV).
+            lengths = {v.length: m for m, v in reversed(variants.items())}
+            if action_dim is not None and action_dim not in lengths:
+                raise ConfigError(
+                    f"{owner.id} has no residual of length {action_dim}; lengths: {sorted(lengths)}",
+                    field="action_dim",
+                )
+            mode = next(iter(variants)) if action_dim is None else lengths[action_dim]
+        variant = owner.residual(mode)
+        if action_dim is not None and action_dim != variant.length:
+            raise ConfigError(f"residual mode {mode!r} has length {variant.length}, not {action_dim}", field="action_dim")
         self.controller = controller
         self.env_id = owner.id
-        self.action_dim = action_dim
+        self.mode = mode
+        self.action_dim = variant.length
 
     def env_kwargs(self) -> dict[str, Any]:
         """The ``gymnasium.make`` keywords the policy's env needs."""
-        return {"base_controller": self.controller, **SPECS[self.env_id].residual_variants[self.action_dim]}
+        return {"base_controller": self.controller, **SPECS[self.env_id].residual(self.mode).kwargs}
 
     def make_env(self, **kwargs: Any) -> gym.Env:
         """``gymnasium.make(self.env_id, **kwargs)`` with this controller as the base."""
@@ -131,4 +140,4 @@ class BaseControllerPolicy:
         return np.zeros(shape, dtype=np.float32), state
 
     def __repr__(self) -> str:
-        return f"BaseControllerPolicy({self.controller!r}, action_dim={self.action_dim})"
+        return f"BaseControllerPolicy({self.controller!r}, mode={self.mode!r}, action_dim={self.action_dim})"

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 import json
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -50,6 +50,14 @@ def pitch_tracking(info: dict[str, Any]) -> Tracking:
     return Tracking(info["pitch"], info["pitch_ref"], info["pitch_ref"] - info["pitch"])
 
 
+class ResidualVariant(NamedTuple):
+    """One way an agent acts on a base controller: its action length and the
+    ``make`` keywords (besides ``base_controller``) that select it."""
+
+    length: int
+    kwargs: dict[str, Any]
+
+
 @dataclass(frozen=True)
 class EnvSpec:
     """One registered env.
@@ -76,9 +84,9 @@ class EnvSpec:
     """Whether the error has a sign (a norm does not)."""
     down_positive: bool = False
     """Whether the tracked value grows downwards (depth), so plots invert its axis."""
-    residual_variants: dict[int, dict[str, Any]] = field(default_factory=lambda: {0: {}})
-    """By residual action length, the ``make`` keywords (besides ``base_controller``)
-    that select it; the first is the default."""
+    residual_variants: dict[str, ResidualVariant] = field(default_factory=dict)
+    """The residual modes by name (``training.train --residual-mode``); the first is
+    the default."""
     suites: dict[str, str] = field(default_factory=dict)
     """Benchmark suites by role (``"val"``, ``"test"``)."""
     default_scenario: str = "randomized"
@@ -95,6 +103,17 @@ class EnvSpec:
     def is_oracle(self, name: str) -> bool:
         """Whether ``name`` is this env's oracle (its tuned preset included)."""
         return self.oracle is not None and name in (self.oracle, f"{self.oracle}-tuned")
+
+    def residual(self, mode: str) -> ResidualVariant:
+        """The residual variant ``mode``; a ConfigError names the env's modes."""
+        try:
+            return self.residual_variants[mode]
+        except KeyError:
+            from auv_gym.errors import ConfigError
+
+            raise ConfigError(
+                f"{self.id} has no residual mode {mode!r}; modes: {list(self.residual_variants)}", field="residual_mode"
+            ) from None
 
     @property
     def core_id(self) -> str:
@@ -123,13 +142,21 @@ def tuned_presets(core: str) -> tuple[str, ...]:
 _AUV_V0 = EnvSpec(
     "AUVDepth-v0", "AUVDepth", "depth", "Depth", PAPER_A_CONTROLLERS, depth_tracking, "depth [m]", "depth-tracking",
     "$z_d - z$ [mm]", signed_error=True, down_positive=True,
-    residual_variants={3: {}, 1: {"residual_mode": "reference"}, 6: {"residual_mode": "gains"}},
+    residual_variants={
+        "force": ResidualVariant(3, {}),
+        "reference": ResidualVariant(1, {"residual_mode": "reference"}),
+        "gains": ResidualVariant(6, {"residual_mode": "gains"}),
+    },
     suites={"val": "depth-val-v1", "test": "depth-test-v1"},
 )
 _ROV_V0 = EnvSpec(
     "ROVPositioning-v0", "ROVPositioning", "rov", "Rov", PAPER_B_CONTROLLERS, pose_tracking,
     "distance from the origin [m]", "position-tracking (error norm)", "position error norm [mm]", signed_error=False,
-    residual_variants={4: {}, 8: {"action_mode": "thrusters"}},
+    residual_variants={
+        "force": ResidualVariant(4, {}),
+        "thrusters": ResidualVariant(8, {"action_mode": "thrusters"}),
+        "gains": ResidualVariant(8, {"action_mode": "gains"}),
+    },
     suites={"test": "rov-test-v1"},
 )
 # v1: the fair benchmark. The same task in its "benchmark" scenario: one set of actuator

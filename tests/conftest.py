@@ -163,15 +163,15 @@ SHORT = {"episode_time": 0.25}
 def registry_configs(env_id: str) -> dict[str, dict[str, Any]]:
     """The configurations of ``env_id`` the contract tests run on, by test id: ``plain``
     (no keywords) and, where the env has base controllers, its last (most complete)
-    one with each residual variant of the registry (``{base}-a{action length}``)."""
+    one with each residual variant of the registry (``{base}-{mode}``)."""
     spec = SPECS[env_id]
     configs: dict[str, dict[str, Any]] = {"plain": {}}
     if spec.controllers:
         # The last paper controller: a tuned preset is the same controller with other
         # gains (its expansion is tested in test_benchmark.py).
         base = [c for c in spec.controllers if not c.endswith("-tuned")][-1]
-        for length, kwargs in spec.residual_variants.items():
-            configs[f"{base}-a{length}"] = {"base_controller": base, **kwargs}
+        for mode, (_, kwargs) in spec.residual_variants.items():
+            configs[f"{base}-{mode}"] = {"base_controller": base, **kwargs}
     return configs
 
 

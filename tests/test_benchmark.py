@@ -45,9 +45,9 @@ def command_paths(env_id: str) -> list[tuple[str, dict, str]]:
     strong = {"kp": 100.0, "kv": 40.0} if env_id.startswith("AUV") else {"lambda": [5.0] * 4, "eta": [5.0] * 4}
     paths = [(f"classical {c}", {"base_controller": c}, "zero") for c in spec.controllers]
     paths.append(("scratch +-1", {}, "bang"))
-    for length, kwargs in spec.residual_variants.items():
+    for mode, (_, kwargs) in spec.residual_variants.items():
         base = {"base_controller": spec.controllers[0], "controller": strong, **kwargs}
-        paths.append((f"residual +-1 on a saturating base ({length})", base, "bang"))
+        paths.append((f"residual +-1 on a saturating base ({mode})", base, "bang"))
     return paths
 
 

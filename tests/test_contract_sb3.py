@@ -271,7 +271,7 @@ def test_bad_actions_raise_and_leave_the_batch_unchanged(env_id, env_config, sho
     n = adapter.action_space.shape[0]
     nan_last = np.zeros((N, n), np.float32)
     nan_last[-1, -1] = np.nan
-    other_lengths = [length for length in SPECS[env_id].residual_variants if length != n]
+    other_lengths = sorted({v.length for v in SPECS[env_id].residual_variants.values()} - {n})
     bad_actions = [
         (np.zeros((N, n + 1), np.float32), ActionError),
         (np.zeros((N - 1, n), np.float32), ActionError),

@@ -37,7 +37,7 @@ def residual_length(env_id: str, config: dict[str, Any]) -> int | None:
     if "base_controller" not in config:
         return None
     rest = {k: v for k, v in config.items() if k != "base_controller"}
-    return next(n for n, kwargs in SPECS[env_id].residual_variants.items() if kwargs == rest)
+    return next(v.length for v in SPECS[env_id].residual_variants.values() if v.kwargs == rest)
 
 
 def continue_steps(env: Any, rng: np.random.Generator, n: int) -> list[tuple]:
@@ -323,7 +323,7 @@ def started(make_bare):
 def test_wrong_action_shape(env_id, env_config, started):
     env = started(env_id, env_config)
     n = env.action_space.shape[0]
-    other_lengths = [length for length in SPECS[env_id].residual_variants if length != n]
+    other_lengths = sorted({v.length for v in SPECS[env_id].residual_variants.values()} - {n})
     bad = [np.zeros(n - 1), np.zeros(n + 1), np.zeros((n, 1)), np.zeros((1, n)), 0.0, np.float32(0.5), [],
            [[0.0] * n], *(np.zeros(length) for length in other_lengths)]
     for action in bad:

@@ -352,7 +352,7 @@ def test_action_of_wrong_shape(env_id, env_config):
     n = env.single_action_space.shape[0]
     shapes = [(N, n + 1), (N - 1, n), (N + 1, n), (N, n, 1), (), (N * n + 1,)]
     shapes += [(N, n - 1), (N,)] if n > 1 else []  # flat (N,) is accepted where n == 1
-    shapes += [(N, length) for length in SPECS[env_id].residual_variants if length != n]
+    shapes += [(N, length) for length in sorted({v.length for v in SPECS[env_id].residual_variants.values()} - {n})]
     for shape in shapes:
         with pytest.raises(ActionError):
             env.step(np.zeros(shape, dtype=np.float32))

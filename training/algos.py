@@ -7,6 +7,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 ALGOS = ("ppo", "sac", "tqc")
 """PPO (stable-baselines3, the default), SAC (stable-baselines3) and TQC (sb3-contrib)."""
 
@@ -54,3 +56,38 @@ def load_model(run_dir: Path, best: bool = True) -> tuple[Any, dict[str, Any], P
     run = json.loads((Path(run_dir) / "run.json").read_text())
     model_file, stats = model_files(run_dir, best)
     return algo_class(run_algo(run)).load(str(model_file), device="cpu"), run, stats
+
+
+def with_base_warmup(cls: Any, noise: float, seed: int) -> Any:
+    """``cls`` (SAC or TQC) whose warm-up (the first ``learning_starts`` steps) acts
+    around the base controller, a ~ N(0, noise^2) clipped to [-1, 1], instead of
+    uniformly over the action space: the critic first learns the base's own
+    transitions, and no uniform-noise episode of a residual agent is wasted."""
+    rng = np.random.default_rng(seed)
+
+    class BaseWarmup(cls):  # type: ignore[misc, valid-type]
+        def _sample_action(self, learning_starts, action_noise=None, n_envs=1):
+            if self.num_timesteps >= learning_starts:
+                return super()._sample_action(learning_starts, action_noise, n_envs)
+            shape = (n_envs, *self.action_space.shape)
+            action = np.clip(rng.normal(0.0, noise, shape), -1.0, 1.0).astype(np.float32)
+            return action, action
+
+    BaseWarmup.__name__ = BaseWarmup.__qualname__ = cls.__name__
+    return BaseWarmup
+
+
+def zero_mean_init(model: Any, log_std: float | None = None) -> None:
+    """Start a residual agent at the base controller: the action mean's last layer
+    scaled to 1 % (PPO's own initialization already does this) and zero bias, so
+    the initial mean action is ~0; for SAC/TQC also the state-dependent log std
+    starts at ``log_std`` (its last layer's bias)."""
+    import torch
+
+    layer = getattr(model.policy, "action_net", None) or model.actor.mu
+    with torch.no_grad():
+        layer.weight.mul_(0.01)
+        layer.bias.zero_()
+        if log_std is not None and hasattr(model, "actor"):
+            model.actor.log_std.weight.mul_(0.01)
+            model.actor.log_std.bias.fill_(log_std)

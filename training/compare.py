@@ -24,7 +24,7 @@ import numpy as np
 
 from auv_gym import registry
 from auv_gym.suite import Suite, load_suite, validate_cases
-from training.evaluate import ClassicalPolicy, PPOPolicy, Trace, case_metrics, run_case
+from training.evaluate import ClassicalPolicy, LearnedPolicy, Trace, case_metrics, run_case
 from training.stats import bootstrap_ci, paired_difference
 
 METRICS = (
@@ -46,7 +46,7 @@ def evaluate(suite: Suite, specs: list[str], best: bool = True) -> dict[str, Any
     results: dict[str, Any] = {}
     for spec in specs:
         label, dirs = parse_policy(spec)
-        policies = [ClassicalPolicy(label)] if not dirs else [PPOPolicy(label, Path(d), best) for d in dirs]
+        policies = [ClassicalPolicy(label)] if not dirs else [LearnedPolicy(label, Path(d), best) for d in dirs]
         oracle = bool(policies[0].oracle)
         per_seed = []
         traces: dict[str, Trace] = {}

@@ -1,7 +1,7 @@
 """Run policies on suite cases and compute per-case metrics.
 
 A policy is either a classical controller (the residual env with a zero residual,
-so the controller runs alone at 1 kHz inside Rust) or a trained PPO run folder
+so the controller runs alone at 1 kHz inside Rust) or a trained run folder (PPO, SAC or TQC)
 (its model, its VecNormalize statistics and the env keywords it was trained with).
 """
 
@@ -81,28 +81,25 @@ class ClassicalPolicy(Policy):
             raise ValueError(f"unknown classical controller {name!r}")
         super().__init__(label=label or name, env_kwargs={**overrides, "base_controller": name}, classical=True,
                          oracle=owner.is_oracle(name))
-        self.dim = next(iter(owner.residual_variants))
+        self.dim = next(iter(owner.residual_variants.values())).length
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         return np.zeros(self.dim, dtype=np.float32)
 
 
-class PPOPolicy(Policy):
-    """A trained run folder; ``best=True`` uses the validation-selected model."""
+class LearnedPolicy(Policy):
+    """A trained run folder (PPO, SAC or TQC: ``run.json`` says which); ``best=True``
+    uses the validation-selected model."""
 
     def __init__(self, label: str, run_dir: Path, best: bool = True) -> None:
-        from stable_baselines3 import PPO
+        from training.algos import load_model
 
         run_dir = Path(run_dir)
-        run = json.loads((run_dir / "run.json").read_text())
-        folder = run_dir / "best" if best and (run_dir / "best" / "best_model.zip").exists() else run_dir
-        model_file = folder / ("best_model.zip" if folder.name == "best" else "model.zip")
+        self.model, run, stats = load_model(run_dir, best)
         super().__init__(label=label, env_kwargs=dict(run["env_kwargs"]))
         self.run_dir = run_dir
-        self.model = PPO.load(str(model_file), device="cpu")
         self.normalizer = None
-        stats = folder / "vecnormalize.pkl"
-        if stats.exists():
+        if stats is not None:
             from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
             # VecNormalize.load checks the statistics against the env's spaces.
@@ -128,7 +125,9 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
     dt = env.unwrapped.control_dt
     env_spec = spec(env_id)
     tracking = env_spec.tracking
-    objective = _objective_weights(env.unwrapped.config)
+    # The benchmark's weights, from the case's env without the policy's keywords: a
+    # policy trained on other reward weights is still scored on the same objective.
+    objective = _benchmark_weights(case, env_id)
     limits = _command_limits(env.unwrapped.config)
     saturated: list[float] = []
     while True:
@@ -166,6 +165,18 @@ def _command_limits(cfg: dict[str, Any]) -> tuple[str, np.ndarray] | None:
         t = cfg["thrusters"]
         return ("thrust_command", np.full(8, float(t["command_limit"]))) if t["saturate"] else None
     return None
+
+
+def _benchmark_weights(case: Case, env_id: str) -> tuple[float, float, np.ndarray] | None:
+    key = (env_id, json.dumps([case.scenario, case.config], sort_keys=True, default=str))
+    if key not in _WEIGHTS:
+        env = case.make_env(env_id)
+        _WEIGHTS[key] = _objective_weights(env.unwrapped.config)
+        env.close()
+    return _WEIGHTS[key]
+
+
+_WEIGHTS: dict[tuple[str, str], tuple[float, float, np.ndarray] | None] = {}
 
 
 def _objective_weights(cfg: dict[str, Any]) -> tuple[float, float, np.ndarray] | None:
@@ -223,3 +234,7 @@ def case_metrics(trace: Trace) -> dict[str, float]:
         "iae_yaw": iae_yaw,
         "terminated": float(terminated),
     }
+
+
+PPOPolicy = LearnedPolicy
+"""The name from before SAC and TQC."""

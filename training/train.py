@@ -1,8 +1,16 @@
-"""Train SB3 PPO on an auv-gym env, from scratch or residual on a classical controller.
+"""Train an SB3 agent (PPO by default, SAC or TQC with ``--algo``) on an auv-gym env,
+from scratch or residual on a classical controller.
 
     python -m training.train --env AUVDepth-v0 --base ct-aftc-dzc --seed 0 --out runs/residual-s0
+    python -m training.train --env AUVDepth-v1 --base ct-aftc-tuned --residual-mode gains --out runs/g-s0
+    python -m training.train --env ROVPositioning-v1 --base afsmc-tuned --algo sac --out runs/rov-sac-s0
     python -m training.train --env AUVDepth-v0 --seed 0 --timesteps 200000 --out runs/scratch-s0
     python -m training.train --resume runs/residual-s0 --timesteps 100000
+
+Hyperparameters come from ``hyperparams/{algo}.yml`` (rl-zoo3's schema, keyed by env
+id, with ``<id>-residual`` overrides). Residual agents start at the base controller:
+a ~zero initial mean action, and for SAC/TQC a warm-up of ``learning_starts`` steps
+acting around the base (``warmup_noise``) instead of uniformly at random.
 
 The run folder holds ``run.json`` (resolved hyperparameters, env kwargs, seeds,
 versions), ``model.zip`` with ``vecnormalize.pkl`` beside it, ``best/`` (the
@@ -27,6 +35,7 @@ import auv_gym
 from auv_gym import registry
 from auv_gym.suite import load_suite
 from training import hyperparams
+from training.algos import ALGOS, OFF_POLICY, algo_class, run_algo, with_base_warmup, zero_mean_init
 
 # Training episodes are drawn from Rust streams seeded here; suite cases use seeds >= 1e6.
 TRAIN_SEED_STRIDE = 1000
@@ -63,7 +72,9 @@ def train(
     residual_mode: str = "force",
     seed: int = 0,
     timesteps: int | None = None,
-    hyperparams_file: Path = hyperparams.DEFAULT_FILE,
+    algo: str = "ppo",
+    hyperparams_file: Path | None = None,
+    overrides: dict[str, Any] | None = None,
     eval_suite: str | None = None,
     eval_cases: int | None = None,
     eval_freq: int = 20_000,
@@ -72,10 +83,12 @@ def train(
     env_kwargs: dict[str, Any] | None = None,
     resume: bool = False,
     verbose: int = 0,
+    callback: Any = None,
 ) -> Path:
-    """Train one agent into ``out``; returns the run folder."""
+    """Train one agent into ``out``; returns the run folder. ``overrides`` replace
+    hyperparameters of the YAML entry (e.g. a tuning trial's); ``callback`` is an
+    extra SB3 callback (e.g. a tuning trial's pruner)."""
     import torch
-    from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
@@ -83,23 +96,28 @@ def train(
 
     torch.set_num_threads(1)
     out = Path(out)
+    previous: dict[str, Any] = {}
     if resume:
-        run = json.loads((out / "run.json").read_text())
+        run = previous = json.loads((out / "run.json").read_text())
         env_id, base, residual_mode, seed = run["env_id"], run["base"], run["residual_mode"], run["seed"]
+        algo = run_algo(run)
         env_kwargs = run["env_kwargs"]
         params = run["hyperparams"]
         eval_suite = eval_suite or run["eval_suite"]
     else:
-        params = hyperparams.load(env_id, residual=base is not None, path=hyperparams_file)
-        env_kwargs = dict(env_kwargs or {})
+        if algo not in ALGOS:
+            raise SystemExit(f"unknown algorithm {algo!r}; choose one of {list(ALGOS)}")
+        path = hyperparams_file or hyperparams.default_file(algo)
+        params = {**hyperparams.load(env_id, residual=base is not None, path=path, mode=residual_mode),
+                  **(overrides or {})}
+        env_kwargs = _merge(params.get("env_kwargs") or {}, env_kwargs or {})
         if base is not None:
-            env_kwargs.update(base_controller=base, residual_mode=residual_mode)
+            env_kwargs.update(base_controller=base, **registry.spec(env_id).residual(residual_mode).kwargs)
     if eval_suite is None:
         suites = registry.spec(env_id).suites
         if "val" not in suites:
             raise SystemExit(f"{env_id} has no validation suite; pass --eval-suite")
         eval_suite = suites["val"]
-    total = int(timesteps if timesteps is not None else params["n_timesteps"])
     n_envs = int(params["n_envs"])
     out.mkdir(parents=True, exist_ok=True)
     venv = VecMonitor(make_sb3_vec_env(env_id, n_envs, seed=seed * TRAIN_SEED_STRIDE, **env_kwargs), str(out / "monitor.csv"))
@@ -110,45 +128,116 @@ def train(
         else:
             venv = VecNormalize(venv, gamma=params.get("gamma", 0.99))
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
+    cls = algo_class(algo)
+    if algo in OFF_POLICY and base is not None:
+        cls = with_base_warmup(cls, float(params.get("warmup_noise", 0.1)), seed)
     if resume:
-        model = PPO.load(str(out / "model.zip"), env=venv, device="cpu")
+        model = cls.load(str(out / "model.zip"), env=venv, device="cpu")
+        if algo in OFF_POLICY and (out / "replay_buffer.pkl").exists():
+            model.load_replay_buffer(str(out / "replay_buffer.pkl"))
     else:
-        model = PPO(
+        model = cls(
             params["policy"], venv, seed=seed, device="cpu", verbose=verbose,
-            tensorboard_log=str(out / "tb"), **hyperparams.ppo_kwargs(params),
+            tensorboard_log=str(out / "tb"), **hyperparams.algo_kwargs(params),
         )
+        if algo in OFF_POLICY and base is not None:
+            zero_mean_init(model, params.get("residual_log_std"))
+    if resume:
+        # More steps when asked, else the rest of the interrupted run's target.
+        target = model.num_timesteps + timesteps if timesteps is not None else int(previous["timesteps"])
+    else:
+        target = int(timesteps if timesteps is not None else params["n_timesteps"])
+    remaining = max(0, target - model.num_timesteps)
     record = {
         "env_id": env_id,
+        "algo": algo,
         "base": base,
         "residual_mode": residual_mode,
         "seed": seed,
         "train_env_seed": seed * TRAIN_SEED_STRIDE,
         "env_kwargs": env_kwargs,
         "hyperparams": params,
-        "timesteps": total + (json.loads((out / "run.json").read_text())["timesteps"] if resume else 0),
+        "timesteps": target,
         "eval_suite": eval_suite,
         "eval_cases": n_eval,
         "versions": _versions(),
     }
     (out / "run.json").write_text(json.dumps(record, indent=2))
     per_env = max(1, eval_freq // n_envs)
+    evaluation = EvalCallback(eval_env, n_eval_episodes=n_eval, eval_freq=per_env, deterministic=True,
+                              best_model_save_path=str(out / "best"), log_path=str(out), verbose=0,
+                              callback_on_new_best=_save_best_normalization(out))
+    if resume:
+        _continue_evaluations(evaluation, out / "evaluations.npz")
     callbacks = CallbackList([
-        EvalCallback(eval_env, n_eval_episodes=n_eval, eval_freq=per_env, deterministic=True,
-                     best_model_save_path=str(out / "best"), log_path=str(out), verbose=0,
-                     callback_on_new_best=_save_best_normalization(out)),
+        evaluation,
         CheckpointCallback(max(1, checkpoint_freq // n_envs), str(out / "checkpoints"), save_vecnormalize=True),
+        _SaveForResume(out, max(1, checkpoint_freq // n_envs)),
+        *([callback] if callback is not None else []),
     ])
     start = time.perf_counter()
-    model.learn(total_timesteps=total, callback=callbacks, progress_bar=progress_bar,
-                reset_num_timesteps=not resume, tb_log_name="ppo")
+    try:
+        model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=progress_bar,
+                    reset_num_timesteps=not resume, tb_log_name=algo)
+        _save_state(model, out)
+        record["wall_time_s"] = time.perf_counter() - start + float(previous.get("wall_time_s", 0.0))
+        record["completed_timesteps"] = int(model.num_timesteps)
+        (out / "run.json").write_text(json.dumps(record, indent=2))
+    finally:  # also when a callback stops the run (a pruned tuning trial)
+        venv.close()  # flushes and closes monitor.csv
+        eval_env.close()
+    return out
+
+
+def _merge(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
+    """``top`` over ``base``, nested dicts merged key by key."""
+    out = dict(base)
+    for key, value in top.items():
+        out[key] = _merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def _continue_evaluations(evaluation: Any, path: Path) -> None:
+    """Give a resumed run's EvalCallback the evaluations so far, so ``best/`` is
+    replaced only by a better model and ``evaluations.npz`` keeps its history."""
+    if not path.exists():
+        return
+    data = np.load(path)
+    evaluation.evaluations_timesteps = [int(t) for t in data["timesteps"]]
+    evaluation.evaluations_results = [list(r) for r in data["results"]]
+    evaluation.evaluations_length = [list(r) for r in data["ep_lengths"]]
+    if len(data["results"]):
+        evaluation.best_mean_reward = float(np.max(np.mean(data["results"], axis=1)))
+
+
+def _save_state(model: Any, out: Path) -> None:
+    """What ``--resume`` continues from: the model, its VecNormalize statistics, and
+    for off-policy algorithms the replay buffer."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
     model.save(str(out / "model.zip"))
+    venv = model.get_env()
     if isinstance(venv, VecNormalize):
         venv.save(str(out / "vecnormalize.pkl"))
-    record["wall_time_s"] = time.perf_counter() - start + (record.get("wall_time_s", 0.0))
-    (out / "run.json").write_text(json.dumps(record, indent=2))
-    venv.close()  # flushes and closes monitor.csv
-    eval_env.close()
-    return out
+    if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
+        model.save_replay_buffer(str(out / "replay_buffer.pkl"))
+
+
+def _SaveForResume(out: Path, every: int):
+    """Every ``every`` calls, saves the state ``--resume`` continues from, so an
+    interrupted run loses at most one checkpoint interval."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class SaveForResume(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.n_calls % every == 0:
+                _save_state(self.model, out)
+                record = json.loads((out / "run.json").read_text())
+                record["completed_timesteps"] = int(self.num_timesteps)
+                (out / "run.json").write_text(json.dumps(record, indent=2))
+            return True
+
+    return SaveForResume()
 
 
 def _save_best_normalization(out: Path):
@@ -186,10 +275,15 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--env", default="AUVDepth-v0")
     p.add_argument("--base", default=None, help="base controller for residual RL (e.g. ct-aftc-dzc)")
-    p.add_argument("--residual-mode", default="force", choices=["force", "reference", "gains"])
+    p.add_argument("--residual-mode", default=None,
+                   help="the env's residual modes (registry): AUV force|reference|gains, ROV force|thrusters|gains; "
+                        "default: the env's first")
+    p.add_argument("--algo", default="ppo", choices=ALGOS)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the YAML")
-    p.add_argument("--hyperparams", type=Path, default=hyperparams.DEFAULT_FILE)
+    p.add_argument("--hyperparams", type=Path, default=None, help="default: hyperparams/{algo}.yml")
+    p.add_argument("--params", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="override hyperparameters of the YAML entry, values in YAML (e.g. learning_starts=1000)")
     p.add_argument("--eval-suite", default=None, help="default: the env's validation suite (registry)")
     p.add_argument("--eval-cases", type=int, default=None, help="use only the first N validation cases")
     p.add_argument("--eval-freq", type=int, default=20_000, help="timesteps between evaluations")
@@ -201,9 +295,11 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.resume is None and args.out is None:
         p.error("--out is required unless --resume is given")
+    mode = args.residual_mode or next(iter(registry.spec(args.env).residual_variants), "force")
     run = train(
-        args.resume or args.out, env_id=args.env, base=args.base, residual_mode=args.residual_mode, seed=args.seed,
-        timesteps=args.timesteps, hyperparams_file=args.hyperparams, eval_suite=args.eval_suite,
+        args.resume or args.out, env_id=args.env, base=args.base, residual_mode=mode, seed=args.seed,
+        timesteps=args.timesteps, algo=args.algo, hyperparams_file=args.hyperparams,
+        overrides=hyperparams.parse_overrides(args.params), eval_suite=args.eval_suite,
         eval_cases=args.eval_cases, eval_freq=args.eval_freq, checkpoint_freq=args.checkpoint_freq,
         progress_bar=args.progress_bar, env_kwargs=args.env_kwargs, resume=args.resume is not None,
     )

@@ -23,7 +23,7 @@ from typing import Any
 from auv_gym.baselines import BaseControllerPolicy
 from auv_gym.render import write_video
 from auv_gym.suite import Case, load_suite
-from training.evaluate import PPOPolicy
+from training.evaluate import LearnedPolicy
 
 DEFAULT_SUITES = {"AUVDepth-v0": "depth-test-v1", "ROVPositioning-v0": "rov-test-v1"}
 
@@ -45,7 +45,7 @@ def find_case(suite_name: str | Path, case_id: str | None, env_id: str | None) -
 def load_policy(spec: str, env_id: str, best: bool = True) -> tuple[str, dict[str, Any], Any]:
     """``(label, env keywords, act(obs))`` of a classical controller name or a PPO run folder."""
     if Path(spec).is_dir():
-        ppo = PPOPolicy(Path(spec).name, Path(spec), best=best)
+        ppo = LearnedPolicy(Path(spec).name, Path(spec), best=best)
         return f"PPO {Path(spec).name}", dict(ppo.env_kwargs), ppo.act
     classical = BaseControllerPolicy(spec, env_id=env_id)
     return f"{spec} (zero residual)", classical.env_kwargs(), lambda obs: classical.predict(obs)[0]

@@ -156,7 +156,10 @@ impl ClosedLoop {
             self.base_force = inertial_to_body(state[3], &self.base.terms().total);
         }
         let (tau_command, u) = match residual {
-            Residual::Gains { .. } => (self.base_force, self.conversion.commands(&self.allocation.thrusts(&self.base_force))),
+            Residual::Gains { .. } => (
+                self.base_force,
+                self.conversion.commands(&self.allocation.thrusts(&self.base_force)),
+            ),
             Residual::Force(f) => {
                 let tau: [f64; 4] = std::array::from_fn(|i| self.base_force[i] + f[i]);
                 (tau, self.conversion.commands(&self.allocation.thrusts(&tau)))

@@ -1,0 +1,158 @@
+"""Learned corrections: every algorithm and residual mode trains (tiny budgets), gains
+mode keeps its bounds and is the base controller at neutral, runs resume, the
+hyperparameter search resumes from its storage, and the ROV trains end to end."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")  # CI installs the train extra
+
+from auv_gym.registry import SPECS  # noqa: E402
+from training.algos import ALGOS, load_model  # noqa: E402
+
+BASES = {"AUVDepth-v1": "ct-aftc-tuned", "ROVPositioning-v1": "afsmc-tuned"}
+TINY = {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
+        "sac": {"learning_starts": 128, "batch_size": 64, "gradient_steps": 1},
+        "tqc": {"learning_starts": 128, "batch_size": 64, "gradient_steps": 1}}
+
+
+def tiny_train(out, env_id, algo, mode, timesteps=512, **kw):
+    from training.train import train
+
+    return train(out, env_id=env_id, base=BASES[env_id], residual_mode=mode, algo=algo, timesteps=timesteps,
+                 overrides={**TINY[algo], "n_envs": 2}, eval_cases=1, eval_freq=256, checkpoint_freq=256, **kw)
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+@pytest.mark.parametrize("env_id,mode", [(e, m) for e in BASES for m in SPECS[e].residual_variants])
+def test_every_algorithm_and_mode_trains_and_reloads(tmp_path, env_id, algo, mode):
+    run = tiny_train(tmp_path / "run", env_id, algo, mode)
+    model, record, stats = load_model(run, best=False)
+    assert record["algo"] == algo and record["residual_mode"] == mode and stats is not None
+    assert record["completed_timesteps"] >= 512 and model.num_timesteps == record["completed_timesteps"]
+    env = gym.make(env_id, **record["env_kwargs"])
+    assert env.action_space.shape == (SPECS[env_id].residual(mode).length,)
+    assert model.action_space.shape == env.action_space.shape
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_an_interrupted_run_resumes_to_its_target(tmp_path, algo):
+    from training.train import train
+
+    run = tiny_train(tmp_path / "run", "AUVDepth-v1", algo, "gains", timesteps=512)
+    record = json.loads((run / "run.json").read_text())
+    # As if stopped early: the run's target is further than what it completed.
+    record["timesteps"] = 1024
+    (run / "run.json").write_text(json.dumps(record))
+    evaluations = len(np.load(run / "evaluations.npz")["timesteps"])
+    train(run, resume=True, eval_cases=1, eval_freq=256, checkpoint_freq=256)
+    model, record, _ = load_model(run, best=False)
+    assert model.num_timesteps == record["completed_timesteps"] >= 1024 and record["timesteps"] == 1024
+    assert len(np.load(run / "evaluations.npz")["timesteps"]) > evaluations, "evaluations keep their history"
+    if algo == "sac":
+        model.load_replay_buffer(str(run / "replay_buffer.pkl"))
+        assert model.replay_buffer.size() >= 1024 // 2, "the replay buffer is saved with the run (2 envs)"
+
+
+def test_off_policy_warmup_acts_around_the_base(tmp_path):
+    from training.algos import algo_class, with_base_warmup
+
+    cls = with_base_warmup(algo_class("sac"), noise=0.05, seed=3)
+    env = gym.make("AUVDepth-v1", base_controller="ct-aftc-tuned", residual_mode="gains")
+    model = cls("MlpPolicy", env, learning_starts=1000, seed=0, device="cpu")
+    model._last_obs = np.zeros((1, *env.observation_space.shape), np.float32)
+    actions = np.concatenate([model._sample_action(1000)[0] for _ in range(200)])
+    assert actions.shape == (200, 6) and abs(actions.mean()) < 0.01 and 0.04 < actions.std() < 0.06
+
+
+@pytest.mark.parametrize("env_id", sorted(BASES))
+def test_gains_mode_bounds_and_neutral_reproduces_the_base_bit_for_bit(env_id):
+    base = BASES[env_id]
+    kwargs = SPECS[env_id].residual("gains").kwargs
+    plain = gym.make(env_id, base_controller=base)
+    gains = gym.make(env_id, base_controller=base, **kwargs)
+    plain.reset(seed=5)
+    gains.reset(seed=5)
+    key = "depth" if env_id.startswith("AUV") else "pose"
+    for _ in range(60):
+        *_, info_p = plain.step(np.zeros(plain.action_space.shape, np.float32))
+        *_, info_g = gains.step(np.zeros(gains.action_space.shape, np.float32))
+        np.testing.assert_array_equal(info_p[key], info_g[key])
+        np.testing.assert_array_equal(info_p[SPECS[env_id].tv_key], info_g[SPECS[env_id].tv_key])
+    # Past +-1 the action is clipped, so the gains stay within x[1/range, range].
+    extreme = gym.make(env_id, base_controller=base, **kwargs)
+    clipped = gym.make(env_id, base_controller=base, **kwargs)
+    extreme.reset(seed=5)
+    clipped.reset(seed=5)
+    n = extreme.action_space.shape[0]
+    for sign in (1.0, -1.0):
+        *_, info_e = extreme.step(np.full(n, 50.0 * sign, np.float32))
+        *_, info_c = clipped.step(np.full(n, sign, np.float32))
+        np.testing.assert_array_equal(info_e[key], info_c[key])
+
+
+def test_tune_runs_on_a_tiny_budget_and_resumes_from_its_storage(tmp_path):
+    import optuna
+
+    from training import tune
+
+    yml = tmp_path / "ppo.yml"
+    yml.write_text((tune.hyperparams.default_file("ppo")).read_text())
+    argv = ["--env", "AUVDepth-v1", "--algo", "ppo", "--residual-mode", "gains", "--timesteps", "512",
+            "--cases", "1", "--startup", "1", "--out", str(tmp_path / "study"), "--hyperparams", str(yml)]
+    assert tune.main([*argv, "--trials", "2"]) == 0
+    storage = optuna.storages.JournalStorage(
+        optuna.storages.journal.JournalFileBackend(str(tmp_path / "study" / "study.journal")))
+    name = "AUVDepth-v1/ppo/gains/ct-aftc-tuned"
+    assert len(optuna.load_study(study_name=name, storage=storage).trials) == 2
+    assert tune.main([*argv, "--trials", "3", "--write"]) == 0
+    study = optuna.load_study(study_name=name, storage=storage)
+    assert len(study.trials) == 3, "the second call resumed the study and added one trial"
+    best = study.best_trial
+    assert best.user_attrs["base_scores"]["tracking"] > 0 and np.isfinite(best.value)
+    from training import hyperparams
+
+    params = hyperparams.load("AUVDepth-v1", True, yml, mode="gains")
+    assert params["provenance"]["trial"] == best.number and params["provenance"]["suite"] == "depth-val-v2"
+    assert params["learning_rate"] == best.params["learning_rate"]
+    assert "residual" in params["env_kwargs"] and "reward" in params["env_kwargs"]
+    assert hyperparams.load("AUVDepth-v1", True, yml, mode="force").get("provenance") is None
+
+
+def test_tune_refuses_a_test_suite():
+    from training import tune
+
+    with pytest.raises(SystemExit):
+        tune.main(["--env", "AUVDepth-v1", "--suite", "depth-test-v2", "--trials", "1"])
+
+
+def test_rov_trains_end_to_end_and_compares(tmp_path):
+    from training.compare import main as compare
+
+    run = tiny_train(tmp_path / "rov", "ROVPositioning-v1", "ppo", "gains")
+    cases = tmp_path / "cases.json"
+    from auv_gym.suite import load_suite
+
+    suite = load_suite("rov-val-v2")
+    cases.write_text(json.dumps({"name": "rov-two", "version": 1, "env_id": suite.env_id,
+                                 "cases": [suite.raw["cases"][0], suite.raw["cases"][1]]}))
+    out = tmp_path / "cmp"
+    assert compare(["--cases", str(cases), "--out", str(out),
+                    "--policy", "afsmc-tuned", "--policy", f"learned={run}"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert {"afsmc-tuned", "learned"} <= set(results["policies"])
+    assert "learned" in (out / "report.md").read_text()
+
+
+def test_params_overrides_parse_yaml_values():
+    from training.hyperparams import parse_overrides
+
+    assert parse_overrides(["learning_rate=1e-4", "gamma=0.98", "policy_kwargs=dict(net_arch=[32])"]) == {
+        "learning_rate": 1e-4, "gamma": 0.98, "policy_kwargs": {"net_arch": [32]}}
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        parse_overrides(["learning_rate"])
