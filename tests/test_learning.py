@@ -146,7 +146,13 @@ def test_rov_trains_end_to_end_and_compares(tmp_path):
                     "--policy", "afsmc-tuned", "--policy", f"learned={run}"]) == 0
     results = json.loads((out / "results.json").read_text())
     assert {"afsmc-tuned", "learned"} <= set(results["policies"])
-    assert "learned" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    assert "learned" in report and "P(IAE below best)" in report
+    agg = results["policies"]["learned"]["aggregates"]
+    low, high = agg["p_iae_below_best"][1:]
+    assert 0.0 <= low <= agg["p_iae_below_best"][0] <= high <= 1.0 and len(agg["iae_change_per_seed"]) == 1
+    claim = next(c for c in results["claim"] if c["policy"] == "learned")
+    assert claim["meets_target"] == (agg["iae_change_per_seed"][0] <= -0.2 and claim["tv_not_higher"])
 
 
 def test_params_overrides_parse_yaml_values():

@@ -25,7 +25,17 @@ import numpy as np
 from auv_gym import registry
 from auv_gym.suite import Suite, load_suite, validate_cases
 from training.evaluate import ClassicalPolicy, LearnedPolicy, Trace, case_metrics, run_case
-from training.stats import bootstrap_ci, paired_difference
+from training.stats import (
+    bootstrap_ci,
+    iqm,
+    paired_difference,
+    probability_of_improvement,
+    stratified_bootstrap_ci,
+)
+
+TARGET_IAE_CHANGE = -0.20
+"""The learned-corrections target: mean IAE at least 20 % below the best classical
+controller's, in every seed."""
 
 METRICS = (
     "objective", "iae", "ise", "itae", "rmse", "max_steady_error", "settling_time", "overshoot", "effort",
@@ -91,9 +101,29 @@ def summarize(suite: Suite, results: dict[str, Any]) -> dict[str, Any]:
                 d = paired_difference(seed_metrics[m], results[best]["per_case"][m]) if best else (np.nan,) * 3
                 seed_entry[m] = {"mean": float(np.nanmean(seed_metrics[m])), "vs_best": list(d)}
             entry["per_seed"].append(seed_entry)
+        if best is not None and res["runs"] and label != best:
+            entry["aggregates"] = aggregates(res, results[best])
         summary["policies"][label] = entry
     summary["claim"] = claim(summary, results)
     return summary
+
+
+def aggregates(res: dict[str, Any], best: dict[str, Any]) -> dict[str, Any]:
+    """rliable-style aggregates of a learned policy's seeds x cases against the best
+    classical controller: the IQM of the per-case relative IAE improvement
+    1 - IAE / IAE_best, the probability that a seed's IAE on a case is below the
+    best's, both with stratified-bootstrap 95 % intervals, and per seed the change of
+    mean IAE (mean IAE / mean IAE_best - 1)."""
+    seeds = np.array([s["iae"] for s in res["per_seed"]])
+    base = np.asarray(best["per_case"]["iae"], float)[None, :]
+    improvement = 1.0 - seeds / base
+    keep = np.all(np.isfinite(improvement), axis=0)
+    out = {
+        "iqm_iae_improvement": list(stratified_bootstrap_ci(iqm, improvement[:, keep])),
+        "p_iae_below_best": list(stratified_bootstrap_ci(probability_of_improvement, -seeds[:, keep], -base[:, keep])),
+        "iae_change_per_seed": [float(np.nanmean(s) / np.nanmean(base) - 1.0) for s in seeds],
+    }
+    return out
 
 
 def claim(summary: dict[str, Any], results: dict[str, Any]) -> list[dict[str, Any]]:
@@ -108,6 +138,8 @@ def claim(summary: dict[str, Any], results: dict[str, Any]) -> list[dict[str, An
         iae_lower = vs["iae"]["ci95"][1] < 0
         tv_not_higher = vs["total_variation"]["ci95"][0] <= 0
         seeds = [s["iae"]["vs_best"][2] < 0 and s["total_variation"]["vs_best"][1] <= 0 for s in entry["per_seed"]]
+        changes = entry.get("aggregates", {}).get("iae_change_per_seed", [])
+        success_no_lower = vs["success"]["ci95"][0] >= 0 if "success" in vs else True
         out.append({
             "policy": label,
             "seeds": len(seeds),
@@ -115,6 +147,11 @@ def claim(summary: dict[str, Any], results: dict[str, Any]) -> list[dict[str, An
             "tv_not_higher": bool(tv_not_higher),
             "holds_pooled": bool(iae_lower and tv_not_higher),
             "holds_per_seed": seeds,
+            "iae_change_per_seed": changes,
+            # The learned-corrections target: >= 20 % lower mean IAE in every seed, TV not
+            # higher (95 % interval) and success no lower.
+            "meets_target": bool(changes) and all(c <= TARGET_IAE_CHANGE for c in changes)
+            and bool(tv_not_higher) and bool(success_no_lower),
         })
     return out
 

@@ -165,6 +165,22 @@ def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
                 f"(IAE lower: {'yes' if c['iae_lower'] else 'no'}, TV not higher: "
                 f"{'yes' if c['tv_not_higher'] else 'no'}); seed by seed: {per_seed}."
             )
+        lines += ["", "Target of the learned corrections: mean IAE at least 20 % below the best classical controller's "
+                  "in every seed, with TV not higher (95 % interval) and success no lower.", ""]
+        for c in summary["claim"]:
+            changes = ", ".join(f"{100 * x:+.1f} %" for x in c.get("iae_change_per_seed", []))
+            lines.append(f"- `{c['policy']}`: {'**met**' if c.get('meets_target') else '**missed**'} "
+                         f"(mean IAE change per seed: {changes or 'n/a'}).")
+        rows = [(label, e["aggregates"]) for label, e in summary["policies"].items() if "aggregates" in e]
+        if rows:
+            lines += ["", "rliable-style aggregates over seeds x cases (stratified bootstrap, 95 % intervals): "
+                      "the interquartile mean of the per-case relative IAE improvement 1 - IAE / IAE_best, and the "
+                      "probability that a seed's IAE on a case is below the best classical controller's.", "",
+                      "| policy | IQM IAE improvement [%] | P(IAE below best) |", "|---|---|---|"]
+            for label, a in rows:
+                q, pi = a["iqm_iae_improvement"], a["p_iae_below_best"]
+                lines.append(f"| {label} | {100 * q[0]:.1f} [{100 * q[1]:.1f}, {100 * q[2]:.1f}] "
+                             f"| {pi[0]:.2f} [{pi[1]:.2f}, {pi[2]:.2f}] |")
         lines += ["", "| policy | seed | mean IAE | Δ IAE vs best [CI] | mean TV | Δ TV vs best [CI] |", "|---|---|---|---|---|---|"]
         for label, entry in summary["policies"].items():
             if not entry["runs"]:
