@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Sets up everything and runs the main job: reproduce Papers A and B, train residual
-# PPO (over ct-aftc-dzc) and PPO from scratch on AUVDepth-v0 for three seeds, compare
-# them with the classical controllers on the test suite and write the report
-# (runs/main/compare/report.md). About 5 minutes on 2 CPU cores once torch is cached.
+# Sets up everything and runs the main job: reproduce Papers A and B, then the fair
+# benchmark: train the best learned variant of each env (PPO gain scheduling over the
+# strongest tuned classical controller) for three seeds at a reduced budget, compare
+# them with every classical controller, the tuned presets and the oracle on the v2
+# test suites and write the reports (runs/main/compare_fair*/report.md).
+# About 6 minutes on 2 CPU cores once torch is cached.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/python-env.sh

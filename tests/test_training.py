@@ -146,14 +146,31 @@ def test_compare_accepts_a_user_case_file(tmp_path):
     assert json.loads((tmp_path / "out" / "results.json").read_text())["cases"] == 2
 
 
-def test_pipeline_smoke(tmp_path):
+def test_pipeline_smoke_v0(tmp_path):
     from training.pipeline import main
 
-    assert main(["--budget", "smoke", "--seeds", "1", "--jobs", "1", "--limit", "2", "--out", str(tmp_path)]) == 0
+    argv = ["--study", "v0", "--budget", "smoke", "--seeds", "1", "--jobs", "1", "--limit", "2", "--out", str(tmp_path)]
+    assert main(argv) == 0
     report = (tmp_path / "compare" / "report.md").read_text()
     assert "PPO residual (ct-aftc-dzc)" in report and "PPO scratch" in report
     rov = (tmp_path / "compare_rov" / "report.md").read_text()
     assert "ROVPositioning-v0" in rov and "afsmc" in rov
+
+
+def test_pipeline_smoke_fair_and_its_continuation(tmp_path):
+    from training.pipeline import FAIR, main
+
+    argv = ["--budget", "smoke", "--seeds", "1", "--jobs", "1", "--limit", "2", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    for folder, variant in (("compare_fair", FAIR[0]), ("compare_fair_rov", FAIR[1])):
+        results = json.loads((tmp_path / folder / "results.json").read_text())
+        assert variant.label in results["policies"] and results["best_classical"].endswith("-tuned")
+        assert "aggregates" in results["policies"][variant.label]
+    # A second call finds the finished runs and does not train them again.
+    model = tmp_path / f"{FAIR[0].name}-s0" / "model.zip"
+    stamp = model.stat().st_mtime_ns
+    assert main(argv) == 0
+    assert model.stat().st_mtime_ns == stamp
 
 
 def test_hyperparams_resolve_the_residual_overrides():

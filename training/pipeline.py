@@ -1,90 +1,152 @@
-"""The main job: train residual PPO over ct-aftc-dzc and PPO from scratch on
-AUVDepth-v0 for several seeds, then compare both with Paper A's four controllers
-on the test suite and write the report; then Paper B's SMC and AFSMC on the ROV
-suite (``compare_rov/``), and the fair benchmark's classical, tuned and oracle
-controllers on the v2 test suites (``compare_fair/``, ``compare_fair_rov/``).
+"""The main job: train the learned variants for several seeds, compare them with the
+classical controllers on the test suites and write the reports.
 
-    python -m training.pipeline --budget quick --out runs/main     # README's main command (< 15 min on 2 cores)
-    python -m training.pipeline --budget full --out runs/full      # RESULTS.md's numbers
-    python -m training.pipeline --pretrained --out runs/pretrained  # compare the shipped full-budget models
+``--study fair`` (the default, the README's main command) is the fair benchmark: the
+v1 envs, shared actuator limits, the best learned variant of each env (chosen on the
+validation suites, RESULTS.md) against every classical controller, the tuned presets
+and the oracle, on the v2 test suites (``compare_fair/``, ``compare_fair_rov/``).
+``--study v0`` is the first version's study (residual PPO over ct-aftc-dzc and PPO
+from scratch on AUVDepth-v0, ``compare/``; Paper B's controllers on rov-test-v1,
+``compare_rov/``), kept so its numbers stay reproducible.
+
+    python -m training.pipeline --budget quick --out runs/main                # README's main command (< 15 min, 2 cores)
+    python -m training.pipeline --budget full --seeds 5 --out runs/full       # RESULTS.md's numbers
+    python -m training.pipeline --pretrained --out runs/pretrained            # compare the shipped full-budget models
+    python -m training.pipeline --study v0 --budget full --out runs/full-v0   # the first version's study
 
 Training runs go in parallel worker processes (``--jobs``, default: the CPU count),
-each with one torch thread.
+each with one torch thread; an interrupted study continues where it stopped (runs
+that finished are kept, interrupted ones resume from their last checkpoint).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
-BUDGETS = {
+PRETRAINED = Path(__file__).parent / "pretrained"
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One learned variant of a study: what ``training.train`` is given."""
+
+    name: str
+    """Run folders are ``{name}-s{seed}``."""
+    label: str
+    env_id: str
+    algo: str = "ppo"
+    base: str | None = None
+    mode: str = "force"
+
+
+V0_BUDGETS = {
     # timesteps per run, validation cases, timesteps between evaluations
     "smoke": (4_096, 2, 2_048),
     "quick": (300_000, 8, 50_000),
     "full": (1_500_000, 16, 100_000),
 }
-BASE = "ct-aftc-dzc"
-PRETRAINED = Path(__file__).parent / "pretrained"
+V0 = (
+    Variant("residual", "PPO residual (ct-aftc-dzc)", "AUVDepth-v0", base="ct-aftc-dzc"),
+    Variant("scratch", "PPO scratch", "AUVDepth-v0"),
+)
+
+FAIR_BUDGETS = {
+    "smoke": (4_096, 2, 2_048),
+    "quick": (150_000, 8, 50_000),
+    "full": (500_000, 16, 50_000),
+}
+FAIR = (
+    # The best variant of each env on the validation suites (RESULTS.md, "every variant tried").
+    Variant("auv-ppo-gains", "PPO gains (ct-aftc-tuned)", "AUVDepth-v1", base="ct-aftc-tuned", mode="gains"),
+    Variant("rov-ppo-gains", "PPO gains (afsmc-tuned)", "ROVPositioning-v1", base="afsmc-tuned", mode="gains"),
+)
+STUDIES = {"v0": (V0, V0_BUDGETS), "fair": (FAIR, FAIR_BUDGETS)}
 
 
-def _train(args: tuple[str, str | None, int, int, int, int]) -> str:
+def _train(task: tuple[str, Variant, int, int, int, int]) -> str:
     from training.train import train
 
-    out, base, seed, timesteps, eval_cases, eval_freq = args
-    train(Path(out), base=base, seed=seed, timesteps=timesteps, eval_cases=eval_cases, eval_freq=eval_freq,
-          checkpoint_freq=max(timesteps // 4, 1))
+    out, v, seed, timesteps, eval_cases, eval_freq = task
+    path = Path(out)
+    if (path / "run.json").exists():
+        record = json.loads((path / "run.json").read_text())
+        if record.get("completed_timesteps", 0) >= record["timesteps"]:
+            return out  # finished before an interruption
+        if (path / "model.zip").exists():
+            train(path, resume=True, eval_cases=eval_cases, eval_freq=eval_freq)
+            return out
+    train(path, env_id=v.env_id, base=v.base, residual_mode=v.mode, algo=v.algo, seed=seed, timesteps=timesteps,
+          eval_cases=eval_cases, eval_freq=eval_freq, checkpoint_freq=max(timesteps // 4, 1))
     return out
 
 
-def run(out: Path, budget: str, seeds: list[int], jobs: int, limit: int | None, pretrained: bool) -> Path:
+def train_study(out: Path, variants: tuple[Variant, ...], budget: tuple[int, int, int], seeds: list[int],
+                jobs: int) -> dict[str, list[str]]:
+    timesteps, eval_cases, eval_freq = budget
+    tasks = [(str(out / f"{v.name}-s{s}"), v, s, timesteps, eval_cases, eval_freq) for s in seeds for v in variants]
+    start = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+        for done in pool.map(_train, tasks):
+            print(f"[{time.perf_counter() - start:6.0f} s] trained {done}", flush=True)
+    return {v.name: [t[0] for t in tasks if t[1] == v] for v in variants}
+
+
+def pretrained_runs(study: str, variants: tuple[Variant, ...]) -> dict[str, list[str]]:
+    root = PRETRAINED if study == "v0" else PRETRAINED / study
+    runs = {v.name: sorted(str(p) for p in root.glob(f"{v.name}-s*")) for v in variants}
+    if not any(runs.values()):
+        raise SystemExit(f"no pretrained runs under {root}")
+    return runs
+
+
+def run(out: Path, study: str, budget: str, seeds: list[int], jobs: int, limit: int | None,
+        pretrained: bool) -> list[Path]:
+    """Trains (or takes the shipped runs) and compares; returns the reports."""
+    from auv_gym import registry
     from training import compare
 
+    variants, budgets = STUDIES[study]
     out.mkdir(parents=True, exist_ok=True)
-    if pretrained:
-        runs = {v: sorted(str(p) for p in PRETRAINED.glob(f"{v}-s*")) for v in ("residual", "scratch")}
-        if not runs["residual"]:
-            raise SystemExit(f"no pretrained runs under {PRETRAINED}")
-    else:
-        timesteps, eval_cases, eval_freq = BUDGETS[budget]
-        tasks = [(str(out / f"{v}-s{s}"), BASE if v == "residual" else None, s, timesteps, eval_cases, eval_freq)
-                 for s in seeds for v in ("residual", "scratch")]
-        start = time.perf_counter()
-        with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
-            for done in pool.map(_train, tasks):
-                print(f"[{time.perf_counter() - start:6.0f} s] trained {done}", flush=True)
-        runs = {v: [t[0] for t in tasks if Path(t[0]).name.startswith(v)] for v in ("residual", "scratch")}
-    specs = ["ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc",
-             f"PPO residual ({BASE})=" + ",".join(runs["residual"]), "PPO scratch=" + ",".join(runs["scratch"])]
-    argv = ["--out", str(out / "compare"), *(a for s in specs for a in ("--policy", s))]
-    if limit:
-        argv += ["--limit", str(limit)]
-    compare.main(argv)
-    # Paper B's controllers on the ROV suite (classical only: no ROV agent is trained here).
-    rov = ["--suite", "rov-test-v1", "--out", str(out / "compare_rov"), "--policy", "smc", "--policy", "afsmc"]
-    compare.main(rov + (["--limit", str(limit)] if limit else []))
-    # The fair benchmark (v1 envs, v2 test suites): every classical controller, the tuned
-    # presets and the oracle under the shared actuator limits (learned agents: next issue).
-    for suite, folder in (("depth-test-v2", "compare_fair"), ("rov-test-v2", "compare_fair_rov")):
-        compare.main(["--suite", suite, "--out", str(out / folder)] + (["--limit", str(limit)] if limit else []))
-    return out / "compare" / "report.md"
+    runs = pretrained_runs(study, variants) if pretrained else train_study(out, variants, budgets[budget], seeds, jobs)
+    extra = ["--limit", str(limit)] if limit else []
+    learned = {v: f"{v.label}=" + ",".join(runs[v.name]) for v in variants if runs[v.name]}
+    reports = []
+    if study == "v0":
+        specs = ["ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc", *learned.values()]
+        compare.main(["--out", str(out / "compare"), *(a for s in specs for a in ("--policy", s)), *extra])
+        rov = ["--suite", "rov-test-v1", "--out", str(out / "compare_rov"), "--policy", "smc", "--policy", "afsmc"]
+        compare.main(rov + extra)
+        return [out / "compare" / "report.md", out / "compare_rov" / "report.md"]
+    for env_id, folder in (("AUVDepth-v1", "compare_fair"), ("ROVPositioning-v1", "compare_fair_rov")):
+        spec = registry.spec(env_id)
+        specs = [*spec.controllers, *([f"{spec.oracle}-tuned"] if spec.oracle else []),
+                 *(s for v, s in learned.items() if v.env_id == env_id)]
+        compare.main(["--suite", spec.suites["test"], "--out", str(out / folder),
+                      *(a for s in specs for a in ("--policy", s)), *extra])
+        reports.append(out / folder / "report.md")
+    return reports
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m training.pipeline", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--budget", choices=sorted(BUDGETS), default="quick")
+    p.add_argument("--study", choices=sorted(STUDIES), default="fair")
+    p.add_argument("--budget", choices=sorted(FAIR_BUDGETS), default="quick")
     p.add_argument("--seeds", type=int, default=3, help="training seeds 0..N-1")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--limit", type=int, default=None, help="compare on the first N test cases only")
     p.add_argument("--pretrained", action="store_true", help="skip training: compare the shipped models")
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
-    report = run(args.out, args.budget, list(range(args.seeds)), args.jobs, args.limit, args.pretrained)
-    print(f"\nreport: {report}")
+    reports = run(args.out, args.study, args.budget, list(range(args.seeds)), args.jobs, args.limit, args.pretrained)
+    print("\nreports:\n" + "\n".join(f"  {r}" for r in reports))
     return 0
 
 
