@@ -70,10 +70,20 @@ class ROVPositioningEnv(NativeSingleEnv):
 
     ``base_controller="smc"`` (boundary-layer sliding mode, Slotine) or ``"afsmc"``
     (Paper B's adaptive fuzzy sliding mode, 7 TSK rules): the action becomes a
-    residual added to the base force before allocation (``residual.force_scale``
-    [10, 10, 10, 2.5]) or, in thruster mode, to the base commands after it. A zero
-    residual reproduces the controller alone bit for bit
-    (``auv_gym.baselines.simulate_rov``).
+    residual on the base, by ``action_mode``:
+
+    - ``"force"`` (default): ``Box(-1, 1, (4,))``, added to the base force before
+      allocation (times ``residual.force_scale``, [10, 10, 10, 2.5]);
+    - ``"thrusters"``: ``Box(-1, 1, (8,))``, added to the base's thruster commands
+      after allocation (times ``residual.thruster_scale``, 5);
+    - ``"gains"``: ``Box(-1, 1, (8,))``, gain scheduling: the base's sliding-surface
+      slopes :math:`\lambda_i` (x, y, z, psi) and then its switching gains
+      :math:`K_i` are multiplied by :math:`g^{a}` with :math:`g` =
+      ``residual.gain_range`` (4: factors in [0.25, 4]), set every agent step and
+      held; the observation carries the base force (4). Requires a base controller.
+
+    A zero residual (in gains mode a = 0, factors of exactly 1) reproduces the
+    controller alone bit for bit (``auv_gym.baselines.simulate_rov``).
 
     ## Arguments
 
