@@ -1,0 +1,84 @@
+"""The table of every learned variant tried, on the validation suite:
+
+    python -m training.variants runs/tune/*/trial-* runs/algos/* --out runs/variants.md
+
+For every run folder: its algorithm, residual mode, base, budget, wall time and
+reward weights, and its validation scores relative to its base controller alone on
+the same cases (mean IAE change, mean TV change, and ``training.tune``'s score).
+Each run's validation suite is the one it was trained with (``run.json``); test
+suites are refused. The final model is scored (``--best`` for the EvalCallback's).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from auv_gym.suite import load_suite
+from training.algos import run_algo
+from training.evaluate import ClassicalPolicy, LearnedPolicy
+from training.tune import score, suite_means
+
+
+def row(run_dir: Path, best: bool, cache: dict[tuple[str, str], dict[str, float]]) -> dict[str, Any]:
+    run = json.loads((run_dir / "run.json").read_text())
+    suite_name = run["eval_suite"]
+    if "-val-" not in suite_name:
+        raise SystemExit(f"{run_dir}: trained against {suite_name!r}, not a validation suite")
+    suite = load_suite(suite_name)
+    key = (suite_name, run["base"])
+    if key not in cache:
+        cache[key] = suite_means(ClassicalPolicy(run["base"]), suite, None)
+    base = cache[key]
+    mine = suite_means(LearnedPolicy(run_dir.name, run_dir, best=best), suite, None)
+    tracking = run["env_kwargs"].get("reward", {}).get("tracking", {})
+    return {
+        "run": str(run_dir), "env": run["env_id"], "algo": run_algo(run), "mode": run["residual_mode"],
+        "base": run["base"], "timesteps": run.get("completed_timesteps", run["timesteps"]),
+        "wall_s": run.get("wall_time_s"), "tv_weight": tracking.get("tv_weight"),
+        "effort_weight": tracking.get("effort_weight"), "suite": suite_name,
+        "iae_change": mine["tracking"] / base["tracking"] - 1.0,
+        "tv_change": mine["total_variation"] / base["total_variation"] - 1.0,
+        "success": mine["success"], "score": score(mine, base),
+    }
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    lines = ["| run | env | algo | mode | base | steps | wall [s] | tv_weight | effort_weight "
+             "| Δ IAE vs base | Δ TV vs base | success | score |", "|" + "---|" * 13]
+    for r in sorted(rows, key=lambda r: (r["env"], r["score"])):
+        def w(v):
+            return "default" if v is None else f"{v:.2g}"
+
+        wall = "" if r["wall_s"] is None else f"{r['wall_s']:.0f}"
+        lines.append(
+            f"| `{Path(r['run']).parent.name}/{Path(r['run']).name}` | {r['env']} | {r['algo']} | {r['mode']} "
+            f"| {r['base']} | {r['timesteps']:,} | {wall} | {w(r['tv_weight'])} | {w(r['effort_weight'])} "
+            f"| {100 * r['iae_change']:+.1f} % | {100 * r['tv_change']:+.1f} % | {100 * r['success']:.0f} % "
+            f"| {r['score']:.3f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m training.variants", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", nargs="+", type=Path, help="run folders (those without a model are skipped)")
+    p.add_argument("--best", action="store_true", help="score the validation-selected model instead of the final one")
+    p.add_argument("--out", type=Path, default=None, help="markdown table (a .json beside it holds the rows)")
+    args = p.parse_args(argv)
+    cache: dict[tuple[str, str], dict[str, float]] = {}
+    rows = [row(r, args.best, cache) for r in args.runs if (r / "model.zip").exists() and (r / "run.json").exists()]
+    table = markdown(rows)
+    print(table)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(table)
+        args.out.with_suffix(".json").write_text(json.dumps(rows, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
