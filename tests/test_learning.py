@@ -162,3 +162,16 @@ def test_params_overrides_parse_yaml_values():
         "learning_rate": 1e-4, "gamma": 0.98, "policy_kwargs": {"net_arch": [32]}}
     with pytest.raises(ValueError, match="KEY=VALUE"):
         parse_overrides(["learning_rate"])
+
+
+def test_headroom_on_a_tiny_budget(tmp_path):
+    from training import headroom
+
+    out = tmp_path / "h.json"
+    assert headroom.main(["--suite", "depth-val-v2", "--cases", "2", "--trials", "3", "--schedule-trials", "3",
+                          "--out", str(out)]) == 0
+    summary = json.loads(out.read_text())
+    # The base's own gains are the first trial of each search: never worse than the base.
+    assert summary["mean_hindsight"] <= summary["mean_base"]
+    assert summary["two_phase_schedule"]["score"] <= 1.0
+    assert 0.0 < summary["early_share"] < 1.0 and 0.0 < summary["early_tv_share"] < 1.0
