@@ -223,7 +223,9 @@ def write_best(args: argparse.Namespace, study: Any) -> dict[str, Any]:
             "study": study.study_name, "suite": args.suite, "base": args.base, "trial": best.number,
             "score": round(best.value, 4), "trials": len(study.trials), "timesteps_per_trial": args.timesteps,
             "seed": args.seed, "date": datetime.date.today().isoformat(),
-            "command": "python -m training.tune " + " ".join(sys.argv[1:]),
+            "command": (f"python -m training.tune --env {args.env} --algo {args.algo} --residual-mode "
+                        f"{args.residual_mode} --base {args.base} --trials {len(study.trials)} --timesteps "
+                        f"{args.timesteps} --startup {args.startup} --seed {args.seed}"),
         },
     }
     key = f"{args.env}-residual-{args.residual_mode}"

@@ -97,8 +97,10 @@ def suite_scores(suite: Suite, controller: str, overrides: dict[str, Any], cases
     return mean
 
 
-def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | None, cases: int | None = None):
-    """The Optuna study (resumed from ``storage``) and the reference scores of the paper gains."""
+def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | None, cases: int | None = None,
+         tv_budget: float = 1.0):
+    """The Optuna study (resumed from ``storage``) and the reference scores of the paper
+    gains; feasible trials keep the mean TV within ``tv_budget`` x the paper gains'."""
     import optuna
 
     env = registry.spec(suite.env_id)
@@ -121,7 +123,7 @@ def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | 
         # Feasible: no more TV, no more terminations and no lower success than the paper
         # gains (a terminated episode would otherwise look good: its IAE stops early).
         excess = {
-            "tv_excess": scores["total_variation"] - reference["total_variation"],
+            "tv_excess": scores["total_variation"] - tv_budget * reference["total_variation"],
             "terminated_excess": scores["terminated"] - reference["terminated"],
             "success_deficit": reference["success"] - scores["success"],
         }
@@ -139,7 +141,7 @@ def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | 
 
         backend = JournalStorage(JournalFileBackend(str(storage)))
     study = optuna.create_study(
-        study_name=f"{suite.name}/{controller}",
+        study_name=f"{suite.name}/{controller}" + (f"/tv{tv_budget:g}" if tv_budget != 1.0 else ""),
         storage=backend,
         load_if_exists=True,
         direction="minimize",
@@ -219,6 +221,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--cases", type=int, default=None, help="use only the first N cases (smoke runs)")
     p.add_argument("--storage", type=Path, default=None, help="Optuna journal file: the search resumes from it")
+    p.add_argument("--tv-budget", type=float, default=1.0,
+                   help="feasible: mean TV <= this x the paper gains' (a point of the IAE-TV frontier; 1 for presets)")
     p.add_argument("--write", action="store_true", help=f"store the best gains in {PRESETS_FILE.name}")
     p.add_argument("--presets", type=Path, default=PRESETS_FILE, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
@@ -233,7 +237,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"{suite.name!r} is not a validation suite: tune on validation cases only")
     if suite.env_id != args.env:
         p.error(f"suite {suite.name} is for {suite.env_id}, not {args.env}")
-    study, reference = tune(suite, args.controller, args.trials, args.seed, args.storage, args.cases)
+    if args.write and args.tv_budget != 1.0:
+        p.error("--write stores presets tuned at the paper gains' TV: drop --tv-budget")
+    study, reference = tune(suite, args.controller, args.trials, args.seed, args.storage, args.cases, args.tv_budget)
     best = best_feasible(study)
     print(f"paper gains: objective {reference['objective']:.4f}, TV {reference['total_variation']:.0f}")
     if best is None:
