@@ -53,3 +53,23 @@ AUVDepth-v1-residual-gains:
     trials: 11, timesteps_per_trial: 200000, seed: 0, date: '2026-12-15', command: python -m training.tune --env AUVDepth-v1
       --algo ppo --residual-mode gains --base ct-aftc-tuned --trials 11 --timesteps 200000 --startup 5 --seed 0}
 # --- end: AUVDepth-v1-residual-gains
+
+# --- tuned: ROVPositioning-v1-residual-gains
+ROVPositioning-v1-residual-gains:
+  learning_rate: 3.210577849550394e-05
+  n_steps: 512
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.98
+  clip_range: 0.2
+  ent_coef: 0.0002726349171289782
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-3.8628427271098777)
+  env_kwargs:
+    reward:
+      tracking: {tv_weight: 7.053763390632226e-06, effort_weight: 0.0019849129104771157}
+    residual: {gain_range: 8.0}
+  provenance: {study: ROVPositioning-v1/ppo/gains/afsmc-tuned, suite: rov-val-v2, base: afsmc-tuned, trial: 2, score: 1.0391,
+    trials: 7, timesteps_per_trial: 200000, seed: 0, date: '2026-12-15', command: python -m training.tune --env ROVPositioning-v1
+      --algo ppo --residual-mode gains --base afsmc-tuned --trials 7 --timesteps 200000 --startup 5 --seed 0}
+# --- end: ROVPositioning-v1-residual-gains
