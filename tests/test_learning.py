@@ -175,3 +175,10 @@ def test_headroom_on_a_tiny_budget(tmp_path):
     assert summary["mean_hindsight"] <= summary["mean_base"]
     assert summary["two_phase_schedule"]["score"] <= 1.0
     assert 0.0 < summary["early_share"] < 1.0 and 0.0 < summary["early_tv_share"] < 1.0
+
+
+def test_a_time_budget_stops_training_early(tmp_path):
+    run = tiny_train(tmp_path / "run", "AUVDepth-v1", "ppo", "gains", timesteps=10**7, time_budget_s=2.0)
+    record = json.loads((run / "run.json").read_text())
+    assert record["time_budget_s"] == 2.0 and 0 < record["completed_timesteps"] < 10**7
+    assert record["wall_time_s"] < 60

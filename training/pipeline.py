@@ -60,7 +60,7 @@ V0 = (
 FAIR_BUDGETS = {
     "smoke": (4_096, 2, 2_048),
     "quick": (150_000, 8, 50_000),
-    "full": (500_000, 16, 50_000),
+    "full": (300_000, 16, 50_000),
 }
 FAIR = (
     # The best variant of each env on the validation suites (RESULTS.md, "every variant tried").

@@ -84,10 +84,14 @@ def train(
     resume: bool = False,
     verbose: int = 0,
     callback: Any = None,
+    time_budget_s: float | None = None,
+    untuned: bool = False,
 ) -> Path:
     """Train one agent into ``out``; returns the run folder. ``overrides`` replace
     hyperparameters of the YAML entry (e.g. a tuning trial's); ``callback`` is an
-    extra SB3 callback (e.g. a tuning trial's pruner)."""
+    extra SB3 callback (e.g. a tuning trial's pruner). ``time_budget_s`` stops the
+    run after that much training wall time (for comparisons at equal wall-clock time);
+    ``untuned`` ignores the YAML's tuned ``<id>-residual-<mode>`` entry."""
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
@@ -108,7 +112,8 @@ def train(
         if algo not in ALGOS:
             raise SystemExit(f"unknown algorithm {algo!r}; choose one of {list(ALGOS)}")
         path = hyperparams_file or hyperparams.default_file(algo)
-        params = {**hyperparams.load(env_id, residual=base is not None, path=path, mode=residual_mode),
+        params = {**hyperparams.load(env_id, residual=base is not None, path=path,
+                                     mode=None if untuned else residual_mode),
                   **(overrides or {})}
         env_kwargs = _merge(params.get("env_kwargs") or {}, env_kwargs or {})
         if base is not None:
@@ -174,6 +179,7 @@ def train(
         CheckpointCallback(max(1, checkpoint_freq // n_envs), str(out / "checkpoints"), save_vecnormalize=True),
         _SaveForResume(out, max(1, checkpoint_freq // n_envs)),
         *([callback] if callback is not None else []),
+        *([_TimeBudget(time_budget_s)] if time_budget_s is not None else []),
     ])
     start = time.perf_counter()
     try:
@@ -182,6 +188,8 @@ def train(
         _save_state(model, out)
         record["wall_time_s"] = time.perf_counter() - start + float(previous.get("wall_time_s", 0.0))
         record["completed_timesteps"] = int(model.num_timesteps)
+        if time_budget_s is not None:
+            record["time_budget_s"] = time_budget_s
         (out / "run.json").write_text(json.dumps(record, indent=2))
     finally:  # also when a callback stops the run (a pruned tuning trial)
         venv.close()  # flushes and closes monitor.csv
@@ -221,6 +229,20 @@ def _save_state(model: Any, out: Path) -> None:
         venv.save(str(out / "vecnormalize.pkl"))
     if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
         model.save_replay_buffer(str(out / "replay_buffer.pkl"))
+
+
+def _TimeBudget(seconds: float):
+    """Stops training once ``seconds`` of wall time have passed since it started."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class TimeBudget(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.start = time.perf_counter()
+
+        def _on_step(self) -> bool:
+            return time.perf_counter() - self.start < seconds
+
+    return TimeBudget()
 
 
 def _SaveForResume(out: Path, every: int):
@@ -288,6 +310,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--eval-cases", type=int, default=None, help="use only the first N validation cases")
     p.add_argument("--eval-freq", type=int, default=20_000, help="timesteps between evaluations")
     p.add_argument("--checkpoint-freq", type=int, default=100_000)
+    p.add_argument("--untuned", action="store_true", help="ignore the tuned <env>-residual-<mode> entry of the YAML")
+    p.add_argument("--time-budget", type=float, default=None, metavar="SECONDS",
+                   help="stop after this much training wall time (equal wall-clock comparisons)")
     p.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON object of gymnasium.make keywords")
     p.add_argument("--progress-bar", action="store_true")
     p.add_argument("--resume", type=Path, default=None, help="continue the run in this folder")
@@ -299,7 +324,8 @@ def main(argv: list[str] | None = None) -> int:
     run = train(
         args.resume or args.out, env_id=args.env, base=args.base, residual_mode=mode, seed=args.seed,
         timesteps=args.timesteps, algo=args.algo, hyperparams_file=args.hyperparams,
-        overrides=hyperparams.parse_overrides(args.params), eval_suite=args.eval_suite,
+        overrides=hyperparams.parse_overrides(args.params), time_budget_s=args.time_budget,
+        untuned=args.untuned, eval_suite=args.eval_suite,
         eval_cases=args.eval_cases, eval_freq=args.eval_freq, checkpoint_freq=args.checkpoint_freq,
         progress_bar=args.progress_bar, env_kwargs=args.env_kwargs, resume=args.resume is not None,
     )
