@@ -251,7 +251,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--timesteps", type=int, default=200_000, help="training steps per trial")
     p.add_argument("--startup", type=int, default=5, help="random trials before TPE, and before pruning")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--jobs", type=int, default=1, help="worker processes sharing the study")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes sharing the study (--ray: trials at once)")
+    p.add_argument("--ray", action="store_true", help="run the trials on Ray Tune (training.tune_ray)")
+    p.add_argument("--address", default=None, help="--ray: a Ray cluster (default: RAY_ADDRESS, else local)")
+    p.add_argument("--ray-storage-path", default=None, help="--ray: Tune's storage (default: OUT/ray)")
     p.add_argument("--storage", default=None, help="journal file or RDB URL (default: OUT/study.journal)")
     p.add_argument("--study", default=None, help="study name (default: env/algo/mode/base)")
     p.add_argument("--out", type=Path, default=None, help="trial run folders (default: runs/tune/ENV-ALGO-MODE)")
@@ -268,7 +271,11 @@ def main(argv: list[str] | None = None) -> int:
     args.out = args.out or Path("runs/tune") / f"{args.env}-{args.algo}-{args.residual_mode}"
     args.storage = args.storage or str(Path(args.out) / "study.journal")
     Path(args.out).mkdir(parents=True, exist_ok=True)
-    if args.jobs > 1:
+    if args.ray:
+        from training.tune_ray import run_search
+
+        run_search(args)
+    elif args.jobs > 1:
         with ProcessPoolExecutor(args.jobs) as pool:
             list(pool.map(_worker, [args] * args.jobs, range(args.jobs)))
     else:
