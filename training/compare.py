@@ -181,6 +181,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--limit", type=int, default=None, help="evaluate only the first N cases")
     p.add_argument("--final", action="store_true", help="use each run's final model instead of the best one")
     p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--ray", action="store_true", help="spread cases x policies over Ray workers (same output)")
+    p.add_argument("--address", default=None, help="--ray: a Ray cluster to join (default: RAY_ADDRESS, else local)")
+    p.add_argument("--num-cpus", type=int, default=None, help="--ray: CPUs of the Ray started here (default: all)")
     args = p.parse_args(argv)
     suite = load_suite(args.cases or args.suite)
     if args.limit:
@@ -191,7 +194,12 @@ def main(argv: list[str] | None = None) -> int:
     if oracle and f"{oracle}-tuned" in registry.tuned_presets(env.core):
         oracle = f"{oracle}-tuned"  # the oracle with gains tuned like the baselines'
     specs = args.policy or list(env.controllers) + ([oracle] if oracle else [])
-    results = evaluate(suite, specs, best=not args.final)
+    if args.ray:
+        from training.parallel_eval import evaluate_ray
+
+        results = evaluate_ray(suite, specs, best=not args.final, address=args.address, num_cpus=args.num_cpus)
+    else:
+        results = evaluate(suite, specs, best=not args.final)
     summary = summarize(suite, results)
     curves = [d for spec in specs for d in parse_policy(spec)[1]]
     write_outputs(args.out, suite, results, summary, curves)
