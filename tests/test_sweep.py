@@ -79,6 +79,19 @@ def test_grid_ends_with_a_row_a_checkpoint_and_a_run_folder_per_trial(grid):
         assert (Path(r["run_dir"]) / "best" / "best_model.zip").exists()
 
 
+def test_a_trial_trains_the_model_training_train_trains(grid, tmp_path):
+    import torch
+    from stable_baselines3 import PPO
+
+    from training.train import train
+
+    out, _, _ = grid
+    direct = train(tmp_path / "direct", env_id="AUVDepth-v1", base="ct-aftc-tuned", residual_mode="force", seed=1,
+                   timesteps=TINY["timesteps"], eval_cases=1, eval_freq=TINY["eval_freq"], checkpoint_freq=1024)
+    a, b = (PPO.load(str(d / "model.zip"), device="cpu").policy.parameters() for d in (direct, out / "force-s1"))
+    assert all(torch.equal(x, y) for x, y in zip(a, b))
+
+
 def test_a_trial_that_fails_once_is_retried(grid):
     out, rows, marker = grid
     assert marker.exists()  # gains-s1 raised once ...

@@ -20,7 +20,9 @@ Variant keys: ``env_id``, ``algo``, ``base``, ``residual_mode``, ``env_kwargs``
 ``report_freq`` (timesteps between Tune reports, each with a checkpoint).
 
 Every (variant, seed) is one trial of a function trainable with 1 CPU and one torch
-thread; Ray runs as many at once as the cluster has CPUs. Ray starts embedded here
+thread; Ray runs as many at once as the cluster has CPUs (reusing the worker processes
+between trials, which saves their imports; a trial's model is still bit for bit the one
+``training.train`` trains with the same arguments, tested). Ray starts embedded here
 (``--num-cpus``) unless ``--address`` or ``RAY_ADDRESS`` names a cluster. A trial
 builds its envs itself from the plain dicts of its config (no env object is ever
 pickled), trains in a scratch folder and reports every ``report_freq`` timesteps
@@ -240,7 +242,7 @@ def build_tuner(sweep: dict[str, Any], storage_path: Path | str, max_failures: i
                      "seed": tune.grid_search(sweep["seeds"]),
                      "variants": {v["name"]: v for v in sweep["variants"]}},
         tune_config=tune.TuneConfig(trial_name_creator=trial_name, trial_dirname_creator=trial_name,
-                                    max_concurrent_trials=max_concurrent),
+                                    max_concurrent_trials=max_concurrent, reuse_actors=True),
         run_config=tune.RunConfig(
             name=sweep["name"], storage_path=storage, verbose=verbose, callbacks=callbacks,
             failure_config=tune.FailureConfig(max_failures=max_failures),

@@ -189,7 +189,8 @@ def run_search(args: argparse.Namespace) -> None:
         tuner = tune.Tuner(
             fn,
             tune_config=tune.TuneConfig(search_alg=searcher, scheduler=scheduler, num_samples=remaining,
-                                        max_concurrent_trials=max(1, args.jobs), trial_name_creator=trial_name,
+                                        max_concurrent_trials=max(1, args.jobs), reuse_actors=True,
+                                        trial_name_creator=trial_name,
                                         trial_dirname_creator=trial_name),
             run_config=tune.RunConfig(name=name, storage_path=storage_uri(storage), verbose=1),
         )
