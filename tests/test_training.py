@@ -49,9 +49,11 @@ def test_resume_continues_the_timestep_count(tiny_run, tmp_path):
 
     copy = tmp_path / "resumed"
     shutil.copytree(tiny_run, copy)
+    first = PPO.load(str(tiny_run / "model.zip"), device="cpu").num_timesteps
     train(copy, timesteps=1024, resume=True, eval_cases=2, eval_freq=512)
-    assert PPO.load(str(copy / "model.zip"), device="cpu").num_timesteps >= 2048
-    assert json.loads((copy / "run.json").read_text())["timesteps"] == 2048
+    # --timesteps on a resume asks for that many more steps than the run had made.
+    assert PPO.load(str(copy / "model.zip"), device="cpu").num_timesteps >= first + 1024
+    assert json.loads((copy / "run.json").read_text())["timesteps"] == first + 1024
 
 
 def test_same_seed_same_model(tmp_path):

@@ -145,7 +145,7 @@ def _pruning_callback(trial: Any, suite: Suite, cases: int | None, env_kwargs: d
     return Report()
 
 
-def _study(args: argparse.Namespace):
+def _study(args: argparse.Namespace, worker: int = 0):
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -159,7 +159,8 @@ def _study(args: argparse.Namespace):
     return optuna.create_study(
         study_name=args.study or f"{args.env}/{args.algo}/{args.residual_mode}/{args.base}",
         storage=storage, load_if_exists=True, direction="minimize",
-        sampler=optuna.samplers.TPESampler(seed=args.seed, n_startup_trials=args.startup),
+        # Each worker its own sampler stream: with one seed they would draw the same trials.
+        sampler=optuna.samplers.TPESampler(seed=args.seed + 1000 * worker, n_startup_trials=args.startup),
         pruner=optuna.pruners.MedianPruner(n_startup_trials=args.startup, n_warmup_steps=args.timesteps // 3),
     )
 
@@ -170,7 +171,7 @@ def _worker(args: argparse.Namespace, worker: int) -> None:
 
     from training.train import train
 
-    study = _study(args)
+    study = _study(args, worker)
     suite = load_suite(args.suite)
     base = suite_means(ClassicalPolicy(args.base), suite, args.cases)
     space = off_policy_space if args.algo in OFF_POLICY else ppo_space
