@@ -182,3 +182,13 @@ def test_a_time_budget_stops_training_early(tmp_path):
     record = json.loads((run / "run.json").read_text())
     assert record["time_budget_s"] == 2.0 and 0 < record["completed_timesteps"] < 10**7
     assert record["wall_time_s"] < 60
+
+
+@pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).parents[1] / "training" / "sweeps").glob("*.yaml")),
+                         ids=lambda p: p.name)
+def test_shipped_sweep_files_load_and_name_registered_modes(path):
+    from training.sweep import load_sweep
+
+    sweep = load_sweep(path)  # validates keys, algorithms and residual modes
+    assert sweep["variants"] and sweep["seeds"]
+    assert all(v["env_id"] in SPECS for v in sweep["variants"])
