@@ -30,12 +30,29 @@ pub enum CoreError {
          reset it with reset(options={{'reset_mask': mask}}) before stepping"
     )]
     BatchEnvOver { env: usize },
+    /// A policy export ([`crate::policy`]) that cannot be loaded or does not fit: the
+    /// file at fault and the manifest field or tensor name.
+    #[error("policy export `{file}`: `{field}`: {reason}")]
+    Policy {
+        file: String,
+        field: String,
+        reason: String,
+    },
 }
 
 impl CoreError {
     /// Shorthand for a [`CoreError::Config`].
     pub fn config(field: impl Into<String>, reason: impl Into<String>) -> Self {
         CoreError::Config {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// Shorthand for a [`CoreError::Policy`].
+    pub fn policy(file: impl Into<String>, field: impl Into<String>, reason: impl Into<String>) -> Self {
+        CoreError::Policy {
+            file: file.into(),
             field: field.into(),
             reason: reason.into(),
         }

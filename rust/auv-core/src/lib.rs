@@ -7,11 +7,13 @@
 //! trajectories) -> `vehicles` (each vehicle's model, actuators, disturbance, plant
 //! and its paper's controllers) -> `tasks` (each vehicle-and-task pair: config,
 //! episode draw, closed loop, observation/reward/envelope, its `Task` impl).
+//! `policy` runs an exported learned policy on any task's env (it uses `sim` only).
 //! Nothing here knows about Python.
 
 pub mod config;
 pub mod error;
 pub mod integrate;
+pub mod policy;
 pub mod presets;
 pub mod processes;
 pub mod rng;

@@ -11,6 +11,7 @@ pub fn to_py_err(err: CoreError) -> PyErr {
         CoreError::UnknownKey { field, .. } => ("UnknownConfigKeyError", Some(field.clone())),
         CoreError::ConfigType { field, .. } => ("ConfigTypeError", Some(field.clone())),
         CoreError::Config { field, .. } => ("ConfigError", Some(field.clone())),
+        CoreError::Policy { field, .. } => ("ConfigError", Some(field.clone())),
         CoreError::Action { .. } => ("ActionError", None),
         CoreError::ResetNeeded | CoreError::EpisodeOver | CoreError::BatchEnvOver { .. } => ("ResetNeededError", None),
     };
