@@ -8,6 +8,7 @@ mod depth;
 mod errors;
 mod native;
 mod pitch;
+mod policy;
 mod rov;
 mod simulate;
 
@@ -57,6 +58,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<rov::PyRovBatch>()?;
     m.add_class::<pitch::PyPitchEnv>()?;
     m.add_class::<pitch::PyPitchBatch>()?;
+    m.add_class::<policy::PyPolicy>()?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(tuned_presets, m)?)?;
     m.add_function(wrap_pyfunction!(depth::simulate_base, m)?)?;
