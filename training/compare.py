@@ -25,6 +25,7 @@ import numpy as np
 from auv_gym import registry
 from auv_gym.suite import Suite, load_suite, validate_cases
 from training.evaluate import ClassicalPolicy, PPOPolicy, Trace, case_metrics, run_case
+from training.export_policy import ExportPolicy, is_export_spec
 from training.stats import bootstrap_ci, paired_difference
 
 METRICS = (
@@ -46,7 +47,8 @@ def evaluate(suite: Suite, specs: list[str], best: bool = True) -> dict[str, Any
     results: dict[str, Any] = {}
     for spec in specs:
         label, dirs = parse_policy(spec)
-        policies = [ClassicalPolicy(label)] if not dirs else [PPOPolicy(label, Path(d), best) for d in dirs]
+        policies = [ClassicalPolicy(label)] if not dirs else [
+            ExportPolicy.from_spec(label, d) if is_export_spec(d) else PPOPolicy(label, Path(d), best) for d in dirs]
         oracle = bool(policies[0].oracle)
         per_seed = []
         traces: dict[str, Trace] = {}
