@@ -44,7 +44,8 @@ def sac_run(folder: Path) -> Path:
     venv.obs_rms.mean = rng.normal(0.0, 0.5, dim)
     venv.obs_rms.var = rng.uniform(0.01, 2.0, dim)
     venv.obs_rms.var[::4] = 1e-3
-    model = SAC("MlpPolicy", venv, policy_kwargs={"net_arch": [64, 64]}, buffer_size=100, seed=5, device="cpu")
+    model = SAC("MlpPolicy", venv, policy_kwargs={"net_arch": [64, 64]}, buffer_size=100, seed=5,
+                device="cpu")
     with torch.no_grad():
         model.policy.actor.mu.weight.mul_(10.0)
     folder.mkdir(parents=True)
@@ -66,7 +67,8 @@ def write(name: str, run_dir: Path, seed: int) -> None:
     shutil.rmtree(dest, ignore_errors=True)
     export(run_dir, dest)
     manifest = json.loads((dest / "policy.json").read_text())
-    manifest["source"]["run_dir"] = str(run_dir.relative_to(ROOT)) if run_dir.is_relative_to(ROOT) else "<tmp>"
+    inside = run_dir.is_relative_to(ROOT)
+    manifest["source"]["run_dir"] = str(run_dir.relative_to(ROOT)) if inside else "<tmp>"
     (dest / "policy.json").write_text(json.dumps(manifest, indent=2) + "\n")
     model, run, stats = load_model(run_dir)
     normalizer = load_normalizer(stats, run["env_id"], run["env_kwargs"])

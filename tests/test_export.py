@@ -51,7 +51,8 @@ def make_run(folder: Path, algo: str, saturate: bool) -> Path:
     venv.obs_rms.var = rng.uniform(0.01, 2.0, dim)
     venv.obs_rms.var[::4] = 1e-3  # |z| > 10 for most observations on these channels
     kwargs = {} if algo == "ppo" else {"buffer_size": 1000, "learning_starts": 0}
-    model = algo_class(algo)("MlpPolicy", venv, policy_kwargs={"net_arch": [64, 64]}, seed=0, device="cpu", **kwargs)
+    model = algo_class(algo)("MlpPolicy", venv, policy_kwargs={"net_arch": [64, 64]}, seed=0, device="cpu",
+                             **kwargs)
     head = model.policy.action_net if algo == "ppo" else model.policy.actor.mu
     with torch.no_grad():
         if saturate and algo == "ppo":
@@ -62,8 +63,8 @@ def make_run(folder: Path, algo: str, saturate: bool) -> Path:
     folder.mkdir(parents=True)
     model.save(str(folder / "model.zip"))
     venv.save(str(folder / "vecnormalize.pkl"))
-    run = {"env_id": ENV_ID, "base": "ct-aftc-dzc", "residual_mode": "force", "seed": 0, "env_kwargs": ENV_KWARGS,
-           "hyperparams": {"policy": "MlpPolicy", "normalize": True}, "algo": algo}
+    run = {"env_id": ENV_ID, "base": "ct-aftc-dzc", "residual_mode": "force", "seed": 0,
+           "env_kwargs": ENV_KWARGS, "hyperparams": {"policy": "MlpPolicy", "normalize": True}, "algo": algo}
     (folder / "run.json").write_text(json.dumps(run, indent=2))
     venv.close()
     return folder
@@ -228,7 +229,8 @@ def test_the_command_line_writes_the_three_files(ws, tmp_path):
     from training.export import main
 
     assert main([str(ws.run("ppo")), "--out", str(tmp_path / "cli")]) == 0
-    assert {p.name for p in (tmp_path / "cli").iterdir()} == {"policy.json", "policy.safetensors", "policy.onnx"}
+    names = {p.name for p in (tmp_path / "cli").iterdir()}
+    assert names == {"policy.json", "policy.safetensors", "policy.onnx"}
 
 
 def test_unsupported_actors_are_refused_by_name(tmp_path):

@@ -90,11 +90,14 @@ def actor_layers(model: Any, algo: str) -> tuple[list[tuple[Any, str]], dict[str
     else:
         raise ValueError(f"cannot export algorithm {algo!r}: choose one of ppo, sac, tqc")
     if not isinstance(extractor, FlattenExtractor):
-        raise ValueError(f"cannot export features extractor {type(extractor).__name__}: only MlpPolicy's FlattenExtractor")
+        name = type(extractor).__name__
+        raise ValueError(f"cannot export features extractor {name}: only MlpPolicy's FlattenExtractor")
     mean_clamp = None
     if isinstance(head, nn.Sequential):  # gSDE: Linear then Hardtanh(-clip_mean, clip_mean)
         modules = list(head)
-        if len(modules) != 2 or not isinstance(modules[1], nn.Hardtanh) or modules[1].min_val != -modules[1].max_val:
+        clamp = modules[1] if len(modules) == 2 else None
+        symmetric = isinstance(clamp, nn.Hardtanh) and clamp.min_val == -clamp.max_val
+        if not symmetric:
             raise ValueError(f"cannot export action head {head}")
         head, mean_clamp = modules[0], float(modules[1].max_val)
     layers: list[tuple[Any, str]] = []
@@ -108,7 +111,8 @@ def actor_layers(model: Any, algo: str) -> tuple[list[tuple[Any, str]], dict[str
     if not isinstance(head, nn.Linear):
         raise ValueError(f"cannot export action head {head!r}")
     layers.append((head, "identity"))
-    post = {"mean_clamp": mean_clamp, "squash": "tanh" if squash else "none", "bounds": "unscale" if squash else "clip"}
+    post = {"mean_clamp": mean_clamp, "squash": "tanh" if squash else "none",
+            "bounds": "unscale" if squash else "clip"}
     return layers, post
 
 
@@ -145,6 +149,7 @@ def export(run_dir: Path, out: Path, best: bool = True, onnx: bool = True) -> Pa
     config = env.unwrapped.config
     scenario = env.unwrapped._scenario
     obs_dim, action_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    has_base = config.get("base_controller", "none") != "none"
     env.close()
     if model.observation_space.shape != (obs_dim,) or model.action_space.shape != (action_dim,):
         raise ValueError(f"{run_dir}: the model's spaces do not match {env_id} with {env_kwargs}")
@@ -161,7 +166,8 @@ def export(run_dir: Path, out: Path, best: bool = True, onnx: bool = True) -> Pa
             "weight": f"layers.{i}.weight", "bias": f"layers.{i}.bias",
             "in_features": int(w.shape[1]), "out_features": int(w.shape[0]), "activation": activation,
         })
-    observation: dict[str, Any] = {"dim": int(obs_dim), "normalize": normalizer is not None and bool(normalizer.norm_obs)}
+    normalize = normalizer is not None and bool(normalizer.norm_obs)
+    observation: dict[str, Any] = {"dim": int(obs_dim), "normalize": normalize}
     if observation["normalize"]:
         tensors["obs_norm.mean"] = np.asarray(normalizer.obs_rms.mean, np.float64)
         tensors["obs_norm.var"] = np.asarray(normalizer.obs_rms.var, np.float64)
@@ -183,7 +189,7 @@ def export(run_dir: Path, out: Path, best: bool = True, onnx: bool = True) -> Pa
             "observation_dim": int(obs_dim),
             "action_dim": int(action_dim),
             "base_controller": config.get("base_controller"),
-            "residual_mode": config.get("residual_mode") if config.get("base_controller", "none") != "none" else None,
+            "residual_mode": config.get("residual_mode") if has_base else None,
             "residual": config.get("residual"),
         },
         "observation": observation,
@@ -270,7 +276,8 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dir", type=Path, help="a training run folder (run.json, model.zip, best/)")
     p.add_argument("--out", type=Path, required=True, help="the export folder to write")
-    p.add_argument("--final", action="store_true", help="export the final model instead of the validation-best one")
+    p.add_argument("--final", action="store_true",
+                   help="export the final model instead of the validation-best one")
     p.add_argument("--no-onnx", action="store_true", help="skip the ONNX file (no torch.onnx needed)")
     args = p.parse_args(argv)
     out = export(args.run_dir, args.out, best=not args.final, onnx=not args.no_onnx)
