@@ -11,7 +11,9 @@ use crate::StepOutcome;
 ///
 /// The policy sees the observation rounded to float32, as the Python env hands it to
 /// SB3 (the agent was trained on those), so a Rust episode retraces the Python one.
-/// Stepping allocates nothing.
+/// The policy's side of a step allocates nothing (its buffers are the runner's and the
+/// policy's, sized once); the env's step is the core's own (with a Paper A base it
+/// currently allocates in the fuzzy compensators' basis functions).
 #[derive(Debug, Clone)]
 pub struct PolicyRunner<T: Task> {
     env: Env<T>,
