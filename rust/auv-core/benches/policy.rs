@@ -1,7 +1,7 @@
 //! Criterion benches of the learned controller: one policy evaluation of the shipped
-//! [64, 64] architecture, and an agent step of the residual AUVDepth env with the
-//! policy choosing the action against the same step with a fixed action (the physics
-//! alone). `cargo bench -p auv-core --bench policy`; percentiles: `--bench policy_latency`.
+//! [64, 64] architecture, and an agent step of the residual AUVDepth env (`ct-aftc-dzc`)
+//! with the policy choosing the action against the same step with a fixed action (the
+//! physics and the base controller alone). `cargo bench -p auv-core --bench policy`; percentiles: `--bench policy_latency`.
 
 // A bench is never reached from Python: failing loudly on a broken setup is right here.
 #![allow(clippy::expect_used)]
@@ -39,7 +39,9 @@ fn depth_env(base: BaseController) -> DepthEnv {
 
 fn bench_in_loop(c: &mut Criterion) {
     let mut group = c.benchmark_group("agent step (50 substeps)");
-    for base in [BaseController::None, BaseController::CtAftcDzc] {
+    // With the base controller, so neither action ends the episode (resets would be timed too).
+    {
+        let base = BaseController::CtAftcDzc;
         let mut env = depth_env(base);
         let mut obs = vec![0.0; env.observation_dim()];
         env.reset(Some(0), &mut obs).expect("reset");
