@@ -1,6 +1,10 @@
 //! A dense network evaluated in f64 with buffers allocated once: [`Mlp::forward`]
 //! allocates nothing, indexes nothing (every loop is a zip over exactly sized slices)
 //! and cannot panic.
+//!
+//! The hidden layers' tanh is [`tanh`], a branch-free evaluation within 4e-16 of the
+//! standard library's (absolute), about twice as fast, which halves the [64, 64]
+//! tanh policy's evaluation time (most of it was spent in `f64::tanh`).
 
 use super::manifest::Activation;
 use crate::error::{CoreError, CoreResult};
@@ -10,7 +14,7 @@ impl Activation {
     #[inline]
     pub fn apply(self, x: f64) -> f64 {
         match self {
-            Activation::Tanh => x.tanh(),
+            Activation::Tanh => tanh(x),
             Activation::Relu => {
                 if x < 0.0 {
                     0.0
@@ -82,7 +86,8 @@ impl Dense {
         self.activation
     }
 
-    /// `out = act(W x + b)`; `x` and `out` have the layer's lengths.
+    /// `out = act(W x + b)`; `x` and `out` have the layer's lengths. The activation is a
+    /// second pass over `out`, which the compiler vectorizes.
     #[inline]
     fn apply(&self, x: &[f64], out: &mut [f64]) {
         for ((y, row), b) in out
@@ -90,8 +95,58 @@ impl Dense {
             .zip(self.weight.chunks_exact(self.in_features))
             .zip(&self.bias)
         {
-            *y = self.activation.apply(b + dot(row, x));
+            *y = b + dot(row, x);
         }
+        let activation = self.activation;
+        for y in out.iter_mut() {
+            *y = activation.apply(*y);
+        }
+    }
+}
+
+/// 1.5 * 2^52: adding it to a float of magnitude below 2^51 rounds it to an integer,
+/// held in the low bits of the sum.
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+
+/// tanh(x), within 4e-16 of `f64::tanh` (absolute) for every x; NaN stays NaN, +-inf
+/// gives +-1 and -0 gives -0. Branch-free: tanh|x| = (1 - e) / (1 + e) with
+/// e = exp(-2 min(|x|, 20)) (tanh 20 is 1 in f64), exp by range reduction to
+/// r in [-ln 2 / 2, ln 2 / 2] (Cody-Waite split of ln 2), a degree-13 Taylor polynomial
+/// (truncation below 1e-17) and the power of two assembled from the rounded exponent's bits.
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    // 1 / n! for n = 13 down to 0, Horner's order.
+    const C: [f64; 14] = [
+        1.0 / 6_227_020_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ];
+    let y = -2.0 * x.abs().min(20.0); // in [-40, 0]; NaN becomes -40 here and is restored below
+    let shifted = y * std::f64::consts::LOG2_E + ROUND_MAGIC;
+    let k = shifted - ROUND_MAGIC; // round(y / ln 2), in [-58, 0]
+    let r = (y - k * LN2_HI) - k * LN2_LO;
+    let p = C.iter().fold(0.0, |p, c| p * r + c);
+    // 2^k: the rounded exponent sits in the low bits of `shifted` (two's complement).
+    let k_bits = shifted.to_bits().wrapping_sub(ROUND_MAGIC.to_bits());
+    let e = p * f64::from_bits(k_bits.wrapping_add(1023) << 52);
+    let t = ((1.0 - e) / (1.0 + e)).copysign(x);
+    if x.is_nan() {
+        x
+    } else {
+        t
     }
 }
 
@@ -198,7 +253,9 @@ mod tests {
             (0.3f64 + 1.2).max(0.0),
         ];
         let y = (0.05 + 0.5 * h[0] - 0.25 * h[1] + 2.0 * h[2]).tanh();
-        assert_eq!(mlp.forward(), &[y]);
+        let out = mlp.forward();
+        assert_eq!(out.len(), 1);
+        approx::assert_abs_diff_eq!(out[0], y, epsilon = 1e-15);
     }
 
     #[test]
@@ -209,6 +266,39 @@ mod tests {
             let expected: f64 = w.iter().zip(&x).map(|(a, b)| a * b).sum();
             approx::assert_relative_eq!(dot(&w, &x), expected, max_relative = 1e-14);
         }
+    }
+
+    #[test]
+    fn tanh_is_within_4e_16_of_the_standard_library() {
+        let mut worst: f64 = 0.0;
+        let mut x = -45.0;
+        while x < 45.0 {
+            worst = worst.max((tanh(x) - x.tanh()).abs());
+            x += 3.7e-5;
+        }
+        for x in [
+            0.0,
+            1e-300,
+            5e-324,
+            1e-12,
+            1e-8,
+            0.346,
+            0.347,
+            19.999,
+            20.0,
+            20.001,
+            700.0,
+            f64::MAX,
+        ] {
+            for x in [x, -x] {
+                worst = worst.max((tanh(x) - x.tanh()).abs());
+            }
+        }
+        assert!(worst <= 4e-16, "{worst:e}");
+        assert_eq!(tanh(f64::INFINITY), 1.0);
+        assert_eq!(tanh(f64::NEG_INFINITY), -1.0);
+        assert!(tanh(-0.0).is_sign_negative() && tanh(-0.0) == 0.0);
+        assert!(tanh(f64::NAN).is_nan());
     }
 
     #[test]
