@@ -115,8 +115,9 @@ const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 /// (truncation below 1e-17) and the power of two assembled from the rounded exponent's bits.
 #[inline]
 pub fn tanh(x: f64) -> f64 {
-    const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    // ln 2 = LN2_HI + LN2_LO, LN2_HI with its low 21 bits zero so k * LN2_HI is exact (fdlibm's split).
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
     // 1 / n! for n = 13 down to 0, Horner's order.
     const C: [f64; 14] = [
         1.0 / 6_227_020_800.0,
