@@ -34,7 +34,7 @@ ENV_KWARGS = {"base_controller": "ct-aftc-dzc", "residual_mode": "force"}
 PRETRAINED = Path(__file__).resolve().parents[1] / "training" / "pretrained" / "residual-s0"
 
 
-def make_run(folder: Path, algo: str, saturate: bool) -> Path:
+def make_run(folder: Path, algo: str, saturate: bool, normalize: bool = True) -> Path:
     """A run folder of an untrained ``algo`` agent on the residual AUVDepth-v1 env, with
     nontrivial VecNormalize statistics (some variances small, so typical observations
     normalize past the clip) and random output biases; with ``saturate`` its output
@@ -62,9 +62,11 @@ def make_run(folder: Path, algo: str, saturate: bool) -> Path:
         head.bias.uniform_(-0.5, 0.5) if saturate else head.bias.uniform_(-0.1, 0.1)
     folder.mkdir(parents=True)
     model.save(str(folder / "model.zip"))
-    venv.save(str(folder / "vecnormalize.pkl"))
+    if normalize:
+        venv.save(str(folder / "vecnormalize.pkl"))
     run = {"env_id": ENV_ID, "base": "ct-aftc-dzc", "residual_mode": "force", "seed": 0,
-           "env_kwargs": ENV_KWARGS, "hyperparams": {"policy": "MlpPolicy", "normalize": True}, "algo": algo}
+           "env_kwargs": ENV_KWARGS, "hyperparams": {"policy": "MlpPolicy", "normalize": normalize},
+           "algo": algo}
     (folder / "run.json").write_text(json.dumps(run, indent=2))
     venv.close()
     return folder
@@ -213,6 +215,25 @@ def test_a_rust_episode_retraces_python_driving_sb3(name, ws):
     assert error <= DEPTH_TOL
     assert len(depth) == 400 and not episode["terminated"]  # a whole 20 s episode
     np.testing.assert_allclose(episode["obs"][: len(python_obs)], python_obs, atol=1e-5)
+
+
+def test_a_run_without_statistics_exports_without_normalization(tmp_path):
+    pytest.importorskip("onnxruntime")
+    import onnxruntime as ort
+
+    from training.export import export
+
+    run = make_run(tmp_path / "raw", "ppo", saturate=True, normalize=False)
+    out = export(run, tmp_path / "raw-export")
+    assert json.loads((out / "policy.json").read_text())["observation"] == {"dim": 15, "normalize": False}
+    ref = Reference(run)
+    assert ref.normalizer is None
+    obs = np.random.default_rng(3).normal(0.0, 3.0, (200, 15)).astype(np.float32)
+    expected = ref.act(obs)
+    session = ort.InferenceSession(str(out / "policy.onnx"), providers=["CPUExecutionProvider"])
+    onnx = session.run(None, {"obs": obs})[0]
+    assert np.abs(_core.Policy(str(out)).act(obs) - expected).max() <= ACTION_TOL
+    assert np.abs(onnx - expected).max() <= ACTION_TOL
 
 
 def test_the_comparison_evaluates_an_export(ws):

@@ -147,7 +147,7 @@ def export(run_dir: Path, out: Path, best: bool = True, onnx: bool = True) -> Pa
     env_id, env_kwargs = run["env_id"], dict(run["env_kwargs"])
     env = gym.make(env_id, **env_kwargs)
     config = env.unwrapped.config
-    scenario = env.unwrapped._scenario
+    scenario = env.spec.kwargs["scenario"]  # the registered default unless the run named one
     obs_dim, action_dim = env.observation_space.shape[0], env.action_space.shape[0]
     has_base = config.get("base_controller", "none") != "none"
     env.close()

@@ -8,7 +8,8 @@
 //! **Numerics.** Weights are stored as float32 (as trained) and the VecNormalize
 //! statistics as float64; everything is evaluated in f64. SB3 evaluates the network
 //! in float32, so the two agree to float32 rounding (about 1e-7 relative; the parity
-//! tests hold them to 1e-5 absolute).
+//! tests hold them to 1e-5 absolute). The hidden layers' tanh is [`mlp::tanh`], within
+//! 4e-16 of `f64::tanh`.
 //!
 //! **No allocation per call.** [`MlpPolicy::act`] writes into buffers sized when the
 //! export is loaded (a fixed architecture: the input, one output buffer per layer and
