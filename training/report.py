@@ -208,6 +208,9 @@ def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
         "- At limit: share of agent steps and actuator channels whose command was at or beyond its limit "
         "(0 without limits).",
         "- Success: no termination and |e| <= 0.1 m over the last 2 s.",
+        "- Return: the sum of the rewards of the policy's own env; a learned policy trained with other reward "
+        "weights (`reward.tracking`) earns other returns, so compare policies on J, which always uses the "
+        "benchmark's default weights.",
         "",
     ]
     lines += [f"![{f}]({f})" for f in figures]
