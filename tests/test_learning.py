@@ -192,3 +192,22 @@ def test_shipped_sweep_files_load_and_name_registered_modes(path):
     sweep = load_sweep(path)  # validates keys, algorithms and residual modes
     assert sweep["variants"] and sweep["seeds"]
     assert all(v["env_id"] in SPECS for v in sweep["variants"])
+
+
+def test_variants_table_and_frontier_plot_on_tiny_inputs(tmp_path):
+    from training import frontier, tune_classical, variants
+
+    run = tiny_train(tmp_path / "run", "AUVDepth-v1", "ppo", "gains")
+    table = tmp_path / "variants.md"
+    assert variants.main([str(run), "--out", str(table)]) == 0
+    rows = json.loads(table.with_suffix(".json").read_text())
+    assert len(rows) == 1 and rows[0]["algo"] == "ppo" and rows[0]["suite"] == "depth-val-v2"
+    assert np.isfinite(rows[0]["iae_change"]) and "| ppo | gains |" in table.read_text()
+    journal = tmp_path / "front.journal"
+    tune_classical.main(["--env", "AUVDepth-v1", "--controller", "ct", "--suite", "depth-val-v2", "--trials", "3",
+                         "--cases", "2", "--tv-budget", "1.5", "--storage", str(journal)])
+    png = tmp_path / "front.png"
+    assert frontier.main(["--suite", "depth-val-v2", "--base", "ct-aftc-tuned", "--frontier", str(journal),
+                          "--variants", str(table.with_suffix(".json")), "--points", "x=-0.01,0.02",
+                          "--out", str(png)]) == 0
+    assert png.stat().st_size > 10_000

@@ -39,7 +39,7 @@ def frontier_points(journals: list[Path]) -> list[tuple[float, float, str]]:
             best = best_feasible(study)
             if best is not None:
                 s = best.user_attrs["scores"]
-                out.append((s["iae"] + s["iae_yaw"], s["total_variation"], summary.study_name))
+                out.append((s["iae"] + s["iae_yaw"], s["total_variation"], f"{summary.study_name}: {len(study.trials)}"))
     return sorted(out, key=lambda p: p[1])
 
 
@@ -65,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     if front:
         xs = [100 * (tv / base["total_variation"] - 1) for _, tv, _ in front]
         ys = [100 * (iae / base["tracking"] - 1) for iae, _, _ in front]
-        ax.plot(xs, ys, "k:o", label="classical frontier: the gains tuned within a TV budget (150 trials each)")
+        trials = sorted({name.rsplit(": ", 1)[1] for *_, name in front})
+        ax.plot(xs, ys, "k:o", label=f"classical frontier: gains tuned within a TV budget ({'/'.join(trials)} trials)")
     if args.variants:
         rows = [r for r in json.loads(args.variants.read_text()) if r["suite"] == suite.name]
         for algo, marker in (("ppo", "s"), ("sac", "^"), ("tqc", "v")):
