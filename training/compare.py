@@ -70,16 +70,21 @@ def evaluate(suite: Suite, specs: list[str], best: bool = True) -> dict[str, Any
                 if k == 0:
                     traces[case.id] = trace
             per_seed.append({m: np.array([r[m] for r in rows]) for m in METRICS})
-        mean = {m: np.mean([s[m] for s in per_seed], axis=0) for m in METRICS}
-        results[label] = {
-            "classical": not dirs and not oracle,
-            "oracle": oracle,
-            "runs": dirs,
-            "per_case": mean,
-            "per_seed": per_seed,
-            "traces": traces,
-        }
+        results[label] = policy_result(dirs, oracle, per_seed, traces)
     return results
+
+
+def policy_result(dirs: list[str], oracle: bool, per_seed: list[dict[str, np.ndarray]],
+                  traces: dict[str, Trace]) -> dict[str, Any]:
+    """One policy's entry of :func:`evaluate`'s results (per-case means over its seeds)."""
+    return {
+        "classical": not dirs and not oracle,
+        "oracle": oracle,
+        "runs": dirs,
+        "per_case": {m: np.mean([s[m] for s in per_seed], axis=0) for m in METRICS},
+        "per_seed": per_seed,
+        "traces": traces,
+    }
 
 
 def summarize(suite: Suite, results: dict[str, Any]) -> dict[str, Any]:

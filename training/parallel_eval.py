@@ -67,7 +67,7 @@ def evaluate_ray(suite: Suite, specs: list[str], best: bool = True, address: str
                  num_cpus: int | None = None, chunks: int | None = None) -> dict[str, Any]:
     """``training.compare.evaluate`` on Ray: the same per-policy results. Each policy
     run's cases are split into ``chunks`` tasks (default: the cluster's CPUs), one CPU each."""
-    from training.compare import METRICS, parse_policy
+    from training.compare import METRICS, parse_policy, policy_result
     from training.evaluate import ClassicalPolicy
     from training.ray_session import cluster_cpus, ray_session
 
@@ -96,13 +96,5 @@ def evaluate_ray(suite: Suite, specs: list[str], best: bool = True, address: str
                 if k == 0:
                     traces = {case.id: trace for case, (_, trace) in zip(suite.cases, rows)}
                 per_seed.append({m: np.array([r[m] for r, _ in rows]) for m in METRICS})
-            mean = {m: np.mean([s[m] for s in per_seed], axis=0) for m in METRICS}
-            results[label] = {
-                "classical": not dirs and not oracle,
-                "oracle": oracle,
-                "runs": dirs,
-                "per_case": mean,
-                "per_seed": per_seed,
-                "traces": traces,
-            }
+            results[label] = policy_result(dirs, oracle, per_seed, traces)
     return results

@@ -93,8 +93,8 @@ def plots(out: Path, suite: Suite, results: dict[str, Any], summary: dict[str, A
     if runs:
         fig, ax = plt.subplots(figsize=(7, 4))
         for run in runs:
-            data = np.load(run / "evaluations.npz")
-            ax.plot(data["timesteps"], data["results"].mean(axis=1), marker=".", label=run.name)
+            with np.load(run / "evaluations.npz") as data:
+                ax.plot(data["timesteps"], data["results"].mean(axis=1), marker=".", label=run.name)
         ax.set_xlabel("timesteps")
         ax.set_ylabel("mean validation return")
         ax.set_title("learning curves (validation suite, deterministic policy)")

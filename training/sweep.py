@@ -177,7 +177,8 @@ def run_metrics(run: Path) -> dict[str, Any]:
                            "eval_mean_reward": float("nan"), "best_eval_mean_reward": float("nan"),
                            "wall_time_s": float(record.get("wall_time_s", float("nan")))}
     if (run / "evaluations.npz").exists():
-        means = np.load(run / "evaluations.npz")["results"].mean(axis=1)
+        with np.load(run / "evaluations.npz") as data:
+            means = data["results"].mean(axis=1)
         if means.size:
             out["eval_mean_reward"], out["best_eval_mean_reward"] = float(means[-1]), float(means.max())
     return out

@@ -210,12 +210,13 @@ def _continue_evaluations(evaluation: Any, path: Path) -> None:
     replaced only by a better model and ``evaluations.npz`` keeps its history."""
     if not path.exists():
         return
-    data = np.load(path)
-    evaluation.evaluations_timesteps = [int(t) for t in data["timesteps"]]
-    evaluation.evaluations_results = [list(r) for r in data["results"]]
-    evaluation.evaluations_length = [list(r) for r in data["ep_lengths"]]
-    if len(data["results"]):
-        evaluation.best_mean_reward = float(np.max(np.mean(data["results"], axis=1)))
+    with np.load(path) as data:
+        timesteps, results, lengths = data["timesteps"], data["results"], data["ep_lengths"]
+    evaluation.evaluations_timesteps = [int(t) for t in timesteps]
+    evaluation.evaluations_results = [list(r) for r in results]
+    evaluation.evaluations_length = [list(r) for r in lengths]
+    if len(results):
+        evaluation.best_mean_reward = float(np.max(np.mean(results, axis=1)))
 
 
 def _save_state(model: Any, out: Path) -> None:
