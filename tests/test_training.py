@@ -71,11 +71,11 @@ def test_same_seed_same_model(tmp_path):
 
 
 def test_reloaded_model_reproduces_its_evaluation_exactly(tiny_run):
-    from training.evaluate import PPOPolicy, case_metrics, run_case
+    from training.evaluate import LearnedPolicy, case_metrics, run_case
 
     suite = load_suite("depth-val-v1")
-    first = [case_metrics(run_case(PPOPolicy("p", tiny_run), c, suite.env_id)) for c in suite.cases[:2]]
-    again = [case_metrics(run_case(PPOPolicy("p", tiny_run), c, suite.env_id)) for c in suite.cases[:2]]
+    first = [case_metrics(run_case(LearnedPolicy("p", tiny_run), c, suite.env_id)) for c in suite.cases[:2]]
+    again = [case_metrics(run_case(LearnedPolicy("p", tiny_run), c, suite.env_id)) for c in suite.cases[:2]]
     np.testing.assert_equal(first, again)  # NaN-aware: v0 envs have no benchmark objective
     # ... and the EvalCallback's numbers for the best model (float32 rewards in SB3's monitor).
     evals = np.load(tiny_run / "evaluations.npz")
@@ -181,7 +181,7 @@ def test_hyperparams_resolve_the_residual_overrides():
     scratch = hyperparams.load("AUVDepth-v0", residual=False)
     residual = hyperparams.load("AUVDepth-v0", residual=True)
     assert "log_std_init" not in scratch["policy_kwargs"] and residual["policy_kwargs"]["log_std_init"] == -2.0
-    assert "n_envs" not in hyperparams.ppo_kwargs(residual)
+    assert "n_envs" not in hyperparams.algo_kwargs(residual)
     with pytest.raises(KeyError):
         hyperparams.load("CartPole-v1", residual=False)
 

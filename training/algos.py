@@ -78,16 +78,15 @@ def with_base_warmup(cls: Any, noise: float, seed: int) -> Any:
 
 
 def zero_mean_init(model: Any, log_std: float | None = None) -> None:
-    """Start a residual agent at the base controller: the action mean's last layer
-    scaled to 1 % (PPO's own initialization already does this) and zero bias, so
-    the initial mean action is ~0; for SAC/TQC also the state-dependent log std
-    starts at ``log_std`` (its last layer's bias)."""
+    """Start an off-policy (SAC/TQC) residual agent at the base controller: the
+    actor's mean layer scaled to 1 % with zero bias, so the initial mean action is ~0
+    (PPO's own initialization already does this), and the state-dependent log std
+    starting at ``log_std`` (its layer's bias)."""
     import torch
 
-    layer = getattr(model.policy, "action_net", None) or model.actor.mu
     with torch.no_grad():
-        layer.weight.mul_(0.01)
-        layer.bias.zero_()
-        if log_std is not None and hasattr(model, "actor"):
+        model.actor.mu.weight.mul_(0.01)
+        model.actor.mu.bias.zero_()
+        if log_std is not None:
             model.actor.log_std.weight.mul_(0.01)
             model.actor.log_std.bias.fill_(log_std)

@@ -235,6 +235,3 @@ def case_metrics(trace: Trace) -> dict[str, float]:
         "terminated": float(terminated),
     }
 
-
-PPOPolicy = LearnedPolicy
-"""The name from before SAC and TQC."""

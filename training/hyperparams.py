@@ -77,5 +77,3 @@ def _parse_dict_call(text: str) -> dict[str, Any]:
         raise ValueError(f"policy_kwargs must look like dict(key=value, ...), got {text!r}")
     return {kw.arg: ast.literal_eval(kw.value) for kw in node.keywords if kw.arg is not None}
 
-
-ppo_kwargs = algo_kwargs
