@@ -38,7 +38,10 @@ class _Batch:
         autoreset: str = "next_step",
         max_episode_steps: int | None = None,
         threads: int = 1,
+        kernel: str = "auto",
     ) -> None: ...
+    @property
+    def kernel(self) -> str: ...
     @property
     def num_envs(self) -> int: ...
     @property

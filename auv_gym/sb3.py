@@ -34,12 +34,12 @@ from auv_gym.vector import NativeBatch, check_num_envs
 def info_rows(info: dict[str, Any], num_envs: int) -> list[dict[str, Any]]:
     """Split a dict of per-env arrays into one dict per env.
 
-    The arrays come fresh from Rust at every step and nothing writes to them, so the
-    rows handed out are views of them (never overwritten later), and scalars become
-    Python numbers in one ``tolist()`` per key.
+    The arrays are the Rust batch's buffers, overwritten by its next step, so each
+    block is copied once and the rows handed out are views of the copy; scalars
+    become Python numbers in one ``tolist()`` per key.
     """
     keys = list(info)
-    columns = [list(v) if isinstance(v, np.ndarray) and v.ndim > 1 else
+    columns = [list(v.copy()) if isinstance(v, np.ndarray) and v.ndim > 1 else
                (v.tolist() if isinstance(v, np.ndarray) else list(v)) for v in info.values()]
     return [dict(zip(keys, row)) for row in zip(*columns)] if keys else [{} for _ in range(num_envs)]
 
@@ -99,7 +99,8 @@ class NativeSB3VecEnv(VecEnv):
         self.reset_infos = info_rows(info, self.num_envs)
         self._reset_seeds()
         self._reset_options()
-        return obs
+        # SB3 keeps the observation across the next step, which rewrites the buffer.
+        return obs.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = as_batch_actions(actions, self.num_envs, self.action_space.shape[0])
@@ -123,7 +124,7 @@ class NativeSB3VecEnv(VecEnv):
             # As DummyVecEnv does: every info says whether a time limit (not the MDP) ended it.
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
         dones = np.logical_or(terminated, truncated)
-        return obs, rewards.astype(np.float32), dones, infos
+        return obs.copy(), rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
         pass

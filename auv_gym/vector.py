@@ -39,14 +39,17 @@ def normalize_seeds(seed: int | list[int | None] | None, num_envs: int) -> list[
     return [None if s is None else int(s) for s in seeds]
 
 
-def with_masks(info: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
-    """Gymnasium's vector info layout: every key gets a ``_key`` boolean mask."""
+def with_masks(info: dict[str, Any], mask: np.ndarray, copy: bool = True) -> dict[str, Any]:
+    """Gymnasium's vector info layout: every key gets a ``_key`` boolean mask; with
+    ``copy``, arrays are copies of the batch's buffers (which its next call rewrites)."""
     out: dict[str, Any] = {}
     for key, value in info.items():
         if isinstance(value, dict):
-            value = with_masks(value, mask)
+            value = with_masks(value, mask, copy)
         elif isinstance(value, list):
             value = np.array(value, dtype=object)
+        elif copy and isinstance(value, np.ndarray):
+            value = value.copy()
         out[key] = value
         out[f"_{key}"] = mask.copy()
     return out
@@ -106,6 +109,13 @@ class NativeVectorEnv(gym.vector.VectorEnv):
             :class:`~auv_gym.errors.ResetNeededError` before any env moves).
         max_episode_steps: extra truncation after this many steps (as ``TimeLimit``).
         threads: worker threads across envs (1 = the calling thread only).
+        kernel: ``"auto"`` (default) steps groups of 16 envs together on the env's SIMD
+            lane kernel where it has one (AUVDepth, AUVPitch), bit-identical to
+            ``"scalar"``, the one-env-at-a-time reference path. :attr:`kernel` says
+            which path runs (e.g. ``"remus-lanes16-avx512"``).
+        copy: return copies (the default, as Gymnasium's ``SyncVectorEnv``). With
+            ``False``, observations, rewards, flags and info arrays are zero-copy views
+            of the Rust batch's buffers, valid until the next ``step`` or ``reset``.
         **config: the same keys as the single env's ``gymnasium.make`` keywords.
     """
 
@@ -119,6 +129,8 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         max_episode_steps: int | None = None,
         threads: int = 1,
+        kernel: str = "auto",
+        copy: bool = True,
         render_mode: str | None = None,
         **config: Any,
     ) -> None:
@@ -139,9 +151,16 @@ class NativeVectorEnv(gym.vector.VectorEnv):
             autoreset_mode=mode,
             max_episode_steps=max_episode_steps,
             threads=threads,
+            kernel=kernel,
+            copy=copy,
             **config,
         )
-        core = self._batch_class(scenario, to_json(config), num_envs, _RUST_MODES[mode], max_episode_steps, int(threads))
+        self.copy = bool(copy)
+        if not isinstance(kernel, str):
+            raise ConfigError(f"kernel must be 'auto' or 'scalar', got {kernel!r}", field="kernel")
+        core = self._batch_class(
+            scenario, to_json(config), num_envs, _RUST_MODES[mode], max_episode_steps, int(threads), kernel
+        )
         self._batch = NativeBatch(core, int(num_envs))
         self.num_envs = int(num_envs)
         self.autoreset_mode = mode
@@ -172,26 +191,36 @@ class NativeVectorEnv(gym.vector.VectorEnv):
                 raise err
         seeds = self._batch.rust_seeds(normalize_seeds(seed, self.num_envs), mask)
         obs, info = self._batch.core.reset(seeds, None if mask is None else mask.tolist())
-        return obs, with_masks(info, np.ones(self.num_envs, dtype=bool) if mask is None else mask)
+        if self.copy:
+            obs = obs.copy()
+        return obs, with_masks(info, np.ones(self.num_envs, dtype=bool) if mask is None else mask, self.copy)
 
     def step(self, actions):
         actions = as_batch_actions(actions, self.num_envs, self.single_action_space.shape[0])
         obs, rewards, terminated, truncated, info = self._batch.core.step(actions)
+        if self.copy:
+            obs, rewards, terminated, truncated = obs.copy(), rewards.copy(), terminated.copy(), truncated.copy()
         everyone = np.ones(self.num_envs, dtype=bool)
         if self.autoreset_mode == AutoresetMode.SAME_STEP:
-            final_mask = info.pop("final_mask")
+            final_mask = info.pop("final_mask").copy()
             final_obs_rows = info.pop("final_obs")
             final_info = info.pop("final_info")
-            out = with_masks(info, everyone)
+            out = with_masks(info, everyone, self.copy)
             if final_mask.any():
                 final_obs = np.full(self.num_envs, None, dtype=object)
                 for i in np.flatnonzero(final_mask):
-                    final_obs[i] = final_obs_rows[i]
+                    final_obs[i] = final_obs_rows[i].copy() if self.copy else final_obs_rows[i]
                 out["final_obs"], out["_final_obs"] = final_obs, final_mask
-                out["final_info"], out["_final_info"] = with_masks(final_info, final_mask), final_mask
+                out["final_info"], out["_final_info"] = with_masks(final_info, final_mask, self.copy), final_mask
             return obs, rewards, terminated, truncated, out
         info.pop("was_reset", None)
-        return obs, rewards, terminated, truncated, with_masks(info, everyone)
+        return obs, rewards, terminated, truncated, with_masks(info, everyone, self.copy)
+
+    @property
+    def kernel(self) -> str:
+        """The path a step runs: ``"<kernel>-lanes8-<isa>"`` (SIMD lanes, the instruction
+        set detected at run time) or ``"scalar"``."""
+        return self._batch.core.kernel
 
     def time_native_steps(self, steps: int) -> float:
         """Seconds for ``steps`` zero-action batch steps inside Rust (benchmark reference)."""

@@ -31,6 +31,9 @@ MODES = pytest.mark.parametrize(
     "mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next-step", "same-step"]
 )
 THREADS = pytest.mark.parametrize("threads", [1, 2])
+# The batch's two paths: SIMD lanes where the env has a lane kernel ("auto"), and the
+# one-env-at-a-time reference ("scalar"); both must be the single envs bit for bit.
+KERNELS = pytest.mark.parametrize("kernel", ["auto", "scalar"])
 
 
 def make_native(env_id: str, num_envs: int = N, **kwargs: Any) -> gym.vector.VectorEnv:
@@ -63,11 +66,12 @@ def zeros(env: gym.vector.VectorEnv) -> np.ndarray:
 # --------------------------------------------------------------------------- against SyncVectorEnv
 
 
+@KERNELS
 @THREADS
 @MODES
-def test_matches_sync_vector_env_over_autoresets(env_id, env_config, mode, threads, short,
+def test_matches_sync_vector_env_over_autoresets(env_id, env_config, mode, threads, kernel, short,
                                                  assert_same_vector_reset, run_vector_pair):
-    native = make_native(env_id, autoreset_mode=mode, threads=threads, **short, **env_config)
+    native = make_native(env_id, autoreset_mode=mode, threads=threads, kernel=kernel, **short, **env_config)
     reference = make_reference(env_id, autoreset_mode=mode, **short, **env_config)
     assert native.single_observation_space == reference.single_observation_space
     assert native.single_action_space == reference.single_action_space
@@ -83,18 +87,65 @@ def test_matches_sync_vector_env_over_autoresets(env_id, env_config, mode, threa
     run_vector_pair(native, reference, n_steps=6, action_seed=2)
 
 
+@KERNELS
 @THREADS
 @MODES
-def test_matches_sync_vector_env_with_early_terminations(env_id, env_config, mode, threads, terminating,
+def test_matches_sync_vector_env_with_early_terminations(env_id, env_config, mode, threads, kernel, terminating,
                                                          assert_same_vector_reset, run_vector_pair):
     kwargs = {**env_config, **terminating(env_id, env_config)}
-    native = make_native(env_id, autoreset_mode=mode, threads=threads, **kwargs)
+    native = make_native(env_id, autoreset_mode=mode, threads=threads, kernel=kernel, **kwargs)
     reference = make_reference(env_id, autoreset_mode=mode, **kwargs)
     assert_same_vector_reset(native.reset(seed=SEED), reference.reset(seed=SEED))
     terminations, truncations = run_vector_pair(native, reference, n_steps=45, action_seed=1)
     assert terminations.sum() >= 3, "too few early terminations: the test no longer covers that path"
     assert truncations.sum() > 0
     assert np.all(terminations + truncations >= 2), (terminations, truncations)
+
+
+@EVERY_ENV
+@MODES
+def test_more_envs_than_one_lane_group_match_sync_vector_env(env_id, mode, short, assert_same_vector_reset,
+                                                            run_vector_pair):
+    # 19 envs: one full group of 16 lanes and a partial one, on 2 threads.
+    native = make_native(env_id, num_envs=19, autoreset_mode=mode, threads=2, **short)
+    reference = make_reference(env_id, num_envs=19, autoreset_mode=mode, **short)
+    assert_same_vector_reset(native.reset(seed=SEED), reference.reset(seed=SEED))
+    terminations, truncations = run_vector_pair(native, reference, n_steps=12, action_seed=3)
+    assert (terminations + truncations).sum() > 0
+
+
+@EVERY_ENV
+def test_kernel_reports_its_path_and_rejects_unknown_names(env_id):
+    lanes = make_native(env_id, kernel="auto").kernel
+    assert make_native(env_id, kernel="scalar").kernel == "scalar"
+    if SPECS[env_id].core in ("Depth", "Pitch"):
+        assert lanes.startswith("remus-lanes16-") and lanes.split("-")[-1] in ("avx512", "avx2", "scalar")
+    else:
+        assert lanes == "scalar", "this env has no lane kernel yet"
+    with pytest.raises(ConfigError, match="kernel"):
+        make_native(env_id, kernel="fast")
+
+
+@EVERY_ENV
+@MODES
+def test_copy_false_returns_views_of_the_batch_buffers_with_the_same_values(env_id, mode, short):
+    views = make_native(env_id, autoreset_mode=mode, copy=False, **short)
+    copies = make_native(env_id, autoreset_mode=mode, **short)
+    first_v, first_c = views.reset(seed=SEED)[0], copies.reset(seed=SEED)[0]
+    np.testing.assert_array_equal(first_v, first_c)
+    rng = np.random.default_rng(0)
+    for _ in range(12):
+        action = rng.uniform(-1, 1, views.action_space.shape).astype(np.float32)
+        out_v, out_c = views.step(action), copies.step(action)
+        for a, b in zip(out_v[:4], out_c[:4]):
+            np.testing.assert_array_equal(a, b)
+        for key, value in out_c[4].items():
+            if isinstance(value, np.ndarray) and value.dtype != object:
+                np.testing.assert_array_equal(out_v[4][key], value, err_msg=key)
+        # Zero-copy: the same buffer every call (the copies are fresh arrays).
+        assert np.shares_memory(out_v[0], first_v) and not np.shares_memory(out_c[0], first_c)
+        assert np.shares_memory(out_v[4]["time"], views.step(action)[4]["time"])
+        copies.step(action)
 
 
 @EVERY_ENV

@@ -4,6 +4,7 @@
 use auv_core::CoreError;
 use pyo3::prelude::*;
 
+mod buffers;
 mod depth;
 mod errors;
 mod native;

@@ -3,9 +3,9 @@
 
 use auv_core::sim::{Env, EnvInfo, InfoFields, Task, Value};
 use auv_core::{CoreError, CoreResult, EnvCore};
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 
 /// An env kind exposed to Python.
 pub(crate) trait NativeEnv: EnvCore + serde::Serialize + serde::de::DeserializeOwned + Sized + 'static
@@ -24,11 +24,6 @@ where
     fn config_json(&self) -> CoreResult<String>;
     /// One info as a dict of Python scalars and float64 arrays.
     fn info_dict<'py>(py: Python<'py>, info: &Self::Info, has_base: bool) -> PyResult<Bound<'py, PyDict>>;
-    /// Many infos as a dict of arrays with a leading env axis.
-    fn info_arrays<'py>(py: Python<'py>, infos: &[Self::Info], has_base: bool) -> PyResult<Bound<'py, PyDict>>;
-    /// The info of an env that has none for this call (zeros), laid out like `like`
-    /// (the same reward terms), so every env of a batch has the same info fields.
-    fn empty_info(like: Option<&Self::Info>) -> Self::Info;
     /// Whether two envs were built from the same configuration.
     fn same_config(&self, other: &Self) -> bool;
     /// Replaces the configuration (same spaces), keeping the seed sequence.
@@ -80,67 +75,6 @@ impl<T: Task> NativeEnv for Env<T> {
         });
         result.map(|()| d)
     }
-
-    fn info_arrays<'py>(py: Python<'py>, infos: &[EnvInfo<T>], has_base: bool) -> PyResult<Bound<'py, PyDict>> {
-        let template = EnvInfo::<T>::default();
-        let mut columns: Vec<(String, Column)> = Vec::new();
-        infos.first().unwrap_or(&template).fields(has_base, &mut |name, value| {
-            columns.push((name.to_string(), Column::of(&value)));
-        });
-        for info in infos {
-            let mut k = 0;
-            info.fields(has_base, &mut |_, value| {
-                if let Some((_, c)) = columns.get_mut(k) {
-                    c.push(&value);
-                }
-                k += 1;
-            });
-        }
-        let d = PyDict::new(py);
-        for (name, c) in columns {
-            match c {
-                Column::Float(v) => d.set_item(name, PyArray1::from_vec(py, v))?,
-                Column::Floats(v, k) => d.set_item(name, PyArray1::from_vec(py, v).reshape([infos.len(), k])?)?,
-                // Episode seeds are 63-bit: int64 like the arrays Gymnasium builds from single envs.
-                Column::Int(v) => d.set_item(name, PyArray1::from_vec(py, v))?,
-                Column::Label(v) => d.set_item(name, PyList::new(py, v)?)?,
-            }
-        }
-        Ok(d)
-    }
-
-    fn empty_info(like: Option<&EnvInfo<T>>) -> EnvInfo<T> {
-        like.map_or_else(EnvInfo::<T>::default, EnvInfo::<T>::empty_like)
-    }
-}
-
-/// One info field over a batch (a column, or a block with `k` columns).
-enum Column {
-    Float(Vec<f64>),
-    Floats(Vec<f64>, usize),
-    Int(Vec<i64>),
-    Label(Vec<Option<&'static str>>),
-}
-
-impl Column {
-    fn of(value: &Value<'_>) -> Self {
-        match value {
-            Value::Float(_) => Column::Float(Vec::new()),
-            Value::Floats(a) => Column::Floats(Vec::new(), a.len()),
-            Value::Int(_) => Column::Int(Vec::new()),
-            Value::Label(_) => Column::Label(Vec::new()),
-        }
-    }
-
-    fn push(&mut self, value: &Value<'_>) {
-        match (self, value) {
-            (Column::Float(v), Value::Float(x)) => v.push(*x),
-            (Column::Floats(v, _), Value::Floats(a)) => v.extend_from_slice(a),
-            (Column::Int(v), Value::Int(i)) => v.push(i64::try_from(*i).unwrap_or(i64::MAX)),
-            (Column::Label(v), Value::Label(l)) => v.push(*l),
-            _ => {}
-        }
-    }
 }
 
 /// A configuration as JSON.
@@ -179,17 +113,6 @@ where
 /// A fresh float32 copy of one observation.
 pub(crate) fn obs_array<'py>(py: Python<'py>, obs: &[f64]) -> Bound<'py, PyArray1<f32>> {
     PyArray1::from_iter(py, obs.iter().map(|&v| v as f32))
-}
-
-/// A fresh (n, d) float32 matrix from n rows of length d.
-pub(crate) fn obs_matrix<'a, 'py>(
-    py: Python<'py>,
-    rows: impl Iterator<Item = &'a [f64]>,
-    d: usize,
-) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let flat: Vec<f32> = rows.flat_map(|r| r.iter().map(|&v| v as f32)).collect();
-    let n = flat.len() / d.max(1);
-    PyArray1::from_vec(py, flat).reshape([n, d])
 }
 
 /// Generates the single-env class `$name` (Python `auv_gym._core.$py`) for `$env`.
@@ -307,35 +230,25 @@ macro_rules! batch_class {
         #[pyclass(module = "auv_gym._core", name = $py)]
         pub(crate) struct $name {
             batch: auv_core::batch::Batch<$env>,
-            has_base: bool,
-        }
-
-        impl $name {
-            fn infos(&self, finals: bool) -> Vec<<$env as auv_core::EnvCore>::Info> {
-                self.batch
-                    .slots()
-                    .map(|s| {
-                        let info = if finals { if s.has_final { s.final_info } else { None } } else { s.info };
-                        info.unwrap_or_else(|| <$env as $crate::native::NativeEnv>::empty_info(s.info.as_ref()))
-                    })
-                    .collect()
-            }
+            buffers: $crate::buffers::BatchBuffers,
         }
 
         #[pymethods]
         impl $name {
             #[new]
-            #[pyo3(signature = (scenario, overrides_json, num_envs, autoreset="next_step", max_episode_steps=None, threads=1))]
+            #[pyo3(signature = (scenario, overrides_json, num_envs, autoreset="next_step", max_episode_steps=None, threads=1, kernel="auto"))]
+            #[allow(clippy::too_many_arguments)]
             fn new(
+                py: Python<'_>,
                 scenario: &str,
                 overrides_json: &str,
                 num_envs: usize,
                 autoreset: &str,
                 max_episode_steps: Option<u64>,
                 threads: usize,
+                kernel: &str,
             ) -> PyResult<Self> {
                 let env = <$env as $crate::native::NativeEnv>::build(scenario, overrides_json).map_err(to_py_err)?;
-                let has_base = $crate::native::NativeEnv::has_base(&env);
                 let mode = match autoreset {
                     "next_step" => auv_core::batch::AutoresetMode::NextStep,
                     "same_step" => auv_core::batch::AutoresetMode::SameStep,
@@ -347,9 +260,34 @@ macro_rules! batch_class {
                         )))
                     }
                 };
-                let batch =
+                let lanes = match kernel {
+                    "auto" => true,
+                    "scalar" => false,
+                    other => {
+                        return Err(to_py_err(auv_core::CoreError::config(
+                            "kernel",
+                            format!("unknown kernel {other:?}; use auto (SIMD lanes where available) or scalar"),
+                        )))
+                    }
+                };
+                // The info layout (its reward terms follow the config) from one probe reset.
+                let mut probe = env.clone();
+                let d = auv_core::EnvCore::observation_dim(&env);
+                let info = *auv_core::EnvCore::reset(&mut probe, Some(0), &mut vec![0.0; d]).map_err(to_py_err)?;
+                let specs =
+                    auv_core::sim::outputs::column_specs(&info, $crate::native::NativeEnv::has_base(&env));
+                let mut batch =
                     auv_core::batch::Batch::new(env, num_envs, mode, max_episode_steps, threads).map_err(to_py_err)?;
-                Ok(Self { batch, has_base })
+                batch.set_lanes(lanes);
+                let same_step = mode == auv_core::batch::AutoresetMode::SameStep;
+                let buffers = $crate::buffers::BatchBuffers::new(py, num_envs, d, &specs, same_step);
+                Ok(Self { batch, buffers })
+            }
+
+            /// The path a step runs: "<kernel>-lanes16-<isa>" or "scalar".
+            #[getter]
+            fn kernel(&self) -> String {
+                self.batch.kernel()
             }
 
             #[getter]
@@ -372,6 +310,7 @@ macro_rules! batch_class {
                 self.batch.env(0).map_or(0.0, $crate::native::NativeEnv::clip)
             }
 
+            /// Resets (the envs of `mask`); returns views of the batch's buffers.
             #[pyo3(signature = (seeds, mask=None))]
             fn reset<'py>(
                 &mut self,
@@ -380,13 +319,14 @@ macro_rules! batch_class {
                 mask: Option<Vec<bool>>,
             ) -> PyResult<(Bound<'py, numpy::PyArray2<f32>>, Bound<'py, pyo3::types::PyDict>)> {
                 let batch = &mut self.batch;
-                py.detach(|| batch.reset(&seeds, mask.as_deref())).map_err(to_py_err)?;
-                let d = self.batch.observation_dim();
-                let obs = $crate::native::obs_matrix(py, self.batch.slots().map(|s| s.obs.as_slice()), d)?;
-                let infos = <$env as $crate::native::NativeEnv>::info_arrays(py, &self.infos(false), self.has_base)?;
-                Ok((obs, infos))
+                self.buffers
+                    .fill(py, |out| py.detach(|| batch.reset_into(&seeds, mask.as_deref(), out)))?
+                    .map_err(to_py_err)?;
+                self.buffers.reset_results(py)
             }
 
+            /// One step of every env; returns views of the batch's buffers (overwritten
+            /// by the next call).
             #[allow(clippy::type_complexity)]
             fn step<'py>(
                 &mut self,
@@ -399,27 +339,19 @@ macro_rules! batch_class {
                 Bound<'py, numpy::PyArray1<bool>>,
                 Bound<'py, pyo3::types::PyDict>,
             )> {
-                let actions: Vec<f64> = actions.as_array().iter().copied().collect();
+                let copied: Vec<f64>;
+                let actions = match actions.as_slice() {
+                    Ok(a) => a,
+                    Err(_) => {
+                        copied = actions.as_array().iter().copied().collect();
+                        &copied
+                    }
+                };
                 let batch = &mut self.batch;
-                py.detach(|| batch.step(&actions)).map_err(to_py_err)?;
-                let d = self.batch.observation_dim();
-                let slots: Vec<_> = self.batch.slots().collect();
-                let obs = $crate::native::obs_matrix(py, slots.iter().map(|s| s.obs.as_slice()), d)?;
-                let rewards = numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.reward));
-                let terminated = numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.terminated));
-                let truncated = numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.truncated));
-                let infos = <$env as $crate::native::NativeEnv>::info_arrays(py, &self.infos(false), self.has_base)?;
-                if self.batch.mode() == auv_core::batch::AutoresetMode::SameStep {
-                    let mask = numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.has_final));
-                    infos.set_item("final_mask", mask)?;
-                    let finals = $crate::native::obs_matrix(py, slots.iter().map(|s| s.final_obs.as_slice()), d)?;
-                    infos.set_item("final_obs", finals)?;
-                    let fi = <$env as $crate::native::NativeEnv>::info_arrays(py, &self.infos(true), self.has_base)?;
-                    infos.set_item("final_info", fi)?;
-                } else {
-                    infos.set_item("was_reset", numpy::PyArray1::from_iter(py, slots.iter().map(|s| s.was_reset)))?;
-                }
-                Ok((obs, rewards, terminated, truncated, infos))
+                self.buffers
+                    .fill(py, |out| py.detach(|| batch.step_into(actions, out)))?
+                    .map_err(to_py_err)?;
+                self.buffers.step_results(py)
             }
 
             /// Every env's state (mid-episode included) as JSON, for pickling.
@@ -432,18 +364,22 @@ macro_rules! batch_class {
                 self.batch.set_state_json(state, $crate::native::NativeEnv::same_config).map_err(to_py_err)
             }
 
-            /// Seconds for `steps` zero-action batch steps timed inside Rust (no Python in the loop).
+            /// Seconds for `steps` zero-action batch steps timed inside Rust (no Python in
+            /// the loop), writing the buffers as a step from Python does.
             fn time_native_steps(&mut self, py: Python<'_>, steps: u64) -> PyResult<f64> {
                 let zeros = vec![0.0; self.batch.len() * self.batch.action_dim()];
                 let batch = &mut self.batch;
-                py.detach(|| {
-                    let start = std::time::Instant::now();
-                    for _ in 0..steps {
-                        batch.step(&zeros)?;
-                    }
-                    Ok::<f64, auv_core::CoreError>(start.elapsed().as_secs_f64())
-                })
-                .map_err(to_py_err)
+                self.buffers
+                    .fill(py, |mut out| {
+                        py.detach(|| {
+                            let start = std::time::Instant::now();
+                            for _ in 0..steps {
+                                batch.step_into(&zeros, out.reborrow())?;
+                            }
+                            Ok::<f64, auv_core::CoreError>(start.elapsed().as_secs_f64())
+                        })
+                    })?
+                    .map_err(to_py_err)
             }
         }
     };

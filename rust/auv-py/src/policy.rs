@@ -11,8 +11,9 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods}
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::buffers::{info_arrays, obs_matrix};
 use crate::errors::to_py_err;
-use crate::native::{obs_matrix, NativeEnv};
+use crate::native::NativeEnv;
 
 /// A policy export (`python -m training.export`) loaded into the core.
 #[pyclass(module = "auv_gym._core", name = "Policy")]
@@ -184,6 +185,6 @@ where
     out.set_item("reward", PyArray1::from_slice(py, &ep.rewards))?;
     out.set_item("terminated", ep.terminated)?;
     out.set_item("truncated", ep.truncated)?;
-    out.set_item("info", <Env<T> as NativeEnv>::info_arrays(py, &ep.infos, ep.has_base)?)?;
+    out.set_item("info", info_arrays(py, &ep.infos, ep.has_base)?)?;
     Ok(out)
 }

@@ -99,7 +99,7 @@ impl<const N: usize> Disturbance<N> {
             DisturbanceKind::Sinusoid => {
                 // sin(w t) advances by a fixed rotation per step; an exact evaluation every
                 // 1024 steps keeps rounding from accumulating.
-                let (s, c) = if self.samples % 1024 == 0 {
+                let (s, c) = if self.samples.is_multiple_of(1024) {
                     (self.frequency * t).sin_cos()
                 } else {
                     self.carrier

@@ -5,7 +5,9 @@
 use rayon::prelude::*;
 
 use crate::error::{CoreError, CoreResult};
-use crate::sim::env_core::EnvCore;
+use crate::sim::env_core::{EnvCore, StepOutcome};
+use crate::sim::outputs::{write_f32, Outputs};
+use crate::sim::simd::{Kernel, LANES};
 
 /// When an ended episode is reset (Gymnasium's `AutoresetMode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -70,6 +72,7 @@ pub struct Batch<E: EnvCore> {
     mode: AutoresetMode,
     max_episode_steps: Option<u64>,
     pool: Option<rayon::ThreadPool>,
+    lanes: bool,
 }
 
 impl<E: EnvCore> Batch<E> {
@@ -105,7 +108,30 @@ impl<E: EnvCore> Batch<E> {
             mode,
             max_episode_steps,
             pool,
+            lanes: true,
         })
+    }
+
+    /// Steps on the envs' lane kernel where they have one (`true`, the default) or
+    /// always one env after the other (`false`: the scalar reference path).
+    pub fn set_lanes(&mut self, on: bool) {
+        self.lanes = on;
+    }
+
+    /// The path a step runs: `"lanes8-<isa>"` (the envs' SIMD lane kernel, `LANES` envs
+    /// per call, under the instruction set detected at run time) or `"scalar"`.
+    pub fn kernel(&self) -> String {
+        match self.lane_kernel() {
+            Some(name) => format!("{name}-lanes{LANES}-{}", Kernel::detect().isa()),
+            None => "scalar".to_string(),
+        }
+    }
+
+    fn lane_kernel(&self) -> Option<&'static str> {
+        if !self.lanes {
+            return None;
+        }
+        self.envs.first().and_then(|(e, _)| e.lane_kernel())
     }
 
     /// Number of envs.
@@ -180,6 +206,12 @@ impl<E: EnvCore> Batch<E> {
     /// Resets the envs where `mask[i]` holds (all when `mask` is `None`); `seeds[i]`
     /// restarts env i's seed sequence, `None` continues it.
     pub fn reset(&mut self, seeds: &[Option<u64>], mask: Option<&[bool]>) -> CoreResult<()> {
+        self.reset_into(seeds, mask, Outputs::default())
+    }
+
+    /// [`reset`](Self::reset), writing every env's observation and info (and zero
+    /// rewards and flags) into `out`, whose buffers have `len()` rows (or are empty).
+    pub fn reset_into(&mut self, seeds: &[Option<u64>], mask: Option<&[bool]>, out: Outputs<'_>) -> CoreResult<()> {
         if seeds.len() != self.envs.len() {
             return Err(CoreError::config(
                 "seed",
@@ -194,18 +226,28 @@ impl<E: EnvCore> Batch<E> {
                 ));
             }
         }
-        let work = |(i, (env, slot)): (usize, &mut (E, Slot<E::Info>))| -> CoreResult<()> {
-            if mask.is_some_and(|m| !m[i]) {
-                return Ok(());
+        let mode = self.mode;
+        self.run(out, move |c, chunk, out| {
+            for (k, (env, slot)) in chunk.iter_mut().enumerate() {
+                let i = c * LANES + k;
+                if mask.is_none_or(|m| m[i]) {
+                    reset_slot(env, slot, seeds[i])?;
+                }
+                write_row(out, k, env, slot, mode);
             }
-            reset_slot(env, slot, seeds[i])
-        };
-        self.run(work)
+            Ok(())
+        })
     }
 
     /// Steps every env with its row of `actions` (row-major, `len * action_dim`).
     /// All actions are checked before any env moves, so an error leaves the batch as it was.
     pub fn step(&mut self, actions: &[f64]) -> CoreResult<()> {
+        self.step_into(actions, Outputs::default())
+    }
+
+    /// [`step`](Self::step), writing every env's results into `out`, whose buffers
+    /// have `len()` rows (or are empty): each worker writes the rows of the envs it stepped.
+    pub fn step_into(&mut self, actions: &[f64], out: Outputs<'_>) -> CoreResult<()> {
         let (n, a) = (self.envs.len(), self.action_dim);
         if actions.len() != n * a {
             return Err(CoreError::Action {
@@ -228,20 +270,39 @@ impl<E: EnvCore> Batch<E> {
             }
         }
         let (mode, limit) = (self.mode, self.max_episode_steps);
-        let work = move |(i, (env, slot)): (usize, &mut (E, Slot<E::Info>))| -> CoreResult<()> {
-            step_slot(env, slot, &actions[i * a..(i + 1) * a], mode, limit)
-        };
-        self.run(work)
+        let lanes = self.lane_kernel().is_some();
+        self.run(out, move |c, chunk, out| {
+            step_chunk(chunk, &actions[c * LANES * a..], a, mode, limit, lanes)?;
+            for (k, (env, slot)) in chunk.iter_mut().enumerate() {
+                write_row(out, k, env, slot, mode);
+            }
+            Ok(())
+        })
     }
 
+    /// Runs `work` on every chunk of [`LANES`] envs with its piece of `out`, on the
+    /// worker threads if there are any.
     fn run(
         &mut self,
-        work: impl Fn((usize, &mut (E, Slot<E::Info>))) -> CoreResult<()> + Send + Sync,
+        out: Outputs<'_>,
+        work: impl Fn(usize, &mut [(E, Slot<E::Info>)], &mut Outputs<'_>) -> CoreResult<()> + Send + Sync,
     ) -> CoreResult<()> {
+        let chunks = self.envs.len().div_ceil(LANES);
+        let pieces = out.split(LANES, self.obs_dim, chunks);
         let envs = &mut self.envs;
         match &self.pool {
-            Some(pool) => pool.install(|| envs.par_iter_mut().enumerate().map(&work).collect::<CoreResult<()>>()),
-            None => envs.iter_mut().enumerate().try_for_each(work),
+            Some(pool) => pool.install(|| {
+                envs.par_chunks_mut(LANES)
+                    .zip(pieces.into_par_iter())
+                    .enumerate()
+                    .map(|(c, (chunk, mut out))| work(c, chunk, &mut out))
+                    .collect::<CoreResult<()>>()
+            }),
+            None => envs
+                .chunks_mut(LANES)
+                .zip(pieces)
+                .enumerate()
+                .try_for_each(|(c, (chunk, mut out))| work(c, chunk, &mut out)),
         }
     }
 }
@@ -259,21 +320,109 @@ fn reset_slot<E: EnvCore>(env: &mut E, slot: &mut Slot<E::Info>, seed: Option<u6
     Ok(())
 }
 
-fn step_slot<E: EnvCore>(
+/// Row `k` of `out` from a slot after a reset or step (rows past the buffers are skipped).
+fn write_row<E: EnvCore>(out: &mut Outputs<'_>, k: usize, env: &E, slot: &Slot<E::Info>, mode: AutoresetMode) {
+    let d = slot.obs.len();
+    if let Some(row) = out.obs.get_mut(k * d..(k + 1) * d) {
+        write_f32(row, &slot.obs);
+    }
+    for (buf, v) in [
+        (&mut *out.terminated, slot.terminated),
+        (&mut *out.truncated, slot.truncated),
+    ] {
+        if let Some(x) = buf.get_mut(k) {
+            *x = v;
+        }
+    }
+    if let Some(x) = out.reward.get_mut(k) {
+        *x = slot.reward;
+    }
+    let same_step = mode == AutoresetMode::SameStep;
+    if let Some(x) = out.flag.get_mut(k) {
+        *x = if same_step { slot.has_final } else { slot.was_reset };
+    }
+    let has_base = env.has_base();
+    let empty = |like: Option<&E::Info>| like.map(E::empty_info);
+    if let Some(info) = slot.info.as_ref().copied().or_else(|| empty(slot.info.as_ref())) {
+        out.info.write(k, &info, has_base);
+    }
+    if same_step {
+        if let Some(row) = out.final_obs.get_mut(k * d..(k + 1) * d) {
+            if slot.has_final {
+                write_f32(row, &slot.final_obs);
+            } else {
+                row.fill(0.0);
+            }
+        }
+        let final_info = if slot.has_final {
+            slot.final_info
+        } else {
+            empty(slot.info.as_ref())
+        };
+        if let Some(info) = final_info {
+            out.final_info.write(k, &info, has_base);
+        }
+    }
+}
+
+/// One step of a chunk of at most `LANES` envs: autoresets first, then every other
+/// env, together on the lane kernel (`lanes`) or one after the other, then each
+/// slot's bookkeeping.
+fn step_chunk<E: EnvCore>(
+    chunk: &mut [(E, Slot<E::Info>)],
+    actions: &[f64],
+    a: usize,
+    mode: AutoresetMode,
+    limit: Option<u64>,
+    lanes: bool,
+) -> CoreResult<()> {
+    let mut stepping = [false; LANES];
+    for (k, (env, slot)) in chunk.iter_mut().enumerate() {
+        if mode == AutoresetMode::NextStep && slot.needs_reset {
+            reset_slot(env, slot, None)?;
+        } else if slot.needs_reset {
+            return Err(CoreError::ResetNeeded);
+        } else if lanes {
+            stepping[k] = true;
+        } else {
+            let out = env.step(&actions[k * a..(k + 1) * a], &mut slot.obs)?.0;
+            finish_slot(env, slot, out, mode, limit)?;
+        }
+    }
+    if !stepping.contains(&true) {
+        return Ok(());
+    }
+    let mut envs = Vec::with_capacity(LANES);
+    let mut obs = Vec::with_capacity(LANES);
+    let mut rows = Vec::with_capacity(LANES);
+    for (k, (env, slot)) in chunk.iter_mut().enumerate() {
+        if stepping[k] {
+            envs.push(env);
+            obs.push(slot.obs.as_mut_slice());
+            rows.push(&actions[k * a..(k + 1) * a]);
+        }
+    }
+    let outcomes = E::step_lanes(&mut envs, &rows, &mut obs);
+    drop((envs, obs));
+    let mut outcomes = outcomes.into_iter();
+    for (k, (env, slot)) in chunk.iter_mut().enumerate() {
+        if stepping[k] {
+            let out = outcomes.next().ok_or(CoreError::ResetNeeded)??;
+            finish_slot(env, slot, out, mode, limit)?;
+        }
+    }
+    Ok(())
+}
+
+/// A slot's bookkeeping after its env stepped: flags, info and the autoreset.
+fn finish_slot<E: EnvCore>(
     env: &mut E,
     slot: &mut Slot<E::Info>,
-    action: &[f64],
+    out: StepOutcome,
     mode: AutoresetMode,
     limit: Option<u64>,
 ) -> CoreResult<()> {
-    if mode == AutoresetMode::NextStep && slot.needs_reset {
-        return reset_slot(env, slot, None);
-    }
-    if slot.needs_reset {
-        return Err(CoreError::ResetNeeded);
-    }
-    let (out, info) = env.step(action, &mut slot.obs)?;
-    let info = *info;
+    let info = *env.info().ok_or(CoreError::ResetNeeded)?;
     slot.steps += 1;
     slot.reward = out.reward;
     slot.terminated = out.terminated;

@@ -6,6 +6,8 @@ use super::config::TaskConfig;
 use super::info::StepInfo;
 use super::objective::{RewardKind, StepMeasures};
 use super::reward::RewardTerms;
+use super::simd::LANES;
+use super::tally::{run_substeps, SubstepTally};
 use super::task::{Action, StepRecord, Task, Termination, MAX_ACTION};
 use crate::error::{CoreError, CoreResult};
 use crate::rng::SeedSequence;
@@ -160,37 +162,108 @@ impl<T: Task> Env<T> {
     /// One agent step with a normalized action in [-1, 1]^n (finite values outside
     /// are clipped). Writes the next observation into `obs`.
     pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &EnvInfo<T>)> {
-        crate::sim::env_core::check_obs_len(obs, self.observation_dim())?;
-        let n = self.action_dim;
-        let action = crate::sim::env_core::parse_action::<MAX_ACTION>(action, n)?;
-        let cfg = &self.cfg;
-        let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
-        if ep.done {
-            return Err(CoreError::EpisodeOver);
+        let (action, residual) = self.begin_step(action, obs)?;
+        let mut tally = SubstepTally::default();
+        if let Some(ep) = self.episode.as_mut() {
+            run_substeps::<T>(&mut ep.lp, &residual, self.substeps, &mut tally);
         }
-        let residual = T::residual(cfg, &action);
-        let mut last = None;
-        let mut dist_sum = [0.0; MAX_ACTION];
-        let (mut tv, mut applied_tv, mut in_band, mut done_substeps) = (0.0, 0.0, 0u32, 0u32);
-        let mut diverged = false;
-        for _ in 0..self.substeps {
-            match T::substep(&mut ep.lp, &residual) {
-                Ok(rec) => {
-                    for (sum, d) in dist_sum.iter_mut().zip(rec.disturbance()) {
-                        *sum += d;
-                    }
-                    tv += rec.command_change();
-                    applied_tv += rec.applied_change();
-                    in_band += rec.channels_in_band();
-                    done_substeps += 1;
-                    last = Some(rec);
-                }
-                Err(_) => {
-                    diverged = true;
-                    break;
+        let out = self.finish_step(&action, tally, obs)?;
+        Ok((out, &self.episode.as_ref().ok_or(CoreError::ResetNeeded)?.info))
+    }
+
+    /// Steps several envs of this task at once: their physics on the task's lane
+    /// kernel when it has one for this configuration, else one after the other. Each
+    /// result (and the observation, info and state it leaves) is what [`Env::step`]
+    /// gives for that env alone, bit for bit. At most [`LANES`] envs per call.
+    pub fn step_lanes(
+        envs: &mut [&mut Self],
+        actions: &[&[f64]],
+        obs: &mut [&mut [f64]],
+    ) -> Vec<CoreResult<StepOutcome>> {
+        let begun: Vec<CoreResult<(Action, T::Residual)>> = envs
+            .iter_mut()
+            .zip(actions)
+            .zip(obs.iter_mut())
+            .map(|((env, a), o)| env.begin_step(a, o))
+            .collect();
+        let substeps = envs.first().map_or(0, |e| e.substeps);
+        let lanes = envs.first().is_some_and(|e| e.lane_kernel().is_some());
+        let residuals: Vec<T::Residual> = begun.iter().filter_map(|b| b.as_ref().ok().map(|(_, r)| *r)).collect();
+        let mut tallies = vec![SubstepTally::default(); residuals.len()];
+        let mut loops: Vec<&mut T::Loop> = envs
+            .iter_mut()
+            .zip(&begun)
+            .filter(|(_, b)| b.is_ok())
+            .filter_map(|(env, _)| env.episode.as_mut().map(|ep| &mut ep.lp))
+            .collect();
+        for ((lp, r), t) in loops
+            .chunks_mut(LANES)
+            .zip(residuals.chunks(LANES))
+            .zip(tallies.chunks_mut(LANES))
+        {
+            if lanes {
+                T::substeps_lanes(lp, r, substeps, t);
+            } else {
+                for ((lp, r), t) in lp.iter_mut().zip(r).zip(t.iter_mut()) {
+                    run_substeps::<T>(lp, r, substeps, t);
                 }
             }
         }
+        drop(loops);
+        let mut tallies = tallies.into_iter();
+        envs.iter_mut()
+            .zip(begun)
+            .zip(obs.iter_mut())
+            .map(|((env, b), o)| {
+                let (action, _) = b?;
+                let tally = tallies.next().unwrap_or_default();
+                env.finish_step(&action, tally, o)
+            })
+            .collect()
+    }
+
+    /// Whether [`Env::step_lanes`] runs this env's physics on a lane kernel, and which.
+    pub fn lane_kernel(&self) -> Option<&'static str> {
+        T::lane_kernel(&self.cfg)
+    }
+
+    /// The info of the latest reset or step.
+    pub fn info(&self) -> Option<&EnvInfo<T>> {
+        self.episode.as_ref().map(|ep| &ep.info)
+    }
+
+    /// Checks the call and the action; the clipped action and its residual.
+    fn begin_step(&mut self, action: &[f64], obs: &[f64]) -> CoreResult<(Action, T::Residual)> {
+        crate::sim::env_core::check_obs_len(obs, self.observation_dim())?;
+        let action = crate::sim::env_core::parse_action::<MAX_ACTION>(action, self.action_dim)?;
+        let ep = self.episode.as_ref().ok_or(CoreError::ResetNeeded)?;
+        if ep.done {
+            return Err(CoreError::EpisodeOver);
+        }
+        Ok((action, T::residual(&self.cfg, &action)))
+    }
+
+    /// Termination, truncation, reward, info and observation after the physics steps
+    /// of `tally`.
+    fn finish_step(
+        &mut self,
+        action: &Action,
+        tally: SubstepTally<T::Record>,
+        obs: &mut [f64],
+    ) -> CoreResult<StepOutcome> {
+        let n = self.action_dim;
+        let action = *action;
+        let cfg = &self.cfg;
+        let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
+        let SubstepTally {
+            last,
+            dist_sum,
+            tv,
+            applied_tv,
+            in_band,
+            done: done_substeps,
+            diverged,
+        } = tally;
         ep.steps += 1;
         let termination = if diverged {
             Some(T::Termination::DIVERGED)
@@ -239,14 +312,11 @@ impl<T: Task> Env<T> {
             episode_seed: ep.info.episode_seed,
         };
         T::observe(cfg, &ep.lp, &ep.prev_action[..n], obs);
-        Ok((
-            StepOutcome {
-                reward: reward.total,
-                terminated,
-                truncated,
-            },
-            &ep.info,
-        ))
+        Ok(StepOutcome {
+            reward: reward.total,
+            terminated,
+            truncated,
+        })
     }
 
     /// The closed loop of the current episode, if one has started.
@@ -272,5 +342,25 @@ impl<T: Task> EnvCore for Env<T> {
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &EnvInfo<T>)> {
         Env::step(self, action, obs)
+    }
+
+    fn info(&self) -> Option<&EnvInfo<T>> {
+        Env::info(self)
+    }
+
+    fn has_base(&self) -> bool {
+        T::has_base(&self.cfg)
+    }
+
+    fn empty_info(like: &EnvInfo<T>) -> EnvInfo<T> {
+        like.empty_like()
+    }
+
+    fn lane_kernel(&self) -> Option<&'static str> {
+        Env::lane_kernel(self)
+    }
+
+    fn step_lanes(envs: &mut [&mut Self], actions: &[&[f64]], obs: &mut [&mut [f64]]) -> Vec<CoreResult<StepOutcome>> {
+        Env::step_lanes(envs, actions, obs)
     }
 }

@@ -2,6 +2,7 @@
 //! reset and step writing observations into caller-owned buffers.
 
 use crate::error::{CoreError, CoreResult};
+use crate::sim::info::InfoFields;
 
 /// The outcome of one agent step (the observation is written separately).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -17,7 +18,13 @@ pub struct StepOutcome {
 /// A single environment as the batch sees it.
 pub trait EnvCore: Clone + Send {
     /// Physical quantities reported after reset and step.
-    type Info: Copy + Send + Sync;
+    type Info: Copy + Send + Sync + InfoFields;
+
+    /// Whether a base controller runs under the agent (its info fields are reported).
+    fn has_base(&self) -> bool;
+
+    /// An info with the fields of `like` and zero values (for envs without one).
+    fn empty_info(like: &Self::Info) -> Self::Info;
 
     /// Observation length.
     fn observation_dim(&self) -> usize;
@@ -30,6 +37,24 @@ pub trait EnvCore: Clone + Send {
 
     /// One agent step with a normalized action; writes the next observation.
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> CoreResult<(StepOutcome, &Self::Info)>;
+
+    /// The info of the latest reset or step (`None` before the first reset).
+    fn info(&self) -> Option<&Self::Info>;
+
+    /// The lane kernel [`EnvCore::step_lanes`] uses for this env, if any.
+    fn lane_kernel(&self) -> Option<&'static str> {
+        None
+    }
+
+    /// Steps several envs at once (each exactly as [`EnvCore::step`] would); the
+    /// default steps them one after the other.
+    fn step_lanes(envs: &mut [&mut Self], actions: &[&[f64]], obs: &mut [&mut [f64]]) -> Vec<CoreResult<StepOutcome>> {
+        envs.iter_mut()
+            .zip(actions)
+            .zip(obs.iter_mut())
+            .map(|((env, a), o)| env.step(a, o).map(|(out, _)| out))
+            .collect()
+    }
 }
 
 /// Checks an action's length and finiteness, clips it to [-1, 1] and pads it with

@@ -52,7 +52,7 @@ impl<C: Controller> ZeroOrderHold<C> {
     /// `target()`); returns whether it did. Without a controller nothing happens.
     pub fn update(&mut self, step: u64, state: &C::State, target: impl FnOnce() -> C::Target) -> bool {
         match self.controller.as_mut() {
-            Some(ctrl) if step % self.steps_per_update == 0 => {
+            Some(ctrl) if step.is_multiple_of(self.steps_per_update) => {
                 self.terms = ctrl.compute(state, &target());
                 true
             }

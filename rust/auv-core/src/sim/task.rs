@@ -12,6 +12,7 @@ use super::info::{TaskInfo, Value};
 pub use super::objective::ObjectiveInputs;
 use super::plant::Diverged;
 use super::reward::RewardTerms;
+use super::tally::{run_substeps, SubstepTally};
 use super::timing::Timing;
 use crate::error::CoreResult;
 
@@ -108,6 +109,24 @@ pub trait Task: Sized + 'static {
     fn zero_residual(cfg: &Self::Config) -> Self::Residual;
     /// One physics step of the closed loop.
     fn substep(lp: &mut Self::Loop, residual: &Self::Residual) -> Result<Self::Record, Diverged>;
+    /// Whether `cfg` runs on a lane kernel ([`Task::substeps_lanes`] stepping several
+    /// loops at once with SIMD); `None` (the default): the scalar loop only.
+    fn lane_kernel(_cfg: &Self::Config) -> Option<&'static str> {
+        None
+    }
+    /// `substeps` physics steps of every loop (at most [`super::simd::LANES`]), each
+    /// recorded in its tally exactly as the reference loop of [`Task::substep`] would
+    /// (bit for bit), each stopped at its own divergence. The default is that loop.
+    fn substeps_lanes(
+        loops: &mut [&mut Self::Loop],
+        residuals: &[Self::Residual],
+        substeps: usize,
+        tallies: &mut [SubstepTally<Self::Record>],
+    ) {
+        for ((lp, r), t) in loops.iter_mut().zip(residuals).zip(tallies.iter_mut()) {
+            run_substeps::<Self>(lp, r, substeps, t);
+        }
+    }
 
     /// Writes the normalized observation (length [`Task::observation_dim`]).
     fn observe(cfg: &Self::Config, lp: &Self::Loop, prev_action: &[f64], obs: &mut [f64]);

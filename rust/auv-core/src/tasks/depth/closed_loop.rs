@@ -10,7 +10,7 @@ use crate::sim::record::l1_change;
 use crate::sim::TaskConfig;
 use crate::sim::{CommandRecord, ZeroOrderHold};
 use crate::vehicles::remus::control::{BaseController, ControlTerms, DepthTarget, PaperAController};
-use crate::vehicles::remus::plant::{ActuatedPlant, Diverged};
+use crate::vehicles::remus::plant::{ActuatedPlant, Diverged, Substep};
 
 /// What one physics step commanded and applied on [X, Z, M] [N, N, N m]; the command
 /// change is |command - previous|_1 and up to 3 channels count in the band.
@@ -60,6 +60,14 @@ impl ClosedLoop {
     /// One physics step. `extra_force` is added to the base command (or is the
     /// whole command without a base); `ref_shift` [m] moves the depth the base tracks.
     pub fn substep(&mut self, extra_force: &[f64; 3], ref_shift: f64) -> Result<SubstepRecord, Diverged> {
+        let command = self.command(extra_force, ref_shift)?;
+        let sub = self.plant.substep(&command)?;
+        Ok(self.record(command, sub))
+    }
+
+    /// The command of this physics step: the base controller's (updated when due)
+    /// plus `extra_force`.
+    pub(super) fn command(&mut self, extra_force: &[f64; 3], ref_shift: f64) -> Result<[f64; 3], Diverged> {
         let reference = &self.reference;
         let t = self.plant.time();
         self.base.update(self.plant.steps(), self.plant.state(), || {
@@ -84,7 +92,12 @@ impl ClosedLoop {
         if command.iter().any(|v| !v.is_finite()) {
             return Err(Diverged);
         }
-        let sub = self.plant.substep(&command)?;
+        Ok(command)
+    }
+
+    /// The record of a completed physics step under `command` (and the base's
+    /// saturation flags for its next update).
+    pub(super) fn record(&mut self, command: [f64; 3], sub: Substep) -> SubstepRecord {
         if let Some(c) = self.base.controller_mut() {
             c.set_saturated(self.plant.saturation().saturated(&command));
         }
@@ -93,14 +106,34 @@ impl ClosedLoop {
             .map_or(0.0, |last| (0..3).map(|i| (command[i] - last[i]).abs()).sum());
         self.last_command = Some(command);
         let channels_in_band = (0..3).filter(|&i| self.plant.dead_zone().in_band(&command, i)).count() as u32;
-        Ok(SubstepRecord {
+        SubstepRecord {
             command,
             tau_applied: sub.tau_applied,
             disturbance: sub.disturbance,
             command_change,
             applied_change: l1_change(&mut self.last_applied, &sub.tau_applied),
             channels_in_band,
-        })
+        }
+    }
+
+    /// The plant, for the lane kernel.
+    pub(super) fn plant_mut(&mut self) -> &mut ActuatedPlant {
+        &mut self.plant
+    }
+
+    /// Whether a base controller computes the command.
+    pub(super) fn base_active(&self) -> bool {
+        self.base.is_active()
+    }
+
+    /// The previous physics step's command and applied force, as `record` keeps them.
+    pub(super) fn baselines(&self) -> (Option<[f64; 3]>, Option<[f64; 3]>) {
+        (self.last_command, self.last_applied)
+    }
+
+    /// Sets what `record` keeps after a step under `command` that applied `applied`.
+    pub(super) fn set_baselines(&mut self, command: [f64; 3], applied: [f64; 3]) {
+        (self.last_command, self.last_applied) = (Some(command), Some(applied));
     }
 
     /// Multiplies the base's nominal kp and kv per DOF by these factors from now on

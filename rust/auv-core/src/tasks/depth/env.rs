@@ -10,8 +10,11 @@ use crate::error::CoreResult;
 use crate::sim::info::{InfoFields, TaskInfo, Value};
 use crate::sim::objective::RewardKind;
 use crate::sim::task::ObjectiveInputs;
+use crate::sim::SubstepTally;
 use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig, MAX_ACTION};
 use crate::vehicles::remus::control::ControlTerms;
+use crate::vehicles::remus::lanes::{self, RemusLoop};
+use crate::vehicles::remus::plant::{ActuatedPlant, Substep};
 
 /// The depth task's own info fields; [`crate::sim::StepInfo`] adds the common ones.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -93,10 +96,20 @@ impl Task for DepthTask {
     }
 
     fn substep(lp: &mut ClosedLoop, residual: &DepthResidual) -> Result<SubstepRecord, Diverged> {
-        if let Some((kp, kv)) = residual.gains {
-            lp.schedule_gains(kp, kv);
-        }
-        lp.substep(&residual.force, residual.ref_shift)
+        RemusLoop::substep(lp, residual)
+    }
+
+    fn lane_kernel(_: &DepthConfig) -> Option<&'static str> {
+        Some("remus")
+    }
+
+    fn substeps_lanes(
+        loops: &mut [&mut ClosedLoop],
+        residuals: &[DepthResidual],
+        substeps: usize,
+        tallies: &mut [SubstepTally<SubstepRecord>],
+    ) {
+        lanes::substeps_lanes(loops, residuals, substeps, tallies);
     }
 
     fn observe(cfg: &DepthConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
@@ -164,6 +177,40 @@ impl Task for DepthTask {
             record,
             terms: *lp.terms(),
         }
+    }
+}
+
+impl RemusLoop for ClosedLoop {
+    type Residual = DepthResidual;
+
+    fn begin(&mut self, residual: &DepthResidual) -> Result<[f64; 3], Diverged> {
+        if let Some((kp, kv)) = residual.gains {
+            self.schedule_gains(kp, kv);
+        }
+        self.command(&residual.force, residual.ref_shift)
+    }
+
+    fn plant_mut(&mut self) -> &mut ActuatedPlant {
+        ClosedLoop::plant_mut(self)
+    }
+
+    fn end(&mut self, command: [f64; 3], sub: Substep) -> SubstepRecord {
+        self.record(command, sub)
+    }
+
+    const CHANGE_CHANNELS: &'static [usize] = &[0, 1, 2];
+    const BAND_CHANNELS: &'static [usize] = &[0, 1, 2];
+
+    fn constant_command(&mut self, residual: &DepthResidual) -> Option<Result<[f64; 3], Diverged>> {
+        (!self.base_active()).then(|| self.begin(residual))
+    }
+
+    fn baselines(&self) -> (Option<[f64; 3]>, Option<[f64; 3]>) {
+        ClosedLoop::baselines(self)
+    }
+
+    fn set_baselines(&mut self, command: [f64; 3], applied: [f64; 3]) {
+        ClosedLoop::set_baselines(self, command, applied);
     }
 }
 

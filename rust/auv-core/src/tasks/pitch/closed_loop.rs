@@ -7,7 +7,8 @@ use crate::processes::pitch_reference::PitchReference;
 use crate::rng::{self, Stream};
 use crate::sim::record::l1_change;
 use crate::sim::{CommandRecord, Diverged};
-use crate::vehicles::remus::plant::ActuatedPlant;
+use crate::vehicles::remus::lanes::RemusLoop;
+use crate::vehicles::remus::plant::{ActuatedPlant, Substep};
 use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
 use crate::vehicles::remus::RemusState;
 
@@ -68,21 +69,7 @@ impl PitchLoop {
 
     /// One physics step with pitch moment `moment` [N m] held over it.
     pub fn substep(&mut self, moment: f64) -> Result<PitchRecord, Diverged> {
-        if !moment.is_finite() {
-            return Err(Diverged);
-        }
-        let command = [self.surge_force, 0.0, moment];
-        let sub = self.plant.substep(&command)?;
-        let command_change = self.last_moment.map_or(0.0, |m| (moment - m).abs());
-        self.last_moment = Some(moment);
-        Ok(PitchRecord {
-            command,
-            tau_applied: sub.tau_applied,
-            disturbance: sub.disturbance,
-            command_change,
-            applied_change: l1_change(&mut self.last_applied, &sub.tau_applied),
-            channels_in_band: u32::from(self.plant.dead_zone().in_band(&command, 2)),
-        })
+        RemusLoop::substep(self, &moment)
     }
 
     /// The plant.
@@ -93,5 +80,50 @@ impl PitchLoop {
     /// The reference.
     pub fn reference(&self) -> &PitchReference {
         &self.reference
+    }
+}
+
+/// The agent's moment `M` [N m] with the constant surge force is the whole command.
+impl RemusLoop for PitchLoop {
+    type Residual = f64;
+
+    fn begin(&mut self, moment: &f64) -> Result<[f64; 3], Diverged> {
+        if !moment.is_finite() {
+            return Err(Diverged);
+        }
+        Ok([self.surge_force, 0.0, *moment])
+    }
+
+    fn plant_mut(&mut self) -> &mut ActuatedPlant {
+        &mut self.plant
+    }
+
+    fn end(&mut self, command: [f64; 3], sub: Substep) -> PitchRecord {
+        let moment = command[2];
+        let command_change = self.last_moment.map_or(0.0, |m| (moment - m).abs());
+        self.last_moment = Some(moment);
+        PitchRecord {
+            command,
+            tau_applied: sub.tau_applied,
+            disturbance: sub.disturbance,
+            command_change,
+            applied_change: l1_change(&mut self.last_applied, &sub.tau_applied),
+            channels_in_band: u32::from(self.plant.dead_zone().in_band(&command, 2)),
+        }
+    }
+
+    const CHANGE_CHANNELS: &'static [usize] = &[2];
+    const BAND_CHANNELS: &'static [usize] = &[2];
+
+    fn constant_command(&mut self, moment: &f64) -> Option<Result<[f64; 3], Diverged>> {
+        Some(self.begin(moment))
+    }
+
+    fn baselines(&self) -> (Option<[f64; 3]>, Option<[f64; 3]>) {
+        (self.last_moment.map(|m| [self.surge_force, 0.0, m]), self.last_applied)
+    }
+
+    fn set_baselines(&mut self, command: [f64; 3], applied: [f64; 3]) {
+        (self.last_moment, self.last_applied) = (Some(command[2]), Some(applied));
     }
 }

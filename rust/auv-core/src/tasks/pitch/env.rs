@@ -6,7 +6,7 @@ use super::config::PitchConfig;
 use crate::error::CoreResult;
 use crate::sim::info::{InfoFields, TaskInfo, Value};
 use crate::sim::reward::{effort_and_rate, unit};
-use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task};
+use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, SubstepTally, Task};
 
 /// Why an episode terminated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -104,6 +104,19 @@ impl Task for PitchTask {
 
     fn substep(lp: &mut PitchLoop, moment: &f64) -> Result<PitchRecord, Diverged> {
         lp.substep(*moment)
+    }
+
+    fn lane_kernel(_: &PitchConfig) -> Option<&'static str> {
+        Some("remus")
+    }
+
+    fn substeps_lanes(
+        loops: &mut [&mut PitchLoop],
+        moments: &[f64],
+        substeps: usize,
+        tallies: &mut [SubstepTally<PitchRecord>],
+    ) {
+        crate::vehicles::remus::lanes::substeps_lanes(loops, moments, substeps, tallies);
     }
 
     fn observe(cfg: &PitchConfig, lp: &PitchLoop, prev_action: &[f64], obs: &mut [f64]) {

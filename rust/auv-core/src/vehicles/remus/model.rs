@@ -16,24 +16,24 @@ pub struct RemusModel {
     params: RemusParams,
     mass: Matrix3<f64>,
     mass_inv: Matrix3<f64>,
-    fast: FastCoefficients,
+    pub(super) fast: FastCoefficients,
 }
 
 /// The model flattened for the physics hot path: M^-1 keeps M's block structure
 /// (surge decoupled), and the Coriolis terms are zero coefficients when switched off.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-struct FastCoefficients {
-    i11: f64,
-    i22: f64,
-    i23: f64,
-    i32: f64,
-    i33: f64,
+pub(super) struct FastCoefficients {
+    pub(super) i11: f64,
+    pub(super) i22: f64,
+    pub(super) i23: f64,
+    pub(super) i32: f64,
+    pub(super) i33: f64,
     /// X_wq - m, or 0 without Coriolis.
-    cor_wq: f64,
+    pub(super) cor_wq: f64,
     /// X_qq, or 0 without Coriolis.
-    cor_qq: f64,
+    pub(super) cor_qq: f64,
     /// m, or 0 without Coriolis.
-    cor_uq: f64,
+    pub(super) cor_uq: f64,
 }
 
 impl RemusModel {

@@ -9,7 +9,7 @@ use crate::vehicles::remus::disturbance::RemusDisturbance;
 use crate::vehicles::remus::{rotate_trig, RemusModel, RemusState};
 
 /// One physics step's actuator and disturbance values.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Substep {
     /// Force after saturation and the dead zone [N, N, N m].
     pub tau_applied: [f64; 3],
@@ -22,20 +22,20 @@ pub use crate::sim::Diverged;
 /// The simulated vehicle with its actuators and disturbance.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ActuatedPlant {
-    model: RemusModel,
+    pub(super) model: RemusModel,
     dead_zone: DeadZone,
     saturation: Saturation<3>,
     disturbance: RemusDisturbance,
-    state: RemusState,
-    dt: f64,
-    steps: u64,
-    divergence_limit: f64,
+    pub(super) state: RemusState,
+    pub(super) dt: f64,
+    pub(super) steps: u64,
+    pub(super) divergence_limit: f64,
     /// sin and cos of the current pitch, carried from step to step (see [`ActuatedPlant::substep`]).
-    pitch_trig: (f64, f64),
+    pub(super) pitch_trig: (f64, f64),
 }
 
 /// Physics steps between exact re-evaluations of the carried sin/cos of the pitch.
-const TRIG_REANCHOR_STEPS: u64 = 1024;
+pub(super) const TRIG_REANCHOR_STEPS: u64 = 1024;
 
 impl ActuatedPlant {
     /// A plant at `state`, t = 0.
@@ -63,23 +63,50 @@ impl ActuatedPlant {
 
     /// Advances one physics step under command `tau_command` (held over the step).
     pub fn substep(&mut self, tau_command: &[f64; 3]) -> Result<Substep, Diverged> {
-        let tau_applied = self.dead_zone.apply(&self.saturation.apply(tau_command));
-        let disturbance = self.disturbance.sample(self.time());
-        let force = Vector3::new(
-            tau_applied[0] + disturbance[0],
-            tau_applied[1] + disturbance[1],
-            tau_applied[2] + disturbance[2],
-        );
+        let (sub, force) = self.actuate(tau_command);
+        self.advance(&force)?;
+        Ok(sub)
+    }
+
+    /// The actuators and the disturbance of one physics step: what is applied and the
+    /// total force [N, N, N m] held over it (advances the disturbance process).
+    #[inline]
+    pub fn actuate(&mut self, tau_command: &[f64; 3]) -> (Substep, [f64; 3]) {
+        let tau_applied = self.applied(tau_command);
+        let disturbance = self.sample_disturbance();
+        let force = std::array::from_fn(|i| tau_applied[i] + disturbance[i]);
+        (
+            Substep {
+                tau_applied,
+                disturbance,
+            },
+            force,
+        )
+    }
+
+    /// What the actuators apply for `tau_command`: saturation, then the dead zone.
+    #[inline]
+    pub fn applied(&self, tau_command: &[f64; 3]) -> [f64; 3] {
+        self.dead_zone.apply(&self.saturation.apply(tau_command))
+    }
+
+    /// The disturbance held over the physics step that starts now (advances its process).
+    #[inline]
+    pub fn sample_disturbance(&mut self) -> [f64; 3] {
+        let t = self.time();
+        self.disturbance.sample(t)
+    }
+
+    /// The RK4 step under `force`; on divergence the state stays the last finite one.
+    /// `vehicles::remus::lanes` does the same for several plants at once.
+    fn advance(&mut self, force: &[f64; 3]) -> Result<(), Diverged> {
+        let force = Vector3::new(force[0], force[1], force[2]);
         let model = &self.model;
         let theta0 = self.state[2];
         // The pitch moves by about q h per step, so every sin/cos the four RK4 stages and
         // the next step need follows from the carried pair by angle addition; an exact
         // libm evaluation every TRIG_REANCHOR_STEPS keeps rounding from accumulating.
-        let (sin0, cos0) = if self.steps % TRIG_REANCHOR_STEPS == 0 {
-            theta0.sin_cos()
-        } else {
-            self.pitch_trig
-        };
+        let (sin0, cos0) = self.step_trig();
         let next = rk4_step(&self.state, self.dt, |s| {
             let (sin, cos) = rotate_trig(sin0, cos0, theta0, s[2]);
             model.derivative_with_trig(s, &force, sin, cos)
@@ -90,10 +117,18 @@ impl ActuatedPlant {
         self.pitch_trig = rotate_trig(sin0, cos0, theta0, next[2]);
         self.state = next;
         self.steps += 1;
-        Ok(Substep {
-            tau_applied,
-            disturbance,
-        })
+        Ok(())
+    }
+
+    /// sin and cos of the pitch at the start of this step: carried, or exact every
+    /// `TRIG_REANCHOR_STEPS`.
+    #[inline]
+    pub(super) fn step_trig(&self) -> (f64, f64) {
+        if self.steps.is_multiple_of(TRIG_REANCHOR_STEPS) {
+            self.state[2].sin_cos()
+        } else {
+            self.pitch_trig
+        }
     }
 
     /// [x, z, theta, u, w, q].

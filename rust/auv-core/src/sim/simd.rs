@@ -1,0 +1,246 @@
+//! Lanes of f64 for the batch kernels: [`F64x`] holds one value of [`LANES`] envs
+//! and its operators are element-wise IEEE operations in the order written, so a lane
+//! kernel written like its scalar original gives bit-identical results (Rust never
+//! contracts `a * b + c` into a fused multiply-add). [`Kernel`] runs such code under
+//! the widest instruction set the CPU offers, detected at run time (pulp), where the
+//! fixed-size loops compile to AVX-512 (one register per `F64x`) or AVX2 (two).
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// Envs stepped together by one lane kernel call.
+pub const LANES: usize = 16;
+
+/// One f64 per lane, the storage of lane kernels (aligned to a 512-bit register);
+/// they compute on [`V`], register by register.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(align(64))]
+pub struct F64x(pub [f64; LANES]);
+
+impl F64x {
+    /// The same value in every lane.
+    #[inline(always)]
+    pub fn splat(v: f64) -> Self {
+        Self([v; LANES])
+    }
+
+    /// Lane `l` of `f(l)` (for gathering outside kernels).
+    #[inline(always)]
+    pub fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        let mut out = [0.0; LANES];
+        for (l, o) in out.iter_mut().enumerate() {
+            *o = f(l);
+        }
+        Self(out)
+    }
+}
+
+/// The instruction set lane kernels run under, chosen once from the CPU's features.
+#[derive(Debug, Clone, Copy)]
+pub struct Kernel {
+    arch: pulp::Arch,
+}
+
+impl Default for Kernel {
+    fn default() -> Self {
+        Self::detect()
+    }
+}
+
+impl Kernel {
+    /// The widest instruction set this CPU supports.
+    pub fn detect() -> Self {
+        Self {
+            arch: pulp::Arch::new(),
+        }
+    }
+
+    /// Runs `op` compiled for that instruction set (what `op` calls must be
+    /// `#[inline(always)]` to be compiled for it).
+    #[inline(always)]
+    pub fn run<K: LaneOp>(&self, op: K) -> K::Output {
+        self.arch.dispatch(Dispatch(op))
+    }
+
+    /// "avx512", "avx2" or "scalar" (the portable fallback: the same lanes, no SIMD).
+    pub fn isa(&self) -> &'static str {
+        match self.arch {
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            pulp::Arch::V4(_) => "avx512",
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            pulp::Arch::V3(_) => "avx2",
+            #[allow(unreachable_patterns)]
+            _ => "scalar",
+        }
+    }
+}
+
+/// A lane computation [`Kernel::run`] compiles for each instruction set: `run`
+/// gets the dispatched `simd` and processes the [`LANES`] lanes in registers of
+/// pairs of `S::F64_LANES` (8 with AVX-512, 4 with AVX2, 1 on the portable fallback).
+pub trait LaneOp {
+    /// What it returns.
+    type Output;
+    /// The computation; implementations are `#[inline(always)]`.
+    fn run<S: pulp::Simd>(self, simd: S) -> Self::Output;
+}
+
+struct Dispatch<K>(K);
+
+impl<K: LaneOp> pulp::WithSimd for Dispatch<K> {
+    type Output = K::Output;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> K::Output {
+        self.0.run(simd)
+    }
+}
+
+/// Two registers of lanes under instruction set `S`, with the IEEE operators (no
+/// fused multiply-add), so kernels read like their scalar originals. Two registers
+/// per value give the CPU two independent dependency chains to overlap: one RK4
+/// step is a long chain of dependent operations (divisions among them), and a single
+/// register per value left the arithmetic units waiting on latency.
+#[derive(Debug, Clone, Copy)]
+pub struct V<S: pulp::Simd>(pub S, pub [S::f64s; 2]);
+
+impl<S: pulp::Simd> V<S> {
+    /// Lanes in one `V`.
+    pub const WIDTH: usize = 2 * S::F64_LANES;
+    /// `V`s per [`LANES`] lanes.
+    pub const CHUNKS: usize = LANES / Self::WIDTH;
+
+    /// Lanes `chunk * WIDTH ..` of `x`.
+    #[inline(always)]
+    pub fn load(simd: S, x: &F64x, chunk: usize) -> Self {
+        let (w, o) = (S::F64_LANES, chunk * Self::WIDTH);
+        V(
+            simd,
+            [
+                simd.partial_load_f64s(&x.0[o..o + w]),
+                simd.partial_load_f64s(&x.0[o + w..o + 2 * w]),
+            ],
+        )
+    }
+
+    /// Writes lanes `chunk * WIDTH ..` of `x`.
+    #[inline(always)]
+    pub fn store(self, x: &mut F64x, chunk: usize) {
+        let (w, o) = (S::F64_LANES, chunk * Self::WIDTH);
+        self.0.partial_store_f64s(&mut x.0[o..o + w], self.1[0]);
+        self.0.partial_store_f64s(&mut x.0[o + w..o + 2 * w], self.1[1]);
+    }
+
+    /// `v` in every lane.
+    #[inline(always)]
+    pub fn splat(simd: S, v: f64) -> Self {
+        V(simd, [simd.splat_f64s(v); 2])
+    }
+
+    #[inline(always)]
+    fn map(self, f: impl Fn(S, S::f64s) -> S::f64s) -> Self {
+        V(self.0, [f(self.0, self.1[0]), f(self.0, self.1[1])])
+    }
+
+    #[inline(always)]
+    fn zip(self, rhs: Self, f: impl Fn(S, S::f64s, S::f64s) -> S::f64s) -> Self {
+        V(self.0, [f(self.0, self.1[0], rhs.1[0]), f(self.0, self.1[1], rhs.1[1])])
+    }
+
+    /// |x| (the sign bit cleared, as `f64::abs`).
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        self.map(|s, a| s.abs_f64s(a))
+    }
+
+    /// `if_zero` where this is +-0, else `other`.
+    #[inline(always)]
+    pub fn select_zero(self, if_zero: Self, other: Self) -> Self {
+        let s = self.0;
+        let pick = |k: usize| {
+            let zero = s.equal_f64s(self.1[k], s.splat_f64s(0.0));
+            s.select_f64s(zero, if_zero.1[k], other.1[k])
+        };
+        V(s, [pick(0), pick(1)])
+    }
+
+    /// The largest |x| over the lanes (a gate for rare per-lane branches).
+    #[inline(always)]
+    pub fn max_abs(self) -> f64 {
+        let s = self.0;
+        let a = s.reduce_max_f64s(s.abs_f64s(self.1[0]));
+        let b = s.reduce_max_f64s(s.abs_f64s(self.1[1]));
+        a.max(b)
+    }
+}
+
+macro_rules! v_op {
+    ($trait:ident, $method:ident, $simd:ident) => {
+        impl<S: pulp::Simd> $trait for V<S> {
+            type Output = V<S>;
+            #[inline(always)]
+            fn $method(self, rhs: V<S>) -> V<S> {
+                self.zip(rhs, |s, a, b| s.$simd(a, b))
+            }
+        }
+        impl<S: pulp::Simd> $trait<V<S>> for f64 {
+            type Output = V<S>;
+            #[inline(always)]
+            fn $method(self, rhs: V<S>) -> V<S> {
+                V::splat(rhs.0, self).zip(rhs, |s, a, b| s.$simd(a, b))
+            }
+        }
+        impl<S: pulp::Simd> $trait<f64> for V<S> {
+            type Output = V<S>;
+            #[inline(always)]
+            fn $method(self, rhs: f64) -> V<S> {
+                self.zip(V::splat(self.0, rhs), |s, a, b| s.$simd(a, b))
+            }
+        }
+    };
+}
+
+v_op!(Add, add, add_f64s);
+v_op!(Sub, sub, sub_f64s);
+v_op!(Mul, mul, mul_f64s);
+v_op!(Div, div, div_f64s);
+
+impl<S: pulp::Simd> Neg for V<S> {
+    type Output = V<S>;
+    #[inline(always)]
+    fn neg(self) -> V<S> {
+        self.map(|s, a| s.neg_f64s(a))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lane_ops_are_the_scalar_ops_in_every_lane() {
+        let a = F64x::from_fn(|l| 0.1 * l as f64 - 0.35);
+        let b = F64x::from_fn(|l| 1.0 / (l as f64 + 3.0));
+        struct Op(F64x, F64x);
+        impl LaneOp for Op {
+            type Output = (F64x, F64x);
+            #[inline(always)]
+            fn run<S: pulp::Simd>(self, simd: S) -> (F64x, F64x) {
+                let mut out = (F64x::splat(0.0), F64x::splat(0.0));
+                for c in 0..V::<S>::CHUNKS {
+                    let (a, b) = (V::load(simd, &self.0, c), V::load(simd, &self.1, c));
+                    (a * b + 2.0 * a - b / 7.0).store(&mut out.0, c);
+                    (-a).abs().store(&mut out.1, c);
+                }
+                out
+            }
+        }
+        let kernel = Kernel::detect();
+        let got = kernel.run(Op(a, b));
+        for l in 0..LANES {
+            let (x, y) = (a.0[l], b.0[l]);
+            assert_eq!(got.0 .0[l].to_bits(), (x * y + 2.0 * x - y / 7.0).to_bits());
+            assert_eq!(got.1 .0[l], x.abs());
+        }
+        assert!(["avx512", "avx2", "scalar"].contains(&kernel.isa()));
+    }
+}

@@ -1,0 +1,115 @@
+//! The batch's SIMD lane path against its scalar reference path: every env of every
+//! configuration below walks through bit-identical states, observations, rewards and
+//! infos (compared through the batch's JSON state, which round-trips f64 exactly and
+//! keeps the sign of zero), across autoresets, divergence and both thread counts.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use auv_core::batch::{AutoresetMode, Batch};
+use auv_core::depth::DepthEnv;
+use auv_core::pitch::PitchEnv;
+use auv_core::sim::{Task, TaskConfig};
+use auv_core::EnvCore;
+
+fn actions(k: usize, n: usize, a: usize) -> Vec<f64> {
+    // Deterministic, varied per env and step, some beyond [-1, 1] (clipped).
+    (0..n * a)
+        .map(|j| 1.3 * ((k * 7 + j * 3) as f64 * 0.37).sin())
+        .collect()
+}
+
+fn compare<E: EnvCore + serde::Serialize>(proto: E, steps: usize, mode: AutoresetMode) -> usize
+where
+    E::Info: serde::Serialize,
+{
+    let n = 13; // one full lane group and a partial one
+    let a = proto.action_dim();
+    assert!(proto.lane_kernel().is_some());
+    let mut ended = 0;
+    for threads in [1, 2] {
+        let mut scalar = Batch::new(proto.clone(), n, mode, Some(150), threads).unwrap();
+        scalar.set_lanes(false);
+        let mut lanes = Batch::new(proto.clone(), n, mode, Some(150), threads).unwrap();
+        assert_eq!(scalar.kernel(), "scalar");
+        assert!(lanes.kernel().contains("lanes8"), "{}", lanes.kernel());
+        let seeds: Vec<Option<u64>> = (0..n as u64).map(|i| Some(40 + i)).collect();
+        scalar.reset(&seeds, None).unwrap();
+        lanes.reset(&seeds, None).unwrap();
+        for k in 0..steps {
+            let act = actions(k, n, a);
+            scalar.step(&act).unwrap();
+            lanes.step(&act).unwrap();
+            if k % 10 == 0 || k + 1 == steps {
+                assert_eq!(
+                    scalar.state_json().unwrap(),
+                    lanes.state_json().unwrap(),
+                    "step {k}, threads {threads}"
+                );
+            }
+            ended += scalar.slots().filter(|s| s.terminated || s.truncated).count();
+        }
+    }
+    ended
+}
+
+fn depth(overrides: &str, scenario: &str) -> DepthEnv {
+    DepthEnv::new(<DepthEnv as Proto>::resolve(scenario, overrides)).unwrap()
+}
+
+trait Proto {
+    type Config;
+    fn resolve(scenario: &str, overrides: &str) -> Self::Config;
+}
+
+impl<T: Task> Proto for auv_core::sim::Env<T> {
+    type Config = T::Config;
+    fn resolve(scenario: &str, overrides: &str) -> T::Config {
+        T::Config::resolve(scenario, overrides).unwrap()
+    }
+}
+
+#[test]
+fn depth_without_a_base_every_disturbance_and_actuator_setting() {
+    for (scenario, overrides) in [
+        ("paper", "{}"),
+        ("randomized", "{}"),
+        ("benchmark", "{}"),
+        ("randomized", r#"{"disturbance": {"kind": "uniform"}}"#),
+        (
+            "randomized",
+            r#"{"disturbance": {"kind": "gauss_markov"}, "plant": {"coriolis": true}}"#,
+        ),
+        (
+            "randomized",
+            r#"{"disturbance": {"kind": "none"}, "saturation": {"enabled": true}}"#,
+        ),
+    ] {
+        let ended = compare(depth(overrides, scenario), 200, AutoresetMode::NextStep);
+        assert!(ended > 0, "{scenario} {overrides}: no episode ended");
+    }
+}
+
+#[test]
+fn depth_under_every_base_controller_and_residual_mode() {
+    for base in ["ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc", "oracle"] {
+        for mode in ["force", "reference", "gains"] {
+            let overrides = format!(r#"{{"base_controller": "{base}", "residual_mode": "{mode}"}}"#);
+            compare(depth(&overrides, "benchmark"), 60, AutoresetMode::SameStep);
+        }
+    }
+}
+
+#[test]
+fn divergence_and_envelope_ends_mid_lane_group() {
+    // Huge forces diverge within an agent step on some lanes only (actions vary by env).
+    let cfg = r#"{"action": {"scale": [1e5, 1e7, 1e6]}, "envelope": {"divergence_limit": 1e6}}"#;
+    let ended = compare(depth(cfg, "randomized"), 30, AutoresetMode::NextStep);
+    assert!(ended > 0);
+    compare(depth(cfg, "randomized"), 30, AutoresetMode::SameStep);
+}
+
+#[test]
+fn pitch_task_on_the_same_kernel() {
+    let env = PitchEnv::new(<PitchEnv as Proto>::resolve("randomized", "{}")).unwrap();
+    compare(env, 120, AutoresetMode::NextStep);
+}
