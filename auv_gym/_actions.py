@@ -12,13 +12,18 @@ import numpy as np
 from auv_gym.errors import ActionError, ActionTypeError
 
 
+# Native-endian float64 and float32, the two dtypes Rust reads directly.
+_F64, _F32 = np.dtype(np.float64), np.dtype(np.float32)
+
+
 def as_action(action: Any, dim: int) -> np.ndarray:
-    """A contiguous float64 copy of ``action``, which must be real and of shape ``(dim,)``.
+    """``action`` as a float32 or float64 array of shape ``(dim,)`` (converted from any
+    real array-like of that shape); Rust reads it without keeping it.
 
     Finiteness is checked in Rust, which names the offending component.
     """
-    if type(action) is np.ndarray and action.shape == (dim,) and action.dtype.kind == "f":
-        return action.astype(np.float64)  # the common case (SB3, Gymnasium samples): one copy
+    if type(action) is np.ndarray and action.shape == (dim,) and (action.dtype is _F64 or action.dtype is _F32):
+        return action  # the common case (SB3, Gymnasium samples): no conversion
     if isinstance(action, (str, bytes)):
         raise ActionTypeError(f"action must be a numeric array of shape ({dim},), got {type(action).__name__}")
     try:

@@ -28,6 +28,7 @@ class _SingleEnv:
     def step(
         self, action: npt.NDArray[np.float64]
     ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]: ...
+    def time_native_steps(self, steps: int) -> float: ...
 
 class _Batch:
     def __init__(

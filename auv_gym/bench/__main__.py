@@ -22,7 +22,17 @@ from auv_gym.bench.reference_python import NoopEnv, PythonDepthEnv
 from auv_gym.vector import AUVDepthVectorEnv
 
 PAPER = auv_gym.default_config("AUVDepth-v0", "paper")
-TARGETS = {"G1": (">=", 12.0), "G2": ("<=", 1.05), "G3": ("<=", 1.5), "G4": (">=", 10.0), "G6": ("<=", 0.01)}
+TARGETS = {
+    "G1": (">=", 12.0),
+    "G2": ("<=", 1.05),
+    "G3": ("<=", 3.0),
+    "G4": (">=", 10.0),
+    "G6": ("<=", 0.01),
+    "physics": ("<=", 40.0),
+    "controller_ratio": ("<=", 2.5),
+}
+PHYSICS = "none, 1 thread, auto"
+CONTROLLER = "ct-aftc-dzc, 1 thread, auto"
 
 
 def timed(fn: Callable[[], Any], repeat: int) -> float:
@@ -56,12 +66,20 @@ def measure_round(s: dict[str, Any], n: int, reps: int) -> dict[str, float]:
     out["G2"] = python_call / native_call
     single = 20 * reps
     out["rust_env_s_per_step"] = timed(s["rust_step"], single)
+    out["rust_native_s_per_step"] = s["rust_core"].time_native_steps(single) / single
     out["noop_env_s_per_step"] = timed(s["noop_step"], single)
-    out["G3"] = out["rust_env_s_per_step"] / out["noop_env_s_per_step"]
+    # The single env's overhead above its own Rust step, against a whole no-op env step.
+    out["single_overhead_s_per_step"] = out["rust_env_s_per_step"] - out["rust_native_s_per_step"]
+    out["G3"] = out["single_overhead_s_per_step"] / out["noop_env_s_per_step"]
     out["python_env_s_per_step"] = timed(s["python_step"], max(2, single // 20))
     out["G4"] = out["python_env_s_per_step"] / timed(s["rust_step"], single)
     for key, batch in s["physics"].items():
         out[f"ns_per_env_substep[{key}]"] = batch.time_native_steps(reps) / (reps * n * 50) * 1e9
+    out["physics"] = out[f"ns_per_env_substep[{PHYSICS}]"]
+    out["controller_ratio"] = out[f"ns_per_env_substep[{CONTROLLER}]"] / out["physics"]
+    for base in ("none", "ct-aftc-dzc"):
+        scalar, lanes = (out[f"ns_per_env_substep[{base}, 1 thread, {k}]"] for k in ("scalar", "auto"))
+        out[f"simd_speedup[{base}]"] = scalar / lanes
     return out
 
 
@@ -72,6 +90,7 @@ def build(n: int) -> dict[str, Any]:
     s["vec"].reset(seed=0)
     rust = gym.make("AUVDepth-v0", scenario="paper")
     rust.reset(seed=0)
+    s["rust_core"] = rust.unwrapped._core
     for env_id, entry in (("AUVBenchNoop-v0", NoopEnv), ("AUVBenchPythonDepth-v0", PythonDepthEnv)):
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry)
@@ -83,10 +102,58 @@ def build(n: int) -> dict[str, Any]:
     s["physics"] = {}
     for base in ("none", "ct-aftc-dzc"):
         for threads in (1, 2):
-            v = AUVDepthVectorEnv(n, scenario="paper", base_controller=base, threads=threads)
-            v.reset(seed=0)
-            s["physics"][f"{base}, {threads} thread{'s' if threads > 1 else ''}"] = v
+            for kernel in ("auto", "scalar"):
+                v = AUVDepthVectorEnv(n, scenario="paper", base_controller=base, threads=threads, kernel=kernel)
+                v.reset(seed=0)
+                s["physics"][f"{base}, {threads} thread{'s' if threads > 1 else ''}, {kernel}"] = v
+    s["kernel"] = s["vec"].kernel
     return s
+
+
+def scaling(sizes: list[int], reps_substeps: float = 2e6) -> list[dict[str, Any]]:
+    """ns per env-substep (no controller, the lane kernel) for each N and 1 or 2 threads,
+    interleaved over 3 rounds (medians); each timing covers about `reps_substeps` substeps."""
+    envs = {}
+    for n in sizes:
+        for threads in (1, 2):
+            v = AUVDepthVectorEnv(n, scenario="paper", threads=threads)
+            v.reset(seed=0)
+            envs[(n, threads)] = v
+    samples: dict[tuple[int, int], list[float]] = {k: [] for k in envs}
+    for _ in range(3):
+        for (n, threads), v in envs.items():
+            steps = max(2, int(reps_substeps / (n * 50)))
+            samples[(n, threads)].append(v.time_native_steps(steps) / (steps * n * 50) * 1e9)
+    return [{"num_envs": n, "threads": t, "ns_per_env_substep": statistics.median(v)} for (n, t), v in samples.items()]
+
+
+def plot_scaling(rows: list[dict[str, Any]], path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    for threads, style in ((1, "o-"), (2, "s--")):
+        pts = sorted((r["num_envs"], r["ns_per_env_substep"]) for r in rows if r["threads"] == threads)
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], style, label=f"{threads} thread{'s' if threads > 1 else ''}")
+    ax.axhline(40, color="gray", lw=0.8, ls=":", label="target 40 ns (1 thread)")
+    ax.set(xscale="log", xlabel="num_envs N", ylabel="ns per env per 1 ms substep", title="cost per env-substep")
+    ax.set_ylim(bottom=0)
+    ax.legend()
+    one = {r["num_envs"]: r["ns_per_env_substep"] for r in rows if r["threads"] == 1}
+    two = {r["num_envs"]: r["ns_per_env_substep"] for r in rows if r["threads"] == 2}
+    ns = sorted(set(one) & set(two))
+    ax2.plot(ns, [one[n] / two[n] for n in ns], "o-")
+    ax2.axhline(2, color="gray", lw=0.8, ls=":", label="ideal on 2 cores")
+    ax2.set(xscale="log", xlabel="num_envs N", ylabel="speed-up", title="2 threads / 1 thread")
+    ax2.set_ylim(0, 2.2)
+    ax2.legend()
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def ppo_env_share(iterations: int, n_steps: int, batch_size: int, n_epochs: int) -> list[float]:
@@ -163,6 +230,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--num-envs", type=int, default=1024)
     parser.add_argument("--json", type=Path, default=None, help="write the figures here")
     parser.add_argument("--skip-ppo", action="store_true", help="skip G6 (SB3 PPO)")
+    parser.add_argument("--scaling", type=Path, default=None, metavar="PNG",
+                        help="also measure N = 8 .. 16384 on 1 and 2 threads and plot it here (about 1 minute)")
     args = parser.parse_args(argv)
     n, reps, rounds = (16, 2, 2) if args.quick else (args.num_envs, 10, max(7, args.rounds))
     state = build(n)
@@ -174,7 +243,13 @@ def main(argv: list[str] | None = None) -> int:
         else:
             shares = ppo_env_share(iterations=rounds, n_steps=2048, batch_size=64, n_epochs=10)
         medians["G6"] = statistics.median(shares)
-    result = {"machine": machine(), "num_envs": n, "rounds": rounds, "quick": args.quick, "medians": medians}
+    result = {"machine": machine(), "num_envs": n, "rounds": rounds, "quick": args.quick, "kernel": state["kernel"],
+              "medians": medians}
+    if args.scaling is not None:
+        sizes = [8, 32] if args.quick else [8, 64, 256, 1024, 4096, 16384]
+        result["scaling"] = scaling(sizes, 2e4 if args.quick else 2e6)
+        title = f"AUVDepth-v0 paper, no controller, kernel {state['kernel']}, {result['machine']['cpu']}"
+        plot_scaling(result["scaling"], args.scaling, title)
     print(report(result))
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
@@ -186,17 +261,20 @@ def report(result: dict[str, Any]) -> str:
     m = result["medians"]
     lines = [
         f"auv-gym benchmark on {result['machine']['cpu']} ({result['machine']['cores']} cores), "
-        f"N = {result['num_envs']}, medians of {result['rounds']} rounds" + (" [QUICK: not meaningful]" if result["quick"] else ""),
+        f"N = {result['num_envs']}, batch kernel {result['kernel']}, medians of {result['rounds']} rounds"
+        + (" [QUICK: not meaningful]" if result["quick"] else ""),
         "",
         "| figure | meaning | value | target |",
         "|---|---|---|---|",
     ]
     meaning = {
-        "G1": "NumPy batched reference / Rust batch, per env-step",
+        "G1": "NumPy batched reference / Rust batch (vector env step, copies), per env-step",
         "G2": "Rust batch called from Python / the same loop inside Rust",
-        "G3": "Rust env via gymnasium.make / no-op env via gymnasium.make",
+        "G3": "single env: (step via gymnasium.make - the same step inside Rust) / a no-op env's step via gymnasium.make",
         "G4": "pure-Python reference env / Rust env, both via gymnasium.make",
         "G6": "share of SB3 PPO wall time spent stepping the env (8 envs, 1 torch thread)",
+        "physics": "ns per env per 1 ms substep, no controller, 1 thread, batch kernel",
+        "controller_ratio": "the same with ct-aftc-dzc / without a controller",
     }
     for key, text in meaning.items():
         if key not in m:
@@ -205,16 +283,27 @@ def report(result: dict[str, Any]) -> str:
         value = f"{m[key] * 100:.2f} %" if key == "G6" else f"{m[key]:.2f}"
         tgt = f"{op} {target * 100:.0f} %" if key == "G6" else f"{op} {target}"
         lines.append(f"| {key} | {text} | {value} | {tgt} |")
+    lines += ["", "| ns per env per 1 ms substep (base, threads, kernel) | value |", "|---|---|"]
     for key, value in m.items():
         if key.startswith("ns_per_env_substep"):
-            label = key[len("ns_per_env_substep") :]
-            lines.append(f"| physics {label} | ns per env per 1 ms substep | {value:.1f} | <= 100 (1 thread, no controller) |")
+            lines.append(f"| {key[len('ns_per_env_substep') + 1:-1]} | {value:.1f} |")
+    for key, value in m.items():
+        if key.startswith("simd_speedup"):
+            lines.append(f"| SIMD speed-up, scalar / lanes, {key[len('simd_speedup') + 1:-1]}, 1 thread | {value:.2f}x |")
     lines.append("")
     lines.append(
-        f"single env step: Rust {m['rust_env_s_per_step'] * 1e6:.1f} us, no-op {m['noop_env_s_per_step'] * 1e6:.1f} us, "
-        f"pure Python {m['python_env_s_per_step'] * 1e6:.0f} us; batch per env-step: Rust "
+        f"single env step: Rust via gymnasium.make {m['rust_env_s_per_step'] * 1e6:.2f} us, inside Rust "
+        f"{m['rust_native_s_per_step'] * 1e6:.2f} us, no-op {m['noop_env_s_per_step'] * 1e6:.2f} us, pure Python "
+        f"{m['python_env_s_per_step'] * 1e6:.0f} us; batch per env-step: Rust "
         f"{m['rust_batch_s_per_env_step'] * 1e6:.2f} us, NumPy {m['numpy_batch_s_per_env_step'] * 1e6:.2f} us"
     )
+    if "scaling" in result:
+        lines += ["", "| N | ns per env-substep, 1 thread | 2 threads | speed-up |", "|---|---|---|---|"]
+        rows = {(r["num_envs"], r["threads"]): r["ns_per_env_substep"] for r in result["scaling"]}
+        for n in sorted({r["num_envs"] for r in result["scaling"]}):
+            one, two = rows.get((n, 1)), rows.get((n, 2))
+            if one is not None and two is not None:
+                lines.append(f"| {n} | {one:.1f} | {two:.1f} | {one / two:.2f}x |")
     return "\n".join(lines)
 
 

@@ -51,7 +51,8 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._episode_source: tuple[str, dict[str, Any]] | None = None
         clip = np.float32(self._core.observation_clip)
         self.observation_space = spaces.Box(-clip, clip, (self._core.observation_dim,), np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_dim,), np.float32)
+        self._action_dim = self._core.action_dim
+        self.action_space = spaces.Box(-1.0, 1.0, (self._action_dim,), np.float32)
         # One frame per agent step: videos play in real time.
         self.metadata = {**self.metadata, "render_fps": 1.0 / self._core.control_dt}
         self._rust_seeded = False
@@ -106,7 +107,7 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         return obs, info
 
     def step(self, action):
-        out = self._core.step(as_action(action, self._core.action_dim))
+        out = self._core.step(as_action(action, self._action_dim))
         if self._frames is not None:  # one attribute test per step without a render mode
             self._after("step", out[0], out[4])
         return out

@@ -8,6 +8,7 @@
 use auv_core::batch::{AutoresetMode, Batch};
 use auv_core::depth::DepthEnv;
 use auv_core::pitch::PitchEnv;
+use auv_core::sim::simd::LANES;
 use auv_core::sim::{Task, TaskConfig};
 use auv_core::EnvCore;
 
@@ -22,7 +23,7 @@ fn compare<E: EnvCore + serde::Serialize>(proto: E, steps: usize, mode: Autorese
 where
     E::Info: serde::Serialize,
 {
-    let n = 13; // one full lane group and a partial one
+    let n = LANES + 5; // one full lane group and a partial one
     let a = proto.action_dim();
     assert!(proto.lane_kernel().is_some());
     let mut ended = 0;
@@ -31,7 +32,11 @@ where
         scalar.set_lanes(false);
         let mut lanes = Batch::new(proto.clone(), n, mode, Some(150), threads).unwrap();
         assert_eq!(scalar.kernel(), "scalar");
-        assert!(lanes.kernel().contains("lanes8"), "{}", lanes.kernel());
+        assert!(
+            lanes.kernel().starts_with(&format!("remus-lanes{LANES}-")),
+            "{}",
+            lanes.kernel()
+        );
         let seeds: Vec<Option<u64>> = (0..n as u64).map(|i| Some(40 + i)).collect();
         scalar.reset(&seeds, None).unwrap();
         lanes.reset(&seeds, None).unwrap();

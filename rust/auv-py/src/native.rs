@@ -1,11 +1,13 @@
 //! What the binding needs from each env kind, and the two macros that generate the
 //! single-env and batch Python classes from it, so every env gets the same surface.
 
-use auv_core::sim::{Env, EnvInfo, InfoFields, Task, Value};
+use auv_core::sim::{Env, EnvInfo, InfoFields, Task, Value, MAX_ACTION};
 use auv_core::{CoreError, CoreResult, EnvCore};
-use numpy::PyArray1;
+use numpy::{PyArray1, PyReadonlyArray1};
+
+use crate::errors::to_py_err;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 
 /// An env kind exposed to Python.
 pub(crate) trait NativeEnv: EnvCore + serde::Serialize + serde::de::DeserializeOwned + Sized + 'static
@@ -22,8 +24,14 @@ where
     fn has_base(&self) -> bool;
     /// The resolved configuration as JSON.
     fn config_json(&self) -> CoreResult<String>;
-    /// One info as a dict of Python scalars and float64 arrays.
-    fn info_dict<'py>(py: Python<'py>, info: &Self::Info, has_base: bool) -> PyResult<Bound<'py, PyDict>>;
+    /// One info as a dict of Python scalars and float64 arrays; `keys` caches the
+    /// field names as interned Python strings by position (cleared on reconfigure).
+    fn info_dict<'py>(
+        py: Python<'py>,
+        info: &Self::Info,
+        has_base: bool,
+        keys: &mut Vec<Py<PyString>>,
+    ) -> PyResult<Bound<'py, PyDict>>;
     /// Whether two envs were built from the same configuration.
     fn same_config(&self, other: &Self) -> bool;
     /// Replaces the configuration (same spaces), keeping the seed sequence.
@@ -60,18 +68,30 @@ impl<T: Task> NativeEnv for Env<T> {
         config_to_json(self.config())
     }
 
-    fn info_dict<'py>(py: Python<'py>, info: &EnvInfo<T>, has_base: bool) -> PyResult<Bound<'py, PyDict>> {
+    fn info_dict<'py>(
+        py: Python<'py>,
+        info: &EnvInfo<T>,
+        has_base: bool,
+        keys: &mut Vec<Py<PyString>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         let mut result = Ok(());
+        let mut k = 0;
         info.fields(has_base, &mut |name, value| {
-            if result.is_ok() {
-                result = match value {
-                    Value::Float(x) => d.set_item(name, x),
-                    Value::Floats(a) => d.set_item(name, PyArray1::from_slice(py, a)),
-                    Value::Int(i) => d.set_item(name, i),
-                    Value::Label(l) => d.set_item(name, l),
-                };
+            if result.is_err() {
+                return;
             }
+            if keys.len() <= k {
+                keys.push(PyString::intern(py, name).unbind());
+            }
+            let key = keys[k].bind(py);
+            k += 1;
+            result = match value {
+                Value::Float(x) => d.set_item(key, x),
+                Value::Floats(a) => d.set_item(key, PyArray1::from_slice(py, a)),
+                Value::Int(i) => d.set_item(key, i),
+                Value::Label(l) => d.set_item(key, l),
+            };
         });
         result.map(|()| d)
     }
@@ -110,6 +130,41 @@ where
     Ok(env)
 }
 
+/// The action in a 1-D float64 or float32 array, copied into `buf` (any length is
+/// passed on: the core checks it against the env and names the mismatch).
+pub(crate) fn read_action<'a>(action: &Bound<'_, PyAny>, buf: &'a mut [f64; MAX_ACTION]) -> PyResult<&'a [f64]> {
+    let type_error = || {
+        to_py_err(CoreError::Action {
+            reason: "must be a 1-D float64 or float32 array".to_string(),
+        })
+    };
+    let n = if let Ok(a) = action.extract::<PyReadonlyArray1<'_, f64>>() {
+        copy_into(a.as_array().iter().copied(), buf)
+    } else if let Ok(a) = action.extract::<PyReadonlyArray1<'_, f32>>() {
+        copy_into(a.as_array().iter().map(|&v| f64::from(v)), buf)
+    } else {
+        return Err(type_error());
+    };
+    match n {
+        Some(n) => Ok(&buf[..n]),
+        None => Err(to_py_err(CoreError::Action {
+            reason: format!("expected at most {MAX_ACTION} components"),
+        })),
+    }
+}
+
+/// Copies `values` into `buf`; their count, or `None` when they do not fit.
+fn copy_into(values: impl ExactSizeIterator<Item = f64>, buf: &mut [f64]) -> Option<usize> {
+    let n = values.len();
+    if n > buf.len() {
+        return None;
+    }
+    for (b, v) in buf.iter_mut().zip(values) {
+        *b = v;
+    }
+    Some(n)
+}
+
 /// A fresh float32 copy of one observation.
 pub(crate) fn obs_array<'py>(py: Python<'py>, obs: &[f64]) -> Bound<'py, PyArray1<f32>> {
     PyArray1::from_iter(py, obs.iter().map(|&v| v as f32))
@@ -122,6 +177,7 @@ macro_rules! single_env_class {
         pub(crate) struct $name {
             env: $env,
             obs: Vec<f64>,
+            keys: Vec<Py<pyo3::types::PyString>>,
         }
 
         #[pymethods]
@@ -130,7 +186,7 @@ macro_rules! single_env_class {
             fn new(scenario: &str, overrides_json: &str) -> PyResult<Self> {
                 let env = <$env as $crate::native::NativeEnv>::build(scenario, overrides_json).map_err(to_py_err)?;
                 let obs = vec![0.0; auv_core::EnvCore::observation_dim(&env)];
-                Ok(Self { env, obs })
+                Ok(Self { env, obs, keys: Vec::new() })
             }
 
             #[getter]
@@ -165,6 +221,8 @@ macro_rules! single_env_class {
             /// Rebuilds the configuration from `scenario` and `overrides_json` for the
             /// episodes to come, keeping the seed sequence; the env must be reset next.
             fn reconfigure(&mut self, scenario: &str, overrides_json: &str) -> PyResult<()> {
+                // The info's fields (its reward terms) may change with the configuration.
+                self.keys.clear();
                 $crate::native::NativeEnv::reconfigure(&mut self.env, scenario, overrides_json).map_err(to_py_err)
             }
 
@@ -187,15 +245,34 @@ macro_rules! single_env_class {
             ) -> PyResult<(Bound<'py, numpy::PyArray1<f32>>, Bound<'py, pyo3::types::PyDict>)> {
                 let info = *auv_core::EnvCore::reset(&mut self.env, seed, &mut self.obs).map_err(to_py_err)?;
                 let has_base = $crate::native::NativeEnv::has_base(&self.env);
-                let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, has_base)?;
+                let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, has_base, &mut self.keys)?;
                 Ok(($crate::native::obs_array(py, &self.obs), d))
             }
 
+            /// Seconds for `steps` zero-action steps timed inside Rust (resetting when an
+            /// episode ends): the same step as `step` without the binding and Python.
+            fn time_native_steps(&mut self, py: Python<'_>, steps: u64) -> PyResult<f64> {
+                let zeros = vec![0.0; auv_core::EnvCore::action_dim(&self.env)];
+                let (env, obs) = (&mut self.env, &mut self.obs);
+                py.detach(|| {
+                    let start = std::time::Instant::now();
+                    for _ in 0..steps {
+                        let (out, _) = auv_core::EnvCore::step(env, &zeros, obs)?;
+                        if out.terminated || out.truncated {
+                            auv_core::EnvCore::reset(env, None, obs)?;
+                        }
+                    }
+                    Ok::<f64, auv_core::CoreError>(start.elapsed().as_secs_f64())
+                })
+                .map_err(to_py_err)
+            }
+
             #[allow(clippy::type_complexity)]
+            /// One step; `action` is a 1-D float64 or float32 array (read, not kept).
             fn step<'py>(
                 &mut self,
                 py: Python<'py>,
-                action: numpy::PyReadonlyArray1<'py, f64>,
+                action: &Bound<'py, pyo3::PyAny>,
             ) -> PyResult<(
                 Bound<'py, numpy::PyArray1<f32>>,
                 f64,
@@ -203,15 +280,12 @@ macro_rules! single_env_class {
                 bool,
                 Bound<'py, pyo3::types::PyDict>,
             )> {
-                let action = action.as_slice().map_err(|e| {
-                    to_py_err(auv_core::CoreError::Action {
-                        reason: e.to_string(),
-                    })
-                })?;
+                let mut buf = [0.0; auv_core::sim::MAX_ACTION];
+                let action = $crate::native::read_action(action, &mut buf)?;
                 let (out, info) = auv_core::EnvCore::step(&mut self.env, action, &mut self.obs).map_err(to_py_err)?;
                 let info = *info;
                 let has_base = $crate::native::NativeEnv::has_base(&self.env);
-                let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, has_base)?;
+                let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, has_base, &mut self.keys)?;
                 Ok((
                     $crate::native::obs_array(py, &self.obs),
                     out.reward,

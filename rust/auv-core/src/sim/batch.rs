@@ -343,8 +343,8 @@ fn write_row<E: EnvCore>(out: &mut Outputs<'_>, k: usize, env: &E, slot: &Slot<E
     }
     let has_base = env.has_base();
     let empty = |like: Option<&E::Info>| like.map(E::empty_info);
-    if let Some(info) = slot.info.as_ref().copied().or_else(|| empty(slot.info.as_ref())) {
-        out.info.write(k, &info, has_base);
+    if let Some(info) = slot.info.as_ref() {
+        out.info.write(k, info, has_base);
     }
     if same_step {
         if let Some(row) = out.final_obs.get_mut(k * d..(k + 1) * d) {
@@ -354,13 +354,13 @@ fn write_row<E: EnvCore>(out: &mut Outputs<'_>, k: usize, env: &E, slot: &Slot<E
                 row.fill(0.0);
             }
         }
-        let final_info = if slot.has_final {
-            slot.final_info
-        } else {
-            empty(slot.info.as_ref())
-        };
-        if let Some(info) = final_info {
-            out.final_info.write(k, &info, has_base);
+        match (slot.has_final, slot.final_info.as_ref()) {
+            (true, Some(info)) => out.final_info.write(k, info, has_base),
+            _ => {
+                if let Some(info) = empty(slot.info.as_ref()) {
+                    out.final_info.write(k, &info, has_base);
+                }
+            }
         }
     }
 }
@@ -422,12 +422,11 @@ fn finish_slot<E: EnvCore>(
     mode: AutoresetMode,
     limit: Option<u64>,
 ) -> CoreResult<()> {
-    let info = *env.info().ok_or(CoreError::ResetNeeded)?;
+    slot.info = Some(*env.info().ok_or(CoreError::ResetNeeded)?);
     slot.steps += 1;
     slot.reward = out.reward;
     slot.terminated = out.terminated;
     slot.truncated = out.truncated || limit.is_some_and(|m| slot.steps >= m);
-    slot.info = Some(info);
     slot.was_reset = false;
     slot.has_final = false;
     let ended = slot.terminated || slot.truncated;
@@ -435,7 +434,7 @@ fn finish_slot<E: EnvCore>(
         AutoresetMode::NextStep | AutoresetMode::Disabled => slot.needs_reset = ended,
         AutoresetMode::SameStep if ended => {
             slot.final_obs.copy_from_slice(&slot.obs);
-            slot.final_info = Some(info);
+            slot.final_info = slot.info;
             let reset_info = *env.reset(None, &mut slot.obs)?;
             slot.info = Some(reset_info);
             slot.steps = 0;

@@ -163,13 +163,17 @@ impl<S: pulp::Simd> V<S> {
         V(s, [pick(0), pick(1)])
     }
 
-    /// The largest |x| over the lanes (a gate for rare per-lane branches).
+    /// Whether |x| > `t` in any lane (a gate for rare per-lane branches; NaN lanes
+    /// count as not above, as the comparison does in scalar code).
     #[inline(always)]
-    pub fn max_abs(self) -> f64 {
+    pub fn any_abs_above(self, t: f64) -> bool {
         let s = self.0;
-        let a = s.reduce_max_f64s(s.abs_f64s(self.1[0]));
-        let b = s.reduce_max_f64s(s.abs_f64s(self.1[1]));
-        a.max(b)
+        let (one, zero, limit) = (s.splat_f64s(1.0), s.splat_f64s(0.0), s.splat_f64s(t));
+        let hits = |k: usize| {
+            let above = s.greater_than_f64s(s.abs_f64s(self.1[k]), limit);
+            s.reduce_max_f64s(s.select_f64s(above, one, zero))
+        };
+        hits(0) > 0.5 || hits(1) > 0.5
     }
 }
 

@@ -499,7 +499,9 @@ fn rk4<S: Simd>(
     h: V<S>,
 ) -> ([V<S>; 6], (V<S>, V<S>)) {
     let theta0 = x[2];
-    let k1 = stage(c, x, force, sin0, cos0, theta0);
+    // The first stage is at theta0 itself, where the scalar rotate_trig returns the
+    // carried pair (d = 0) for every finite pitch; a non-finite pitch diverges either way.
+    let k1 = derivative(c, x, force, sin0, cos0);
     let k2 = stage(c, &axpy(x, 0.5 * h, &k1), force, sin0, cos0, theta0);
     let k3 = stage(c, &axpy(x, 0.5 * h, &k2), force, sin0, cos0, theta0);
     let k4 = stage(c, &axpy(x, h, &k3), force, sin0, cos0, theta0);
@@ -554,7 +556,7 @@ fn rotate_trig<S: Simd>(sin0: V<S>, cos0: V<S>, theta0: V<S>, theta: V<S>) -> (V
     let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
     let s = d.select_zero(sin0, sin0 * cd + cos0 * sd);
     let c = d.select_zero(cos0, cos0 * cd - sin0 * sd);
-    if d.max_abs() > 1e-3 {
+    if d.any_abs_above(1e-3) {
         return libm_where_large(d, theta, s, c);
     }
     (s, c)

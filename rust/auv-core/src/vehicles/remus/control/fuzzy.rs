@@ -28,22 +28,45 @@ impl GaussianGrid {
     /// Inputs are clamped to the outermost centres first, so far-away inputs fire
     /// the edge rules instead of underflowing every Gaussian to 0/0.
     pub fn basis(&self, x: [f64; 2], xi: &mut [f64]) {
-        let mu = |k: usize| -> Vec<f64> {
-            let c = &self.centers[k];
-            let lo = c.first().copied().unwrap_or(0.0);
-            let hi = c.last().copied().unwrap_or(0.0);
-            let v = x[k].clamp(lo, hi);
-            c.iter().map(|ci| (-((v - ci) / self.sigma[k]).powi(2)).exp()).collect()
-        };
-        let (m1, m2) = (mu(0), mu(1));
+        // Memberships on the stack for grids of up to STACK sets per input (the paper's
+        // has 5), on the heap beyond: this runs at every controller update.
+        const STACK: usize = 16;
+        let (n1, n2) = (self.centers[0].len(), self.centers[1].len());
+        let (mut s1, mut s2) = ([0.0; STACK], [0.0; STACK]);
+        let (mut h1, mut h2) = (Vec::new(), Vec::new());
+        let m1 = membership_buffer(&mut s1, &mut h1, n1);
+        let m2 = membership_buffer(&mut s2, &mut h2, n2);
+        self.memberships(0, x[0], m1);
+        self.memberships(1, x[1], m2);
         let total: f64 = m1.iter().sum::<f64>() * m2.iter().sum::<f64>();
         let mut l = 0;
-        for a in &m1 {
-            for b in &m2 {
+        for a in m1.iter() {
+            for b in m2.iter() {
                 xi[l] = a * b / total;
                 l += 1;
             }
         }
+    }
+
+    /// The Gaussian memberships of input `k` at `x` (clamped to its outer centres).
+    fn memberships(&self, k: usize, x: f64, out: &mut [f64]) {
+        let c = &self.centers[k];
+        let lo = c.first().copied().unwrap_or(0.0);
+        let hi = c.last().copied().unwrap_or(0.0);
+        let v = x.clamp(lo, hi);
+        for (o, ci) in out.iter_mut().zip(c) {
+            *o = (-((v - ci) / self.sigma[k]).powi(2)).exp();
+        }
+    }
+}
+
+/// `n` values on `stack` when they fit, else in `heap` (resized).
+fn membership_buffer<'a>(stack: &'a mut [f64], heap: &'a mut Vec<f64>, n: usize) -> &'a mut [f64] {
+    if n <= stack.len() {
+        &mut stack[..n]
+    } else {
+        heap.resize(n, 0.0);
+        heap.as_mut_slice()
     }
 }
 
