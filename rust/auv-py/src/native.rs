@@ -186,7 +186,11 @@ macro_rules! single_env_class {
             fn new(scenario: &str, overrides_json: &str) -> PyResult<Self> {
                 let env = <$env as $crate::native::NativeEnv>::build(scenario, overrides_json).map_err(to_py_err)?;
                 let obs = vec![0.0; auv_core::EnvCore::observation_dim(&env)];
-                Ok(Self { env, obs, keys: Vec::new() })
+                Ok(Self {
+                    env,
+                    obs,
+                    keys: Vec::new(),
+                })
             }
 
             #[getter]

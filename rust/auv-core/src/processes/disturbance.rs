@@ -40,6 +40,23 @@ pub struct DisturbanceParams<const N: usize> {
     pub time_constant: f64,
 }
 
+/// A sinusoid's state as [`Disturbance::sinusoid`] exports it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SinusoidState<const N: usize> {
+    /// Per-channel amplitude.
+    pub amplitude: [f64; N],
+    /// Angular frequency [rad/s].
+    pub frequency: f64,
+    /// sin and cos of each phase.
+    pub phase_trig: [(f64, f64); N],
+    /// sin and cos of frequency * dt.
+    pub step_trig: (f64, f64),
+    /// sin and cos of frequency * t at the next sample.
+    pub carrier: (f64, f64),
+    /// Samples taken so far (the carrier is recomputed exactly every 1024).
+    pub samples: u64,
+}
+
 /// One episode's disturbance process on `N` channels.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Disturbance<const N: usize> {
@@ -123,6 +140,29 @@ impl<const N: usize> Disturbance<N> {
                 out
             }
         }
+    }
+
+    /// The sinusoid's parameters and carrier, for lane kernels that advance several
+    /// processes at once exactly as [`Disturbance::sample`] does; `None` for other kinds.
+    pub fn sinusoid(&self) -> Option<SinusoidState<N>> {
+        (self.kind == DisturbanceKind::Sinusoid).then_some(SinusoidState {
+            amplitude: self.amplitude,
+            frequency: self.frequency,
+            phase_trig: self.phase_trig,
+            step_trig: self.step_trig,
+            carrier: self.carrier,
+            samples: self.samples,
+        })
+    }
+
+    /// Stores a sinusoid's carrier and sample count advanced by a lane kernel.
+    pub fn set_sinusoid_carrier(&mut self, carrier: (f64, f64), samples: u64) {
+        (self.carrier, self.samples) = (carrier, samples);
+    }
+
+    /// The process kind.
+    pub fn kind(&self) -> DisturbanceKind {
+        self.kind
     }
 
     /// The per-channel size actually drawn for this episode.

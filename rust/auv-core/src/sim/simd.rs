@@ -109,25 +109,41 @@ impl<S: pulp::Simd> V<S> {
     /// `V`s per [`LANES`] lanes.
     pub const CHUNKS: usize = LANES / Self::WIDTH;
 
-    /// Lanes `chunk * WIDTH ..` of `x`.
+    /// Lanes `chunk * WIDTH ..` of `x`. `F64x` is aligned for any register, so the
+    /// registers are read in place (pulp's partial loads are out-of-line calls).
     #[inline(always)]
     pub fn load(simd: S, x: &F64x, chunk: usize) -> Self {
-        let (w, o) = (S::F64_LANES, chunk * Self::WIDTH);
-        V(
-            simd,
-            [
-                simd.partial_load_f64s(&x.0[o..o + w]),
-                simd.partial_load_f64s(&x.0[o + w..o + 2 * w]),
-            ],
-        )
+        let k = 2 * chunk;
+        match pulp::bytemuck::try_cast_slice::<f64, S::f64s>(&x.0) {
+            Ok(regs) if k + 1 < regs.len() => V(simd, [regs[k], regs[k + 1]]),
+            _ => {
+                let (w, o) = (S::F64_LANES, chunk * Self::WIDTH);
+                V(
+                    simd,
+                    [
+                        simd.partial_load_f64s(&x.0[o..o + w]),
+                        simd.partial_load_f64s(&x.0[o + w..o + 2 * w]),
+                    ],
+                )
+            }
+        }
     }
 
     /// Writes lanes `chunk * WIDTH ..` of `x`.
     #[inline(always)]
     pub fn store(self, x: &mut F64x, chunk: usize) {
-        let (w, o) = (S::F64_LANES, chunk * Self::WIDTH);
-        self.0.partial_store_f64s(&mut x.0[o..o + w], self.1[0]);
-        self.0.partial_store_f64s(&mut x.0[o + w..o + 2 * w], self.1[1]);
+        let k = 2 * chunk;
+        match pulp::bytemuck::try_cast_slice_mut::<f64, S::f64s>(&mut x.0) {
+            Ok(regs) if k + 1 < regs.len() => {
+                regs[k] = self.1[0];
+                regs[k + 1] = self.1[1];
+            }
+            _ => {
+                let (w, o) = (S::F64_LANES, chunk * Self::WIDTH);
+                self.0.partial_store_f64s(&mut x.0[o..o + w], self.1[0]);
+                self.0.partial_store_f64s(&mut x.0[o + w..o + 2 * w], self.1[1]);
+            }
+        }
     }
 
     /// `v` in every lane.
@@ -136,31 +152,26 @@ impl<S: pulp::Simd> V<S> {
         V(simd, [simd.splat_f64s(v); 2])
     }
 
-    #[inline(always)]
-    fn map(self, f: impl Fn(S, S::f64s) -> S::f64s) -> Self {
-        V(self.0, [f(self.0, self.1[0]), f(self.0, self.1[1])])
-    }
-
-    #[inline(always)]
-    fn zip(self, rhs: Self, f: impl Fn(S, S::f64s, S::f64s) -> S::f64s) -> Self {
-        V(self.0, [f(self.0, self.1[0], rhs.1[0]), f(self.0, self.1[1], rhs.1[1])])
-    }
-
     /// |x| (the sign bit cleared, as `f64::abs`).
     #[inline(always)]
     pub fn abs(self) -> Self {
-        self.map(|s, a| s.abs_f64s(a))
+        let s = self.0;
+        V(s, [s.abs_f64s(self.1[0]), s.abs_f64s(self.1[1])])
     }
 
     /// `if_zero` where this is +-0, else `other`.
     #[inline(always)]
     pub fn select_zero(self, if_zero: Self, other: Self) -> Self {
         let s = self.0;
-        let pick = |k: usize| {
-            let zero = s.equal_f64s(self.1[k], s.splat_f64s(0.0));
-            s.select_f64s(zero, if_zero.1[k], other.1[k])
-        };
-        V(s, [pick(0), pick(1)])
+        let z = s.splat_f64s(0.0);
+        let (m0, m1) = (s.equal_f64s(self.1[0], z), s.equal_f64s(self.1[1], z));
+        V(
+            s,
+            [
+                s.select_f64s(m0, if_zero.1[0], other.1[0]),
+                s.select_f64s(m1, if_zero.1[1], other.1[1]),
+            ],
+        )
     }
 
     /// Whether |x| > `t` in any lane (a gate for rare per-lane branches; NaN lanes
@@ -169,35 +180,40 @@ impl<S: pulp::Simd> V<S> {
     pub fn any_abs_above(self, t: f64) -> bool {
         let s = self.0;
         let (one, zero, limit) = (s.splat_f64s(1.0), s.splat_f64s(0.0), s.splat_f64s(t));
-        let hits = |k: usize| {
-            let above = s.greater_than_f64s(s.abs_f64s(self.1[k]), limit);
-            s.reduce_max_f64s(s.select_f64s(above, one, zero))
-        };
-        hits(0) > 0.5 || hits(1) > 0.5
+        let a0 = s.greater_than_f64s(s.abs_f64s(self.1[0]), limit);
+        let a1 = s.greater_than_f64s(s.abs_f64s(self.1[1]), limit);
+        s.reduce_max_f64s(s.select_f64s(a0, one, zero)) > 0.5 || s.reduce_max_f64s(s.select_f64s(a1, one, zero)) > 0.5
     }
 }
 
+// Operators without closures: a closure the compiler does not inline is compiled
+// without the dispatched instruction set, and its intrinsics become calls.
 macro_rules! v_op {
     ($trait:ident, $method:ident, $simd:ident) => {
         impl<S: pulp::Simd> $trait for V<S> {
             type Output = V<S>;
             #[inline(always)]
             fn $method(self, rhs: V<S>) -> V<S> {
-                self.zip(rhs, |s, a, b| s.$simd(a, b))
+                let s = self.0;
+                V(s, [s.$simd(self.1[0], rhs.1[0]), s.$simd(self.1[1], rhs.1[1])])
             }
         }
         impl<S: pulp::Simd> $trait<V<S>> for f64 {
             type Output = V<S>;
             #[inline(always)]
             fn $method(self, rhs: V<S>) -> V<S> {
-                V::splat(rhs.0, self).zip(rhs, |s, a, b| s.$simd(a, b))
+                let s = rhs.0;
+                let a = s.splat_f64s(self);
+                V(s, [s.$simd(a, rhs.1[0]), s.$simd(a, rhs.1[1])])
             }
         }
         impl<S: pulp::Simd> $trait<f64> for V<S> {
             type Output = V<S>;
             #[inline(always)]
             fn $method(self, rhs: f64) -> V<S> {
-                self.zip(V::splat(self.0, rhs), |s, a, b| s.$simd(a, b))
+                let s = self.0;
+                let b = s.splat_f64s(rhs);
+                V(s, [s.$simd(self.1[0], b), s.$simd(self.1[1], b)])
             }
         }
     };
@@ -212,7 +228,8 @@ impl<S: pulp::Simd> Neg for V<S> {
     type Output = V<S>;
     #[inline(always)]
     fn neg(self) -> V<S> {
-        self.map(|s, a| s.neg_f64s(a))
+        let s = self.0;
+        V(s, [s.neg_f64s(self.1[0]), s.neg_f64s(self.1[1])])
     }
 }
 

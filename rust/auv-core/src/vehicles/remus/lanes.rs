@@ -12,6 +12,7 @@
 use super::plant::{ActuatedPlant, Substep, TRIG_REANCHOR_STEPS};
 use pulp::Simd;
 
+use crate::processes::disturbance::DisturbanceKind;
 use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
 use crate::sim::{CommandRecord, Diverged, SubstepTally};
 
@@ -288,29 +289,46 @@ fn rk4_lanes<S: Simd>(
     let mut next = [F64x::splat(0.0); 6];
     let (mut sin, mut cos) = (F64x::splat(0.0), F64x::splat(0.0));
     for chunk in 0..V::<S>::CHUNKS {
-        let ld = |v: &F64x| V::load(simd, v, chunk);
         let k = Coeffs {
-            x_uu: ld(&c.x_uu),
-            z_ww: ld(&c.z_ww),
-            z_qq: ld(&c.z_qq),
-            z_uw: ld(&c.z_uw),
-            z_uq: ld(&c.z_uq),
-            m_ww: ld(&c.m_ww),
-            m_qq: ld(&c.m_qq),
-            m_uw: ld(&c.m_uw),
-            m_uq: ld(&c.m_uq),
-            i11: ld(&c.i11),
-            i22: ld(&c.i22),
-            i23: ld(&c.i23),
-            i32: ld(&c.i32),
-            i33: ld(&c.i33),
-            cor_wq: ld(&c.cor_wq),
-            cor_qq: ld(&c.cor_qq),
-            cor_uq: ld(&c.cor_uq),
+            x_uu: V::load(simd, &c.x_uu, chunk),
+            z_ww: V::load(simd, &c.z_ww, chunk),
+            z_qq: V::load(simd, &c.z_qq, chunk),
+            z_uw: V::load(simd, &c.z_uw, chunk),
+            z_uq: V::load(simd, &c.z_uq, chunk),
+            m_ww: V::load(simd, &c.m_ww, chunk),
+            m_qq: V::load(simd, &c.m_qq, chunk),
+            m_uw: V::load(simd, &c.m_uw, chunk),
+            m_uq: V::load(simd, &c.m_uq, chunk),
+            i11: V::load(simd, &c.i11, chunk),
+            i22: V::load(simd, &c.i22, chunk),
+            i23: V::load(simd, &c.i23, chunk),
+            i32: V::load(simd, &c.i32, chunk),
+            i33: V::load(simd, &c.i33, chunk),
+            cor_wq: V::load(simd, &c.cor_wq, chunk),
+            cor_qq: V::load(simd, &c.cor_qq, chunk),
+            cor_uq: V::load(simd, &c.cor_uq, chunk),
         };
-        let xs = [ld(&x[0]), ld(&x[1]), ld(&x[2]), ld(&x[3]), ld(&x[4]), ld(&x[5])];
-        let f = [ld(&force[0]), ld(&force[1]), ld(&force[2])];
-        let (n, (s1, c1)) = rk4(&k, &xs, &f, ld(&sin0), ld(&cos0), ld(&c.dt));
+        let xs = [
+            V::load(simd, &x[0], chunk),
+            V::load(simd, &x[1], chunk),
+            V::load(simd, &x[2], chunk),
+            V::load(simd, &x[3], chunk),
+            V::load(simd, &x[4], chunk),
+            V::load(simd, &x[5], chunk),
+        ];
+        let f = [
+            V::load(simd, &force[0], chunk),
+            V::load(simd, &force[1], chunk),
+            V::load(simd, &force[2], chunk),
+        ];
+        let (n, (s1, c1)) = rk4(
+            &k,
+            &xs,
+            &f,
+            V::load(simd, &sin0, chunk),
+            V::load(simd, &cos0, chunk),
+            V::load(simd, &c.dt, chunk),
+        );
         for (i, v) in n.into_iter().enumerate() {
             v.store(&mut next[i], chunk);
         }
@@ -333,14 +351,47 @@ fn diverged(next: &[F64x; 6], c: &Coefficients) -> [bool; LANES] {
 }
 
 /// A whole agent step of loops without a controller, in lanes: the state, the
-/// carried trig and the step statistics stay in lanes across the physics steps;
-/// only the disturbance draw stays per episode. Written back at the end.
+/// carried trig, a sinusoidal disturbance and the step statistics stay in lanes
+/// across the physics steps (a random disturbance is drawn per episode). Written
+/// back at the end. Masks are lanes of 1.0 (set) and 0.0.
 struct OpenLoop<'a, 'b, L> {
     loops: &'a mut [&'b mut L],
     commands: [Result<[f64; 3], Diverged>; LANES],
     substeps: usize,
     tallies: &'a mut [SubstepTally<CommandRecord<3>>],
     c: &'a Coefficients,
+}
+
+/// The lanes' sinusoid parameters (`Disturbance::sample`'s sinusoid branch).
+struct SinusoidLanes {
+    amplitude: [F64x; 3],
+    phase_sin: [F64x; 3],
+    phase_cos: [F64x; 3],
+    step_sin: F64x,
+    step_cos: F64x,
+    frequency: [f64; LANES],
+}
+
+/// What the open loop keeps per lane across the physics steps.
+struct OpenState {
+    x: [F64x; 6],
+    sin0: F64x,
+    cos0: F64x,
+    command: [F64x; 3],
+    applied: [F64x; 3],
+    /// The record's baselines, and whether there are any (mask).
+    last_command: [F64x; 3],
+    last_applied: [F64x; 3],
+    has_last: F64x,
+    /// Step statistics and the last completed step's record.
+    dist_sum: [F64x; 3],
+    tv: F64x,
+    applied_tv: F64x,
+    last_dist: [F64x; 3],
+    last_cc: F64x,
+    last_ac: F64x,
+    /// The sinusoid's carrier (sin, cos of w t at the next sample).
+    carrier: (F64x, F64x),
 }
 
 impl<L: RemusLoop> LaneOp for OpenLoop<'_, '_, L> {
@@ -356,83 +407,167 @@ impl<L: RemusLoop> LaneOp for OpenLoop<'_, '_, L> {
             c,
         } = self;
         let n = loops.len().min(tallies.len()).min(LANES);
+        let zero = F64x::splat(0.0);
+        let mut st = OpenState {
+            x: [zero; 6],
+            sin0: zero,
+            cos0: F64x::splat(1.0),
+            command: [zero; 3],
+            applied: [zero; 3],
+            last_command: [zero; 3],
+            last_applied: [zero; 3],
+            has_last: zero,
+            dist_sum: [zero; 3],
+            tv: zero,
+            applied_tv: zero,
+            last_dist: [zero; 3],
+            last_cc: zero,
+            last_ac: zero,
+            carrier: (zero, F64x::splat(1.0)),
+        };
+        let mut sinus = SinusoidLanes {
+            amplitude: [zero; 3],
+            phase_sin: [zero; 3],
+            phase_cos: [zero; 3],
+            step_sin: zero,
+            step_cos: F64x::splat(1.0),
+            frequency: [0.0; LANES],
+        };
+        // Lanes whose disturbance is drawn per episode (uniform, Gauss-Markov) and a
+        // mask of them; lanes with a sinusoid.
+        let mut drawn = [false; LANES];
+        let mut drawn_mask = zero;
+        let mut sinusoid = [false; LANES];
         let mut live = [false; LANES];
-        let mut x = [F64x::splat(0.0); 6];
-        let (mut sin0, mut cos0) = (F64x::splat(0.0), F64x::splat(1.0));
-        let mut command = [[0.0; 3]; LANES];
-        let mut applied = [[0.0; 3]; LANES];
+        let mut samples = [0u64; LANES];
         let mut in_band = [0u32; LANES];
-        let mut last_command = [None; LANES];
-        let mut last_applied = [None; LANES];
-        let mut last_dist = [[0.0; 3]; LANES];
-        let mut last_changes = [(0.0, 0.0); LANES];
         for k in 0..n {
             let Ok(cmd) = commands[k] else {
                 tallies[k].diverged = true;
                 continue;
             };
-            (last_command[k], last_applied[k]) = loops[k].baselines();
+            let (last_command, last_applied) = loops[k].baselines();
             let p = loops[k].plant_mut();
+            let app = p.applied(&cmd);
             for i in 0..6 {
-                x[i].0[k] = p.state[i];
+                st.x[i].0[k] = p.state[i];
             }
-            (sin0.0[k], cos0.0[k]) = p.pitch_trig;
-            (command[k], applied[k]) = (cmd, p.applied(&cmd));
+            (st.sin0.0[k], st.cos0.0[k]) = p.pitch_trig;
+            for i in 0..3 {
+                (st.command[i].0[k], st.applied[i].0[k]) = (cmd[i], app[i]);
+            }
+            if let (Some(lc), Some(la)) = (last_command, last_applied) {
+                st.has_last.0[k] = 1.0;
+                for i in 0..3 {
+                    (st.last_command[i].0[k], st.last_applied[i].0[k]) = (lc[i], la[i]);
+                }
+            }
             in_band[k] = L::BAND_CHANNELS
                 .iter()
                 .filter(|&&i| p.dead_zone().in_band(&cmd, i))
                 .count() as u32;
+            match p.disturbance.sinusoid() {
+                Some(d) => {
+                    for i in 0..3 {
+                        sinus.amplitude[i].0[k] = d.amplitude[i];
+                        (sinus.phase_sin[i].0[k], sinus.phase_cos[i].0[k]) = d.phase_trig[i];
+                    }
+                    (sinus.step_sin.0[k], sinus.step_cos.0[k]) = d.step_trig;
+                    (st.carrier.0 .0[k], st.carrier.1 .0[k]) = d.carrier;
+                    sinus.frequency[k] = d.frequency;
+                    samples[k] = d.samples;
+                    sinusoid[k] = true;
+                }
+                None => {
+                    drawn[k] = p.disturbance.kind() != DisturbanceKind::None;
+                    drawn_mask.0[k] = if drawn[k] { 1.0 } else { 0.0 };
+                }
+            }
             live[k] = true;
         }
+        let mut done = [0u32; LANES];
         for _ in 0..substeps {
             if !live.contains(&true) {
                 break;
             }
-            let mut force = [F64x::splat(0.0); 3];
-            let (mut s0, mut c0) = (sin0, cos0);
+            let mut live_mask = zero;
+            let mut drawn_dist = [zero; 3];
+            let (mut s0, mut c0) = (st.sin0, st.cos0);
             for k in 0..n {
                 if !live[k] {
                     continue;
                 }
+                live_mask.0[k] = 1.0;
                 let p = loops[k].plant_mut();
-                let d = p.sample_disturbance();
-                for i in 0..3 {
-                    force[i].0[k] = applied[k][i] + d[i];
+                if drawn[k] {
+                    let d = p.sample_disturbance();
+                    for i in 0..3 {
+                        drawn_dist[i].0[k] = d[i];
+                    }
+                } else if sinusoid[k] && samples[k].is_multiple_of(1024) {
+                    // The exact carrier every 1024 samples (as `Disturbance::sample`).
+                    let t = p.time();
+                    (st.carrier.0 .0[k], st.carrier.1 .0[k]) = (sinus.frequency[k] * t).sin_cos();
                 }
                 if p.steps.is_multiple_of(TRIG_REANCHOR_STEPS) {
-                    (s0.0[k], c0.0[k]) = x[2].0[k].sin_cos();
+                    (s0.0[k], c0.0[k]) = st.x[2].0[k].sin_cos();
                 }
-                last_dist[k] = d;
             }
-            let (next, trig) = rk4_lanes(simd, &x, &force, s0, c0, c);
+            let mut dist = [zero; 3];
+            for chunk in 0..V::<S>::CHUNKS {
+                let (s, cc) = (V::load(simd, &st.carrier.0, chunk), V::load(simd, &st.carrier.1, chunk));
+                let live_v = V::load(simd, &live_mask, chunk);
+                for i in 0..3 {
+                    // amplitude * (sin(w t) cos(phi) + cos(w t) sin(phi)); drawn lanes as drawn.
+                    let sinusoid = V::load(simd, &sinus.amplitude[i], chunk)
+                        * (s * V::load(simd, &sinus.phase_cos[i], chunk)
+                            + cc * V::load(simd, &sinus.phase_sin[i], chunk));
+                    // Drawn lanes take their draw, the others the sinusoid (0 for no disturbance).
+                    V::load(simd, &drawn_mask, chunk)
+                        .select_zero(sinusoid, V::load(simd, &drawn_dist[i], chunk))
+                        .store(&mut dist[i], chunk);
+                }
+                let (sh, ch) = (
+                    V::load(simd, &sinus.step_sin, chunk),
+                    V::load(simd, &sinus.step_cos, chunk),
+                );
+                live_v.select_zero(s, s * ch + cc * sh).store(&mut st.carrier.0, chunk);
+                live_v.select_zero(cc, cc * ch - s * sh).store(&mut st.carrier.1, chunk);
+            }
+            let mut force = [zero; 3];
+            for chunk in 0..V::<S>::CHUNKS {
+                for i in 0..3 {
+                    (V::load(simd, &st.applied[i], chunk) + V::load(simd, &dist[i], chunk)).store(&mut force[i], chunk);
+                }
+            }
+            let (next, (sin1, cos1)) = rk4_lanes(simd, &st.x, &force, s0, c0, c);
             let bad = diverged(&next, c);
+            let mut ok = zero;
             for k in 0..n {
                 if !live[k] {
                     continue;
                 }
+                samples[k] += u64::from(sinusoid[k]);
                 if bad[k] {
                     live[k] = false;
                     tallies[k].diverged = true;
-                    continue;
+                } else {
+                    ok.0[k] = 1.0;
+                    done[k] += 1;
+                    loops[k].plant_mut().steps += 1;
                 }
-                for i in 0..6 {
-                    x[i].0[k] = next[i].0[k];
-                }
-                (sin0.0[k], cos0.0[k]) = (trig.0 .0[k], trig.1 .0[k]);
-                loops[k].plant_mut().steps += 1;
-                let (cmd, app) = (command[k], applied[k]);
-                let command_change = last_command[k].map_or(0.0, |l: [f64; 3]| l1(&cmd, &l, L::CHANGE_CHANNELS));
-                let applied_change = last_applied[k].map_or(0.0, |l: [f64; 3]| l1(&app, &l, &[0, 1, 2]));
-                (last_command[k], last_applied[k]) = (Some(cmd), Some(app));
-                last_changes[k] = (command_change, applied_change);
-                let t = &mut tallies[k];
-                for i in 0..3 {
-                    t.dist_sum[i] += last_dist[k][i];
-                }
-                t.tv += command_change;
-                t.applied_tv += applied_change;
-                t.in_band += in_band[k];
-                t.done += 1;
+            }
+            for chunk in 0..V::<S>::CHUNKS {
+                commit(
+                    simd,
+                    chunk,
+                    &mut st,
+                    &ok,
+                    &next,
+                    (&sin1, &cos1),
+                    &dist,
+                    L::CHANGE_CHANNELS,
+                );
             }
         }
         for k in 0..n {
@@ -440,16 +575,29 @@ impl<L: RemusLoop> LaneOp for OpenLoop<'_, '_, L> {
                 continue;
             }
             let p = loops[k].plant_mut();
-            p.state = std::array::from_fn(|i| x[i].0[k]);
-            p.pitch_trig = (sin0.0[k], cos0.0[k]);
-            if tallies[k].done > 0 {
-                loops[k].set_baselines(command[k], applied[k]);
-                tallies[k].last = Some(CommandRecord {
-                    command: command[k],
-                    tau_applied: applied[k],
-                    disturbance: last_dist[k],
-                    command_change: last_changes[k].0,
-                    applied_change: last_changes[k].1,
+            p.state = std::array::from_fn(|i| st.x[i].0[k]);
+            p.pitch_trig = (st.sin0.0[k], st.cos0.0[k]);
+            if sinusoid[k] {
+                p.disturbance
+                    .set_sinusoid_carrier((st.carrier.0 .0[k], st.carrier.1 .0[k]), samples[k]);
+            }
+            let t = &mut tallies[k];
+            for i in 0..3 {
+                t.dist_sum[i] = st.dist_sum[i].0[k];
+            }
+            (t.tv, t.applied_tv) = (st.tv.0[k], st.applied_tv.0[k]);
+            t.done = done[k];
+            t.in_band = in_band[k] * done[k];
+            if done[k] > 0 {
+                let lane = |v: &[F64x; 3]| std::array::from_fn(|i| v[i].0[k]);
+                let (command, applied) = (lane(&st.command), lane(&st.applied));
+                loops[k].set_baselines(command, applied);
+                t.last = Some(CommandRecord {
+                    command,
+                    tau_applied: applied,
+                    disturbance: lane(&st.last_dist),
+                    command_change: st.last_cc.0[k],
+                    applied_change: st.last_ac.0[k],
                     channels_in_band: in_band[k],
                 });
             }
@@ -457,14 +605,70 @@ impl<L: RemusLoop> LaneOp for OpenLoop<'_, '_, L> {
     }
 }
 
-/// `sum_i |a_i - b_i|` over `channels`, in order (as `end` sums it).
+/// The lanes of register `chunk` where `ok` is set take this physics step: the new
+/// state and trig, and the step's record added to the statistics (as `end` and
+/// `SubstepTally::add` do).
 #[inline(always)]
-fn l1(a: &[f64; 3], b: &[f64; 3], channels: &[usize]) -> f64 {
-    let mut sum = -0.0;
-    for &i in channels {
-        sum += (a[i] - b[i]).abs();
+#[allow(clippy::too_many_arguments)]
+fn commit<S: Simd>(
+    simd: S,
+    chunk: usize,
+    st: &mut OpenState,
+    ok: &F64x,
+    next: &[F64x; 6],
+    trig: (&F64x, &F64x),
+    dist: &[F64x; 3],
+    change_channels: &[usize],
+) {
+    // No closures here: one that is not inlined would be compiled without the
+    // dispatched instruction set, and every intrinsic in it would become a call.
+    let ok = V::load(simd, ok, chunk);
+    for i in 0..6 {
+        let v = V::load(simd, &next[i], chunk);
+        pick(simd, chunk, ok, &mut st.x[i], v);
     }
-    sum
+    let (sin, cos) = (V::load(simd, trig.0, chunk), V::load(simd, trig.1, chunk));
+    pick(simd, chunk, ok, &mut st.sin0, sin);
+    pick(simd, chunk, ok, &mut st.cos0, cos);
+    let has_last = V::load(simd, &st.has_last, chunk);
+    let zero = V::splat(simd, 0.0);
+    let mut cc = V::splat(simd, -0.0);
+    for &i in change_channels {
+        cc = cc + (V::load(simd, &st.command[i], chunk) - V::load(simd, &st.last_command[i], chunk)).abs();
+    }
+    let mut ac = V::splat(simd, -0.0);
+    for i in 0..3 {
+        ac = ac + (V::load(simd, &st.applied[i], chunk) - V::load(simd, &st.last_applied[i], chunk)).abs();
+    }
+    // `map_or(0.0, ..)`: no change at the first step of an episode.
+    let (cc, ac) = (has_last.select_zero(zero, cc), has_last.select_zero(zero, ac));
+    for i in 0..3 {
+        let d = V::load(simd, &dist[i], chunk);
+        let sum = V::load(simd, &st.dist_sum[i], chunk) + d;
+        pick(simd, chunk, ok, &mut st.dist_sum[i], sum);
+        pick(simd, chunk, ok, &mut st.last_dist[i], d);
+        let (command, applied) = (
+            V::load(simd, &st.command[i], chunk),
+            V::load(simd, &st.applied[i], chunk),
+        );
+        pick(simd, chunk, ok, &mut st.last_command[i], command);
+        pick(simd, chunk, ok, &mut st.last_applied[i], applied);
+    }
+    let (tv, applied_tv) = (
+        V::load(simd, &st.tv, chunk) + cc,
+        V::load(simd, &st.applied_tv, chunk) + ac,
+    );
+    pick(simd, chunk, ok, &mut st.tv, tv);
+    pick(simd, chunk, ok, &mut st.applied_tv, applied_tv);
+    pick(simd, chunk, ok, &mut st.last_cc, cc);
+    pick(simd, chunk, ok, &mut st.last_ac, ac);
+    pick(simd, chunk, ok, &mut st.has_last, V::splat(simd, 1.0));
+}
+
+/// `keep` takes `new` in the lanes of register `chunk` where `ok` is set.
+#[inline(always)]
+fn pick<S: Simd>(simd: S, chunk: usize, ok: V<S>, keep: &mut F64x, new: V<S>) {
+    ok.select_zero(V::load(simd, keep, chunk), new).store(keep, chunk);
 }
 
 /// One register of [`Coefficients`].

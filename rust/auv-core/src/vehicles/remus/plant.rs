@@ -25,7 +25,7 @@ pub struct ActuatedPlant {
     pub(super) model: RemusModel,
     dead_zone: DeadZone,
     saturation: Saturation<3>,
-    disturbance: RemusDisturbance,
+    pub(super) disturbance: RemusDisturbance,
     pub(super) state: RemusState,
     pub(super) dt: f64,
     pub(super) steps: u64,
