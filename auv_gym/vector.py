@@ -109,10 +109,12 @@ class NativeVectorEnv(gym.vector.VectorEnv):
             :class:`~auv_gym.errors.ResetNeededError` before any env moves).
         max_episode_steps: extra truncation after this many steps (as ``TimeLimit``).
         threads: worker threads across envs (1 = the calling thread only).
-        kernel: ``"auto"`` (default) steps groups of 16 envs together on the env's SIMD
-            lane kernel where it has one (AUVDepth, AUVPitch), bit-identical to
-            ``"scalar"``, the one-env-at-a-time reference path. :attr:`kernel` says
-            which path runs (e.g. ``"remus-lanes16-avx512"``).
+        kernel: ``"auto"`` (default) steps groups of 8 envs together on the env's SIMD
+            lane kernel where it has one (AUVDepth, AUVPitch) under the widest
+            instruction set the CPU has; ``"avx512"``, ``"avx2"`` or ``"portable"``
+            (the lanes without SIMD) pick one; ``"scalar"`` is the one-env-at-a-time
+            reference path. All are bit-identical. :attr:`kernel` says which path
+            runs (e.g. ``"remus-lanes8-avx512"``).
         copy: return copies (the default, as Gymnasium's ``SyncVectorEnv``). With
             ``False``, observations, rewards, flags and info arrays are zero-copy views
             of the Rust batch's buffers, valid until the next ``step`` or ``reset``.
@@ -157,7 +159,7 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         )
         self.copy = bool(copy)
         if not isinstance(kernel, str):
-            raise ConfigError(f"kernel must be 'auto' or 'scalar', got {kernel!r}", field="kernel")
+            raise ConfigError(f"kernel must be a kernel name such as 'auto' or 'scalar', got {kernel!r}", field="kernel")
         core = self._batch_class(
             scenario, to_json(config), num_envs, _RUST_MODES[mode], max_episode_steps, int(threads), kernel
         )

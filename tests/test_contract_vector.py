@@ -33,7 +33,7 @@ MODES = pytest.mark.parametrize(
 THREADS = pytest.mark.parametrize("threads", [1, 2])
 # The batch's two paths: SIMD lanes where the env has a lane kernel ("auto"), and the
 # one-env-at-a-time reference ("scalar"); both must be the single envs bit for bit.
-KERNELS = pytest.mark.parametrize("kernel", ["auto", "scalar"])
+KERNELS = pytest.mark.parametrize("kernel", ["auto", "portable", "scalar"])
 
 
 def make_native(env_id: str, num_envs: int = N, **kwargs: Any) -> gym.vector.VectorEnv:
@@ -106,7 +106,7 @@ def test_matches_sync_vector_env_with_early_terminations(env_id, env_config, mod
 @MODES
 def test_more_envs_than_one_lane_group_match_sync_vector_env(env_id, mode, short, assert_same_vector_reset,
                                                             run_vector_pair):
-    # 19 envs: one full group of 16 lanes and a partial one, on 2 threads.
+    # 19 envs: two full groups of 8 lanes and a partial one, on 2 threads.
     native = make_native(env_id, num_envs=19, autoreset_mode=mode, threads=2, **short)
     reference = make_reference(env_id, num_envs=19, autoreset_mode=mode, **short)
     assert_same_vector_reset(native.reset(seed=SEED), reference.reset(seed=SEED))
@@ -119,9 +119,11 @@ def test_kernel_reports_its_path_and_rejects_unknown_names(env_id):
     lanes = make_native(env_id, kernel="auto").kernel
     assert make_native(env_id, kernel="scalar").kernel == "scalar"
     if SPECS[env_id].core in ("Depth", "Pitch"):
-        assert lanes.startswith("remus-lanes16-") and lanes.split("-")[-1] in ("avx512", "avx2", "scalar")
+        assert lanes.startswith("remus-lanes8-") and lanes.split("-")[-1] in ("avx512", "avx2", "scalar")
     else:
         assert lanes == "scalar", "this env has no lane kernel yet"
+    portable = make_native(env_id, kernel="portable").kernel
+    assert portable == ("remus-lanes8-portable" if SPECS[env_id].core in ("Depth", "Pitch") else "scalar")
     with pytest.raises(ConfigError, match="kernel"):
         make_native(env_id, kernel="fast")
 

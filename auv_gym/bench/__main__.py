@@ -308,4 +308,10 @@ def report(result: dict[str, Any]) -> str:
 
 
 if __name__ == "__main__":
+    # OpenBLAS worker threads spin for a while after every matrix product of the NumPy
+    # reference and take the second core from the Rust batch's 2-thread rows; they are
+    # started when NumPy is imported, so the benchmark runs itself again without them.
+    if os.environ.get("OPENBLAS_NUM_THREADS") != "1":
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+        os.execv(sys.executable, [sys.executable, "-m", "auv_gym.bench", *sys.argv[1:]])
     sys.exit(main())

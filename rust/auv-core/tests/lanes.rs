@@ -8,7 +8,7 @@
 use auv_core::batch::{AutoresetMode, Batch};
 use auv_core::depth::DepthEnv;
 use auv_core::pitch::PitchEnv;
-use auv_core::sim::simd::LANES;
+use auv_core::sim::simd::{Kernel, LANES};
 use auv_core::sim::{Task, TaskConfig};
 use auv_core::EnvCore;
 
@@ -19,7 +19,22 @@ fn actions(k: usize, n: usize, a: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Every instruction set this CPU runs (the portable fallback on any).
+fn every_isa() -> Vec<Kernel> {
+    ["avx512", "avx2", "portable"]
+        .into_iter()
+        .filter_map(Kernel::named)
+        .collect()
+}
+
 fn compare<E: EnvCore + serde::Serialize>(proto: E, steps: usize, mode: AutoresetMode) -> usize
+where
+    E::Info: serde::Serialize,
+{
+    compare_on(proto, steps, mode, &[Kernel::detect()])
+}
+
+fn compare_on<E: EnvCore + serde::Serialize>(proto: E, steps: usize, mode: AutoresetMode, isas: &[Kernel]) -> usize
 where
     E::Info: serde::Serialize,
 {
@@ -27,10 +42,11 @@ where
     let a = proto.action_dim();
     assert!(proto.lane_kernel().is_some());
     let mut ended = 0;
-    for threads in [1, 2] {
+    for (threads, isa) in [1, 2].into_iter().flat_map(|t| isas.iter().map(move |k| (t, *k))) {
         let mut scalar = Batch::new(proto.clone(), n, mode, Some(150), threads).unwrap();
-        scalar.set_lanes(false);
+        scalar.set_kernel(None);
         let mut lanes = Batch::new(proto.clone(), n, mode, Some(150), threads).unwrap();
+        lanes.set_kernel(Some(isa));
         assert_eq!(scalar.kernel(), "scalar");
         assert!(
             lanes.kernel().starts_with(&format!("remus-lanes{LANES}-")),
@@ -89,7 +105,7 @@ fn depth_without_a_base_every_disturbance_and_actuator_setting() {
             r#"{"disturbance": {"kind": "none"}, "saturation": {"enabled": true}}"#,
         ),
     ] {
-        let ended = compare(depth(overrides, scenario), 200, AutoresetMode::NextStep);
+        let ended = compare_on(depth(overrides, scenario), 200, AutoresetMode::NextStep, &every_isa());
         assert!(ended > 0, "{scenario} {overrides}: no episode ended");
     }
 }
@@ -108,7 +124,7 @@ fn depth_under_every_base_controller_and_residual_mode() {
 fn divergence_and_envelope_ends_mid_lane_group() {
     // Huge forces diverge within an agent step on some lanes only (actions vary by env).
     let cfg = r#"{"action": {"scale": [1e5, 1e7, 1e6]}, "envelope": {"divergence_limit": 1e6}}"#;
-    let ended = compare(depth(cfg, "randomized"), 30, AutoresetMode::NextStep);
+    let ended = compare_on(depth(cfg, "randomized"), 30, AutoresetMode::NextStep, &every_isa());
     assert!(ended > 0);
     compare(depth(cfg, "randomized"), 30, AutoresetMode::SameStep);
 }
@@ -116,5 +132,5 @@ fn divergence_and_envelope_ends_mid_lane_group() {
 #[test]
 fn pitch_task_on_the_same_kernel() {
     let env = PitchEnv::new(<PitchEnv as Proto>::resolve("randomized", "{}")).unwrap();
-    compare(env, 120, AutoresetMode::NextStep);
+    compare_on(env, 120, AutoresetMode::NextStep, &every_isa());
 }

@@ -339,14 +339,17 @@ macro_rules! batch_class {
                     }
                 };
                 let lanes = match kernel {
-                    "auto" => true,
-                    "scalar" => false,
-                    other => {
-                        return Err(to_py_err(auv_core::CoreError::config(
+                    "auto" => Some(auv_core::sim::simd::Kernel::detect()),
+                    "scalar" => None,
+                    isa => Some(auv_core::sim::simd::Kernel::named(isa).ok_or_else(|| {
+                        to_py_err(auv_core::CoreError::config(
                             "kernel",
-                            format!("unknown kernel {other:?}; use auto (SIMD lanes where available) or scalar"),
-                        )))
-                    }
+                            format!(
+                                "{isa:?} is not a kernel this CPU runs; use auto (SIMD lanes, the widest \
+                                 instruction set), avx512, avx2, portable (lanes without SIMD) or scalar"
+                            ),
+                        ))
+                    })?),
                 };
                 // The info layout (its reward terms follow the config) from one probe reset.
                 let mut probe = env.clone();
@@ -356,13 +359,13 @@ macro_rules! batch_class {
                     auv_core::sim::outputs::column_specs(&info, $crate::native::NativeEnv::has_base(&env));
                 let mut batch =
                     auv_core::batch::Batch::new(env, num_envs, mode, max_episode_steps, threads).map_err(to_py_err)?;
-                batch.set_lanes(lanes);
+                batch.set_kernel(lanes);
                 let same_step = mode == auv_core::batch::AutoresetMode::SameStep;
                 let buffers = $crate::buffers::BatchBuffers::new(py, num_envs, d, &specs, same_step);
                 Ok(Self { batch, buffers })
             }
 
-            /// The path a step runs: "<kernel>-lanes16-<isa>" or "scalar".
+            /// The path a step runs: "<kernel>-lanes8-<isa>" or "scalar".
             #[getter]
             fn kernel(&self) -> String {
                 self.batch.kernel()

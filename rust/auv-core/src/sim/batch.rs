@@ -72,7 +72,8 @@ pub struct Batch<E: EnvCore> {
     mode: AutoresetMode,
     max_episode_steps: Option<u64>,
     pool: Option<rayon::ThreadPool>,
-    lanes: bool,
+    /// The lane kernel's instruction set; `None`: the scalar path.
+    kernel: Option<Kernel>,
 }
 
 impl<E: EnvCore> Batch<E> {
@@ -108,29 +109,28 @@ impl<E: EnvCore> Batch<E> {
             mode,
             max_episode_steps,
             pool,
-            lanes: true,
+            kernel: Some(Kernel::detect()),
         })
     }
 
-    /// Steps on the envs' lane kernel where they have one (`true`, the default) or
-    /// always one env after the other (`false`: the scalar reference path).
-    pub fn set_lanes(&mut self, on: bool) {
-        self.lanes = on;
+    /// Steps on the envs' lane kernel where they have one, under `kernel` (the
+    /// default: the widest instruction set the CPU has), or with `None` always one env
+    /// after the other (the scalar reference path).
+    pub fn set_kernel(&mut self, kernel: Option<Kernel>) {
+        self.kernel = kernel;
     }
 
-    /// The path a step runs: `"lanes8-<isa>"` (the envs' SIMD lane kernel, `LANES` envs
-    /// per call, under the instruction set detected at run time) or `"scalar"`.
+    /// The path a step runs: `"<kernel>-lanes8-<isa>"` (the envs' lane kernel, `LANES`
+    /// envs per call, under that instruction set) or `"scalar"`.
     pub fn kernel(&self) -> String {
-        match self.lane_kernel() {
-            Some(name) => format!("{name}-lanes{LANES}-{}", Kernel::detect().isa()),
-            None => "scalar".to_string(),
+        match (self.lane_kernel(), self.kernel) {
+            (Some(name), Some(k)) => format!("{name}-lanes{LANES}-{}", k.isa()),
+            _ => "scalar".to_string(),
         }
     }
 
     fn lane_kernel(&self) -> Option<&'static str> {
-        if !self.lanes {
-            return None;
-        }
+        self.kernel?;
         self.envs.first().and_then(|(e, _)| e.lane_kernel())
     }
 
@@ -270,9 +270,9 @@ impl<E: EnvCore> Batch<E> {
             }
         }
         let (mode, limit) = (self.mode, self.max_episode_steps);
-        let lanes = self.lane_kernel().is_some();
+        let kernel = self.lane_kernel().and(self.kernel);
         self.run(out, move |c, chunk, out| {
-            step_chunk(chunk, &actions[c * LANES * a..], a, mode, limit, lanes)?;
+            step_chunk(chunk, &actions[c * LANES * a..], a, mode, limit, kernel.as_ref())?;
             for (k, (env, slot)) in chunk.iter_mut().enumerate() {
                 write_row(out, k, env, slot, mode);
             }
@@ -374,7 +374,7 @@ fn step_chunk<E: EnvCore>(
     a: usize,
     mode: AutoresetMode,
     limit: Option<u64>,
-    lanes: bool,
+    kernel: Option<&Kernel>,
 ) -> CoreResult<()> {
     let mut stepping = [false; LANES];
     for (k, (env, slot)) in chunk.iter_mut().enumerate() {
@@ -382,16 +382,16 @@ fn step_chunk<E: EnvCore>(
             reset_slot(env, slot, None)?;
         } else if slot.needs_reset {
             return Err(CoreError::ResetNeeded);
-        } else if lanes {
+        } else if kernel.is_some() {
             stepping[k] = true;
         } else {
             let out = env.step(&actions[k * a..(k + 1) * a], &mut slot.obs)?.0;
             finish_slot(env, slot, out, mode, limit)?;
         }
     }
-    if !stepping.contains(&true) {
+    let Some(kernel) = kernel.filter(|_| stepping.contains(&true)) else {
         return Ok(());
-    }
+    };
     let mut envs = Vec::with_capacity(LANES);
     let mut obs = Vec::with_capacity(LANES);
     let mut rows = Vec::with_capacity(LANES);
@@ -402,7 +402,7 @@ fn step_chunk<E: EnvCore>(
             rows.push(&actions[k * a..(k + 1) * a]);
         }
     }
-    let outcomes = E::step_lanes(&mut envs, &rows, &mut obs);
+    let outcomes = E::step_lanes(kernel, &mut envs, &rows, &mut obs);
     drop((envs, obs));
     let mut outcomes = outcomes.into_iter();
     for (k, (env, slot)) in chunk.iter_mut().enumerate() {

@@ -6,7 +6,7 @@ use super::config::TaskConfig;
 use super::info::StepInfo;
 use super::objective::{RewardKind, StepMeasures};
 use super::reward::RewardTerms;
-use super::simd::LANES;
+use super::simd::{Kernel, LANES};
 use super::tally::{run_substeps, SubstepTally};
 use super::task::{Action, StepRecord, Task, Termination, MAX_ACTION};
 use crate::error::{CoreError, CoreResult};
@@ -176,6 +176,7 @@ impl<T: Task> Env<T> {
     /// result (and the observation, info and state it leaves) is what [`Env::step`]
     /// gives for that env alone, bit for bit. At most [`LANES`] envs per call.
     pub fn step_lanes(
+        kernel: &Kernel,
         envs: &mut [&mut Self],
         actions: &[&[f64]],
         obs: &mut [&mut [f64]],
@@ -202,7 +203,7 @@ impl<T: Task> Env<T> {
             .zip(tallies.chunks_mut(LANES))
         {
             if lanes {
-                T::substeps_lanes(lp, r, substeps, t);
+                T::substeps_lanes(kernel, lp, r, substeps, t);
             } else {
                 for ((lp, r), t) in lp.iter_mut().zip(r).zip(t.iter_mut()) {
                     run_substeps::<T>(lp, r, substeps, t);
@@ -360,7 +361,12 @@ impl<T: Task> EnvCore for Env<T> {
         Env::lane_kernel(self)
     }
 
-    fn step_lanes(envs: &mut [&mut Self], actions: &[&[f64]], obs: &mut [&mut [f64]]) -> Vec<CoreResult<StepOutcome>> {
-        Env::step_lanes(envs, actions, obs)
+    fn step_lanes(
+        kernel: &Kernel,
+        envs: &mut [&mut Self],
+        actions: &[&[f64]],
+        obs: &mut [&mut [f64]],
+    ) -> Vec<CoreResult<StepOutcome>> {
+        Env::step_lanes(kernel, envs, actions, obs)
     }
 }

@@ -3,6 +3,7 @@
 
 use crate::error::{CoreError, CoreResult};
 use crate::sim::info::InfoFields;
+use crate::sim::simd::Kernel;
 
 /// The outcome of one agent step (the observation is written separately).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -46,9 +47,14 @@ pub trait EnvCore: Clone + Send {
         None
     }
 
-    /// Steps several envs at once (each exactly as [`EnvCore::step`] would); the
-    /// default steps them one after the other.
-    fn step_lanes(envs: &mut [&mut Self], actions: &[&[f64]], obs: &mut [&mut [f64]]) -> Vec<CoreResult<StepOutcome>> {
+    /// Steps several envs at once under `kernel` (each exactly as [`EnvCore::step`]
+    /// would); the default steps them one after the other.
+    fn step_lanes(
+        _kernel: &Kernel,
+        envs: &mut [&mut Self],
+        actions: &[&[f64]],
+        obs: &mut [&mut [f64]],
+    ) -> Vec<CoreResult<StepOutcome>> {
         envs.iter_mut()
             .zip(actions)
             .zip(obs.iter_mut())

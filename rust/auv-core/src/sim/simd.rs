@@ -5,10 +5,13 @@
 //! the widest instruction set the CPU offers, detected at run time (pulp), where the
 //! fixed-size loops compile to AVX-512 (one register per `F64x`) or AVX2 (two).
 
+// Register loops are written with indices: the same shape as the lane loops.
+#![allow(clippy::needless_range_loop, clippy::manual_memcpy)]
+
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Envs stepped together by one lane kernel call.
-pub const LANES: usize = 16;
+pub const LANES: usize = 8;
 
 /// One f64 per lane, the storage of lane kernels (aligned to a 512-bit register);
 /// they compute on [`V`], register by register.
@@ -54,6 +57,20 @@ impl Kernel {
         }
     }
 
+    /// A named instruction set: `"avx512"` or `"avx2"` (`None` where this CPU lacks
+    /// it) or `"portable"` (the same lanes in plain scalar code, on any CPU).
+    pub fn named(isa: &str) -> Option<Self> {
+        let arch = match isa {
+            "portable" => pulp::Arch::Scalar,
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            "avx512" => pulp::Arch::V4(pulp::x86::V4::try_new()?),
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            "avx2" => pulp::Arch::V3(pulp::x86::V3::try_new()?),
+            _ => return None,
+        };
+        Some(Self { arch })
+    }
+
     /// Runs `op` compiled for that instruction set (what `op` calls must be
     /// `#[inline(always)]` to be compiled for it).
     #[inline(always)]
@@ -61,7 +78,7 @@ impl Kernel {
         self.arch.dispatch(Dispatch(op))
     }
 
-    /// "avx512", "avx2" or "scalar" (the portable fallback: the same lanes, no SIMD).
+    /// "avx512", "avx2" or "portable" (the fallback: the same lanes, no SIMD).
     pub fn isa(&self) -> &'static str {
         match self.arch {
             #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
@@ -69,7 +86,7 @@ impl Kernel {
             #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
             pulp::Arch::V3(_) => "avx2",
             #[allow(unreachable_patterns)]
-            _ => "scalar",
+            _ => "portable",
         }
     }
 }
@@ -95,17 +112,24 @@ impl<K: LaneOp> pulp::WithSimd for Dispatch<K> {
     }
 }
 
-/// Two registers of lanes under instruction set `S`, with the IEEE operators (no
-/// fused multiply-add), so kernels read like their scalar originals. Two registers
-/// per value give the CPU two independent dependency chains to overlap: one RK4
-/// step is a long chain of dependent operations (divisions among them), and a single
-/// register per value left the arithmetic units waiting on latency.
+/// Registers per [`V`]. Two would give the CPU two independent dependency chains
+/// per operation (an RK4 step is a long chain, divisions among them), but out-of-order
+/// execution already overlaps consecutive lane groups: on the project's AVX-512 machine
+/// two registers (16 lanes) ran at 31.2 ns per env-substep and one (8 lanes) at 31.5
+/// (N = 1024), while 8 lanes waste half as much on small batches (8 SB3 envs: 23.5
+/// against 32.0 us per step). Kept as a constant to measure again on other CPUs.
+pub const REGISTERS: usize = 1;
+
+/// [`REGISTERS`] registers of lanes under instruction set `S`, with the IEEE
+/// operators (no fused multiply-add), so kernels read like their scalar originals.
+/// No closures anywhere in lane code: a closure the compiler does not inline is
+/// compiled without the dispatched instruction set, and its intrinsics become calls.
 #[derive(Debug, Clone, Copy)]
-pub struct V<S: pulp::Simd>(pub S, pub [S::f64s; 2]);
+pub struct V<S: pulp::Simd>(pub S, pub [S::f64s; REGISTERS]);
 
 impl<S: pulp::Simd> V<S> {
     /// Lanes in one `V`.
-    pub const WIDTH: usize = 2 * S::F64_LANES;
+    pub const WIDTH: usize = REGISTERS * S::F64_LANES;
     /// `V`s per [`LANES`] lanes.
     pub const CHUNKS: usize = LANES / Self::WIDTH;
 
@@ -113,35 +137,41 @@ impl<S: pulp::Simd> V<S> {
     /// registers are read in place (pulp's partial loads are out-of-line calls).
     #[inline(always)]
     pub fn load(simd: S, x: &F64x, chunk: usize) -> Self {
-        let k = 2 * chunk;
+        let k = REGISTERS * chunk;
+        let mut out = [simd.splat_f64s(0.0); REGISTERS];
         match pulp::bytemuck::try_cast_slice::<f64, S::f64s>(&x.0) {
-            Ok(regs) if k + 1 < regs.len() => V(simd, [regs[k], regs[k + 1]]),
+            Ok(regs) if k + REGISTERS <= regs.len() => {
+                for r in 0..REGISTERS {
+                    out[r] = regs[k + r];
+                }
+            }
             _ => {
-                let (w, o) = (S::F64_LANES, chunk * Self::WIDTH);
-                V(
-                    simd,
-                    [
-                        simd.partial_load_f64s(&x.0[o..o + w]),
-                        simd.partial_load_f64s(&x.0[o + w..o + 2 * w]),
-                    ],
-                )
+                let w = S::F64_LANES;
+                for r in 0..REGISTERS {
+                    let o = (k + r) * w;
+                    out[r] = simd.partial_load_f64s(&x.0[o..o + w]);
+                }
             }
         }
+        V(simd, out)
     }
 
     /// Writes lanes `chunk * WIDTH ..` of `x`.
     #[inline(always)]
     pub fn store(self, x: &mut F64x, chunk: usize) {
-        let k = 2 * chunk;
+        let k = REGISTERS * chunk;
         match pulp::bytemuck::try_cast_slice_mut::<f64, S::f64s>(&mut x.0) {
-            Ok(regs) if k + 1 < regs.len() => {
-                regs[k] = self.1[0];
-                regs[k + 1] = self.1[1];
+            Ok(regs) if k + REGISTERS <= regs.len() => {
+                for r in 0..REGISTERS {
+                    regs[k + r] = self.1[r];
+                }
             }
             _ => {
-                let (w, o) = (S::F64_LANES, chunk * Self::WIDTH);
-                self.0.partial_store_f64s(&mut x.0[o..o + w], self.1[0]);
-                self.0.partial_store_f64s(&mut x.0[o + w..o + 2 * w], self.1[1]);
+                let w = S::F64_LANES;
+                for r in 0..REGISTERS {
+                    let o = (k + r) * w;
+                    self.0.partial_store_f64s(&mut x.0[o..o + w], self.1[r]);
+                }
             }
         }
     }
@@ -149,29 +179,28 @@ impl<S: pulp::Simd> V<S> {
     /// `v` in every lane.
     #[inline(always)]
     pub fn splat(simd: S, v: f64) -> Self {
-        V(simd, [simd.splat_f64s(v); 2])
+        V(simd, [simd.splat_f64s(v); REGISTERS])
     }
 
     /// |x| (the sign bit cleared, as `f64::abs`).
     #[inline(always)]
     pub fn abs(self) -> Self {
-        let s = self.0;
-        V(s, [s.abs_f64s(self.1[0]), s.abs_f64s(self.1[1])])
+        let (s, mut out) = (self.0, self.1);
+        for r in 0..REGISTERS {
+            out[r] = s.abs_f64s(self.1[r]);
+        }
+        V(s, out)
     }
 
     /// `if_zero` where this is +-0, else `other`.
     #[inline(always)]
     pub fn select_zero(self, if_zero: Self, other: Self) -> Self {
-        let s = self.0;
+        let (s, mut out) = (self.0, self.1);
         let z = s.splat_f64s(0.0);
-        let (m0, m1) = (s.equal_f64s(self.1[0], z), s.equal_f64s(self.1[1], z));
-        V(
-            s,
-            [
-                s.select_f64s(m0, if_zero.1[0], other.1[0]),
-                s.select_f64s(m1, if_zero.1[1], other.1[1]),
-            ],
-        )
+        for r in 0..REGISTERS {
+            out[r] = s.select_f64s(s.equal_f64s(self.1[r], z), if_zero.1[r], other.1[r]);
+        }
+        V(s, out)
     }
 
     /// Whether |x| > `t` in any lane (a gate for rare per-lane branches; NaN lanes
@@ -180,40 +209,41 @@ impl<S: pulp::Simd> V<S> {
     pub fn any_abs_above(self, t: f64) -> bool {
         let s = self.0;
         let (one, zero, limit) = (s.splat_f64s(1.0), s.splat_f64s(0.0), s.splat_f64s(t));
-        let a0 = s.greater_than_f64s(s.abs_f64s(self.1[0]), limit);
-        let a1 = s.greater_than_f64s(s.abs_f64s(self.1[1]), limit);
-        s.reduce_max_f64s(s.select_f64s(a0, one, zero)) > 0.5 || s.reduce_max_f64s(s.select_f64s(a1, one, zero)) > 0.5
+        let mut any = false;
+        for r in 0..REGISTERS {
+            let above = s.greater_than_f64s(s.abs_f64s(self.1[r]), limit);
+            any |= s.reduce_max_f64s(s.select_f64s(above, one, zero)) > 0.5;
+        }
+        any
     }
 }
 
-// Operators without closures: a closure the compiler does not inline is compiled
-// without the dispatched instruction set, and its intrinsics become calls.
 macro_rules! v_op {
     ($trait:ident, $method:ident, $simd:ident) => {
         impl<S: pulp::Simd> $trait for V<S> {
             type Output = V<S>;
             #[inline(always)]
             fn $method(self, rhs: V<S>) -> V<S> {
-                let s = self.0;
-                V(s, [s.$simd(self.1[0], rhs.1[0]), s.$simd(self.1[1], rhs.1[1])])
+                let (s, mut out) = (self.0, self.1);
+                for r in 0..REGISTERS {
+                    out[r] = s.$simd(self.1[r], rhs.1[r]);
+                }
+                V(s, out)
             }
         }
         impl<S: pulp::Simd> $trait<V<S>> for f64 {
             type Output = V<S>;
             #[inline(always)]
             fn $method(self, rhs: V<S>) -> V<S> {
-                let s = rhs.0;
-                let a = s.splat_f64s(self);
-                V(s, [s.$simd(a, rhs.1[0]), s.$simd(a, rhs.1[1])])
+                V::splat(rhs.0, self).$method(rhs)
             }
         }
         impl<S: pulp::Simd> $trait<f64> for V<S> {
             type Output = V<S>;
             #[inline(always)]
             fn $method(self, rhs: f64) -> V<S> {
-                let s = self.0;
-                let b = s.splat_f64s(rhs);
-                V(s, [s.$simd(self.1[0], b), s.$simd(self.1[1], b)])
+                let b = V::splat(self.0, rhs);
+                self.$method(b)
             }
         }
     };
@@ -228,8 +258,11 @@ impl<S: pulp::Simd> Neg for V<S> {
     type Output = V<S>;
     #[inline(always)]
     fn neg(self) -> V<S> {
-        let s = self.0;
-        V(s, [s.neg_f64s(self.1[0]), s.neg_f64s(self.1[1])])
+        let (s, mut out) = (self.0, self.1);
+        for r in 0..REGISTERS {
+            out[r] = s.neg_f64s(self.1[r]);
+        }
+        V(s, out)
     }
 }
 
@@ -262,6 +295,8 @@ mod tests {
             assert_eq!(got.0 .0[l].to_bits(), (x * y + 2.0 * x - y / 7.0).to_bits());
             assert_eq!(got.1 .0[l], x.abs());
         }
-        assert!(["avx512", "avx2", "scalar"].contains(&kernel.isa()));
+        assert!(["avx512", "avx2", "portable"].contains(&kernel.isa()));
+        assert_eq!(Kernel::named("portable").map(|k| k.isa()), Some("portable"));
+        assert!(Kernel::named("sse9").is_none());
     }
 }

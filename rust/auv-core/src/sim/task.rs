@@ -12,6 +12,7 @@ use super::info::{TaskInfo, Value};
 pub use super::objective::ObjectiveInputs;
 use super::plant::Diverged;
 use super::reward::RewardTerms;
+use super::simd::Kernel;
 use super::tally::{run_substeps, SubstepTally};
 use super::timing::Timing;
 use crate::error::CoreResult;
@@ -118,6 +119,7 @@ pub trait Task: Sized + 'static {
     /// recorded in its tally exactly as the reference loop of [`Task::substep`] would
     /// (bit for bit), each stopped at its own divergence. The default is that loop.
     fn substeps_lanes(
+        _kernel: &Kernel,
         loops: &mut [&mut Self::Loop],
         residuals: &[Self::Residual],
         substeps: usize,

@@ -104,12 +104,13 @@ impl Task for DepthTask {
     }
 
     fn substeps_lanes(
+        kernel: &crate::sim::simd::Kernel,
         loops: &mut [&mut ClosedLoop],
         residuals: &[DepthResidual],
         substeps: usize,
         tallies: &mut [SubstepTally<SubstepRecord>],
     ) {
-        lanes::substeps_lanes(loops, residuals, substeps, tallies);
+        lanes::substeps_lanes(kernel, loops, residuals, substeps, tallies);
     }
 
     fn observe(cfg: &DepthConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {

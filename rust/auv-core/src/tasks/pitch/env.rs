@@ -111,12 +111,13 @@ impl Task for PitchTask {
     }
 
     fn substeps_lanes(
+        kernel: &crate::sim::simd::Kernel,
         loops: &mut [&mut PitchLoop],
         moments: &[f64],
         substeps: usize,
         tallies: &mut [SubstepTally<PitchRecord>],
     ) {
-        crate::vehicles::remus::lanes::substeps_lanes(loops, moments, substeps, tallies);
+        crate::vehicles::remus::lanes::substeps_lanes(kernel, loops, moments, substeps, tallies);
     }
 
     fn observe(cfg: &PitchConfig, lp: &PitchLoop, prev_action: &[f64], obs: &mut [f64]) {

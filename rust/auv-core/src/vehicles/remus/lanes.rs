@@ -56,13 +56,13 @@ pub trait RemusLoop {
 /// `substeps` physics steps of every loop (at most [`LANES`]), each recorded in its
 /// tally as the scalar loop would, each stopped at its own divergence.
 pub fn substeps_lanes<L: RemusLoop>(
+    kernel: &Kernel,
     loops: &mut [&mut L],
     residuals: &[L::Residual],
     substeps: usize,
     tallies: &mut [SubstepTally<CommandRecord<3>>],
 ) {
     let n = loops.len().min(LANES).min(residuals.len()).min(tallies.len());
-    let kernel = Kernel::detect();
     let coefficients = Coefficients::gather(loops[..n].iter_mut().map(|l| &*l.plant_mut()));
     let mut commands = [None; LANES];
     for k in 0..n {
@@ -109,7 +109,7 @@ pub fn substeps_lanes<L: RemusLoop>(
                 *slot = Some(lp.plant_mut());
             }
         }
-        let diverged = advance(&kernel, &mut plants, &forces, &coefficients);
+        let diverged = advance(kernel, &mut plants, &forces, &coefficients);
         for k in 0..n {
             if !live[k] {
                 continue;
