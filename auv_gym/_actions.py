@@ -51,4 +51,4 @@ def as_batch_actions(actions: Any, num_envs: int, dim: int) -> np.ndarray:
         arr = arr.reshape(num_envs, 1)
     if arr.shape != (num_envs, dim):
         raise ActionError(f"actions must have shape ({num_envs}, {dim}), got {arr.shape}")
-    return np.array(arr, dtype=np.float64, copy=True)
+    return np.array(arr, dtype=np.float64, order="C", copy=True)

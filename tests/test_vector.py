@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
+import auv_gym
 from auv_gym.vector import AUVDepthVectorEnv
 
 ENV_ID = "AUVDepth-v0"
@@ -48,3 +49,15 @@ def test_info_has_the_documented_keys_and_shapes(info_shapes):
             assert info[f"_{key}"].dtype == np.bool_ and info[f"_{key}"].all(), key
         assert info["termination"].dtype == object
         assert info["episode_seed"].dtype == np.int64
+
+
+def test_fortran_ordered_actions_reach_the_right_envs():
+    # The binding reads C-ordered actions in place; a Fortran-ordered array is
+    # contiguous too but column-major, and must be read in logical order.
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-1, 1, (5, 3))
+    a, b = (auv_gym._core.DepthBatch("randomized", "{}", 5) for _ in range(2))
+    a.reset([7 + i for i in range(5)]), b.reset([7 + i for i in range(5)])
+    obs_c = a.step(np.ascontiguousarray(actions))[0].copy()
+    obs_f = b.step(np.asfortranarray(actions))[0]
+    np.testing.assert_array_equal(obs_c, obs_f)

@@ -420,10 +420,12 @@ macro_rules! batch_class {
                 Bound<'py, numpy::PyArray1<bool>>,
                 Bound<'py, pyo3::types::PyDict>,
             )> {
+                // Row-major in place when it is (a Fortran-ordered array is contiguous too,
+                // but column-major), else copied in logical order.
                 let copied: Vec<f64>;
                 let actions = match actions.as_slice() {
-                    Ok(a) => a,
-                    Err(_) => {
+                    Ok(a) if numpy::PyUntypedArrayMethods::is_c_contiguous(&*actions) => a,
+                    _ => {
                         copied = actions.as_array().iter().copied().collect();
                         &copied
                     }
