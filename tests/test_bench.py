@@ -64,3 +64,19 @@ def test_soak_smoke_finds_no_non_finite_values(tmp_path):
     assert main(["--substeps", "4e5", "--num-envs", "8", "--threads", "1", "--json", str(tmp_path / "s.json")]) == 0
     data = json.loads((tmp_path / "s.json").read_text())
     assert data["total_substeps"] >= 4e5 and all(r["non_finite"] == 0 for r in data["configs"])
+
+
+def test_benchmark_scaling_quick_mode_plots_both_thread_counts(tmp_path):
+    from auv_gym.bench.__main__ import main
+
+    png = tmp_path / "scaling.png"
+    assert main(["--quick", "--skip-ppo", "--json", str(tmp_path / "b.json"), "--scaling", str(png)]) == 0
+    data = json.loads((tmp_path / "b.json").read_text())
+    rows = data["scaling"]
+    assert {(r["num_envs"], r["threads"]) for r in rows} == {(8, 1), (8, 2), (32, 1), (32, 2)}
+    assert all(np.isfinite(r["ns_per_env_substep"]) and r["ns_per_env_substep"] > 0 for r in rows)
+    assert png.stat().st_size > 10_000
+    m = data["medians"]
+    for key in ("physics", "controller_ratio", "simd_speedup[none]", "rust_native_s_per_step"):
+        assert np.isfinite(m[key]) and m[key] > 0, key
+    assert data["kernel"] == "scalar" or "-lanes8-" in data["kernel"]

@@ -74,6 +74,7 @@ def measure_round(s: dict[str, Any], n: int, reps: int) -> dict[str, float]:
     out["python_env_s_per_step"] = timed(s["python_step"], max(2, single // 20))
     out["G4"] = out["python_env_s_per_step"] / timed(s["rust_step"], single)
     for key, batch in s["physics"].items():
+        settle()
         out[f"ns_per_env_substep[{key}]"] = batch.time_native_steps(reps) / (reps * n * 50) * 1e9
     out["physics"] = out[f"ns_per_env_substep[{PHYSICS}]"]
     out["controller_ratio"] = out[f"ns_per_env_substep[{CONTROLLER}]"] / out["physics"]
@@ -81,6 +82,12 @@ def measure_round(s: dict[str, Any], n: int, reps: int) -> dict[str, float]:
         scalar, lanes = (out[f"ns_per_env_substep[{base}, 1 thread, {k}]"] for k in ("scalar", "auto"))
         out[f"simd_speedup[{base}]"] = scalar / lanes
     return out
+
+
+def settle() -> None:
+    """Lets the worker threads of the batch measured before go to sleep: rayon's idle
+    workers spin for a while and would take a core from the next measurement."""
+    time.sleep(0.05)
 
 
 def build(n: int) -> dict[str, Any]:
@@ -112,7 +119,9 @@ def build(n: int) -> dict[str, Any]:
 
 def scaling(sizes: list[int], reps_substeps: float = 2e6) -> list[dict[str, Any]]:
     """ns per env-substep (no controller, the lane kernel) for each N and 1 or 2 threads,
-    interleaved over 3 rounds (medians); each timing covers about `reps_substeps` substeps."""
+    interleaved over 5 rounds; each timing covers about `reps_substeps` substeps. The best
+    of the rounds is reported (with the median beside it): on a 2-vCPU virtual machine
+    other tenants' load hits 2-thread runs hardest."""
     envs = {}
     for n in sizes:
         for threads in (1, 2):
@@ -120,11 +129,15 @@ def scaling(sizes: list[int], reps_substeps: float = 2e6) -> list[dict[str, Any]
             v.reset(seed=0)
             envs[(n, threads)] = v
     samples: dict[tuple[int, int], list[float]] = {k: [] for k in envs}
-    for _ in range(3):
+    for _ in range(5):
         for (n, threads), v in envs.items():
             steps = max(2, int(reps_substeps / (n * 50)))
+            settle()
             samples[(n, threads)].append(v.time_native_steps(steps) / (steps * n * 50) * 1e9)
-    return [{"num_envs": n, "threads": t, "ns_per_env_substep": statistics.median(v)} for (n, t), v in samples.items()]
+    return [
+        {"num_envs": n, "threads": t, "ns_per_env_substep": min(v), "median": statistics.median(v)}
+        for (n, t), v in samples.items()
+    ]
 
 
 def plot_scaling(rows: list[dict[str, Any]], path: Path, title: str) -> None:

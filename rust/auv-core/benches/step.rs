@@ -1,6 +1,7 @@
 //! Criterion benches of the Rust side: `cargo bench -p auv-core`.
 //! The per-substep cost of each env, with and without a base controller, and a
-//! batch step on 1 and 2 threads (what `python -m auv_gym.bench` reports as ns per substep).
+//! batch step on 1 and 2 threads, on the lane kernel and the scalar path (what
+//! `python -m auv_gym.bench` reports as ns per substep).
 
 // A bench is never reached from Python: failing loudly on a broken setup is right here.
 #![allow(clippy::expect_used)]
@@ -8,6 +9,7 @@
 use auv_core::batch::{AutoresetMode, Batch};
 use auv_core::depth::{DepthConfig, DepthEnv, Scenario};
 use auv_core::rov::{self, RovEnv};
+use auv_core::sim::simd::Kernel;
 use auv_core::vehicles::remus::control::BaseController;
 use auv_core::EnvCore;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -63,21 +65,21 @@ fn bench_batch(c: &mut Criterion) {
     let mut group = c.benchmark_group("batch step, 256 envs");
     group.throughput(Throughput::Elements((n * 50) as u64));
     group.sample_size(20);
-    for threads in [1, 2] {
-        let mut batch = Batch::new(
-            depth_env(BaseController::None),
-            n,
-            AutoresetMode::NextStep,
-            None,
-            threads,
-        )
-        .expect("batch");
+    for (base, threads, kernel) in [
+        (BaseController::None, 1, Some(Kernel::detect())),
+        (BaseController::None, 1, None),
+        (BaseController::None, 2, Some(Kernel::detect())),
+        (BaseController::None, 2, None),
+        (BaseController::CtAftcDzc, 1, Some(Kernel::detect())),
+        (BaseController::CtAftcDzc, 1, None),
+    ] {
+        let mut batch = Batch::new(depth_env(base), n, AutoresetMode::NextStep, None, threads).expect("batch");
+        batch.set_kernel(kernel);
         let seeds: Vec<Option<u64>> = (0..n as u64).map(Some).collect();
         batch.reset(&seeds, None).expect("reset");
         let zeros = vec![0.0; n * 3];
-        group.bench_function(format!("AUVDepth, {threads} thread(s)"), |b| {
-            b.iter(|| batch.step(black_box(&zeros)).expect("step"))
-        });
+        let name = format!("AUVDepth {}, {threads} thread(s), {}", base.name(), batch.kernel());
+        group.bench_function(name, |b| b.iter(|| batch.step(black_box(&zeros)).expect("step")));
     }
     group.finish();
 }
