@@ -1,0 +1,132 @@
+//! The REMUS physics of up to [`LANES`] episodes at once (structure of arrays): the
+//! RK4 step with the carried pitch trigonometry, the derivative and the divergence
+//! test of [`ActuatedPlant`], written lane-wise in the same operations and order as
+//! the scalar code, so every lane is bit for bit the plant stepped alone. What
+//! differs per physics step between episodes and is cheap (the base controller, the
+//! saturation, the dead zone, the disturbance draw, the records) stays per episode;
+//! [`substeps_lanes`] interleaves the two (`rk4.rs`: the lane RK4; `open_loop.rs`: a
+//! whole agent step in lanes when no controller runs).
+
+// Lane and channel indices address several arrays at once here.
+#![allow(clippy::needless_range_loop)]
+
+mod open_loop;
+mod rk4;
+
+use super::plant::{ActuatedPlant, Substep};
+use crate::sim::simd::{Kernel, LANES};
+use crate::sim::{CommandRecord, Diverged, SubstepTally};
+use open_loop::OpenLoop;
+use rk4::{advance, Coefficients};
+
+/// A REMUS closed loop as the lane driver runs it: one physics step is `begin`
+/// (the command), the plant's `actuate`, the RK4 step, then `end` (the record).
+pub trait RemusLoop {
+    /// What the agent changes at every physics step.
+    type Residual;
+    /// The command of this physics step (base update and residual); `Err` for a
+    /// non-finite command, which ends the episode as diverged.
+    fn begin(&mut self, residual: &Self::Residual) -> Result<[f64; 3], Diverged>;
+    /// The plant.
+    fn plant_mut(&mut self) -> &mut ActuatedPlant;
+    /// The record of a completed physics step (and the loop's own bookkeeping).
+    fn end(&mut self, command: [f64; 3], sub: Substep) -> CommandRecord<3>;
+
+    /// Channels summed in the record's command change, in order.
+    const CHANGE_CHANNELS: &'static [usize];
+    /// Channels counted in the dead band.
+    const BAND_CHANNELS: &'static [usize];
+    /// `Some(begin(residual))` when no controller runs under the agent, so the command
+    /// is the same at every physics step of the agent step and `begin` has no other
+    /// effect; `end` is then [`CommandRecord`] from the command, what the plant
+    /// applies, the disturbance and the changes from [`RemusLoop::baselines`].
+    /// Such loops run the whole agent step in lanes. `None`: a controller updates it.
+    fn constant_command(&mut self, residual: &Self::Residual) -> Option<Result<[f64; 3], Diverged>>;
+    /// The previous physics step's command and applied force (`None` at the start of
+    /// an episode), from which `end` takes the changes.
+    fn baselines(&self) -> (Option<[f64; 3]>, Option<[f64; 3]>);
+    /// What `end` leaves as the baselines after a step that commanded `command` and applied `applied`.
+    fn set_baselines(&mut self, command: [f64; 3], applied: [f64; 3]);
+
+    /// The scalar physics step: `begin`, `actuate`, RK4, `end`.
+    fn substep(&mut self, residual: &Self::Residual) -> Result<CommandRecord<3>, Diverged> {
+        let command = self.begin(residual)?;
+        let sub = self.plant_mut().substep(&command)?;
+        Ok(self.end(command, sub))
+    }
+}
+
+/// `substeps` physics steps of every loop (at most [`LANES`]), each recorded in its
+/// tally as the scalar loop would, each stopped at its own divergence.
+pub fn substeps_lanes<L: RemusLoop>(
+    kernel: &Kernel,
+    loops: &mut [&mut L],
+    residuals: &[L::Residual],
+    substeps: usize,
+    tallies: &mut [SubstepTally<CommandRecord<3>>],
+) {
+    let n = loops.len().min(LANES).min(residuals.len()).min(tallies.len());
+    let coefficients = Coefficients::gather(loops[..n].iter_mut().map(|l| &*l.plant_mut()));
+    let mut commands = [None; LANES];
+    for k in 0..n {
+        match loops[k].constant_command(&residuals[k]) {
+            Some(c) => commands[k] = Some(c),
+            None => break,
+        }
+    }
+    if commands[..n].iter().all(Option::is_some) {
+        let commands = commands.map(|c| c.unwrap_or(Err(Diverged)));
+        kernel.run(OpenLoop {
+            loops: &mut loops[..n],
+            commands,
+            substeps,
+            tallies: &mut tallies[..n],
+            c: &coefficients,
+        });
+        return;
+    }
+    let mut live = [false; LANES];
+    live[..n].fill(true);
+    let mut commands = [[0.0; 3]; LANES];
+    let mut subs = [Substep::default(); LANES];
+    for _ in 0..substeps {
+        let mut forces = [[0.0; 3]; LANES];
+        for k in 0..n {
+            if !live[k] {
+                continue;
+            }
+            match loops[k].begin(&residuals[k]) {
+                Ok(command) => {
+                    let (sub, force) = loops[k].plant_mut().actuate(&command);
+                    (commands[k], subs[k], forces[k]) = (command, sub, force);
+                }
+                Err(Diverged) => {
+                    live[k] = false;
+                    tallies[k].diverged = true;
+                }
+            }
+        }
+        let mut plants: [Option<&mut ActuatedPlant>; LANES] = Default::default();
+        for (slot, (lp, &on)) in plants.iter_mut().zip(loops.iter_mut().zip(&live)) {
+            if on {
+                *slot = Some(lp.plant_mut());
+            }
+        }
+        let diverged = advance(kernel, &mut plants, &forces, &coefficients);
+        for k in 0..n {
+            if !live[k] {
+                continue;
+            }
+            if diverged[k] {
+                live[k] = false;
+                tallies[k].diverged = true;
+            } else {
+                let rec = loops[k].end(commands[k], subs[k]);
+                tallies[k].add(rec);
+            }
+        }
+        if !live.contains(&true) {
+            break;
+        }
+    }
+}
