@@ -556,3 +556,26 @@ def test_pickle_round_trip_mid_episode(env_id, env_scenario, env_config, short, 
     fresh = make_native(env_id, num_envs=3, **kwargs)
     assert np.array_equal(clone.reset(seed=9)[0], fresh.reset(seed=9)[0])
     assert clone.reset(seed=9)[1]["time"].tolist() == [0.0] * 3
+
+
+@KERNELS
+@MODES
+def test_lanes_that_diverge_mid_group_match_sync_vector_env(kernel, mode, assert_same_vector_reset,
+                                                            assert_same_vector_step):
+    # Huge forces with the envelope opened: some envs of a lane group diverge within an
+    # agent step while the others go on (the lane kernel masks them out).
+    wide = {"max_depth_error": 1e300, "max_pitch": 1e300, "max_speed": 1e300, "max_pitch_rate": 1e300}
+    config = {"action": {"scale": [1e5, 1e7, 1e6]}, "envelope": {"divergence_limit": 1e6, **wide}}
+    native = make_native("AUVDepth-v0", num_envs=8, autoreset_mode=mode, kernel=kernel, **config)
+    reference = make_reference("AUVDepth-v0", num_envs=8, autoreset_mode=mode, **config)
+    assert_same_vector_reset(native.reset(seed=[3] * 8), reference.reset(seed=[3] * 8))
+    rng = np.random.default_rng(5)
+    diverged_alone = 0
+    for t in range(30):
+        actions = rng.uniform(-1, 1, native.action_space.shape).astype(np.float32)
+        got = native.step(actions.copy())
+        assert_same_vector_step(got, reference.step(actions.copy()), t)
+        info = got[4]["final_info"] if mode == AutoresetMode.SAME_STEP and "final_info" in got[4] else got[4]
+        diverged = sum(1 for x in info["termination"] if x == "diverged")
+        diverged_alone += 0 < diverged < 8
+    assert diverged_alone > 0, "no step where only some envs diverged: the test lost its point"

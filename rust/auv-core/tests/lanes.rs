@@ -122,11 +122,30 @@ fn depth_under_every_base_controller_and_residual_mode() {
 
 #[test]
 fn divergence_and_envelope_ends_mid_lane_group() {
-    // Huge forces diverge within an agent step on some lanes only (actions vary by env).
-    let cfg = r#"{"action": {"scale": [1e5, 1e7, 1e6]}, "envelope": {"divergence_limit": 1e6}}"#;
+    // Huge forces diverge within an agent step on some lanes only (actions vary by env),
+    // with the envelope opened so that divergence, not the envelope, ends the episodes.
+    let cfg = r#"{"action": {"scale": [1e5, 1e7, 1e6]}, "envelope": {"divergence_limit": 1e6,
+        "max_depth_error": 1e300, "max_pitch": 1e300, "max_speed": 1e300, "max_pitch_rate": 1e300}}"#;
     let ended = compare_on(depth(cfg, "randomized"), 30, AutoresetMode::NextStep, &every_isa());
     assert!(ended > 0);
     compare(depth(cfg, "randomized"), 30, AutoresetMode::SameStep);
+    // The case is what it claims: in one step some lanes of a group diverge, others do not.
+    let mut batch = Batch::new(depth(cfg, "randomized"), LANES, AutoresetMode::NextStep, None, 1).unwrap();
+    batch.reset(&vec![Some(3); LANES], None).unwrap();
+    let (mut mixed, mut k) = (false, 0);
+    while !mixed && k < 30 {
+        batch.step(&actions(k, LANES, 3)).unwrap();
+        let diverged = batch
+            .slots()
+            .filter(|s| {
+                s.info
+                    .is_some_and(|i| i.termination == Some(auv_core::depth::Termination::Diverged))
+            })
+            .count();
+        mixed = diverged > 0 && diverged < LANES;
+        k += 1;
+    }
+    assert!(mixed, "no step where only some lanes of a group diverged");
 }
 
 #[test]

@@ -114,6 +114,7 @@ impl<'a> InfoBuffers<'a> {
 
     /// The columns split into pieces of `rows` envs each.
     fn split(self, rows: usize) -> Vec<InfoBuffers<'a>> {
+        let width = self.columns.len();
         let mut pieces: Vec<InfoBuffers<'a>> = Vec::new();
         for column in self.columns {
             let parts: Vec<Column<'a>> = match column {
@@ -123,7 +124,9 @@ impl<'a> InfoBuffers<'a> {
             };
             for (j, part) in parts.into_iter().enumerate() {
                 if pieces.len() <= j {
-                    pieces.resize_with(j + 1, InfoBuffers::default);
+                    pieces.resize_with(j + 1, || InfoBuffers {
+                        columns: Vec::with_capacity(width),
+                    });
                 }
                 pieces[j].columns.push(part);
             }
