@@ -131,7 +131,7 @@ fn divergence_and_envelope_ends_mid_lane_group() {
     compare(depth(cfg, "randomized"), 30, AutoresetMode::SameStep);
     // The case is what it claims: in one step some lanes of a group diverge, others do not.
     let mut batch = Batch::new(depth(cfg, "randomized"), LANES, AutoresetMode::NextStep, None, 1).unwrap();
-    batch.reset(&vec![Some(3); LANES], None).unwrap();
+    batch.reset(&[Some(3); LANES], None).unwrap();
     let (mut mixed, mut k) = (false, 0);
     while !mixed && k < 30 {
         batch.step(&actions(k, LANES, 3)).unwrap();
