@@ -43,7 +43,10 @@ def with_masks(info: dict[str, Any], mask: np.ndarray, copy: bool = True) -> dic
     """Gymnasium's vector info layout: every key gets a ``_key`` boolean mask; with
     ``copy``, arrays are copies of the batch's buffers (which its next call rewrites)."""
     out: dict[str, Any] = {}
-    for key, value in info.items():
+    # One block for every key's mask, handed out row by row (each row its own memory):
+    # cheaper than one copy per key.
+    masks = np.tile(mask, (len(info), 1))
+    for (key, value), key_mask in zip(info.items(), masks):
         if isinstance(value, dict):
             value = with_masks(value, mask, copy)
         elif isinstance(value, list):
@@ -51,7 +54,7 @@ def with_masks(info: dict[str, Any], mask: np.ndarray, copy: bool = True) -> dic
         elif copy and isinstance(value, np.ndarray):
             value = value.copy()
         out[key] = value
-        out[f"_{key}"] = mask.copy()
+        out[f"_{key}"] = key_mask
     return out
 
 

@@ -8,7 +8,7 @@ use auv_core::sim::outputs::{column_specs, Column, ColumnKind, ColumnSpec, InfoB
 use auv_core::sim::InfoFields;
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadwriteArrayDyn};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyString};
 
 /// The arrays of one info dict (one per field, in the info's field order).
 struct InfoArrays {
@@ -55,7 +55,7 @@ impl InfoArrays {
                 }
                 ColumnKind::Label => {
                     if let Some(v) = l.next() {
-                        d.set_item(&spec.name, PyList::new(py, v)?)?;
+                        d.set_item(&spec.name, labels(py, v))?;
                     }
                 }
             }
@@ -95,6 +95,28 @@ pub(crate) fn obs_matrix<'a, 'py>(
     let flat: Vec<f32> = rows.flat_map(|r| r.iter().map(|&v| v as f32)).collect();
     let n = flat.len() / d.max(1);
     PyArray1::from_vec(py, flat).reshape([n, d])
+}
+
+/// Labels as an object array of interned strings and None (what the vector env
+/// hands out; cheaper than a list it would convert).
+fn labels<'py>(py: Python<'py>, v: &[Option<&'static str>]) -> Bound<'py, PyArray1<Py<PyAny>>> {
+    let none = py.None();
+    let mut last: Option<(&'static str, Py<PyAny>)> = None;
+    let objects: Vec<Py<PyAny>> = v
+        .iter()
+        .map(|l| match l {
+            None => none.clone_ref(py),
+            Some(s) => match &last {
+                Some((t, o)) if std::ptr::eq(*t, *s) => o.clone_ref(py),
+                _ => {
+                    let o = PyString::intern(py, s).into_any().unbind();
+                    last = Some((s, o.clone_ref(py)));
+                    o
+                }
+            },
+        })
+        .collect();
+    PyArray1::from_vec(py, objects)
 }
 
 /// Everything a batch call returns to Python.
