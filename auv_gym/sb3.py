@@ -39,8 +39,7 @@ def info_rows(info: dict[str, Any], num_envs: int) -> list[dict[str, Any]]:
     become Python numbers in one ``tolist()`` per key.
     """
     keys = list(info)
-    columns = [list(v.copy()) if isinstance(v, np.ndarray) and v.ndim > 1 else
-               (v.tolist() if isinstance(v, np.ndarray) else list(v)) for v in info.values()]
+    columns = [list(v.copy()) if v.ndim > 1 else v.tolist() for v in info.values()]
     return [dict(zip(keys, row)) for row in zip(*columns)] if keys else [{} for _ in range(num_envs)]
 
 

@@ -49,8 +49,6 @@ def with_masks(info: dict[str, Any], mask: np.ndarray, copy: bool = True) -> dic
     for (key, value), key_mask in zip(info.items(), masks):
         if isinstance(value, dict):
             value = with_masks(value, mask, copy)
-        elif isinstance(value, list):
-            value = np.array(value, dtype=object)
         elif copy and isinstance(value, np.ndarray):
             value = value.copy()
         out[key] = value

@@ -20,8 +20,6 @@ where
     fn clip(&self) -> f64;
     /// Agent step [s].
     fn control_dt(&self) -> f64;
-    /// Whether a base controller runs under the agent.
-    fn has_base(&self) -> bool;
     /// The resolved configuration as JSON.
     fn config_json(&self) -> CoreResult<String>;
     /// One info as a dict of Python scalars and float64 arrays; `keys` caches the
@@ -50,10 +48,6 @@ impl<T: Task> NativeEnv for Env<T> {
 
     fn control_dt(&self) -> f64 {
         T::timing(self.config()).control_dt
-    }
-
-    fn has_base(&self) -> bool {
-        T::has_base(self.config())
     }
 
     fn same_config(&self, other: &Self) -> bool {
@@ -210,7 +204,7 @@ macro_rules! single_env_class {
 
             #[getter]
             fn has_base(&self) -> bool {
-                $crate::native::NativeEnv::has_base(&self.env)
+                auv_core::EnvCore::has_base(&self.env)
             }
 
             #[getter]
@@ -248,7 +242,7 @@ macro_rules! single_env_class {
                 seed: Option<u64>,
             ) -> PyResult<(Bound<'py, numpy::PyArray1<f32>>, Bound<'py, pyo3::types::PyDict>)> {
                 let info = *auv_core::EnvCore::reset(&mut self.env, seed, &mut self.obs).map_err(to_py_err)?;
-                let has_base = $crate::native::NativeEnv::has_base(&self.env);
+                let has_base = auv_core::EnvCore::has_base(&self.env);
                 let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, has_base, &mut self.keys)?;
                 Ok(($crate::native::obs_array(py, &self.obs), d))
             }
@@ -288,7 +282,7 @@ macro_rules! single_env_class {
                 let action = $crate::native::read_action(action, &mut buf)?;
                 let (out, info) = auv_core::EnvCore::step(&mut self.env, action, &mut self.obs).map_err(to_py_err)?;
                 let info = *info;
-                let has_base = $crate::native::NativeEnv::has_base(&self.env);
+                let has_base = auv_core::EnvCore::has_base(&self.env);
                 let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, has_base, &mut self.keys)?;
                 Ok((
                     $crate::native::obs_array(py, &self.obs),
@@ -356,7 +350,7 @@ macro_rules! batch_class {
                 let d = auv_core::EnvCore::observation_dim(&env);
                 let info = *auv_core::EnvCore::reset(&mut probe, Some(0), &mut vec![0.0; d]).map_err(to_py_err)?;
                 let specs =
-                    auv_core::sim::outputs::column_specs(&info, $crate::native::NativeEnv::has_base(&env));
+                    auv_core::sim::outputs::column_specs(&info, auv_core::EnvCore::has_base(&env));
                 let mut batch =
                     auv_core::batch::Batch::new(env, num_envs, mode, max_episode_steps, threads).map_err(to_py_err)?;
                 batch.set_kernel(lanes);

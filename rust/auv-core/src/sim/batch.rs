@@ -366,8 +366,8 @@ fn write_row<E: EnvCore>(out: &mut Outputs<'_>, k: usize, env: &E, slot: &Slot<E
 }
 
 /// One step of a chunk of at most `LANES` envs: autoresets first, then every other
-/// env, together on the lane kernel (`lanes`) or one after the other, then each
-/// slot's bookkeeping.
+/// env, together on the lane kernel (with `kernel`) or one after the other (`None`),
+/// then each slot's bookkeeping.
 fn step_chunk<E: EnvCore>(
     chunk: &mut [(E, Slot<E::Info>)],
     actions: &[f64],

@@ -7,7 +7,7 @@ use super::info::StepInfo;
 use super::objective::{RewardKind, StepMeasures};
 use super::reward::RewardTerms;
 use super::simd::{Kernel, LANES};
-use super::tally::{run_substeps, SubstepTally};
+use super::tally::{run_each, run_substeps, SubstepTally};
 use super::task::{Action, StepRecord, Task, Termination, MAX_ACTION};
 use crate::error::{CoreError, CoreResult};
 use crate::rng::SeedSequence;
@@ -205,9 +205,7 @@ impl<T: Task> Env<T> {
             if lanes {
                 T::substeps_lanes(kernel, lp, r, substeps, t);
             } else {
-                for ((lp, r), t) in lp.iter_mut().zip(r).zip(t.iter_mut()) {
-                    run_substeps::<T>(lp, r, substeps, t);
-                }
+                run_each::<T>(lp, r, substeps, t);
             }
         }
         drop(loops);

@@ -53,6 +53,18 @@ impl<R: StepRecord> SubstepTally<R> {
     }
 }
 
+/// [`run_substeps`] of each loop with its residual into its tally, one after the other.
+pub fn run_each<T: Task>(
+    loops: &mut [&mut T::Loop],
+    residuals: &[T::Residual],
+    substeps: usize,
+    tallies: &mut [SubstepTally<T::Record>],
+) {
+    for ((lp, r), t) in loops.iter_mut().zip(residuals).zip(tallies.iter_mut()) {
+        run_substeps::<T>(lp, r, substeps, t);
+    }
+}
+
 /// The reference substep loop: `substeps` physics steps of `lp`, stopping at divergence.
 pub fn run_substeps<T: Task>(
     lp: &mut T::Loop,

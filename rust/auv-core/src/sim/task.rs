@@ -13,7 +13,7 @@ pub use super::objective::ObjectiveInputs;
 use super::plant::Diverged;
 use super::reward::RewardTerms;
 use super::simd::Kernel;
-use super::tally::{run_substeps, SubstepTally};
+use super::tally::{run_each, SubstepTally};
 use super::timing::Timing;
 use crate::error::CoreResult;
 
@@ -125,9 +125,7 @@ pub trait Task: Sized + 'static {
         substeps: usize,
         tallies: &mut [SubstepTally<Self::Record>],
     ) {
-        for ((lp, r), t) in loops.iter_mut().zip(residuals).zip(tallies.iter_mut()) {
-            run_substeps::<Self>(lp, r, substeps, t);
-        }
+        run_each::<Self>(loops, residuals, substeps, tallies);
     }
 
     /// Writes the normalized observation (length [`Task::observation_dim`]).
