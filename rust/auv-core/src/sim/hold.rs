@@ -60,6 +60,17 @@ impl<C: Controller> ZeroOrderHold<C> {
         }
     }
 
+    /// Whether an update is due at physics step `step` (never without a controller).
+    pub fn due(&self, step: u64) -> bool {
+        self.controller.is_some() && step.is_multiple_of(self.steps_per_update)
+    }
+
+    /// The controller and its held terms, for a caller that computes the update
+    /// itself (the lane driver), when `due`.
+    pub fn parts_mut(&mut self) -> Option<(&mut C, &mut C::Terms)> {
+        self.controller.as_mut().map(|c| (c, &mut self.terms))
+    }
+
     /// Whether a controller runs.
     pub fn is_active(&self) -> bool {
         self.controller.is_some()

@@ -218,6 +218,75 @@ impl<S: pulp::Simd> V<S> {
     }
 }
 
+/// The lanes where a comparison of [`V`]s held (IEEE: false in NaN lanes).
+#[derive(Debug, Clone, Copy)]
+pub struct Mask<S: pulp::Simd>(S, [S::m64s; REGISTERS]);
+
+impl<S: pulp::Simd> Mask<S> {
+    /// `if_true` in the lanes of the mask, `if_false` elsewhere.
+    #[inline(always)]
+    pub fn select(self, if_true: V<S>, if_false: V<S>) -> V<S> {
+        let (s, mut out) = (self.0, if_true.1);
+        for r in 0..REGISTERS {
+            out[r] = s.select_f64s(self.1[r], if_true.1[r], if_false.1[r]);
+        }
+        V(s, out)
+    }
+}
+
+impl<S: pulp::Simd> V<S> {
+    /// Lanes where this is greater than `rhs`.
+    #[inline(always)]
+    pub fn gt(self, rhs: Self) -> Mask<S> {
+        let s = self.0;
+        let mut m = [s.less_than_f64s(self.1[0], self.1[0]); REGISTERS];
+        for r in 0..REGISTERS {
+            m[r] = s.greater_than_f64s(self.1[r], rhs.1[r]);
+        }
+        Mask(s, m)
+    }
+
+    /// Lanes where this is less than `rhs`.
+    #[inline(always)]
+    pub fn lt(self, rhs: Self) -> Mask<S> {
+        let s = self.0;
+        let mut m = [s.less_than_f64s(self.1[0], self.1[0]); REGISTERS];
+        for r in 0..REGISTERS {
+            m[r] = s.less_than_f64s(self.1[r], rhs.1[r]);
+        }
+        Mask(s, m)
+    }
+
+    /// The correctly rounded square root (as `f64::sqrt`).
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        let (s, mut out) = (self.0, self.1);
+        for r in 0..REGISTERS {
+            out[r] = s.sqrt_f64s(self.1[r]);
+        }
+        V(s, out)
+    }
+
+    /// `x.clamp(lo, hi)` of `f64` (`lo` below `lo`, `hi` above `hi`, NaN kept).
+    #[inline(always)]
+    pub fn clamp(self, lo: Self, hi: Self) -> Self {
+        let low = self.lt(lo).select(lo, self);
+        low.gt(hi).select(hi, low)
+    }
+
+    /// `f` (a libm function) of every lane, one lane at a time: the lane path's
+    /// results stay bit for bit the scalar path's.
+    #[inline(always)]
+    pub fn map_lanes(self, f: fn(f64) -> f64) -> Self {
+        let mut x = F64x::splat(0.0);
+        self.store(&mut x, 0);
+        for l in 0..Self::WIDTH {
+            x.0[l] = f(x.0[l]);
+        }
+        V::load(self.0, &x, 0)
+    }
+}
+
 macro_rules! v_op {
     ($trait:ident, $method:ident, $simd:ident) => {
         impl<S: pulp::Simd> $trait for V<S> {

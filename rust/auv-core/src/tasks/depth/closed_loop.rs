@@ -71,16 +71,37 @@ impl ClosedLoop {
         let reference = &self.reference;
         let t = self.plant.time();
         self.base.update(self.plant.steps(), self.plant.state(), || {
-            let r = reference.at(t);
-            let (x, x_dot) = reference.along_track(t);
-            DepthTarget {
-                x,
-                x_dot,
-                z: r.z + ref_shift,
-                z_dot: r.z_dot,
-                z_ddot: r.z_ddot,
-            }
+            target(reference, t, ref_shift)
         });
+        self.held_command(extra_force)
+    }
+
+    /// What the base tracks now, when its update is due at this physics step.
+    pub(super) fn due_target(&self, ref_shift: f64) -> Option<DepthTarget> {
+        self.base
+            .due(self.plant.steps())
+            .then(|| target(&self.reference, self.plant.time(), ref_shift))
+    }
+
+    /// The base controller, if any.
+    pub(super) fn controller(&self) -> Option<&PaperAController> {
+        self.base.controller()
+    }
+
+    /// The base controller, if any, to return states computed elsewhere.
+    pub(super) fn controller_mut(&mut self) -> Option<&mut PaperAController> {
+        self.base.controller_mut()
+    }
+
+    /// Holds `terms`, the base's update at this physics step computed elsewhere.
+    pub(super) fn hold_terms(&mut self, terms: ControlTerms) {
+        if let Some((_, held)) = self.base.parts_mut() {
+            *held = terms;
+        }
+    }
+
+    /// The command from the held base terms plus `extra_force`.
+    pub(super) fn held_command(&self, extra_force: &[f64; 3]) -> Result<[f64; 3], Diverged> {
         let command = if self.base.is_active() {
             let held = &self.base.terms().total;
             std::array::from_fn(|i| held[i] + extra_force[i])
@@ -157,6 +178,19 @@ impl ClosedLoop {
     /// The latest base-controller terms (zeros without a base or before the first step).
     pub fn terms(&self) -> &ControlTerms {
         self.base.terms()
+    }
+}
+
+/// The target of the base at time `t` with the depth shifted by `ref_shift` [m].
+fn target(reference: &DepthReference, t: f64, ref_shift: f64) -> DepthTarget {
+    let r = reference.at(t);
+    let (x, x_dot) = reference.along_track(t);
+    DepthTarget {
+        x,
+        x_dot,
+        z: r.z + ref_shift,
+        z_dot: r.z_dot,
+        z_ddot: r.z_ddot,
     }
 }
 

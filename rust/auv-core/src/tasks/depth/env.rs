@@ -12,7 +12,7 @@ use crate::sim::objective::RewardKind;
 use crate::sim::task::ObjectiveInputs;
 use crate::sim::SubstepTally;
 use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig, MAX_ACTION};
-use crate::vehicles::remus::control::ControlTerms;
+use crate::vehicles::remus::control::{ControlTerms, DepthTarget, PaperAController};
 use crate::vehicles::remus::lanes::{self, RemusLoop};
 use crate::vehicles::remus::plant::{ActuatedPlant, Substep};
 
@@ -208,6 +208,29 @@ impl RemusLoop for ClosedLoop {
 
     fn baselines(&self) -> (Option<[f64; 3]>, Option<[f64; 3]>) {
         ClosedLoop::baselines(self)
+    }
+
+    fn base(&self) -> Option<&PaperAController> {
+        self.controller()
+    }
+
+    fn base_mut(&mut self) -> Option<&mut PaperAController> {
+        self.controller_mut()
+    }
+
+    fn base_target(&mut self, residual: &DepthResidual) -> Option<DepthTarget> {
+        if let Some((kp, kv)) = residual.gains {
+            self.schedule_gains(kp, kv);
+        }
+        self.due_target(residual.ref_shift)
+    }
+
+    fn hold_terms(&mut self, terms: ControlTerms) {
+        ClosedLoop::hold_terms(self, terms);
+    }
+
+    fn held_command(&mut self, residual: &DepthResidual) -> Result<[f64; 3], Diverged> {
+        ClosedLoop::held_command(self, &residual.force)
     }
 
     fn set_baselines(&mut self, command: [f64; 3], applied: [f64; 3]) {

@@ -7,14 +7,14 @@ use nalgebra::{Matrix3, Vector3};
 /// Break-point estimates of the compensator.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DeadZoneCompensator {
-    gamma: f64,
-    kappa: f64,
-    sigma_dz: f64,
-    channelwise: bool,
+    pub(super) gamma: f64,
+    pub(super) kappa: f64,
+    pub(super) sigma_dz: f64,
+    pub(super) channelwise: bool,
     /// Per DOF, [P01, P11] of that DOF's Lyapunov solution: R_j = P01 e_j + P11 e_j'.
-    pb: [[f64; 2]; 3],
-    b_plus: [f64; 3],
-    b_minus: [f64; 3],
+    pub(super) pb: [[f64; 2]; 3],
+    pub(super) b_plus: [f64; 3],
+    pub(super) b_minus: [f64; 3],
 }
 
 impl DeadZoneCompensator {

@@ -4,8 +4,8 @@
 /// Normalized Gaussian basis on a 2-input grid: xi_l = mu_a(x1) mu_b(x2) / sum.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GaussianGrid {
-    centers: [Vec<f64>; 2],
-    sigma: [f64; 2],
+    pub(super) centers: [Vec<f64>; 2],
+    pub(super) sigma: [f64; 2],
 }
 
 impl GaussianGrid {

@@ -296,21 +296,21 @@ pub struct ControlTerms {
 /// One of Paper A's Examples 1-4.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PaperAController {
-    kind: BaseController,
-    model: RemusModel,
-    kp: Vector3<f64>,
-    kv: Vector3<f64>,
+    pub(super) kind: BaseController,
+    pub(super) model: RemusModel,
+    pub(super) kp: Vector3<f64>,
+    pub(super) kv: Vector3<f64>,
     /// The configured gains, which `scale_gains` multiplies.
     nominal_gains: (Vector3<f64>, Vector3<f64>),
-    pitch_ref: f64,
-    dt: f64,
-    aftc: Option<TrajectoryCompensator>,
-    dzc: Option<DeadZoneCompensator>,
+    pub(super) pitch_ref: f64,
+    pub(super) dt: f64,
+    pub(super) aftc: Option<TrajectoryCompensator>,
+    pub(super) dzc: Option<DeadZoneCompensator>,
     /// The oracle's exact dead-zone inverse: the true (b-, b+).
-    inverse: Option<([f64; 3], [f64; 3])>,
-    anti_windup: bool,
+    pub(super) inverse: Option<([f64; 3], [f64; 3])>,
+    pub(super) anti_windup: bool,
     /// Channels whose applied command saturated at the latest physics step.
-    saturated: [bool; 3],
+    pub(super) saturated: [bool; 3],
 }
 
 impl PaperAController {

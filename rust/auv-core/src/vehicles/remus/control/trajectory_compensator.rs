@@ -20,16 +20,16 @@ use super::fuzzy::GaussianGrid;
 /// Filter and adaptive-parameter state of the compensator.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrajectoryCompensator {
-    grid: GaussianGrid,
-    gamma: f64,
-    kp: f64,
-    kv: f64,
+    pub(super) grid: GaussianGrid,
+    pub(super) gamma: f64,
+    pub(super) kp: f64,
+    pub(super) kv: f64,
     /// Row b^T P of the Lyapunov solution: E1^T P b = pb[0] e1 + pb[1] e1'.
-    pb: [f64; 2],
-    theta: Vec<f64>,
-    xi: Vec<f64>,
-    y: f64,
-    y_dot: f64,
+    pub(super) pb: [f64; 2],
+    pub(super) theta: Vec<f64>,
+    pub(super) xi: Vec<f64>,
+    pub(super) y: f64,
+    pub(super) y_dot: f64,
 }
 
 /// The compensator's outputs at one instant.

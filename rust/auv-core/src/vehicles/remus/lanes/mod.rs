@@ -13,6 +13,8 @@
 mod open_loop;
 mod rk4;
 
+use super::control::lanes::{LaneInputs, PaperALanes};
+use super::control::{ControlTerms, DepthTarget, PaperAController};
 use super::plant::{ActuatedPlant, Substep};
 use crate::sim::simd::{Kernel, LANES};
 use crate::sim::{CommandRecord, Diverged, SubstepTally};
@@ -47,6 +49,28 @@ pub trait RemusLoop {
     fn baselines(&self) -> (Option<[f64; 3]>, Option<[f64; 3]>);
     /// What `end` leaves as the baselines after a step that commanded `command` and applied `applied`.
     fn set_baselines(&mut self, command: [f64; 3], applied: [f64; 3]);
+
+    /// The Paper A base under the agent, if any (the lane driver gathers it).
+    fn base(&self) -> Option<&PaperAController> {
+        None
+    }
+    /// The same, to return the states the lane driver advanced.
+    fn base_mut(&mut self) -> Option<&mut PaperAController> {
+        None
+    }
+    /// `begin` up to the base's update: applies what the residual changes in the
+    /// base, and returns the target when an update is due at this physics step. The
+    /// lane driver then computes it, hands it to [`RemusLoop::hold_terms`] and
+    /// finishes with [`RemusLoop::held_command`].
+    fn base_target(&mut self, _residual: &Self::Residual) -> Option<DepthTarget> {
+        None
+    }
+    /// Holds the base's terms of this physics step's update.
+    fn hold_terms(&mut self, _terms: ControlTerms) {}
+    /// `begin` after the base's update: the command from the held terms.
+    fn held_command(&mut self, residual: &Self::Residual) -> Result<[f64; 3], Diverged> {
+        self.begin(residual)
+    }
 
     /// The scalar physics step: `begin`, `actuate`, RK4, `end`.
     fn substep(&mut self, residual: &Self::Residual) -> Result<CommandRecord<3>, Diverged> {
@@ -87,15 +111,52 @@ pub fn substeps_lanes<L: RemusLoop>(
     }
     let mut live = [false; LANES];
     live[..n].fill(true);
+    // The bases of one shape update together in lanes; any other updates alone in `begin`.
+    let mut base = {
+        let mut controllers: [Option<&PaperAController>; LANES] = [None; LANES];
+        for k in 0..n {
+            controllers[k] = loops[k].base();
+        }
+        PaperALanes::gather(&controllers)
+    };
     let mut commands = [[0.0; 3]; LANES];
     let mut subs = [Substep::default(); LANES];
     for _ in 0..substeps {
+        let mut in_lanes = [false; LANES];
+        if let Some(b) = base.as_mut() {
+            let mut inputs = LaneInputs::default();
+            for k in 0..n {
+                if !(live[k] && b.is_member(k)) {
+                    continue;
+                }
+                in_lanes[k] = true;
+                if let Some(target) = loops[k].base_target(&residuals[k]) {
+                    let state = *loops[k].plant_mut().state();
+                    if let Some(c) = loops[k].base() {
+                        inputs.set(k, c, &state, &target);
+                    }
+                }
+            }
+            if inputs.any() {
+                let terms = b.update(kernel, &inputs);
+                for k in 0..n {
+                    if inputs.is_due(k) {
+                        loops[k].hold_terms(terms[k]);
+                    }
+                }
+            }
+        }
         let mut forces = [[0.0; 3]; LANES];
         for k in 0..n {
             if !live[k] {
                 continue;
             }
-            match loops[k].begin(&residuals[k]) {
+            let command = if in_lanes[k] {
+                loops[k].held_command(&residuals[k])
+            } else {
+                loops[k].begin(&residuals[k])
+            };
+            match command {
                 Ok(command) => {
                     let (sub, force) = loops[k].plant_mut().actuate(&command);
                     (commands[k], subs[k], forces[k]) = (command, sub, force);
@@ -127,6 +188,13 @@ pub fn substeps_lanes<L: RemusLoop>(
         }
         if !live.contains(&true) {
             break;
+        }
+    }
+    if let Some(b) = base.as_ref() {
+        for k in 0..n {
+            if let Some(c) = loops[k].base_mut() {
+                b.write_back(k, c);
+            }
         }
     }
 }
