@@ -2,9 +2,9 @@
 //! arrays): [`PaperAController::compute`] with its trajectory compensator, fuzzy
 //! basis, computed torque, dead-zone compensator and the oracle's inverse, written
 //! lane-wise in the same operations and order as the scalar code (nalgebra's
-//! products included: `(A x)_i = (A_i0 x_0 + A_i1 x_1) + A_i2 x_2`). `exp` and
-//! `sin_cos` are libm's, one lane at a time, so every lane is bit for bit the
-//! controller updated alone. The adaptive and filter states live here for a whole
+//! products included: `(A x)_i = (A_i0 x_0 + A_i1 x_1) + A_i2 x_2`). `exp` is the
+//! lane port of libm's ([`LaneExp`]) or libm's itself lane by lane, and `sin_cos`
+//! is libm's per lane, so every lane is bit for bit the controller updated alone. The adaptive and filter states live here for a whole
 //! agent step: [`PaperALanes::gather`] copies them in, [`PaperALanes::write_back`]
 //! returns them.
 
@@ -12,6 +12,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::paper_a::{BaseController, ControlTerms, DepthTarget, PaperAController};
+use crate::sim::lane_exp::LaneExp;
 use crate::sim::simd::{F64x, Kernel, LaneOp, Mask, LANES, V};
 use crate::vehicles::remus::RemusState;
 
@@ -84,6 +85,8 @@ pub struct PaperALanes {
     dead_zone: Option<DeadZone>,
     /// The oracle's true (b-, b+) per channel.
     inverse: [[F64x; 3]; 2],
+    /// How `exp` is evaluated (libm's bits either way).
+    exp: LaneExp,
 }
 
 /// One update's measurements: lane `l` updates where `due[l]` is set.
@@ -206,6 +209,7 @@ impl PaperALanes {
             trajectory,
             dead_zone,
             inverse,
+            exp: LaneExp::detect(),
         })
     }
 
@@ -332,7 +336,7 @@ impl LaneOp for Update<'_> {
                     let sigma = ld!(t.sigma[k]);
                     for i in 0..t.centers[k].len().min(15) {
                         let d = (v[k] - ld!(t.centers[k][i])) / sigma;
-                        m[k][i] = (-(d * d)).map_lanes(f64::exp);
+                        m[k][i] = (-(d * d)).exp(c.exp);
                         sums[k] = sums[k] + m[k][i];
                     }
                 }
@@ -444,7 +448,9 @@ impl LaneOp for Update<'_> {
                 for i in 0..3 {
                     let tau = tau_ct[i];
                     let (positive, negative) = (tau.gt(zero), tau.lt(zero));
-                    let one_minus = one - positive.select((-tau) / width, tau / width).map_lanes(f64::exp);
+                    // (-tau) / width is -(tau / width) exactly: one division serves both sides.
+                    let ratio = tau / width;
+                    let one_minus = one - positive.select(-ratio, ratio).exp(c.exp);
                     let xp = positive.select(one_minus, zero);
                     let xm = negative.select(one_minus, zero);
                     let (bp, bm) = (ld!(d.b_plus[i]), ld!(d.b_minus[i]));
