@@ -116,14 +116,11 @@ def test_more_envs_than_one_lane_group_match_sync_vector_env(env_id, mode, short
 
 @EVERY_ENV
 def test_kernel_reports_its_path_and_rejects_unknown_names(env_id):
+    vehicle = "remus" if SPECS[env_id].core in ("Depth", "Pitch") else "rov"
     lanes = make_native(env_id, kernel="auto").kernel
     assert make_native(env_id, kernel="scalar").kernel == "scalar"
-    if SPECS[env_id].core in ("Depth", "Pitch"):
-        assert lanes.startswith("remus-lanes8-") and lanes.split("-")[-1] in ("avx512", "avx2", "scalar")
-    else:
-        assert lanes == "scalar", "this env has no lane kernel yet"
-    portable = make_native(env_id, kernel="portable").kernel
-    assert portable == ("remus-lanes8-portable" if SPECS[env_id].core in ("Depth", "Pitch") else "scalar")
+    assert lanes.startswith(f"{vehicle}-lanes8-") and lanes.split("-")[-1] in ("avx512", "avx2", "portable")
+    assert make_native(env_id, kernel="portable").kernel == f"{vehicle}-lanes8-portable"
     with pytest.raises(ConfigError, match="kernel"):
         make_native(env_id, kernel="fast")
 

@@ -81,6 +81,26 @@ fn bench_batch(c: &mut Criterion) {
         let name = format!("AUVDepth {}, {threads} thread(s), {}", base.name(), batch.kernel());
         group.bench_function(name, |b| b.iter(|| batch.step(black_box(&zeros)).expect("step")));
     }
+    for (base, kernel) in [
+        ("none", Some(Kernel::detect())),
+        ("none", None),
+        ("afsmc", Some(Kernel::detect())),
+        ("afsmc", None),
+    ] {
+        let cfg = rov::resolve_config(
+            "case1",
+            &format!(r#"{{"base_controller": "{base}", "episode_time": 1e6}}"#),
+        )
+        .expect("valid config");
+        let env = RovEnv::new(cfg).expect("valid config");
+        let mut batch = Batch::new(env, n, AutoresetMode::NextStep, None, 1).expect("batch");
+        batch.set_kernel(kernel);
+        let seeds: Vec<Option<u64>> = (0..n as u64).map(Some).collect();
+        batch.reset(&seeds, None).expect("reset");
+        let zeros = vec![0.0; n * 4];
+        let name = format!("ROVPositioning {base}, 1 thread(s), {}", batch.kernel());
+        group.bench_function(name, |b| b.iter(|| batch.step(black_box(&zeros)).expect("step")));
+    }
     group.finish();
 }
 

@@ -8,6 +8,7 @@
 use auv_core::batch::{AutoresetMode, Batch};
 use auv_core::depth::DepthEnv;
 use auv_core::pitch::PitchEnv;
+use auv_core::rov::RovEnv;
 use auv_core::sim::simd::{Kernel, LANES};
 use auv_core::sim::{Task, TaskConfig};
 use auv_core::EnvCore;
@@ -49,7 +50,7 @@ where
         lanes.set_kernel(Some(isa));
         assert_eq!(scalar.kernel(), "scalar");
         assert!(
-            lanes.kernel().starts_with(&format!("remus-lanes{LANES}-")),
+            lanes.kernel().contains(&format!("-lanes{LANES}-")),
             "{}",
             lanes.kernel()
         );
@@ -152,4 +153,63 @@ fn divergence_and_envelope_ends_mid_lane_group() {
 fn pitch_task_on_the_same_kernel() {
     let env = PitchEnv::new(<PitchEnv as Proto>::resolve("randomized", "{}")).unwrap();
     compare_on(env, 120, AutoresetMode::NextStep, &every_isa());
+}
+
+fn rov(overrides: &str, scenario: &str) -> RovEnv {
+    RovEnv::new(<RovEnv as Proto>::resolve(scenario, overrides)).unwrap()
+}
+
+#[test]
+fn rov_under_every_base_controller_action_mode_and_disturbance() {
+    for (scenario, overrides) in [
+        ("case1", "{}"),
+        ("case2", "{}"),
+        ("benchmark", "{}"),
+        ("randomized", r#"{"action_mode": "thrusters"}"#),
+        (
+            "randomized",
+            r#"{"disturbance": {"kind": "gauss_markov"}, "plant": {"coriolis": false}}"#,
+        ),
+        (
+            "randomized",
+            r#"{"disturbance": {"kind": "none"}, "thrusters": {"saturate": true, "command_limit": 5.0}}"#,
+        ),
+        ("randomized", r#"{"base_controller": "smc"}"#),
+        (
+            "randomized",
+            r#"{"base_controller": "afsmc", "action_mode": "thrusters"}"#,
+        ),
+        ("randomized", r#"{"base_controller": "afsmc", "action_mode": "gains"}"#),
+        (
+            "benchmark",
+            r#"{"base_controller": "afsmc", "thrusters": {"saturate": true}}"#,
+        ),
+    ] {
+        compare_on(rov(overrides, scenario), 60, AutoresetMode::NextStep, &every_isa());
+    }
+    compare(rov("{}", "randomized"), 60, AutoresetMode::SameStep);
+}
+
+#[test]
+fn rov_divergence_ends_some_lanes_of_a_group_mid_step() {
+    let cfg = r#"{"action": {"force_scale": [1e6, 1e6, 1e6, 1e6]}, "envelope": {"divergence_limit": 200.0,
+        "max_position_error": 1e300, "max_speed": 1e300, "max_yaw_rate": 1e300}}"#;
+    let ended = compare_on(rov(cfg, "randomized"), 30, AutoresetMode::NextStep, &every_isa());
+    assert!(ended > 0);
+    let mut batch = Batch::new(rov(cfg, "randomized"), LANES, AutoresetMode::NextStep, None, 1).unwrap();
+    batch.reset(&[Some(3); LANES], None).unwrap();
+    let (mut mixed, mut k) = (false, 0);
+    while !mixed && k < 30 {
+        batch.step(&actions(k, LANES, 4)).unwrap();
+        let diverged = batch
+            .slots()
+            .filter(|s| {
+                s.info
+                    .is_some_and(|i| i.termination == Some(auv_core::rov::Termination::Diverged))
+            })
+            .count();
+        mixed = diverged > 0 && diverged < LANES;
+        k += 1;
+    }
+    assert!(mixed, "no step where only some lanes of a group diverged");
 }

@@ -176,8 +176,8 @@ impl<S: pulp::Simd> V<S> {
     fn mul_add_as(self, b: Self, c: Self, fused: bool) -> Self {
         if fused {
             let (s, mut out) = (self.0, self.1);
-            for r in 0..out.len() {
-                out[r] = s.mul_add_f64s(self.1[r], b.1[r], c.1[r]);
+            for (r, o) in out.iter_mut().enumerate() {
+                *o = s.mul_add_f64s(self.1[r], b.1[r], c.1[r]);
             }
             V(s, out)
         } else {

@@ -218,6 +218,15 @@ impl<S: pulp::Simd> V<S> {
     }
 }
 
+/// `sin_cos` of the first `width` lanes of `x` (compiled without the kernel's
+/// instruction set, so that a call from a kernel spills its registers once).
+#[inline(never)]
+fn sin_cos_lanes(x: &F64x, width: usize, sin: &mut F64x, cos: &mut F64x) {
+    for l in 0..width.min(LANES) {
+        (sin.0[l], cos.0[l]) = x.0[l].sin_cos();
+    }
+}
+
 /// The lanes where a comparison of [`V`]s held (IEEE: false in NaN lanes).
 #[derive(Debug, Clone, Copy)]
 pub struct Mask<S: pulp::Simd>(S, [S::m64s; REGISTERS]);
@@ -272,6 +281,16 @@ impl<S: pulp::Simd> V<S> {
     pub fn clamp(self, lo: Self, hi: Self) -> Self {
         let low = self.lt(lo).select(lo, self);
         low.gt(hi).select(hi, low)
+    }
+
+    /// `f64::sin_cos` of every lane (libm's, so bit for bit the scalar code's),
+    /// computed out of line: one call per register instead of one per lane.
+    #[inline(always)]
+    pub fn sin_cos(self) -> (Self, Self) {
+        let (mut x, mut sin, mut cos) = (F64x::splat(0.0), F64x::splat(0.0), F64x::splat(0.0));
+        self.store(&mut x, 0);
+        sin_cos_lanes(&x, Self::WIDTH, &mut sin, &mut cos);
+        (V::load(self.0, &sin, 0), V::load(self.0, &cos, 0))
     }
 
     /// `f` (a libm function) of every lane, one lane at a time: the lane path's

@@ -9,11 +9,11 @@ use crate::error::CoreResult;
 use crate::processes::pose_reference::RovReference;
 use crate::sim::record::l1_change;
 use crate::sim::TaskConfig;
-use crate::sim::ZeroOrderHold;
+use crate::sim::{SubstepTally, ZeroOrderHold};
 use crate::vehicles::rov::allocation::{Allocation, THRUSTERS};
 use crate::vehicles::rov::control::{RovControlTerms, RovController};
 use crate::vehicles::rov::model::{inertial_to_body, RovState};
-use crate::vehicles::rov::plant::{Diverged, RovPlant};
+use crate::vehicles::rov::plant::{Diverged, PlantStep, RovPlant};
 use crate::vehicles::rov::thrusters::CommandConversion;
 
 /// What the agent adds at every physics step (the whole command without a base).
@@ -97,6 +97,15 @@ impl crate::sim::StepRecord for SubstepRecord {
     }
 }
 
+/// What one physics step commands: the requested body force and the thruster commands.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Command {
+    /// Requested body-frame force [N, N, N, N m] (the record's `tau_command`).
+    pub force: [f64; 4],
+    /// Thruster commands u = Omega|Omega| [units].
+    pub thrusts: [f64; THRUSTERS],
+}
+
 /// Plant, reference, allocation and base controller of one episode.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ClosedLoop {
@@ -147,6 +156,14 @@ impl ClosedLoop {
 
     /// One physics step with the agent's `residual` held over it.
     pub fn substep(&mut self, residual: &Residual) -> Result<SubstepRecord, Diverged> {
+        let command = self.command(residual)?;
+        let step = self.plant.substep(&command.thrusts)?;
+        Ok(self.record(command, step))
+    }
+
+    /// The command of this physics step: the base controller's (updated when due)
+    /// with the residual; `Err` for a non-finite command.
+    pub(super) fn command(&mut self, residual: &Residual) -> Result<Command, Diverged> {
         if let (Residual::Gains { lambda, switching }, Some(c)) = (residual, self.base.controller_mut()) {
             c.schedule_gains(*lambda, *switching);
         }
@@ -175,7 +192,16 @@ impl ClosedLoop {
         if u.iter().chain(&tau_command).any(|v| !v.is_finite()) {
             return Err(Diverged);
         }
-        let step = self.plant.substep(&u)?;
+        Ok(Command {
+            force: tau_command,
+            thrusts: u,
+        })
+    }
+
+    /// The record of a completed physics step under `command` (and the base's
+    /// saturation flags for its next update).
+    pub(super) fn record(&mut self, command: Command, step: PlantStep) -> SubstepRecord {
+        let u = command.thrusts;
         if let Some(c) = self.base.controller_mut() {
             let sat = self.plant.saturation().saturated(&u);
             let map = &self.dof_thrusters;
@@ -185,8 +211,8 @@ impl ClosedLoop {
             .last_command
             .map_or(0.0, |last| (0..THRUSTERS).map(|j| (u[j] - last[j]).abs()).sum());
         self.last_command = Some(u);
-        Ok(SubstepRecord {
-            tau_command,
+        SubstepRecord {
+            tau_command: command.force,
             thrust_command: u,
             thrust_applied: step.thrust_applied,
             tau_applied: step.tau_applied,
@@ -194,7 +220,7 @@ impl ClosedLoop {
             command_change,
             applied_change: l1_change(&mut self.last_applied, &step.thrust_applied),
             channels_in_band: step.in_band,
-        })
+        }
     }
 
     /// The plant.
@@ -263,4 +289,27 @@ fn dof_thrusters(b: &[[f64; THRUSTERS]; 4]) -> [[bool; THRUSTERS]; 4] {
             }
         })
     })
+}
+
+/// The lane driver's view: the command, then the plant, then the record.
+impl crate::vehicles::rov::lanes::RovLoop for ClosedLoop {
+    type Residual = Residual;
+    type Command = Command;
+    type Record = SubstepRecord;
+
+    fn begin(&mut self, residual: &Residual) -> Result<Command, Diverged> {
+        self.command(residual)
+    }
+
+    fn thrusts(command: &Command) -> &[f64; THRUSTERS] {
+        &command.thrusts
+    }
+
+    fn plant_mut(&mut self) -> &mut RovPlant {
+        &mut self.plant
+    }
+
+    fn end_into(&mut self, command: &Command, step: &PlantStep, tally: &mut SubstepTally<SubstepRecord>) {
+        tally.add(self.record(*command, *step));
+    }
 }

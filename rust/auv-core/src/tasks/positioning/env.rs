@@ -97,6 +97,20 @@ impl Task for RovTask {
         lp.substep(residual)
     }
 
+    fn lane_kernel(_: &RovConfig) -> Option<&'static str> {
+        Some("rov")
+    }
+
+    fn substeps_lanes(
+        kernel: &crate::sim::simd::Kernel,
+        loops: &mut [&mut ClosedLoop],
+        residuals: &[Residual],
+        substeps: usize,
+        tallies: &mut [crate::sim::SubstepTally<SubstepRecord>],
+    ) {
+        crate::vehicles::rov::lanes::substeps_lanes(kernel, loops, residuals, substeps, tallies);
+    }
+
     fn observe(cfg: &RovConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
         write_observation(cfg, lp, prev_action, obs);
     }

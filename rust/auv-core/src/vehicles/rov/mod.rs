@@ -5,6 +5,7 @@ pub mod allocation;
 pub mod control;
 pub mod disturbance;
 pub mod fuzzy;
+pub mod lanes;
 pub mod model;
 pub mod params;
 pub mod plant;
