@@ -19,7 +19,7 @@ import numpy as np
 import auv_gym
 from auv_gym.bench.reference_numpy import NumpyRemusBatch
 from auv_gym.bench.reference_python import NoopEnv, PythonDepthEnv
-from auv_gym.vector import AUVDepthVectorEnv
+from auv_gym.vector import AUVDepthVectorEnv, ROVPositioningVectorEnv
 
 PAPER = auv_gym.default_config("AUVDepth-v0", "paper")
 TARGETS = {
@@ -33,6 +33,8 @@ TARGETS = {
 }
 PHYSICS = "none, 1 thread, auto"
 CONTROLLER = "ct-aftc-dzc, 1 thread, auto"
+# ROVPositioning-v0 case1 (no controller, and Paper B's AFSMC), 1 thread, both paths.
+ROV_BASES = ("none", "afsmc")
 
 
 def timed(fn: Callable[[], Any], repeat: int) -> float:
@@ -78,7 +80,7 @@ def measure_round(s: dict[str, Any], n: int, reps: int) -> dict[str, float]:
         out[f"ns_per_env_substep[{key}]"] = batch.time_native_steps(reps) / (reps * n * 50) * 1e9
     out["physics"] = out[f"ns_per_env_substep[{PHYSICS}]"]
     out["controller_ratio"] = out[f"ns_per_env_substep[{CONTROLLER}]"] / out["physics"]
-    for base in ("none", "ct-aftc-dzc"):
+    for base in ("none", "ct-aftc-dzc", *(f"rov {b}" for b in ROV_BASES)):
         scalar, lanes = (out[f"ns_per_env_substep[{base}, 1 thread, {k}]"] for k in ("scalar", "auto"))
         out[f"simd_speedup[{base}]"] = scalar / lanes
     return out
@@ -113,6 +115,11 @@ def build(n: int) -> dict[str, Any]:
                 v = AUVDepthVectorEnv(n, scenario="paper", base_controller=base, threads=threads, kernel=kernel)
                 v.reset(seed=0)
                 s["physics"][f"{base}, {threads} thread{'s' if threads > 1 else ''}, {kernel}"] = v
+    for base in ROV_BASES:
+        for kernel in ("auto", "scalar"):
+            v = ROVPositioningVectorEnv(n, scenario="case1", base_controller=base, kernel=kernel)
+            v.reset(seed=0)
+            s["physics"][f"rov {base}, 1 thread, {kernel}"] = v
     s["kernel"] = s["vec"].kernel
     return s
 
