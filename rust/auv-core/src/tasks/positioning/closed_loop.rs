@@ -155,6 +155,7 @@ impl ClosedLoop {
     }
 
     /// One physics step with the agent's `residual` held over it.
+    #[inline]
     pub fn substep(&mut self, residual: &Residual) -> Result<SubstepRecord, Diverged> {
         let command = self.command(residual)?;
         let step = self.plant.substep(&command.thrusts)?;
@@ -163,6 +164,7 @@ impl ClosedLoop {
 
     /// The command of this physics step: the base controller's (updated when due)
     /// with the residual; `Err` for a non-finite command.
+    #[inline(always)]
     pub(super) fn command(&mut self, residual: &Residual) -> Result<Command, Diverged> {
         if let (Residual::Gains { lambda, switching }, Some(c)) = (residual, self.base.controller_mut()) {
             c.schedule_gains(*lambda, *switching);
@@ -200,6 +202,7 @@ impl ClosedLoop {
 
     /// The record of a completed physics step under `command` (and the base's
     /// saturation flags for its next update).
+    #[inline(always)]
     pub(super) fn record(&mut self, command: Command, step: PlantStep) -> SubstepRecord {
         let u = command.thrusts;
         if let Some(c) = self.base.controller_mut() {

@@ -60,7 +60,8 @@ pub fn substeps_lanes<L: RovLoop>(
                 Ok(command) => {
                     commands[k] = command;
                     let plant = loops[k].plant_mut();
-                    let f = plant.actuate_into(L::thrusts(&commands[k]), &mut steps[k]);
+                    let (step, f) = plant.actuate(L::thrusts(&commands[k]));
+                    steps[k] = step;
                     let s = plant.state();
                     for i in 0..8 {
                         x[i][k] = s[i];

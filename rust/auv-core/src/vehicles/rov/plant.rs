@@ -63,6 +63,7 @@ impl RovPlant {
     }
 
     /// Advances one physics step under thruster commands `u` = Omega|Omega| (held over the step).
+    #[inline]
     pub fn substep(&mut self, u: &[f64; THRUSTERS]) -> Result<PlantStep, Diverged> {
         let (step, force) = self.actuate(u);
         let model = &self.model;
@@ -74,24 +75,25 @@ impl RovPlant {
     /// Everything of a physics step before the integration: the limit, the dead
     /// zones, the allocation and the disturbance sample; also the net body force
     /// tau - d that the RK4 step holds.
+    #[inline(always)]
     pub fn actuate(&mut self, u: &[f64; THRUSTERS]) -> (PlantStep, [f64; 4]) {
-        let mut step = PlantStep::default();
-        let force = self.actuate_into(u, &mut step);
+        let u = self.saturation.apply(u);
+        let thrust_applied = self.dead_zone.apply(&u);
+        let tau_applied = self.allocation.force(&thrust_applied);
+        let disturbance = self.disturbance.sample(self.time());
+        // M v' + k + h + d = tau: d enters with a minus sign (B.1).
+        let force: [f64; 4] = std::array::from_fn(|i| tau_applied[i] - disturbance[i]);
+        let step = PlantStep {
+            thrust_applied,
+            tau_applied,
+            disturbance,
+            in_band: self.dead_zone.count_in_band(&u),
+        };
         (step, force)
     }
 
-    /// [`RovPlant::actuate`] writing the step's values into `step` (no copies of it).
-    pub fn actuate_into(&mut self, u: &[f64; THRUSTERS], step: &mut PlantStep) -> [f64; 4] {
-        let u = self.saturation.apply(u);
-        step.thrust_applied = self.dead_zone.apply(&u);
-        step.tau_applied = self.allocation.force(&step.thrust_applied);
-        step.disturbance = self.disturbance.sample(self.time());
-        step.in_band = self.dead_zone.count_in_band(&u);
-        // M v' + k + h + d = tau: d enters with a minus sign (B.1).
-        std::array::from_fn(|i| step.tau_applied[i] - step.disturbance[i])
-    }
-
     /// Ends the physics step at `next` (the state after the RK4 step), unless it diverged.
+    #[inline]
     pub fn commit(&mut self, next: RovState) -> Result<(), Diverged> {
         if crate::sim::plant::diverged(&next, self.divergence_limit) {
             return Err(Diverged);
