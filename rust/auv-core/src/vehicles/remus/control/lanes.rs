@@ -4,7 +4,7 @@
 //! lane-wise in the same operations and order as the scalar code (nalgebra's
 //! products included: `(A x)_i = (A_i0 x_0 + A_i1 x_1) + A_i2 x_2`). `exp` is the
 //! lane port of libm's ([`LaneExp`]) or libm's itself lane by lane, and `sin_cos`
-//! is libm's per lane, so every lane is bit for bit the controller updated alone. The adaptive and filter states live here for a whole
+//! is libm's ([`V::sin_cos`]), so every lane is bit for bit the controller updated alone. The adaptive and filter states live here for a whole
 //! agent step: [`PaperALanes::gather`] copies them in, [`PaperALanes::write_back`]
 //! returns them.
 
@@ -94,8 +94,6 @@ pub struct PaperALanes {
 pub struct LaneInputs {
     due: [bool; LANES],
     state: [[f64; LANES]; 6],
-    sin: [f64; LANES],
-    cos: [f64; LANES],
     /// x_d, x_d', z_d, z_d', z_d''.
     target: [[f64; LANES]; 5],
     kp: [[f64; LANES]; 3],
@@ -110,7 +108,6 @@ impl LaneInputs {
         for i in 0..6 {
             self.state[i][l] = state[i];
         }
-        (self.sin[l], self.cos[l]) = state[2].sin_cos();
         let t = [target.x, target.x_dot, target.z, target.z_dot, target.z_ddot];
         for i in 0..5 {
             self.target[i][l] = t[i];
@@ -288,7 +285,6 @@ impl LaneOp for Update<'_> {
         let due = F64x(x.due.map(f64::from));
         let state = x.state.map(F64x);
         let target = x.target.map(F64x);
-        let (sin, cos) = (F64x(x.sin), F64x(x.cos));
         let (kp, kv, frozen) = (x.kp.map(F64x), x.kv.map(F64x), x.frozen.map(F64x));
         for ch in 0..V::<S>::CHUNKS {
             macro_rules! ld {
@@ -306,7 +302,7 @@ impl LaneOp for Update<'_> {
                 ld!(state[4]),
                 ld!(state[5]),
             ];
-            let (s, co) = (ld!(sin), ld!(cos));
+            let (s, co) = st[2].sin_cos();
             let (u, w, q) = (st[3], st[4], st[5]);
             let (tx, tx_dot, tz, tz_dot, tz_ddot) = (
                 ld!(target[0]),
