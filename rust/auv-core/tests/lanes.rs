@@ -122,6 +122,28 @@ fn depth_under_every_base_controller_and_residual_mode() {
 }
 
 #[test]
+fn depth_controller_options_on_the_lane_controller() {
+    // Options the lane controller reads per lane or per shape: a 3 x 4 grid, the
+    // channelwise dead-zone compensator, no anti-windup, a 5 ms update period (updates
+    // not due at every substep), the Coriolis terms in the model, a pitch reference.
+    for overrides in [
+        r#"{"base_controller": "ct-aftc-dzc", "controller": {"trajectory": {"centers_e": [-1.0, 0.0, 1.0],
+            "centers_e_dot": [-2.0, -0.5, 0.5, 2.0], "sigma": [0.7, 0.3]}}}"#,
+        r#"{"base_controller": "ct-dzc", "controller": {"dead_zone": {"channelwise": true, "kappa": 0.0}}}"#,
+        r#"{"base_controller": "ct-aftc-dzc", "controller": {"anti_windup": false, "model_coriolis": true}}"#,
+        r#"{"base_controller": "ct-aftc-dzc", "controller": {"period": 0.005, "pitch_ref": 0.05}}"#,
+        r#"{"base_controller": "oracle", "residual_mode": "gains", "controller": {"kp": [4.0, 25.0, 9.0]}}"#,
+    ] {
+        compare_on(
+            depth(overrides, "randomized"),
+            40,
+            AutoresetMode::NextStep,
+            &every_isa(),
+        );
+    }
+}
+
+#[test]
 fn divergence_and_envelope_ends_mid_lane_group() {
     // Huge forces diverge within an agent step on some lanes only (actions vary by env),
     // with the envelope opened so that divergence, not the envelope, ends the episodes.

@@ -135,8 +135,9 @@ fn table(kd_shifted: f64) -> (f64, f64) {
 
 /// [`table`] of the first `width` lanes of `k`. Deliberately a call compiled
 /// without the kernel's instruction set: inlined, the vectorizer turns the eight
-/// loads into a gather, several times slower on CPUs with the gather-data-sampling
-/// mitigation (this project's machine: the whole controller update 15 % slower).
+/// loads into a gather, which was the hottest instruction of the lane controller's
+/// profile on the project's machine (gathers are slow under the gather-data-sampling
+/// mitigation); the call measured no slower in total.
 #[inline(never)]
 fn lookup(k: &F64x, width: usize, tail: &mut F64x, scale: &mut F64x) {
     for l in 0..width.min(k.0.len()) {
