@@ -42,7 +42,8 @@ def main() -> None:
         "",
         f"pub(super) const EXP_TABLE: [u64; {2 * N}] = [",
     ]
-    lines += [f"    0x{rows[i]:016x}, 0x{rows[i + 1]:016x}," for i in range(0, len(rows), 2)]
+    # One entry per line, as rustfmt lays the file out.
+    lines += [f"    0x{v:016x}," for v in rows]
     lines.append("];")
     path = Path(__file__).resolve().parent.parent / "rust/auv-core/src/sim/exp_table.rs"
     path.write_text("\n".join(lines) + "\n")

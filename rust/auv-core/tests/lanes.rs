@@ -133,6 +133,8 @@ fn depth_controller_options_on_the_lane_controller() {
         r#"{"base_controller": "ct-aftc-dzc", "controller": {"anti_windup": false, "model_coriolis": true}}"#,
         r#"{"base_controller": "ct-aftc-dzc", "controller": {"period": 0.005, "pitch_ref": 0.05}}"#,
         r#"{"base_controller": "oracle", "residual_mode": "gains", "controller": {"kp": [4.0, 25.0, 9.0]}}"#,
+        r#"{"base_controller": "ct-aftc", "controller": {"period": 0.003, "trajectory": {"centers_e": [0.0],
+            "centers_e_dot": [-3.0, -2.0, -1.5, -1.0, -0.7, -0.5, -0.3, -0.1, 0.1, 0.3, 0.5, 0.7, 1.0, 2.0, 3.0]}}}"#,
     ] {
         compare_on(
             depth(overrides, "randomized"),
@@ -140,6 +142,20 @@ fn depth_controller_options_on_the_lane_controller() {
             AutoresetMode::NextStep,
             &every_isa(),
         );
+    }
+}
+
+#[test]
+fn divergence_under_a_base_controller_mid_lane_group() {
+    // Huge residual forces on top of each Paper A base: some lanes diverge, others go on.
+    for base in ["ct-aftc-dzc", "oracle"] {
+        let cfg = format!(
+            r#"{{"base_controller": "{base}", "residual": {{"force_scale": [1e5, 1e7, 1e6]}},
+            "envelope": {{"divergence_limit": 1e6, "max_depth_error": 1e300, "max_pitch": 1e300,
+            "max_speed": 1e300, "max_pitch_rate": 1e300}}}}"#
+        );
+        let ended = compare_on(depth(&cfg, "randomized"), 30, AutoresetMode::NextStep, &every_isa());
+        assert!(ended > 0, "{base}: nothing diverged");
     }
 }
 

@@ -241,18 +241,34 @@ mod tests {
     use super::*;
     use crate::sim::simd::{Kernel, LaneOp, LANES};
 
-    struct Exp(F64x, bool);
+    struct Exp(F64x, LaneExp);
     impl LaneOp for Exp {
         type Output = F64x;
         #[inline(always)]
         fn run<S: pulp::Simd>(self, simd: S) -> F64x {
             let mut out = F64x::splat(0.0);
             for c in 0..V::<S>::CHUNKS {
-                V::load(simd, &self.0, c)
-                    .exp(LaneExp::Glibc { fused: self.1 })
-                    .store(&mut out, c);
+                V::load(simd, &self.0, c).exp(self.1).store(&mut out, c);
             }
             out
+        }
+    }
+
+    #[test]
+    fn the_libm_fallback_is_libm_in_every_lane() {
+        let inputs: Vec<f64> = self_test_inputs().collect();
+        for kernel in [Some(Kernel::detect()), Kernel::named("portable")]
+            .into_iter()
+            .flatten()
+        {
+            for chunk in inputs.chunks(LANES) {
+                let x = F64x::from_fn(|l| chunk.get(l).copied().unwrap_or(1.0));
+                let got = kernel.run(Exp(x, LaneExp::Libm));
+                for l in 0..chunk.len() {
+                    let want = x.0[l].exp();
+                    assert!(got.0[l].to_bits() == want.to_bits() || (got.0[l].is_nan() && want.is_nan()));
+                }
+            }
         }
     }
 
@@ -264,7 +280,7 @@ mod tests {
             for fused in [true, false] {
                 for chunk in inputs.chunks(LANES) {
                     let x = F64x::from_fn(|l| chunk.get(l).copied().unwrap_or(1.0));
-                    let got = kernel.run(Exp(x, fused));
+                    let got = kernel.run(Exp(x, LaneExp::Glibc { fused }));
                     for l in 0..chunk.len() {
                         let want = exp_scalar(x.0[l], fused);
                         assert!(

@@ -19,6 +19,12 @@ pub const LANES: usize = 8;
 #[repr(align(64))]
 pub struct F64x(pub [f64; LANES]);
 
+impl Default for F64x {
+    fn default() -> Self {
+        Self([0.0; LANES])
+    }
+}
+
 impl F64x {
     /// The same value in every lane.
     #[inline(always)]
@@ -92,8 +98,8 @@ impl Kernel {
 }
 
 /// A lane computation [`Kernel::run`] compiles for each instruction set: `run`
-/// gets the dispatched `simd` and processes the [`LANES`] lanes in registers of
-/// pairs of `S::F64_LANES` (8 with AVX-512, 4 with AVX2, 1 on the portable fallback).
+/// gets the dispatched `simd` and processes the [`LANES`] lanes in chunks of
+/// [`V::WIDTH`] lanes (8 with AVX-512, 4 with AVX2, 1 on the portable fallback).
 pub trait LaneOp {
     /// What it returns.
     type Output;

@@ -27,6 +27,20 @@ struct Shape {
     oracle: bool,
 }
 
+/// At most [`MAX_SETS`] sets per input of the trajectory compensator's grid (what
+/// the configuration allows), with one parameter and one basis value per rule: the
+/// lane kernel's fixed-size buffers. A controller restored from a hand-edited state
+/// may break this; it then updates alone.
+fn fits(c: &PaperAController) -> bool {
+    c.aftc.as_ref().is_none_or(|a| {
+        let (n1, n2) = (a.grid.centers[0].len(), a.grid.centers[1].len());
+        n1 <= MAX_SETS && n2 <= MAX_SETS && a.theta.len() == n1 * n2 && a.xi.len() == n1 * n2
+    })
+}
+
+/// The most sets per input the lane kernel holds (the configuration's limit).
+const MAX_SETS: usize = 15;
+
 impl Shape {
     fn of(c: &PaperAController) -> Self {
         Self {
@@ -93,29 +107,33 @@ pub struct PaperALanes {
 #[derive(Debug, Clone, Default)]
 pub struct LaneInputs {
     due: [bool; LANES],
-    state: [[f64; LANES]; 6],
+    /// `due` as lanes of 1.0 and 0.0.
+    due_mask: F64x,
+    state: [F64x; 6],
     /// x_d, x_d', z_d, z_d', z_d''.
-    target: [[f64; LANES]; 5],
-    kp: [[f64; LANES]; 3],
-    kv: [[f64; LANES]; 3],
-    frozen: [[f64; LANES]; 3],
+    target: [F64x; 5],
+    kp: [F64x; 3],
+    kv: [F64x; 3],
+    /// Channels whose adaptive law holds still (1.0).
+    frozen: [F64x; 3],
 }
 
 impl LaneInputs {
     /// Lane `l` updates `c` for `state` tracking `target`.
     pub fn set(&mut self, l: usize, c: &PaperAController, state: &RemusState, target: &DepthTarget) {
         self.due[l] = true;
+        self.due_mask.0[l] = 1.0;
         for i in 0..6 {
-            self.state[i][l] = state[i];
+            self.state[i].0[l] = state[i];
         }
         let t = [target.x, target.x_dot, target.z, target.z_dot, target.z_ddot];
         for i in 0..5 {
-            self.target[i][l] = t[i];
+            self.target[i].0[l] = t[i];
         }
         for i in 0..3 {
-            self.kp[i][l] = c.kp[i];
-            self.kv[i][l] = c.kv[i];
-            self.frozen[i][l] = if c.anti_windup && c.saturated[i] { 1.0 } else { 0.0 };
+            self.kp[i].0[l] = c.kp[i];
+            self.kv[i].0[l] = c.kv[i];
+            self.frozen[i].0[l] = if c.anti_windup && c.saturated[i] { 1.0 } else { 0.0 };
         }
     }
 
@@ -136,7 +154,11 @@ impl PaperALanes {
     pub fn gather(controllers: &[Option<&PaperAController>; LANES]) -> Option<Self> {
         let first = controllers.iter().flatten().next()?;
         let shape = Shape::of(first);
-        let members: [bool; LANES] = std::array::from_fn(|l| controllers[l].is_some_and(|c| Shape::of(c) == shape));
+        let members: [bool; LANES] =
+            std::array::from_fn(|l| controllers[l].is_some_and(|c| Shape::of(c) == shape && fits(c)));
+        if !members.contains(&true) {
+            return None;
+        }
         // Lanes that are not members compute on the first member's values (dropped).
         let at = |l: usize| -> &PaperAController {
             match controllers[l] {
@@ -282,10 +304,8 @@ impl LaneOp for Update<'_> {
             b_minus: [zeros; 3],
             b_plus: [zeros; 3],
         };
-        let due = F64x(x.due.map(f64::from));
-        let state = x.state.map(F64x);
-        let target = x.target.map(F64x);
-        let (kp, kv, frozen) = (x.kp.map(F64x), x.kv.map(F64x), x.frozen.map(F64x));
+        let (due, state, target) = (&x.due_mask, &x.state, &x.target);
+        let (kp, kv, frozen) = (&x.kp, &x.kv, &x.frozen);
         for ch in 0..V::<S>::CHUNKS {
             macro_rules! ld {
                 ($v:expr) => {
@@ -293,7 +313,7 @@ impl LaneOp for Update<'_> {
                 };
             }
             let (zero, one) = (V::splat(simd, 0.0), V::splat(simd, 1.0));
-            let updates: Mask<S> = ld!(due).gt(zero);
+            let updates: Mask<S> = ld!(*due).gt(zero);
             let st: [V<S>; 6] = [
                 ld!(state[0]),
                 ld!(state[1]),
@@ -324,13 +344,13 @@ impl LaneOp for Update<'_> {
                     e1.clamp(ld!(t.lo[0]), ld!(t.hi[0])),
                     e1_dot.clamp(ld!(t.lo[1]), ld!(t.hi[1])),
                 ];
-                // At most 15 sets per input (validated).
-                let mut m = [[zero; 15]; 2];
+                // At most MAX_SETS sets per input (`fits`).
+                let mut m = [[zero; MAX_SETS]; 2];
                 // Sums start at -0.0, as `Iterator::sum` on f64 does.
                 let mut sums = [V::splat(simd, -0.0); 2];
                 for k in 0..2 {
                     let sigma = ld!(t.sigma[k]);
-                    for i in 0..t.centers[k].len().min(15) {
+                    for i in 0..t.centers[k].len().min(MAX_SETS) {
                         let d = (v[k] - ld!(t.centers[k][i])) / sigma;
                         m[k][i] = (-(d * d)).exp(c.exp);
                         sums[k] = sums[k] + m[k][i];
@@ -372,7 +392,9 @@ impl LaneOp for Update<'_> {
                 e_dot[i] = eta_r_dot[i] - eta_dot;
             }
 
-            // Computed torque (computed_torque.rs).
+            // Computed torque (computed_torque.rs): M J^-1 (...) + D(v) v. The scalar law
+            // has no Coriolis term (model_coriolis does not reach it); if it gains one,
+            // it must be mirrored here.
             let jr = [
                 (-s) * q,
                 co * q,
@@ -482,5 +504,85 @@ impl LaneOp for Update<'_> {
             fy.store(&mut out.y_f, ch);
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicles::remus::control::PaperAConfig;
+    use crate::vehicles::remus::RemusParams;
+
+    fn controller(kind: BaseController, sets: usize) -> PaperAController {
+        let mut cfg = PaperAConfig::default();
+        let c: Vec<f64> = (0..sets).map(|i| i as f64 - (sets / 2) as f64).collect();
+        (cfg.trajectory.centers_e, cfg.trajectory.centers_e_dot) = (c.clone(), c);
+        PaperAController::new(kind, &cfg, &RemusParams::default()).unwrap()
+    }
+
+    #[test]
+    fn members_update_as_the_scalar_controller_and_others_are_left_alone() {
+        // Lanes 0-3 and 5: the 5 x 5 grid (members); lane 4: another grid; 6, 7: none.
+        let mut lanes: Vec<PaperAController> = (0..6)
+            .map(|l| controller(BaseController::CtAftcDzc, if l == 4 { 3 } else { 5 }))
+            .collect();
+        let mut scalar = lanes.clone();
+        let refs: [Option<&PaperAController>; LANES] = std::array::from_fn(|l| lanes.get(l));
+        let mut group = PaperALanes::gather(&refs).unwrap();
+        assert_eq!(
+            (0..LANES).map(|l| group.is_member(l)).collect::<Vec<_>>(),
+            [true, true, true, true, false, true, false, false]
+        );
+        for step in 0..200 {
+            let mut inputs = LaneInputs::default();
+            let mut expected = [None; LANES];
+            for l in [0, 1, 2, 3, 5] {
+                // Lane 2 skips every other update (not due); the others differ in state.
+                if l == 2 && step % 2 == 1 {
+                    continue;
+                }
+                let t = step as f64 * 1e-3;
+                let state = [
+                    2.0 * t,
+                    0.3 * l as f64 + (t * 3.0).sin(),
+                    0.02 * l as f64,
+                    2.0,
+                    0.1 * (t + l as f64).cos(),
+                    -0.05,
+                ];
+                let target = DepthTarget {
+                    x: 2.0 * t,
+                    x_dot: 2.0,
+                    z: 0.5,
+                    z_dot: 0.0,
+                    z_ddot: 0.0,
+                };
+                scalar[l].set_saturated([step % 7 == l, false, step % 5 == 0]);
+                lanes[l].set_saturated([step % 7 == l, false, step % 5 == 0]);
+                inputs.set(l, &lanes[l], &state, &target);
+                expected[l] = Some(scalar[l].compute(&state, &target));
+            }
+            let terms = group.update(&Kernel::detect(), &inputs);
+            for l in 0..LANES {
+                if let Some(want) = expected[l] {
+                    let bits = |t: &ControlTerms| serde_json::to_string(t).unwrap();
+                    assert_eq!(bits(&terms[l]), bits(&want), "lane {l}, step {step}");
+                }
+            }
+        }
+        let before = lanes[4].clone();
+        for (l, c) in lanes.iter_mut().enumerate() {
+            group.write_back(l, c);
+        }
+        for l in [0, 1, 2, 3, 5] {
+            assert_eq!(
+                serde_json::to_string(&lanes[l]).unwrap(),
+                serde_json::to_string(&scalar[l]).unwrap()
+            );
+        }
+        assert_eq!(
+            serde_json::to_string(&lanes[4]).unwrap(),
+            serde_json::to_string(&before).unwrap()
+        );
     }
 }

@@ -1,11 +1,13 @@
 //! The REMUS physics of up to [`LANES`] episodes at once (structure of arrays): the
 //! RK4 step with the carried pitch trigonometry, the derivative and the divergence
 //! test of [`ActuatedPlant`], written lane-wise in the same operations and order as
-//! the scalar code, so every lane is bit for bit the plant stepped alone. What
-//! differs per physics step between episodes and is cheap (the base controller, the
-//! saturation, the dead zone, the disturbance draw, the records) stays per episode;
-//! [`substeps_lanes`] interleaves the two (`rk4.rs`: the lane RK4; `open_loop.rs`: a
-//! whole agent step in lanes when no controller runs).
+//! the scalar code, so every lane is bit for bit the plant stepped alone. The Paper A
+//! controllers of the group update together in lanes too
+//! ([`PaperALanes`](super::control::lanes::PaperALanes)). What differs per physics
+//! step between episodes and is cheap (the reference, the saturation, the dead zone,
+//! the disturbance draw, the records) stays per episode; [`substeps_lanes`]
+//! interleaves them (`rk4.rs`: the lane RK4; `open_loop.rs`: a whole agent step in
+//! lanes when no controller runs).
 
 // Lane and channel indices address several arrays at once here.
 #![allow(clippy::needless_range_loop)]
@@ -22,7 +24,9 @@ use open_loop::OpenLoop;
 use rk4::{advance, Coefficients};
 
 /// A REMUS closed loop as the lane driver runs it: one physics step is `begin`
-/// (the command), the plant's `actuate`, the RK4 step, then `end` (the record).
+/// (the command), the plant's `actuate`, the RK4 step, then `end` (the record). With a
+/// Paper A base, `begin` is split in three so that the bases update in lanes:
+/// `base_target`, then (the lane update) `hold_terms`, then `held_command`.
 pub trait RemusLoop {
     /// What the agent changes at every physics step.
     type Residual;
@@ -50,7 +54,9 @@ pub trait RemusLoop {
     /// What `end` leaves as the baselines after a step that commanded `command` and applied `applied`.
     fn set_baselines(&mut self, command: [f64; 3], applied: [f64; 3]);
 
-    /// The Paper A base under the agent, if any (the lane driver gathers it).
+    /// The Paper A base under the agent, if any (the lane driver gathers it). A loop
+    /// that has one must implement `base_mut`, `base_target`, `hold_terms` and
+    /// `held_command` too: the defaults are those of a loop without a base.
     fn base(&self) -> Option<&PaperAController> {
         None
     }
