@@ -111,11 +111,12 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         max_episode_steps: extra truncation after this many steps (as ``TimeLimit``).
         threads: worker threads across envs (1 = the calling thread only).
         kernel: ``"auto"`` (default) steps groups of 8 envs together on the env's SIMD
-            lane kernel where it has one (AUVDepth, AUVPitch) under the widest
+            lane kernel (REMUS: the plant and the Paper A controllers; ROV: the RK4
+            step) under the widest
             instruction set the CPU has; ``"avx512"``, ``"avx2"`` or ``"portable"``
             (the lanes without SIMD) pick one; ``"scalar"`` is the one-env-at-a-time
             reference path. All are bit-identical. :attr:`kernel` says which path
-            runs (e.g. ``"remus-lanes8-avx512"``).
+            runs (e.g. ``"remus-lanes8-avx512"``, ``"rov-lanes8-avx512"``).
         copy: return copies (the default, as Gymnasium's ``SyncVectorEnv``). With
             ``False``, observations, rewards, flags and info arrays are zero-copy views
             of the Rust batch's buffers, valid until the next ``step`` or ``reset``.
