@@ -74,6 +74,22 @@ where
     ended
 }
 
+/// The case is what it claims: in some step of one lane group, some lanes diverge and
+/// others do not (`diverged` reads a lane's info).
+fn assert_mixed_divergence<E: EnvCore>(proto: E, diverged: impl Fn(&E::Info) -> bool) {
+    let a = proto.action_dim();
+    let mut batch = Batch::new(proto, LANES, AutoresetMode::NextStep, None, 1).unwrap();
+    batch.reset(&[Some(3); LANES], None).unwrap();
+    let (mut mixed, mut k) = (false, 0);
+    while !mixed && k < 30 {
+        batch.step(&actions(k, LANES, a)).unwrap();
+        let n = batch.slots().filter(|s| s.info.as_ref().is_some_and(&diverged)).count();
+        mixed = n > 0 && n < LANES;
+        k += 1;
+    }
+    assert!(mixed, "no step where only some lanes of a group diverged");
+}
+
 fn depth(overrides: &str, scenario: &str) -> DepthEnv {
     DepthEnv::new(<DepthEnv as Proto>::resolve(scenario, overrides)).unwrap()
 }
@@ -169,22 +185,9 @@ fn divergence_and_envelope_ends_mid_lane_group() {
     assert!(ended > 0);
     compare(depth(cfg, "randomized"), 30, AutoresetMode::SameStep);
     // The case is what it claims: in one step some lanes of a group diverge, others do not.
-    let mut batch = Batch::new(depth(cfg, "randomized"), LANES, AutoresetMode::NextStep, None, 1).unwrap();
-    batch.reset(&[Some(3); LANES], None).unwrap();
-    let (mut mixed, mut k) = (false, 0);
-    while !mixed && k < 30 {
-        batch.step(&actions(k, LANES, 3)).unwrap();
-        let diverged = batch
-            .slots()
-            .filter(|s| {
-                s.info
-                    .is_some_and(|i| i.termination == Some(auv_core::depth::Termination::Diverged))
-            })
-            .count();
-        mixed = diverged > 0 && diverged < LANES;
-        k += 1;
-    }
-    assert!(mixed, "no step where only some lanes of a group diverged");
+    assert_mixed_divergence(depth(cfg, "randomized"), |i| {
+        i.termination == Some(auv_core::depth::Termination::Diverged)
+    });
 }
 
 #[test]
@@ -234,20 +237,7 @@ fn rov_divergence_ends_some_lanes_of_a_group_mid_step() {
         "max_position_error": 1e300, "max_speed": 1e300, "max_yaw_rate": 1e300}}"#;
     let ended = compare_on(rov(cfg, "randomized"), 30, AutoresetMode::NextStep, &every_isa());
     assert!(ended > 0);
-    let mut batch = Batch::new(rov(cfg, "randomized"), LANES, AutoresetMode::NextStep, None, 1).unwrap();
-    batch.reset(&[Some(3); LANES], None).unwrap();
-    let (mut mixed, mut k) = (false, 0);
-    while !mixed && k < 30 {
-        batch.step(&actions(k, LANES, 4)).unwrap();
-        let diverged = batch
-            .slots()
-            .filter(|s| {
-                s.info
-                    .is_some_and(|i| i.termination == Some(auv_core::rov::Termination::Diverged))
-            })
-            .count();
-        mixed = diverged > 0 && diverged < LANES;
-        k += 1;
-    }
-    assert!(mixed, "no step where only some lanes of a group diverged");
+    assert_mixed_divergence(rov(cfg, "randomized"), |i| {
+        i.termination == Some(auv_core::rov::Termination::Diverged)
+    });
 }

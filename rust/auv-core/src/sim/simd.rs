@@ -312,6 +312,16 @@ impl<S: pulp::Simd> V<S> {
     }
 }
 
+/// `x + a * y`, element-wise: `integrate::rk4_step`'s stage state in lanes.
+#[inline(always)]
+pub fn axpy<S: pulp::Simd, const N: usize>(x: &[V<S>; N], a: V<S>, y: &[V<S>; N]) -> [V<S>; N] {
+    let mut out = *x;
+    for i in 0..N {
+        out[i] = x[i] + a * y[i];
+    }
+    out
+}
+
 macro_rules! v_op {
     ($trait:ident, $method:ident, $simd:ident) => {
         impl<S: pulp::Simd> $trait for V<S> {

@@ -12,7 +12,7 @@ use pulp::Simd;
 
 use super::plant::{PlantStep, RovPlant};
 use super::RovState;
-use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
+use crate::sim::simd::{axpy, F64x, Kernel, LaneOp, LANES, V};
 use crate::sim::{Diverged, StepRecord, SubstepTally};
 
 /// An ROV closed loop as the lane driver runs it: one physics step is `begin` (the
@@ -192,16 +192,6 @@ impl LaneOp for Rk4<'_> {
         }
         next
     }
-}
-
-/// `x + a * y`, element-wise.
-#[inline(always)]
-fn axpy<S: Simd>(x: &[V<S>; 8], a: V<S>, y: &[V<S>; 8]) -> [V<S>; 8] {
-    let mut out = *x;
-    for i in 0..8 {
-        out[i] = x[i] + a * y[i];
-    }
-    out
 }
 
 /// `RovModel::derivative`: x' = J(psi) v, M v' = force - k(v) - h(v).

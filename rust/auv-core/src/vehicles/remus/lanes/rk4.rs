@@ -8,7 +8,7 @@
 use pulp::Simd;
 
 use super::super::plant::ActuatedPlant;
-use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
+use crate::sim::simd::{axpy, F64x, Kernel, LaneOp, LANES, V};
 
 /// The model coefficients of each lane's plant, and its step and divergence limit.
 pub(super) struct Coefficients {
@@ -282,15 +282,6 @@ fn rk4<S: Simd>(
 fn stage<S: Simd>(c: &Coeffs<S>, s: &[V<S>; 6], force: &[V<S>; 3], sin0: V<S>, cos0: V<S>, theta0: V<S>) -> [V<S>; 6] {
     let (sin, cos) = rotate_trig(sin0, cos0, theta0, s[2]);
     derivative(c, s, force, sin, cos)
-}
-
-#[inline(always)]
-fn axpy<S: Simd>(x: &[V<S>; 6], a: V<S>, y: &[V<S>; 6]) -> [V<S>; 6] {
-    let mut out = *x;
-    for i in 0..6 {
-        out[i] = x[i] + a * y[i];
-    }
-    out
 }
 
 /// `RemusModel::derivative_with_trig`, lane by lane.
