@@ -77,6 +77,9 @@ def measure_round(s: dict[str, Any], n: int, reps: int) -> dict[str, float]:
     out["G4"] = out["python_env_s_per_step"] / timed(s["rust_step"], single)
     for key, batch in s["physics"].items():
         settle()
+        # Two untimed steps first: the figures measured before evict the batch's state
+        # from the caches, which a short timing would otherwise count.
+        batch.time_native_steps(2)
         out[f"ns_per_env_substep[{key}]"] = batch.time_native_steps(reps) / (reps * n * 50) * 1e9
     out["physics"] = out[f"ns_per_env_substep[{PHYSICS}]"]
     out["controller_ratio"] = out[f"ns_per_env_substep[{CONTROLLER}]"] / out["physics"]
