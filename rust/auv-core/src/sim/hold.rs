@@ -51,12 +51,15 @@ impl<C: Controller> ZeroOrderHold<C> {
     /// At physics step `step`, recomputes the terms if an update is due (tracking
     /// `target()`); returns whether it did. Without a controller nothing happens.
     pub fn update(&mut self, step: u64, state: &C::State, target: impl FnOnce() -> C::Target) -> bool {
+        if !self.due(step) {
+            return false;
+        }
         match self.controller.as_mut() {
-            Some(ctrl) if step.is_multiple_of(self.steps_per_update) => {
+            Some(ctrl) => {
                 self.terms = ctrl.compute(state, &target());
                 true
             }
-            _ => false,
+            None => false,
         }
     }
 
@@ -65,10 +68,12 @@ impl<C: Controller> ZeroOrderHold<C> {
         self.controller.is_some() && step.is_multiple_of(self.steps_per_update)
     }
 
-    /// The controller and its held terms, for a caller that computes the update
-    /// itself (the lane driver), when `due`.
-    pub fn parts_mut(&mut self) -> Option<(&mut C, &mut C::Terms)> {
-        self.controller.as_mut().map(|c| (c, &mut self.terms))
+    /// Holds `terms`, an update computed by the caller (the lane driver) when `due`;
+    /// nothing without a controller.
+    pub fn hold(&mut self, terms: C::Terms) {
+        if self.controller.is_some() {
+            self.terms = terms;
+        }
     }
 
     /// Whether a controller runs.

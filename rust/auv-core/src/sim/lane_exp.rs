@@ -39,7 +39,7 @@ pub enum LaneExp {
 
 impl LaneExp {
     /// The variant that reproduces this process's `f64::exp` on every test input
-    /// (checked once, about 0.1 ms), else [`LaneExp::Libm`].
+    /// (checked once per process), else [`LaneExp::Libm`].
     pub fn detect() -> Self {
         static DETECTED: OnceLock<LaneExp> = OnceLock::new();
         *DETECTED.get_or_init(|| {
@@ -50,15 +50,6 @@ impl LaneExp {
             }
             LaneExp::Libm
         })
-    }
-
-    /// "glibc-fma", "glibc" or "libm".
-    pub fn name(&self) -> &'static str {
-        match self {
-            LaneExp::Glibc { fused: true } => "glibc-fma",
-            LaneExp::Glibc { fused: false } => "glibc",
-            LaneExp::Libm => "libm",
-        }
     }
 }
 
@@ -298,7 +289,7 @@ mod tests {
     }
 
     #[test]
-    fn the_port_is_exp_to_an_ulp_on_any_libm() {
+    fn the_port_is_within_two_ulp_of_any_libm() {
         for x in self_test_inputs().filter(|x| x.is_finite() && x.abs() < 700.0) {
             for fused in [true, false] {
                 let (got, want) = (exp_scalar(x, fused), x.exp());

@@ -95,9 +95,7 @@ impl ClosedLoop {
 
     /// Holds `terms`, the base's update at this physics step computed elsewhere.
     pub(super) fn hold_terms(&mut self, terms: ControlTerms) {
-        if let Some((_, held)) = self.base.parts_mut() {
-            *held = terms;
-        }
+        self.base.hold(terms);
     }
 
     /// The command from the held base terms plus `extra_force`.
