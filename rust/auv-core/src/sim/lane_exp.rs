@@ -180,51 +180,97 @@ impl<S: pulp::Simd> V<S> {
     /// `f64::exp` of every lane, by `how`.
     #[inline(always)]
     pub fn exp(self, how: LaneExp) -> Self {
+        let mut one = [self];
+        Self::exp_each(&mut one, how);
+        one[0]
+    }
+
+    /// `f64::exp` of every lane of every value of `xs`, in place, by `how`. Computing
+    /// several at once lets the table lookups of one value start after the stores of
+    /// its table indices have completed: read back right away, lane by lane, the upper
+    /// lanes of a wide store wait for it to complete (failed store forwarding), which
+    /// was a third of the lookups' time in the lane controller's profile.
+    #[inline(always)]
+    pub fn exp_each(xs: &mut [Self], how: LaneExp) {
         match how {
-            LaneExp::Libm => self.map_lanes(f64::exp),
-            LaneExp::Glibc { fused } => self.exp_glibc(fused),
+            LaneExp::Libm => {
+                for x in xs.iter_mut() {
+                    *x = x.map_lanes(f64::exp);
+                }
+            }
+            LaneExp::Glibc { fused } => {
+                for group in xs.chunks_mut(EXP_BATCH) {
+                    Self::exp_glibc(group, fused);
+                }
+            }
         }
     }
 
-    /// [`exp_scalar`] in lanes: the polynomial in registers, the table lookup and
-    /// the rare special cases lane by lane.
+    /// [`exp_scalar`] in lanes for up to [`EXP_BATCH`] values: the polynomial in
+    /// registers, the table lookup and the rare special cases lane by lane.
     #[inline(always)]
-    fn exp_glibc(self, fused: bool) -> Self {
-        let s = self.0;
-        let x = self;
-        let kd_shifted = x.mul_add_as(V::splat(s, INV_LN2_N), V::splat(s, SHIFT), fused);
-        let kd = kd_shifted - V::splat(s, SHIFT);
-        let r = kd.mul_add_as(V::splat(s, NEG_LN2_HI_N), x, fused);
-        let r = kd.mul_add_as(V::splat(s, NEG_LN2_LO_N), r, fused);
-        let (mut k, mut tail, mut scale) = (F64x::splat(0.0), F64x::splat(0.0), F64x::splat(0.0));
-        kd_shifted.store(&mut k, 0);
-        lookup(&k, Self::WIDTH, &mut tail, &mut scale);
-        let (tail, scale) = (V::load(s, &tail, 0), V::load(s, &scale, 0));
-        let r2 = r * r;
-        let p23 = r.mul_add_as(V::splat(s, C3), V::splat(s, C2), fused);
-        let p45 = r.mul_add_as(V::splat(s, C5), V::splat(s, C4), fused);
-        let tmp = p23.mul_add_as(r2, r + tail, fused);
-        let tmp = (r2 * r2).mul_add_as(p45, tmp, fused);
-        let y = scale.mul_add_as(tmp, scale, fused);
-        // 2^-54 <= |x| < 512 is glibc's fast path (false for NaN).
-        let ax = x.abs();
-        let slow = ax.lt(V::splat(s, TINY)).select(
-            V::splat(s, 1.0),
-            ax.lt(V::splat(s, 512.0)).select(V::splat(s, 0.0), V::splat(s, 1.0)),
-        );
-        if !slow.any_abs_above(0.5) {
-            return y;
+    fn exp_glibc(xs: &mut [Self], fused: bool) {
+        let n = xs.len().min(EXP_BATCH);
+        let Some(first) = xs.first() else {
+            return;
+        };
+        let s = first.0;
+        let zero = V::splat(s, 0.0);
+        let mut reduced = [zero; EXP_BATCH];
+        let mut k = [F64x::splat(0.0); EXP_BATCH];
+        for j in 0..n {
+            let x = xs[j];
+            let kd_shifted = x.mul_add_as(V::splat(s, INV_LN2_N), V::splat(s, SHIFT), fused);
+            let kd = kd_shifted - V::splat(s, SHIFT);
+            let r = kd.mul_add_as(V::splat(s, NEG_LN2_HI_N), x, fused);
+            reduced[j] = kd.mul_add_as(V::splat(s, NEG_LN2_LO_N), r, fused);
+            kd_shifted.store(&mut k[j], 0);
         }
-        let (mut xs, mut ys) = (F64x::splat(0.0), F64x::splat(0.0));
-        x.store(&mut xs, 0);
-        y.store(&mut ys, 0);
-        for l in 0..Self::WIDTH {
-            if let Some(v) = off_fast_path(xs.0[l]) {
-                ys.0[l] = v;
-            }
+        let (mut tails, mut scales) = ([F64x::splat(0.0); EXP_BATCH], [F64x::splat(0.0); EXP_BATCH]);
+        for j in 0..n {
+            lookup(&k[j], Self::WIDTH, &mut tails[j], &mut scales[j]);
         }
-        V::load(s, &ys, 0)
+        for j in 0..n {
+            let (x, r) = (xs[j], reduced[j]);
+            let (tail, scale) = (V::load(s, &tails[j], 0), V::load(s, &scales[j], 0));
+            let r2 = r * r;
+            let p23 = r.mul_add_as(V::splat(s, C3), V::splat(s, C2), fused);
+            let p45 = r.mul_add_as(V::splat(s, C5), V::splat(s, C4), fused);
+            let tmp = p23.mul_add_as(r2, r + tail, fused);
+            let tmp = (r2 * r2).mul_add_as(p45, tmp, fused);
+            let y = scale.mul_add_as(tmp, scale, fused);
+            // 2^-54 <= |x| < 512 is glibc's fast path (false for NaN).
+            let ax = x.abs();
+            let slow = ax.lt(V::splat(s, TINY)).select(
+                V::splat(s, 1.0),
+                ax.lt(V::splat(s, 512.0)).select(V::splat(s, 0.0), V::splat(s, 1.0)),
+            );
+            xs[j] = if slow.any_abs_above(0.5) {
+                off_fast_path_lanes(x, y)
+            } else {
+                y
+            };
+        }
     }
+}
+
+/// How many values [`V::exp_each`] computes together (the trajectory compensator's
+/// largest grid side).
+const EXP_BATCH: usize = 15;
+
+/// `y` with the lanes where `x` is off glibc's fast path replaced by glibc's result there.
+#[inline(always)]
+fn off_fast_path_lanes<S: pulp::Simd>(x: V<S>, y: V<S>) -> V<S> {
+    let s = x.0;
+    let (mut xs, mut ys) = (F64x::splat(0.0), F64x::splat(0.0));
+    x.store(&mut xs, 0);
+    y.store(&mut ys, 0);
+    for l in 0..V::<S>::WIDTH {
+        if let Some(v) = off_fast_path(xs.0[l]) {
+            ys.0[l] = v;
+        }
+    }
+    V::load(s, &ys, 0)
 }
 
 #[cfg(test)]
@@ -242,6 +288,59 @@ mod tests {
                 V::load(simd, &self.0, c).exp(self.1).store(&mut out, c);
             }
             out
+        }
+    }
+
+    /// `exp_each` on `M` values at once.
+    struct ExpEach<const M: usize>([F64x; M], LaneExp);
+    impl<const M: usize> LaneOp for ExpEach<M> {
+        type Output = [F64x; M];
+        #[inline(always)]
+        fn run<S: pulp::Simd>(self, simd: S) -> [F64x; M] {
+            let mut out = [F64x::splat(0.0); M];
+            for c in 0..V::<S>::CHUNKS {
+                let mut v: [V<S>; M] = std::array::from_fn(|j| V::load(simd, &self.0[j], c));
+                V::exp_each(&mut v, self.1);
+                for j in 0..M {
+                    v[j].store(&mut out[j], c);
+                }
+            }
+            out
+        }
+    }
+
+    #[test]
+    fn batched_exps_equal_the_scalar_port_value_by_value() {
+        // 40 values per call: more than one batch, special values mixed into every one.
+        let inputs: Vec<f64> = self_test_inputs().collect();
+        let kernels = [Some(Kernel::detect()), Kernel::named("avx2"), Kernel::named("portable")];
+        for kernel in kernels.into_iter().flatten() {
+            for how in [
+                LaneExp::Glibc { fused: true },
+                LaneExp::Glibc { fused: false },
+                LaneExp::Libm,
+            ] {
+                for block in inputs.chunks(40 * LANES).take(40) {
+                    let x: [F64x; 40] = std::array::from_fn(|j| {
+                        F64x::from_fn(|l| block.get(j * LANES + l).copied().unwrap_or(f64::NAN))
+                    });
+                    let got = kernel.run(ExpEach(x, how));
+                    for j in 0..40 {
+                        for l in 0..LANES {
+                            let xl = x[j].0[l];
+                            let want = match how {
+                                LaneExp::Glibc { fused } => exp_scalar(xl, fused),
+                                LaneExp::Libm => xl.exp(),
+                            };
+                            let g = got[j].0[l];
+                            assert!(
+                                g.to_bits() == want.to_bits() || (g.is_nan() && want.is_nan()),
+                                "exp({xl:e})"
+                            );
+                        }
+                    }
+                }
+            }
         }
     }
 

@@ -350,9 +350,13 @@ impl LaneOp for Update<'_> {
                 let mut sums = [V::splat(simd, -0.0); 2];
                 for k in 0..2 {
                     let sigma = ld!(t.sigma[k]);
-                    for i in 0..t.centers[k].len().min(MAX_SETS) {
+                    let sets = t.centers[k].len().min(MAX_SETS);
+                    for i in 0..sets {
                         let d = (v[k] - ld!(t.centers[k][i])) / sigma;
-                        m[k][i] = (-(d * d)).exp(c.exp);
+                        m[k][i] = -(d * d);
+                    }
+                    V::exp_each(&mut m[k][..sets], c.exp);
+                    for i in 0..sets {
                         sums[k] = sums[k] + m[k][i];
                     }
                 }
@@ -463,12 +467,17 @@ impl LaneOp for Update<'_> {
                 let norm_e_dot = zero + (e_dot[0] * e_dot[0] + e_dot[1] * e_dot[1] + e_dot[2] * e_dot[2]);
                 let error_norm = (norm_e + norm_e_dot).sqrt();
                 let (width, adapt_gain, kappa) = (ld!(d.sigma), ld!(d.gamma), ld!(d.kappa));
+                let mut decay = [zero; 3];
+                for i in 0..3 {
+                    // (-tau) / width is -(tau / width) exactly: one division serves both sides.
+                    let ratio = tau_ct[i] / width;
+                    decay[i] = tau_ct[i].gt(zero).select(-ratio, ratio);
+                }
+                V::exp_each(&mut decay, c.exp);
                 for i in 0..3 {
                     let tau = tau_ct[i];
                     let (positive, negative) = (tau.gt(zero), tau.lt(zero));
-                    // (-tau) / width is -(tau / width) exactly: one division serves both sides.
-                    let ratio = tau / width;
-                    let one_minus = one - positive.select(-ratio, ratio).exp(c.exp);
+                    let one_minus = one - decay[i];
                     let xp = positive.select(one_minus, zero);
                     let xm = negative.select(one_minus, zero);
                     let (bp, bm) = (ld!(d.b_plus[i]), ld!(d.b_minus[i]));
