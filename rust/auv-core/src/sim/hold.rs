@@ -64,8 +64,10 @@ impl<C: Controller> ZeroOrderHold<C> {
     }
 
     /// Whether an update is due at physics step `step` (never without a controller).
+    #[inline]
     pub fn due(&self, step: u64) -> bool {
-        self.controller.is_some() && step.is_multiple_of(self.steps_per_update)
+        // Most controllers update at every physics step: skip the integer division then.
+        self.controller.is_some() && (self.steps_per_update == 1 || step.is_multiple_of(self.steps_per_update))
     }
 
     /// Holds `terms`, an update computed by the caller (the lane driver) when `due`;

@@ -116,6 +116,7 @@ impl ClosedLoop {
 
     /// The record of a completed physics step under `command` (and the base's
     /// saturation flags for its next update).
+    #[inline(always)]
     pub(super) fn record(&mut self, command: [f64; 3], sub: Substep) -> SubstepRecord {
         if let Some(c) = self.base.controller_mut() {
             c.set_saturated(self.plant.saturation().saturated(&command));

@@ -195,6 +195,7 @@ impl RemusLoop for ClosedLoop {
         ClosedLoop::plant_mut(self)
     }
 
+    #[inline(always)]
     fn end(&mut self, command: [f64; 3], sub: Substep) -> SubstepRecord {
         self.record(command, sub)
     }
