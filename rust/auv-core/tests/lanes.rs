@@ -162,6 +162,77 @@ fn depth_controller_options_on_the_lane_controller() {
 }
 
 #[test]
+fn depth_under_a_base_every_disturbance_and_actuator_setting() {
+    // The whole agent step runs in lanes under a base: the drawn disturbances, the
+    // saturation with and without anti-windup, the wide dead zone.
+    for (scenario, overrides) in [
+        ("randomized", r#"{"disturbance": {"kind": "uniform"}}"#),
+        ("benchmark", r#"{"disturbance": {"kind": "gauss_markov"}}"#),
+        (
+            "benchmark",
+            r#"{"disturbance": {"kind": "none"}, "controller": {"anti_windup": false}}"#,
+        ),
+        (
+            "paper",
+            r#"{"dead_zone": {"b_minus": [-6.0, -6.0, -2.5], "b_plus": [5.0, 5.0, 2.0]}, "saturation": {"enabled": true, "limit": [5.0, 20.0, 4.0]}}"#,
+        ),
+    ] {
+        let overrides = format!(r#"{{"base_controller": "ct-aftc-dzc", {}"#, &overrides[1..]);
+        compare_on(depth(&overrides, scenario), 60, AutoresetMode::NextStep, &every_isa());
+    }
+}
+
+#[test]
+fn non_finite_base_commands_end_episodes_as_on_the_scalar_path() {
+    // Gains so large that the computed torque overflows where the error is large.
+    let cfg = r#"{"base_controller": "ct", "controller": {"kp": [1e307, 1e307, 1e307]},
+        "envelope": {"max_depth_error": 1e300, "max_pitch": 1e300, "max_speed": 1e300, "max_pitch_rate": 1e300}}"#;
+    let ended = compare_on(depth(cfg, "randomized"), 20, AutoresetMode::NextStep, &every_isa());
+    assert!(ended > 0);
+}
+
+#[test]
+fn a_group_with_a_base_of_another_shape_steps_plant_by_plant() {
+    // Env 2's controller, restored from a hand-edited state, has a 16 x 5 grid: beyond
+    // the lane buffers, so it updates alone and its group leaves the whole-step kernel.
+    let proto = depth(r#"{"base_controller": "ct-aftc-dzc"}"#, "randomized");
+    let a = proto.action_dim();
+    let mut batches: Vec<Batch<DepthEnv>> = [None, Some(Kernel::detect())]
+        .into_iter()
+        .map(|kernel| {
+            let mut b = Batch::new(proto.clone(), LANES, AutoresetMode::NextStep, None, 1).unwrap();
+            b.set_kernel(kernel);
+            b.reset(&(0..LANES as u64).map(Some).collect::<Vec<_>>(), None).unwrap();
+            b
+        })
+        .collect();
+    let mut state: serde_json::Value = serde_json::from_str(&batches[0].state_json().unwrap()).unwrap();
+    let aftc = &mut state[2][0]["episode"]["lp"]["base"]["controller"]["aftc"];
+    aftc["grid"]["centers"][0] = serde_json::json!((0..16).map(|i| f64::from(i) / 4.0 - 2.0).collect::<Vec<_>>());
+    aftc["theta"] = serde_json::json!(vec![0.0; 80]);
+    aftc["xi"] = serde_json::json!(vec![0.0; 80]);
+    let edited = state.to_string();
+    for b in batches.iter_mut() {
+        b.set_state_json(&edited, |x, y| x.config() == y.config()).unwrap();
+    }
+    for k in 0..40 {
+        let act = actions(k, LANES, a);
+        for b in batches.iter_mut() {
+            b.step(&act).unwrap();
+        }
+        assert_eq!(
+            batches[0].state_json().unwrap(),
+            batches[1].state_json().unwrap(),
+            "step {k}"
+        );
+    }
+    // The edit took: env 2 still holds its 16 x 5 parameters.
+    let after: serde_json::Value = serde_json::from_str(&batches[1].state_json().unwrap()).unwrap();
+    let theta = &after[2][0]["episode"]["lp"]["base"]["controller"]["aftc"]["theta"];
+    assert_eq!(theta.as_array().map(Vec::len), Some(80));
+}
+
+#[test]
 fn divergence_under_a_base_controller_mid_lane_group() {
     // Huge residual forces on top of each Paper A base: some lanes diverge, others go on.
     for base in ["ct-aftc-dzc", "oracle"] {

@@ -24,6 +24,11 @@ impl<const N: usize> Saturation<N> {
         Self::new(limit.map(|l| [l; N]))
     }
 
+    /// The limits, `None` when disabled.
+    pub fn limits(&self) -> Option<[f64; N]> {
+        self.limit
+    }
+
     /// Which channels of `x` are at or beyond their limit (none without limits).
     #[inline]
     pub fn saturated(&self, x: &[f64; N]) -> [bool; N] {

@@ -234,6 +234,14 @@ impl RemusLoop for ClosedLoop {
         ClosedLoop::held_command(self, &residual.force)
     }
 
+    fn held_terms(&self) -> ControlTerms {
+        *self.terms()
+    }
+
+    fn residual_force(&self, residual: &DepthResidual) -> [f64; 3] {
+        residual.force
+    }
+
     fn set_baselines(&mut self, command: [f64; 3], applied: [f64; 3]) {
         ClosedLoop::set_baselines(self, command, applied);
     }

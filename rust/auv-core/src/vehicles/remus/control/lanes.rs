@@ -121,11 +121,23 @@ pub struct LaneInputs {
 impl LaneInputs {
     /// Lane `l` updates `c` for `state` tracking `target`.
     pub fn set(&mut self, l: usize, c: &PaperAController, state: &RemusState, target: &DepthTarget) {
-        self.due[l] = true;
-        self.due_mask.0[l] = 1.0;
+        self.set_due(l, c, target);
         for i in 0..6 {
             self.state[i].0[l] = state[i];
         }
+        for i in 0..3 {
+            self.frozen[i].0[l] = if c.anti_windup && c.saturated[i] { 1.0 } else { 0.0 };
+        }
+    }
+
+    /// Lane `l` updates `c` tracking `target`; its state and frozen channels come
+    /// from [`LaneInputs::set_lanes`].
+    pub fn set_due(&mut self, l: usize, c: &PaperAController, target: &DepthTarget) {
+        let Some(due) = self.due.get_mut(l) else {
+            return;
+        };
+        *due = true;
+        self.due_mask.0[l] = 1.0;
         let t = [target.x, target.x_dot, target.z, target.z_dot, target.z_ddot];
         for i in 0..5 {
             self.target[i].0[l] = t[i];
@@ -133,8 +145,18 @@ impl LaneInputs {
         for i in 0..3 {
             self.kp[i].0[l] = c.kp[i];
             self.kv[i].0[l] = c.kv[i];
-            self.frozen[i].0[l] = if c.anti_windup && c.saturated[i] { 1.0 } else { 0.0 };
         }
+    }
+
+    /// Every lane's state, and the channels whose adaptive law holds still (1.0:
+    /// anti-windup on and saturated at the previous physics step).
+    pub fn set_lanes(&mut self, state: &[F64x; 6], frozen: &[F64x; 3]) {
+        (self.state, self.frozen) = (*state, *frozen);
+    }
+
+    /// Lanes that update, as 1.0 and 0.0.
+    pub fn due_mask(&self) -> &F64x {
+        &self.due_mask
     }
 
     /// Whether lane `l` updates.
@@ -241,14 +263,13 @@ impl PaperALanes {
     /// meaningless), and its adaptive and filter states advanced.
     pub fn update(&mut self, kernel: &Kernel, inputs: &LaneInputs) -> [ControlTerms; LANES] {
         let out = kernel.run(Update { c: self, x: inputs });
-        std::array::from_fn(|l| ControlTerms {
-            total: std::array::from_fn(|i| out.total[i].0[l]),
-            computed_torque: std::array::from_fn(|i| out.computed_torque[i].0[l]),
-            y_f: out.y_f.0[l],
-            tau_f: std::array::from_fn(|i| out.tau_f[i].0[l]),
-            b_minus_hat: std::array::from_fn(|i| out.b_minus[i].0[l]),
-            b_plus_hat: std::array::from_fn(|i| out.b_plus[i].0[l]),
-        })
+        std::array::from_fn(|l| out.terms(l))
+    }
+
+    /// [`PaperALanes::update`] inside a lane kernel, with its terms in lanes.
+    #[inline(always)]
+    pub fn update_in<S: pulp::Simd>(&mut self, simd: S, inputs: &LaneInputs) -> LaneTerms {
+        Update { c: self, x: inputs }.run(simd)
     }
 
     /// Returns lane `l`'s adaptive and filter states to its controller `c`.
@@ -273,15 +294,68 @@ impl PaperALanes {
     }
 }
 
-/// The terms of one update, per lane.
-#[derive(Debug, Clone, Copy)]
-struct LaneTerms {
-    total: [F64x; 3],
+/// The terms of one update, per lane ([`ControlTerms`] of each).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LaneTerms {
+    /// The command.
+    pub total: [F64x; 3],
     computed_torque: [F64x; 3],
     y_f: F64x,
     tau_f: [F64x; 3],
     b_minus: [F64x; 3],
     b_plus: [F64x; 3],
+}
+
+impl LaneTerms {
+    /// `terms` in lane `l`.
+    pub fn set(&mut self, l: usize, terms: &ControlTerms) {
+        if l >= LANES {
+            return;
+        }
+        for i in 0..3 {
+            self.total[i].0[l] = terms.total[i];
+            self.computed_torque[i].0[l] = terms.computed_torque[i];
+            self.tau_f[i].0[l] = terms.tau_f[i];
+            self.b_minus[i].0[l] = terms.b_minus_hat[i];
+            self.b_plus[i].0[l] = terms.b_plus_hat[i];
+        }
+        self.y_f.0[l] = terms.y_f;
+    }
+
+    /// Lane `l`'s terms.
+    pub fn terms(&self, l: usize) -> ControlTerms {
+        let l = l.min(LANES - 1);
+        ControlTerms {
+            total: std::array::from_fn(|i| self.total[i].0[l]),
+            computed_torque: std::array::from_fn(|i| self.computed_torque[i].0[l]),
+            y_f: self.y_f.0[l],
+            tau_f: std::array::from_fn(|i| self.tau_f[i].0[l]),
+            b_minus_hat: std::array::from_fn(|i| self.b_minus[i].0[l]),
+            b_plus_hat: std::array::from_fn(|i| self.b_plus[i].0[l]),
+        }
+    }
+
+    /// Takes `new`'s terms in the lanes of register `chunk` where `due` is set (1.0).
+    #[inline(always)]
+    pub fn take_where<S: pulp::Simd>(&mut self, simd: S, chunk: usize, due: &F64x, new: &LaneTerms) {
+        // No closures in lane code: one not inlined loses the dispatched instruction set.
+        let due = V::load(simd, due, chunk);
+        for i in 0..3 {
+            take(simd, chunk, due, &mut self.total[i], &new.total[i]);
+            take(simd, chunk, due, &mut self.computed_torque[i], &new.computed_torque[i]);
+            take(simd, chunk, due, &mut self.tau_f[i], &new.tau_f[i]);
+            take(simd, chunk, due, &mut self.b_minus[i], &new.b_minus[i]);
+            take(simd, chunk, due, &mut self.b_plus[i], &new.b_plus[i]);
+        }
+        take(simd, chunk, due, &mut self.y_f, &new.y_f);
+    }
+}
+
+/// `keep` takes `new` in the lanes of register `chunk` where `due` is not zero.
+#[inline(always)]
+fn take<S: pulp::Simd>(simd: S, chunk: usize, due: V<S>, keep: &mut F64x, new: &F64x) {
+    due.select_zero(V::load(simd, keep, chunk), V::load(simd, new, chunk))
+        .store(keep, chunk);
 }
 
 struct Update<'a> {

@@ -396,6 +396,16 @@ impl PaperAController {
         self.saturated = saturated;
     }
 
+    /// The channels [`PaperAController::set_saturated`] set last.
+    pub fn saturated(&self) -> [bool; 3] {
+        self.saturated
+    }
+
+    /// Whether the adaptive laws hold still on saturated channels.
+    pub fn anti_windup(&self) -> bool {
+        self.anti_windup
+    }
+
     /// Zeroes every adaptive and filter state (at episode start).
     pub fn reset(&mut self) {
         self.saturated = [false; 3];

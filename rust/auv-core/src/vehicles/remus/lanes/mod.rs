@@ -1,18 +1,20 @@
 //! The REMUS physics of up to [`LANES`] episodes at once (structure of arrays): the
 //! RK4 step with the carried pitch trigonometry, the derivative and the divergence
 //! test of [`ActuatedPlant`], written lane-wise in the same operations and order as
-//! the scalar code, so every lane is bit for bit the plant stepped alone. The Paper A
-//! controllers of the group update together in lanes too
-//! ([`PaperALanes`](super::control::lanes::PaperALanes)). What differs per physics
-//! step between episodes and is cheap (the reference, the saturation, the dead zone,
-//! the disturbance draw, the records) stays per episode; [`substeps_lanes`]
-//! interleaves them (`rk4.rs`: the lane RK4; `open_loop.rs`: a whole agent step in
-//! lanes when no controller runs).
+//! the scalar code, so every lane is bit for bit the plant stepped alone.
+//! [`substeps_lanes`] runs a whole agent step in lanes (`agent_step.rs`) when no
+//! controller runs or when every loop's Paper A base belongs to one lane group
+//! ([`PaperALanes`](super::control::lanes::PaperALanes)): the command, the
+//! saturation, the dead zone, a sinusoidal disturbance, the records and the base's
+//! update then stay in lanes, and only the reference (at each update), a drawn
+//! disturbance and the step counters are per episode. A group that mixes bases of
+//! different shapes steps plant by plant around the lane RK4 (`rk4.rs`), each
+//! base updating in lanes with its own group or alone.
 
 // Lane and channel indices address several arrays at once here.
 #![allow(clippy::needless_range_loop)]
 
-mod open_loop;
+mod agent_step;
 mod rk4;
 
 use super::control::lanes::{LaneInputs, PaperALanes};
@@ -20,7 +22,7 @@ use super::control::{ControlTerms, DepthTarget, PaperAController};
 use super::plant::{ActuatedPlant, Substep};
 use crate::sim::simd::{Kernel, LANES};
 use crate::sim::{CommandRecord, Diverged, SubstepTally};
-use open_loop::OpenLoop;
+use agent_step::{AgentStep, Commands};
 use rk4::{advance, Coefficients};
 
 /// A REMUS closed loop as the lane driver runs it: one physics step is `begin`
@@ -77,6 +79,14 @@ pub trait RemusLoop {
     fn held_command(&mut self, residual: &Self::Residual) -> Result<[f64; 3], Diverged> {
         self.begin(residual)
     }
+    /// The base's held terms (zeros without a base or before its first update).
+    fn held_terms(&self) -> ControlTerms {
+        ControlTerms::default()
+    }
+    /// What `held_command` adds to the held terms' command.
+    fn residual_force(&self, _residual: &Self::Residual) -> [f64; 3] {
+        [0.0; 3]
+    }
 
     /// The scalar physics step: `begin`, `actuate`, RK4, `end`.
     fn substep(&mut self, residual: &Self::Residual) -> Result<CommandRecord<3>, Diverged> {
@@ -106,17 +116,15 @@ pub fn substeps_lanes<L: RemusLoop>(
     }
     if commands[..n].iter().all(Option::is_some) {
         let commands = commands.map(|c| c.unwrap_or(Err(Diverged)));
-        kernel.run(OpenLoop {
+        kernel.run(AgentStep {
             loops: &mut loops[..n],
-            commands,
+            commands: Commands::Constant(commands),
             substeps,
             tallies: &mut tallies[..n],
             c: &coefficients,
         });
         return;
     }
-    let mut live = [false; LANES];
-    live[..n].fill(true);
     // The bases of one shape update together in lanes; any other updates alone in `begin`.
     let mut base = {
         let mut controllers: [Option<&PaperAController>; LANES] = [None; LANES];
@@ -125,6 +133,23 @@ pub fn substeps_lanes<L: RemusLoop>(
         }
         PaperALanes::gather(&controllers)
     };
+    if let Some(b) = base.as_mut() {
+        if (0..n).all(|k| b.is_member(k)) {
+            kernel.run(AgentStep {
+                loops: &mut loops[..n],
+                commands: Commands::Base {
+                    base: b,
+                    residuals: &residuals[..n],
+                },
+                substeps,
+                tallies: &mut tallies[..n],
+                c: &coefficients,
+            });
+            return;
+        }
+    }
+    let mut live = [false; LANES];
+    live[..n].fill(true);
     let mut commands = [[0.0; 3]; LANES];
     let mut subs = [Substep::default(); LANES];
     for _ in 0..substeps {
