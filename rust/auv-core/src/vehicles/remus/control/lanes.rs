@@ -154,6 +154,11 @@ impl LaneInputs {
         (self.state, self.frozen) = (*state, *frozen);
     }
 
+    /// No lane updates (the other inputs stay: lanes that are not due are dropped).
+    pub fn clear_due(&mut self) {
+        (self.due, self.due_mask) = ([false; LANES], F64x::splat(0.0));
+    }
+
     /// Lanes that update, as 1.0 and 0.0.
     pub fn due_mask(&self) -> &F64x {
         &self.due_mask

@@ -224,6 +224,7 @@ impl<L: RemusLoop> LaneOp for AgentStep<'_, '_, L> {
         }
         // The base's anti-windup reads the saturation flags of the last step.
         let base = matches!(commands, Commands::Base { .. });
+        let mut inputs = LaneInputs::default();
         let mut done = [0u32; LANES];
         for _ in 0..substeps {
             if !live.contains(&true) {
@@ -231,7 +232,7 @@ impl<L: RemusLoop> LaneOp for AgentStep<'_, '_, L> {
             }
             if let Commands::Base { base, residuals } = &mut commands {
                 // The bases' update where due, then the command through the actuators.
-                let mut inputs = LaneInputs::default();
+                inputs.clear_due();
                 for k in 0..n {
                     if !live[k] {
                         continue;
