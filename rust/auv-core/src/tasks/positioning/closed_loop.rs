@@ -6,7 +6,7 @@ use super::config::RovConfig;
 use super::episode::EpisodeDraw;
 use super::task_config::ActionMode;
 use crate::error::CoreResult;
-use crate::processes::pose_reference::RovReference;
+use crate::processes::pose_reference::{RovRefPoint, RovReference};
 use crate::sim::record::l1_change;
 use crate::sim::TaskConfig;
 use crate::sim::{SubstepTally, ZeroOrderHold};
@@ -166,14 +166,45 @@ impl ClosedLoop {
     /// with the residual; `Err` for a non-finite command.
     #[inline(always)]
     pub(super) fn command(&mut self, residual: &Residual) -> Result<Command, Diverged> {
-        if let (Residual::Gains { lambda, switching }, Some(c)) = (residual, self.base.controller_mut()) {
-            c.schedule_gains(*lambda, *switching);
-        }
+        self.schedule_gains(residual);
         let (reference, t, state) = (&self.reference, self.plant.time(), self.plant.state());
         if self.base.update(self.plant.steps(), state, || reference.at(t)) {
             // tau = J^T tau_bar (Eq. 17), held with the controller's zero-order hold.
             self.base_force = inertial_to_body(state[3], &self.base.terms().total);
         }
+        self.held_command(residual)
+    }
+
+    /// The gains the residual schedules on the base (`residual_mode = "gains"`).
+    #[inline(always)]
+    fn schedule_gains(&mut self, residual: &Residual) {
+        if let (Residual::Gains { lambda, switching }, Some(c)) = (residual, self.base.controller_mut()) {
+            c.schedule_gains(*lambda, *switching);
+        }
+    }
+
+    /// `command` up to the base's update: the gains the residual schedules, and the
+    /// target when an update is due at this physics step (the lane driver computes it).
+    #[inline(always)]
+    pub(super) fn base_target(&mut self, residual: &Residual) -> Option<RovRefPoint> {
+        self.schedule_gains(residual);
+        self.base
+            .due(self.plant.steps())
+            .then(|| self.reference.at(self.plant.time()))
+    }
+
+    /// Holds `terms`, the base's update at this physics step computed elsewhere.
+    #[inline(always)]
+    pub(super) fn hold_terms(&mut self, terms: RovControlTerms) {
+        if self.base.is_active() {
+            self.base.hold(terms);
+            self.base_force = inertial_to_body(self.plant.state()[3], &self.base.terms().total);
+        }
+    }
+
+    /// `command` after the base's update: the held base force with the residual.
+    #[inline(always)]
+    pub(super) fn held_command(&self, residual: &Residual) -> Result<Command, Diverged> {
         let (tau_command, u) = match residual {
             Residual::Gains { .. } => (
                 self.base_force,
@@ -314,5 +345,25 @@ impl crate::vehicles::rov::lanes::RovLoop for ClosedLoop {
 
     fn end_into(&mut self, command: &Command, step: &PlantStep, tally: &mut SubstepTally<SubstepRecord>) {
         tally.add(self.record(*command, *step));
+    }
+
+    fn base(&self) -> Option<&RovController> {
+        self.base.controller()
+    }
+
+    fn base_mut(&mut self) -> Option<&mut RovController> {
+        self.base.controller_mut()
+    }
+
+    fn base_target(&mut self, residual: &Residual) -> Option<RovRefPoint> {
+        ClosedLoop::base_target(self, residual)
+    }
+
+    fn hold_terms(&mut self, terms: RovControlTerms) {
+        ClosedLoop::hold_terms(self, terms);
+    }
+
+    fn held_command(&mut self, residual: &Residual) -> Result<Command, Diverged> {
+        ClosedLoop::held_command(self, residual)
     }
 }

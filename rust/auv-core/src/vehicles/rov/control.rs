@@ -169,24 +169,24 @@ pub struct RovControlTerms {
 /// The SMC or AFSMC of one episode.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RovController {
-    kind: RovBaseController,
-    est: RovParams,
-    g: [f64; 4],
-    lambda: [f64; 4],
+    pub(super) kind: RovBaseController,
+    pub(super) est: RovParams,
+    pub(super) g: [f64; 4],
+    pub(super) lambda: [f64; 4],
     /// The configured slopes, which `schedule_gains` scales.
-    design_lambda: [f64; 4],
+    pub(super) design_lambda: [f64; 4],
     /// Factor on the switching gain K_i (1 unless scheduled).
-    switching_scale: [f64; 4],
-    phi: [f64; 4],
-    eta: [f64; 4],
-    p_gain: f64,
-    p_offset: [f64; 4],
-    wrap_yaw: bool,
-    dt: f64,
-    fuzzy: Option<[AdaptiveTsk; 4]>,
-    anti_windup: bool,
+    pub(super) switching_scale: [f64; 4],
+    pub(super) phi: [f64; 4],
+    pub(super) eta: [f64; 4],
+    pub(super) p_gain: f64,
+    pub(super) p_offset: [f64; 4],
+    pub(super) wrap_yaw: bool,
+    pub(super) dt: f64,
+    pub(super) fuzzy: Option<[AdaptiveTsk; 4]>,
+    pub(super) anti_windup: bool,
     /// DOFs (inertial x, y, z, psi) whose thrusters saturated at the latest physics step.
-    saturated: [bool; 4],
+    pub(super) saturated: [bool; 4],
 }
 
 impl RovController {

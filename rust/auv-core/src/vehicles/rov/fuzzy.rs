@@ -62,10 +62,10 @@ pub fn memberships(centers: &[f64], s: f64, psi: &mut [f64]) {
 /// One DOF's adaptive TSK system: d_hat(s) = D_hat^T Psi(s), D_hat' = -gamma s Psi(s).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AdaptiveTsk {
-    centers: Vec<f64>,
-    gamma: f64,
-    d_hat: Vec<f64>,
-    psi: Vec<f64>,
+    pub(super) centers: Vec<f64>,
+    pub(super) gamma: f64,
+    pub(super) d_hat: Vec<f64>,
+    pub(super) psi: Vec<f64>,
 }
 
 impl AdaptiveTsk {

@@ -2,16 +2,20 @@
 //! RK4 step of [`RovModel::derivative`](super::model::RovModel::derivative) and the
 //! divergence test, written lane-wise in the same operations and order as the
 //! scalar code (the yaw's `sin_cos` is libm's, lane by lane), so every lane is bit
-//! for bit the plant stepped alone. The base controller, thrusters, allocation,
-//! disturbance draw and records stay per episode: [`substeps_lanes`] interleaves them.
+//! for bit the plant stepped alone. The Paper B bases of the group update together
+//! in lanes too ([`RovLanes`]). The thrusters, allocation, disturbance draw and
+//! records stay per episode: [`substeps_lanes`] interleaves them.
 
 // Lane and state indices address several arrays at once here.
 #![allow(clippy::needless_range_loop)]
 
 use pulp::Simd;
 
+use super::control::{RovControlTerms, RovController};
+use super::control_lanes::{RovInputs, RovLanes};
 use super::plant::{PlantStep, RovPlant};
 use super::RovState;
+use crate::processes::pose_reference::RovRefPoint;
 use crate::sim::simd::{axpy, F64x, Kernel, LaneOp, LANES, V};
 use crate::sim::{Diverged, StepRecord, SubstepTally};
 
@@ -32,6 +36,28 @@ pub trait RovLoop {
     fn plant_mut(&mut self) -> &mut RovPlant;
     /// The record of a completed physics step, added to `tally`.
     fn end_into(&mut self, command: &Self::Command, step: &PlantStep, tally: &mut SubstepTally<Self::Record>);
+
+    /// The Paper B base under the agent, if any (the lane driver updates it in
+    /// lanes). A loop that has one must implement `base_mut`, `base_target`,
+    /// `hold_terms` and `held_command` too: the defaults are those of a loop without a base.
+    fn base(&self) -> Option<&RovController> {
+        None
+    }
+    /// The same, to return the states the lane driver advanced.
+    fn base_mut(&mut self) -> Option<&mut RovController> {
+        None
+    }
+    /// `begin` up to the base's update: applies what the residual changes in the
+    /// base, and returns the target when an update is due at this physics step.
+    fn base_target(&mut self, _residual: &Self::Residual) -> Option<RovRefPoint> {
+        None
+    }
+    /// Holds the base's terms of this physics step's update.
+    fn hold_terms(&mut self, _terms: RovControlTerms) {}
+    /// `begin` after the base's update: the command from the held terms.
+    fn held_command(&mut self, residual: &Self::Residual) -> Result<Self::Command, Diverged> {
+        self.begin(residual)
+    }
 }
 
 /// `substeps` physics steps of every loop (at most [`LANES`]), each recorded in its
@@ -49,14 +75,51 @@ pub fn substeps_lanes<L: RovLoop>(
     live[..n].fill(true);
     let mut commands = [L::Command::default(); LANES];
     let mut steps = [PlantStep::default(); LANES];
+    // The bases of one shape update together in lanes; any other updates alone in `begin`.
+    let mut base = {
+        let mut controllers: [Option<&RovController>; LANES] = [None; LANES];
+        for k in 0..n {
+            controllers[k] = loops[k].base();
+        }
+        RovLanes::gather(&controllers)
+    };
     for _ in 0..substeps {
+        let mut in_lanes = [false; LANES];
+        if let Some(b) = base.as_mut() {
+            let mut inputs = RovInputs::default();
+            for k in 0..n {
+                if !(live[k] && b.is_member(k)) {
+                    continue;
+                }
+                in_lanes[k] = true;
+                if let Some(target) = loops[k].base_target(&residuals[k]) {
+                    let state = *loops[k].plant_mut().state();
+                    if let Some(c) = loops[k].base() {
+                        inputs.set(k, c, &state, &target);
+                    }
+                }
+            }
+            if inputs.any() {
+                let terms = b.update(kernel, &inputs);
+                for k in 0..n {
+                    if inputs.is_due(k) {
+                        loops[k].hold_terms(terms[k]);
+                    }
+                }
+            }
+        }
         let mut x = [[0.0; LANES]; 8];
         let mut force = [[0.0; LANES]; 4];
         for k in 0..n {
             if !live[k] {
                 continue;
             }
-            match loops[k].begin(&residuals[k]) {
+            let command = if in_lanes[k] {
+                loops[k].held_command(&residuals[k])
+            } else {
+                loops[k].begin(&residuals[k])
+            };
+            match command {
                 Ok(command) => {
                     commands[k] = command;
                     let plant = loops[k].plant_mut();
@@ -95,6 +158,13 @@ pub fn substeps_lanes<L: RovLoop>(
         }
         if !live.contains(&true) {
             break;
+        }
+    }
+    if let Some(b) = base.as_ref() {
+        for k in 0..n {
+            if let Some(c) = loops[k].base_mut() {
+                b.write_back(k, c);
+            }
         }
     }
 }

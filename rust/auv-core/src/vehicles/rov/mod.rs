@@ -3,6 +3,7 @@
 
 pub mod allocation;
 pub mod control;
+pub mod control_lanes;
 pub mod disturbance;
 pub mod fuzzy;
 pub mod lanes;
