@@ -191,13 +191,20 @@ fn non_finite_base_commands_end_episodes_as_on_the_scalar_path() {
     assert!(ended > 0);
 }
 
-#[test]
-fn a_group_with_a_base_of_another_shape_steps_plant_by_plant() {
-    // Env 2's controller, restored from a hand-edited state, has a 16 x 5 grid: beyond
-    // the lane buffers, so it updates alone and its group leaves the whole-step kernel.
-    let proto = depth(r#"{"base_controller": "ct-aftc-dzc"}"#, "randomized");
+/// Batches of `proto` on the scalar path and the lane kernel, reset alike, then
+/// restored from the scalar one's state as `edit` changes it; stepped `steps` times,
+/// their states compared after each step. Returns the lane batch's final state.
+fn compare_edited<E: EnvCore + serde::Serialize + serde::de::DeserializeOwned>(
+    proto: E,
+    edit: impl Fn(&mut serde_json::Value),
+    same_config: impl Fn(&E, &E) -> bool + Copy,
+    steps: usize,
+) -> serde_json::Value
+where
+    E::Info: serde::Serialize + serde::de::DeserializeOwned,
+{
     let a = proto.action_dim();
-    let mut batches: Vec<Batch<DepthEnv>> = [None, Some(Kernel::detect())]
+    let mut batches: Vec<Batch<E>> = [None, Some(Kernel::detect())]
         .into_iter()
         .map(|kernel| {
             let mut b = Batch::new(proto.clone(), LANES, AutoresetMode::NextStep, None, 1).unwrap();
@@ -207,15 +214,12 @@ fn a_group_with_a_base_of_another_shape_steps_plant_by_plant() {
         })
         .collect();
     let mut state: serde_json::Value = serde_json::from_str(&batches[0].state_json().unwrap()).unwrap();
-    let aftc = &mut state[2][0]["episode"]["lp"]["base"]["controller"]["aftc"];
-    aftc["grid"]["centers"][0] = serde_json::json!((0..16).map(|i| f64::from(i) / 4.0 - 2.0).collect::<Vec<_>>());
-    aftc["theta"] = serde_json::json!(vec![0.0; 80]);
-    aftc["xi"] = serde_json::json!(vec![0.0; 80]);
+    edit(&mut state);
     let edited = state.to_string();
     for b in batches.iter_mut() {
-        b.set_state_json(&edited, |x, y| x.config() == y.config()).unwrap();
+        b.set_state_json(&edited, same_config).unwrap();
     }
-    for k in 0..40 {
+    for k in 0..steps {
         let act = actions(k, LANES, a);
         for b in batches.iter_mut() {
             b.step(&act).unwrap();
@@ -226,10 +230,43 @@ fn a_group_with_a_base_of_another_shape_steps_plant_by_plant() {
             "step {k}"
         );
     }
-    // The edit took: env 2 still holds its 16 x 5 parameters.
-    let after: serde_json::Value = serde_json::from_str(&batches[1].state_json().unwrap()).unwrap();
+    serde_json::from_str(&batches[1].state_json().unwrap()).unwrap()
+}
+
+#[test]
+fn an_rov_group_with_a_base_of_another_shape_updates_it_alone() {
+    // Env 5's AFSMC, restored from a hand-edited state, has 3 sets per channel: not
+    // a member of the others' lane group, so it updates alone.
+    let proto = rov(r#"{"base_controller": "afsmc"}"#, "case1");
+    let edit = |state: &mut serde_json::Value| {
+        for tsk in state[5][0]["episode"]["lp"]["base"]["controller"]["fuzzy"]
+            .as_array_mut()
+            .unwrap()
+        {
+            tsk["centers"] = serde_json::json!([-1.0, 0.0, 1.0]);
+            tsk["d_hat"] = serde_json::json!([0.0, 0.0, 0.0]);
+            tsk["psi"] = serde_json::json!([0.0, 0.0, 0.0]);
+        }
+    };
+    let after = compare_edited(proto, edit, |x, y| x.config() == y.config(), 30);
+    let centers = &after[5][0]["episode"]["lp"]["base"]["controller"]["fuzzy"][0]["centers"];
+    assert_eq!(centers.as_array().map(Vec::len), Some(3), "the edit took");
+}
+
+#[test]
+fn a_group_with_a_base_of_another_shape_steps_plant_by_plant() {
+    // Env 2's controller, restored from a hand-edited state, has a 16 x 5 grid: beyond
+    // the lane buffers, so it updates alone and its group leaves the whole-step kernel.
+    let proto = depth(r#"{"base_controller": "ct-aftc-dzc"}"#, "randomized");
+    let edit = |state: &mut serde_json::Value| {
+        let aftc = &mut state[2][0]["episode"]["lp"]["base"]["controller"]["aftc"];
+        aftc["grid"]["centers"][0] = serde_json::json!((0..16).map(|i| f64::from(i) / 4.0 - 2.0).collect::<Vec<_>>());
+        aftc["theta"] = serde_json::json!(vec![0.0; 80]);
+        aftc["xi"] = serde_json::json!(vec![0.0; 80]);
+    };
+    let after = compare_edited(proto, edit, |x, y| x.config() == y.config(), 40);
     let theta = &after[2][0]["episode"]["lp"]["base"]["controller"]["aftc"]["theta"];
-    assert_eq!(theta.as_array().map(Vec::len), Some(80));
+    assert_eq!(theta.as_array().map(Vec::len), Some(80), "the edit took");
 }
 
 #[test]
