@@ -79,4 +79,7 @@ def test_benchmark_scaling_quick_mode_plots_both_thread_counts(tmp_path):
     m = data["medians"]
     for key in ("physics", "controller_ratio", "simd_speedup[none]", "rust_native_s_per_step"):
         assert np.isfinite(m[key]) and m[key] > 0, key
+    # A difference of two timings: its sign is noise at quick sizes.
+    for key in ("controller_update_ns", "controller_ratio_floor"):
+        assert np.isfinite(m[key]), key
     assert data["kernel"] == "scalar" or "-lanes8-" in data["kernel"]

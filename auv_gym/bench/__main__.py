@@ -33,6 +33,7 @@ TARGETS = {
 }
 PHYSICS = "none, 1 thread, auto"
 CONTROLLER = "ct-aftc-dzc, 1 thread, auto"
+CONTROLLER_2MS = "ct-aftc-dzc at 2 ms, 1 thread, auto"
 # ROVPositioning-v0 case1 (no controller, and Paper B's AFSMC), 1 thread, both paths.
 ROV_BASES = ("none", "afsmc")
 
@@ -83,6 +84,12 @@ def measure_round(s: dict[str, Any], n: int, reps: int) -> dict[str, float]:
         out[f"ns_per_env_substep[{key}]"] = batch.time_native_steps(reps) / (reps * n * 50) * 1e9
     out["physics"] = out[f"ns_per_env_substep[{PHYSICS}]"]
     out["controller_ratio"] = out[f"ns_per_env_substep[{CONTROLLER}]"] / out["physics"]
+    # Halving the update rate halves the controller's share: twice the difference is one
+    # update's cost, and physics plus that cost bounds the ratio from below (whatever
+    # the rest of the step costs).
+    slow = out[f"ns_per_env_substep[{CONTROLLER_2MS}]"]
+    out["controller_update_ns"] = 2 * (out[f"ns_per_env_substep[{CONTROLLER}]"] - slow)
+    out["controller_ratio_floor"] = (out["physics"] + out["controller_update_ns"]) / out["physics"]
     for base in ("none", "ct-aftc-dzc", *(f"rov {b}" for b in ROV_BASES)):
         scalar, lanes = (out[f"ns_per_env_substep[{base}, 1 thread, {k}]"] for k in ("scalar", "auto"))
         out[f"simd_speedup[{base}]"] = scalar / lanes
@@ -118,6 +125,9 @@ def build(n: int) -> dict[str, Any]:
                 v = AUVDepthVectorEnv(n, scenario="paper", base_controller=base, threads=threads, kernel=kernel)
                 v.reset(seed=0)
                 s["physics"][f"{base}, {threads} thread{'s' if threads > 1 else ''}, {kernel}"] = v
+    v = AUVDepthVectorEnv(n, scenario="paper", base_controller="ct-aftc-dzc", controller={"period": 0.002})
+    v.reset(seed=0)
+    s["physics"][CONTROLLER_2MS] = v
     for base in ROV_BASES:
         for kernel in ("auto", "scalar"):
             v = ROVPositioningVectorEnv(n, scenario="case1", base_controller=base, kernel=kernel)
@@ -313,6 +323,13 @@ def report(result: dict[str, Any]) -> str:
     for key, value in m.items():
         if key.startswith("simd_speedup"):
             lines.append(f"| SIMD speed-up, scalar / lanes, {key[len('simd_speedup') + 1:-1]}, 1 thread | {value:.2f}x |")
+    if "controller_update_ns" in m:
+        lines.append(
+            f"| one ct-aftc-dzc update, ns per env (2 x (1 ms - 2 ms update period rows)) | {m['controller_update_ns']:.1f} |"
+        )
+        lines.append(
+            f"| controller ratio floor, (physics + one update) / physics | {m['controller_ratio_floor']:.2f}x |"
+        )
     lines.append("")
     lines.append(
         f"single env step: Rust via gymnasium.make {m['rust_env_s_per_step'] * 1e6:.2f} us, inside Rust "
