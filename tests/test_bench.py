@@ -52,8 +52,10 @@ def test_benchmark_quick_mode_writes_its_figures(tmp_path, capsys):
 
     assert main(["--quick", "--json", str(tmp_path / "bench.json")]) == 0
     data = json.loads((tmp_path / "bench.json").read_text())
-    for key in ("G1", "G2", "G3", "G4", "G6"):
-        assert np.isfinite(data["medians"][key]) and data["medians"][key] > 0
+    for key in ("G1", "G2", "G4", "G6"):
+        assert np.isfinite(data["medians"][key]) and data["medians"][key] > 0, key
+    # G3's numerator is a difference of two timings: its sign is noise at quick sizes.
+    assert np.isfinite(data["medians"]["G3"])
     assert any(k.startswith("ns_per_env_substep") for k in data["medians"])
     assert "QUICK" in capsys.readouterr().out
 
