@@ -254,6 +254,47 @@ fn an_rov_group_with_a_base_of_another_shape_updates_it_alone() {
 }
 
 #[test]
+fn an_rov_base_with_descending_centres_in_a_hand_edited_state_updates_alone() {
+    // The lane memberships assume ascending centres (what the configuration checks);
+    // a state edited to reverse them is stepped as the scalar code steps it.
+    let proto = rov(r#"{"base_controller": "afsmc"}"#, "case1");
+    let edit = |state: &mut serde_json::Value| {
+        for tsk in state[3][0]["episode"]["lp"]["base"]["controller"]["fuzzy"]
+            .as_array_mut()
+            .unwrap()
+        {
+            let mut c: Vec<f64> = tsk["centers"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            c.reverse();
+            tsk["centers"] = serde_json::json!(c);
+        }
+    };
+    compare_edited(proto, edit, |x, y| x.config() == y.config(), 30);
+}
+
+#[test]
+fn a_depth_base_with_descending_centres_in_a_hand_edited_state_updates_alone() {
+    // Reversed centres (which the configuration rejects) neither panic nor join the lanes.
+    let proto = depth(r#"{"base_controller": "ct-aftc-dzc"}"#, "randomized");
+    let edit = |state: &mut serde_json::Value| {
+        let centers = &mut state[4][0]["episode"]["lp"]["base"]["controller"]["aftc"]["grid"]["centers"][1];
+        let mut c: Vec<f64> = centers
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        c.reverse();
+        *centers = serde_json::json!(c);
+    };
+    compare_edited(proto, edit, |x, y| x.config() == y.config(), 30);
+}
+
+#[test]
 fn a_group_with_a_base_of_another_shape_steps_plant_by_plant() {
     // Env 2's controller, restored from a hand-edited state, has a 16 x 5 grid: beyond
     // the lane buffers, so it updates alone and its group leaves the whole-step kernel.

@@ -12,7 +12,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::control::{RovBaseController, RovControlTerms, RovController};
-use super::fuzzy::MAX_SETS;
+use super::fuzzy::{check_centers, MAX_SETS};
 use super::model::{wrap_angle, RovState};
 use crate::processes::pose_reference::RovRefPoint;
 use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
@@ -31,10 +31,15 @@ impl Shape {
         let sets = match &c.fuzzy {
             None => None,
             Some(f) => {
+                // The lane memberships assume what the configuration checks: 2 to
+                // MAX_SETS finite, strictly ascending centres.
                 let n = f[0].centers.len();
-                let fits = f
-                    .iter()
-                    .all(|t| t.centers.len() == n && t.d_hat.len() == n && t.psi.len() == n);
+                let fits = f.iter().all(|t| {
+                    t.centers.len() == n
+                        && t.d_hat.len() == n
+                        && t.psi.len() == n
+                        && check_centers("centers", &t.centers).is_ok()
+                });
                 if !(fits && (2..=MAX_SETS).contains(&n)) {
                     return None;
                 }
@@ -347,7 +352,11 @@ fn tsk_step<S: pulp::Simd>(
     let (zero, one) = (V::splat(simd, 0.0), V::splat(simd, 1.0));
     let inf = V::splat(simd, f64::INFINITY);
     let n = sets.max(2);
-    let c: [V<S>; MAX_SETS] = std::array::from_fn(|j| V::load(simd, &t.centers[i][j], chunk));
+    // No closures in lane code: one not inlined loses the dispatched instruction set.
+    let mut c = [zero; MAX_SETS];
+    for j in 0..MAX_SETS {
+        c[j] = V::load(simd, &t.centers[i][j], chunk);
+    }
     let (first, last) = (c[0], c[n - 1]);
     // `memberships`: s <= first: the first set; s >= last: the last; between, the
     // window [c_k, c_k+1) holding s splits 1 between its two sets; NaN: none.

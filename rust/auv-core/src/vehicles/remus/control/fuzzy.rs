@@ -53,7 +53,9 @@ impl GaussianGrid {
         let c = &self.centers[k];
         let lo = c.first().copied().unwrap_or(0.0);
         let hi = c.last().copied().unwrap_or(0.0);
-        let v = x.clamp(lo, hi);
+        // f64::clamp panics unless lo <= hi, which the configuration guarantees and a
+        // hand-edited restored state may break: such a grid is evaluated unclamped.
+        let v = if lo <= hi { x.clamp(lo, hi) } else { x };
         for (o, ci) in out.iter_mut().zip(c) {
             *o = (-((v - ci) / self.sigma[k]).powi(2)).exp();
         }

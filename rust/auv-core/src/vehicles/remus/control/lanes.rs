@@ -29,12 +29,18 @@ struct Shape {
 
 /// At most [`MAX_SETS`] sets per input of the trajectory compensator's grid (what
 /// the configuration allows), with one parameter and one basis value per rule: the
-/// lane kernel's fixed-size buffers. A controller restored from a hand-edited state
-/// may break this; it then updates alone.
+/// lane kernel's fixed-size buffers, and finite, ascending centres. A controller
+/// restored from a hand-edited state may break this; it then updates alone.
 fn fits(c: &PaperAController) -> bool {
     c.aftc.as_ref().is_none_or(|a| {
         let (n1, n2) = (a.grid.centers[0].len(), a.grid.centers[1].len());
-        n1 <= MAX_SETS && n2 <= MAX_SETS && a.theta.len() == n1 * n2 && a.xi.len() == n1 * n2
+        // The lane clamp assumes what the configuration checks: finite, ascending centres.
+        let ascending = |c: &[f64]| c.iter().all(|v| v.is_finite()) && c.windows(2).all(|w| w[0] < w[1]);
+        n1 <= MAX_SETS
+            && n2 <= MAX_SETS
+            && a.theta.len() == n1 * n2
+            && a.xi.len() == n1 * n2
+            && a.grid.centers.iter().all(|c| ascending(c))
     })
 }
 
@@ -121,6 +127,9 @@ pub struct LaneInputs {
 impl LaneInputs {
     /// Lane `l` updates `c` for `state` tracking `target`.
     pub fn set(&mut self, l: usize, c: &PaperAController, state: &RemusState, target: &DepthTarget) {
+        if l >= LANES {
+            return;
+        }
         self.set_due(l, c, target);
         for i in 0..6 {
             self.state[i].0[l] = state[i];

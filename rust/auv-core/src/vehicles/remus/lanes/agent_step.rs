@@ -1,6 +1,7 @@
 //! A whole agent step in lanes: the state, the carried trig, a sinusoidal
 //! disturbance and the step statistics stay in lanes across the physics steps and
-//! are written back at the end (a random disturbance is drawn per episode). The
+//! are written back at the end (a random disturbance is drawn by each episode's own
+//! process at every physics step). The
 //! command is either the same at every physics step (no controller) or the Paper A
 //! base's, updated in lanes when due, plus the residual's force, through the
 //! saturation and the dead zone in lanes. Masks are lanes of 1.0 (set) and 0.0.
@@ -101,7 +102,10 @@ impl<L: RemusLoop> LaneOp for AgentStep<'_, '_, L> {
             tallies,
             c,
         } = self;
-        let n = loops.len().min(tallies.len()).min(LANES);
+        let mut n = loops.len().min(tallies.len()).min(LANES);
+        if let Commands::Base { residuals, .. } = &commands {
+            n = n.min(residuals.len());
+        }
         let zero = F64x::splat(0.0);
         let one = F64x::splat(1.0);
         let mut st = LaneState {
@@ -144,8 +148,8 @@ impl<L: RemusLoop> LaneOp for AgentStep<'_, '_, L> {
         let mut force = [zero; 3];
         let mut anti_windup = zero;
         let mut updated = [false; LANES];
-        // Lanes whose disturbance is drawn per episode (uniform, Gauss-Markov) and a
-        // mask of them; lanes with a sinusoid.
+        // Lanes whose disturbance each episode's process draws (uniform, Gauss-Markov)
+        // and a mask of them; lanes with a sinusoid.
         let mut drawn = [false; LANES];
         let mut drawn_mask = zero;
         let mut sinusoid = [false; LANES];

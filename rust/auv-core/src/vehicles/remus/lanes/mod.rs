@@ -57,8 +57,10 @@ pub trait RemusLoop {
     fn set_baselines(&mut self, command: [f64; 3], applied: [f64; 3]);
 
     /// The Paper A base under the agent, if any (the lane driver gathers it). A loop
-    /// that has one must implement `base_mut`, `base_target`, `hold_terms` and
-    /// `held_command` too: the defaults are those of a loop without a base.
+    /// that has one must implement `base_mut`, `base_target`, `hold_terms`,
+    /// `held_command`, `held_terms` and `residual_force` too, with `held_command` the
+    /// held terms' command plus the residual force (the whole-step kernel computes it
+    /// so): the defaults are those of a loop without a base.
     fn base(&self) -> Option<&PaperAController> {
         None
     }
