@@ -111,9 +111,9 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         max_episode_steps: extra truncation after this many steps (as ``TimeLimit``).
         threads: worker threads across envs (1 = the calling thread only).
         kernel: ``"auto"`` (default) steps groups of 8 envs together on the env's SIMD
-            lane kernel (REMUS: the plant and the Paper A controllers; ROV: the RK4
-            step) under the widest
-            instruction set the CPU has; ``"avx512"``, ``"avx2"`` or ``"portable"``
+            lane kernel (REMUS: the whole agent step, Paper A controllers included;
+            ROV: the RK4 step and the SMC/AFSMC) under the widest instruction set the
+            CPU has; ``"avx512"``, ``"avx2"`` or ``"portable"``
             (the lanes without SIMD) pick one; ``"scalar"`` is the one-env-at-a-time
             reference path. All are bit-identical. :attr:`kernel` says which path
             runs (e.g. ``"remus-lanes8-avx512"``, ``"rov-lanes8-avx512"``).
