@@ -4,8 +4,8 @@
 # strongest tuned classical controller) for three seeds at a reduced budget, compare
 # them with every classical controller, the tuned presets and the oracle on the v2
 # test suites and write the reports (runs/main/compare_fair*/report.md).
-# About 6 to 7 minutes on 2 CPU cores from a fresh clone once torch is cached (375 s,
-# 395 s and 428 s measured on 2026-12-15).
+# About 6 to 7 minutes on 2 CPU cores from a fresh clone once torch is cached (371 s,
+# 375 s, 395 s and 428 s measured on 2026-12-15).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/python-env.sh
