@@ -125,6 +125,11 @@ impl RovInputs {
     pub fn any(&self) -> bool {
         self.due.contains(&true)
     }
+
+    /// No lane updates (the other inputs stay: lanes that are not due are dropped).
+    pub fn clear_due(&mut self) {
+        (self.due, self.due_mask) = ([false; LANES], F64x::splat(0.0));
+    }
 }
 
 /// The terms of one update, per lane.

@@ -83,10 +83,11 @@ pub fn substeps_lanes<L: RovLoop>(
         }
         RovLanes::gather(&controllers)
     };
+    let mut inputs = RovInputs::default();
     for _ in 0..substeps {
         let mut in_lanes = [false; LANES];
         if let Some(b) = base.as_mut() {
-            let mut inputs = RovInputs::default();
+            inputs.clear_due();
             for k in 0..n {
                 if !(live[k] && b.is_member(k)) {
                     continue;

@@ -154,10 +154,11 @@ pub fn substeps_lanes<L: RemusLoop>(
     live[..n].fill(true);
     let mut commands = [[0.0; 3]; LANES];
     let mut subs = [Substep::default(); LANES];
+    let mut inputs = LaneInputs::default();
     for _ in 0..substeps {
         let mut in_lanes = [false; LANES];
         if let Some(b) = base.as_mut() {
-            let mut inputs = LaneInputs::default();
+            inputs.clear_due();
             for k in 0..n {
                 if !(live[k] && b.is_member(k)) {
                     continue;
