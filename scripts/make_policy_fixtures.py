@@ -60,7 +60,7 @@ def sac_run(folder: Path) -> Path:
 def write(name: str, run_dir: Path, seed: int) -> None:
     from safetensors.numpy import save_file
 
-    from training.algos import load_model
+    from training.agents.algorithms import load_model
     from training.export import export, load_normalizer
 
     dest = OUT / name

@@ -42,7 +42,7 @@ def make_run(folder: Path, algo: str, saturate: bool, normalize: bool = True) ->
     import torch
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from training.algos import algo_class
+    from training.agents.algorithms import algo_class
 
     venv = VecNormalize(DummyVecEnv([lambda: gym.make(ENV_ID, **ENV_KWARGS)]), gamma=0.99)
     rng = np.random.default_rng({"ppo": 1, "sac": 2, "tqc": 3}[algo])
@@ -76,7 +76,7 @@ class Reference:
     """SB3 on a run folder: ``predict(normalize(obs), deterministic=True)``."""
 
     def __init__(self, run_dir: Path) -> None:
-        from training.algos import load_model
+        from training.agents.algorithms import load_model
         from training.export import load_normalizer
 
         self.model, self.run, stats = load_model(run_dir)

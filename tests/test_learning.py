@@ -13,7 +13,7 @@ import pytest
 pytest.importorskip("stable_baselines3")  # CI installs the train extra
 
 from auv_gym.registry import SPECS  # noqa: E402
-from training.algos import ALGOS, load_model  # noqa: E402
+from training.agents.algorithms import ALGOS, load_model  # noqa: E402
 
 BASES = {"AUVDepth-v1": "ct-aftc-tuned", "ROVPositioning-v1": "afsmc-tuned"}
 TINY = {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
@@ -22,7 +22,7 @@ TINY = {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
 
 
 def tiny_train(out, env_id, algo, mode, timesteps=512, **kw):
-    from training.train import train
+    from training.agents.train import train
 
     return train(out, env_id=env_id, base=BASES[env_id], residual_mode=mode, algo=algo, timesteps=timesteps,
                  overrides={**TINY[algo], "n_envs": 2}, eval_cases=1, eval_freq=256, checkpoint_freq=256, **kw)
@@ -42,7 +42,7 @@ def test_every_algorithm_and_mode_trains_and_reloads(tmp_path, env_id, algo, mod
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_an_interrupted_run_resumes_to_its_target(tmp_path, algo):
-    from training.train import train
+    from training.agents.train import train
 
     run = tiny_train(tmp_path / "run", "AUVDepth-v1", algo, "gains", timesteps=512)
     record = json.loads((run / "run.json").read_text())
@@ -60,7 +60,7 @@ def test_an_interrupted_run_resumes_to_its_target(tmp_path, algo):
 
 
 def test_off_policy_warmup_acts_around_the_base(tmp_path):
-    from training.algos import algo_class, with_base_warmup
+    from training.agents.algorithms import algo_class, with_base_warmup
 
     cls = with_base_warmup(algo_class("sac"), noise=0.05, seed=3)
     env = gym.make("AUVDepth-v1", base_controller="ct-aftc-tuned", residual_mode="gains")
@@ -100,9 +100,10 @@ def test_tune_runs_on_a_tiny_budget_and_resumes_from_its_storage(tmp_path):
     import optuna
 
     from training import tune
+    from training.agents import hyperparameters
 
     yml = tmp_path / "ppo.yml"
-    yml.write_text((tune.hyperparams.default_file("ppo")).read_text())
+    yml.write_text(hyperparameters.default_file("ppo").read_text())
     argv = ["--env", "AUVDepth-v1", "--algo", "ppo", "--residual-mode", "gains", "--timesteps", "512",
             "--cases", "1", "--startup", "1", "--out", str(tmp_path / "study"), "--hyperparams", str(yml)]
     assert tune.main([*argv, "--trials", "2"]) == 0
@@ -115,13 +116,13 @@ def test_tune_runs_on_a_tiny_budget_and_resumes_from_its_storage(tmp_path):
     assert len(study.trials) == 3, "the second call resumed the study and added one trial"
     best = study.best_trial
     assert best.user_attrs["base_scores"]["tracking"] > 0 and np.isfinite(best.value)
-    from training import hyperparams
+    from training.agents import hyperparameters
 
-    params = hyperparams.load("AUVDepth-v1", True, yml, mode="gains")
+    params = hyperparameters.load("AUVDepth-v1", True, yml, mode="gains")
     assert params["provenance"]["trial"] == best.number and params["provenance"]["suite"] == "depth-val-v2"
     assert params["learning_rate"] == best.params["learning_rate"]
     assert "residual" in params["env_kwargs"] and "reward" in params["env_kwargs"]
-    assert hyperparams.load("AUVDepth-v1", True, yml, mode="force").get("provenance") is None
+    assert hyperparameters.load("AUVDepth-v1", True, yml, mode="force").get("provenance") is None
 
 
 def test_tune_refuses_a_test_suite():
@@ -156,7 +157,7 @@ def test_rov_trains_end_to_end_and_compares(tmp_path):
 
 
 def test_params_overrides_parse_yaml_values():
-    from training.hyperparams import parse_overrides
+    from training.agents.hyperparameters import parse_overrides
 
     assert parse_overrides(["learning_rate=1e-4", "gamma=0.98", "policy_kwargs=dict(net_arch=[32])"]) == {
         "learning_rate": 1e-4, "gamma": 0.98, "policy_kwargs": {"net_arch": [32]}}

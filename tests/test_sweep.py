@@ -83,7 +83,7 @@ def test_a_trial_trains_the_model_training_train_trains(grid, tmp_path):
     import torch
     from stable_baselines3 import PPO
 
-    from training.train import train
+    from training.agents.train import train
 
     out, _, _ = grid
     direct = train(tmp_path / "direct", env_id="AUVDepth-v1", base="ct-aftc-tuned", residual_mode="force", seed=1,
@@ -157,10 +157,11 @@ def test_tune_runs_its_optuna_search_on_ray(cluster, tmp_path):
 
     import optuna
 
-    from training import hyperparams, tune
+    from training import tune
+    from training.agents import hyperparameters
 
     yml = tmp_path / "ppo.yml"
-    shutil.copy(hyperparams.default_file("ppo"), yml)
+    shutil.copy(hyperparameters.default_file("ppo"), yml)
     # --startup 2: no trial is stopped early (the median rule waits for 2 others).
     assert tune.main(["--ray", "--jobs", "2", "--trials", "2", "--timesteps", "512", "--cases", "1", "--startup", "2",
                       "--out", str(tmp_path), "--write", "--hyperparams", str(yml)]) == 0

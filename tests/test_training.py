@@ -23,7 +23,7 @@ SHIPPED_CHECKSUMS = {
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
-    from training.train import train
+    from training.agents.train import train
 
     out = tmp_path_factory.mktemp("run") / "residual-s0"
     train(out, base="ct-aftc-dzc", seed=0, timesteps=1024, eval_cases=2, eval_freq=512, checkpoint_freq=1024)
@@ -45,7 +45,7 @@ def test_resume_continues_the_timestep_count(tiny_run, tmp_path):
 
     from stable_baselines3 import PPO
 
-    from training.train import train
+    from training.agents.train import train
 
     copy = tmp_path / "resumed"
     shutil.copytree(tiny_run, copy)
@@ -60,7 +60,7 @@ def test_same_seed_same_model(tmp_path):
     import torch
     from stable_baselines3 import PPO
 
-    from training.train import train
+    from training.agents.train import train
 
     params = []
     for name in ("a", "b"):
@@ -176,14 +176,14 @@ def test_pipeline_smoke_fair_and_its_continuation(tmp_path):
 
 
 def test_hyperparams_resolve_the_residual_overrides():
-    from training import hyperparams
+    from training.agents import hyperparameters
 
-    scratch = hyperparams.load("AUVDepth-v0", residual=False)
-    residual = hyperparams.load("AUVDepth-v0", residual=True)
+    scratch = hyperparameters.load("AUVDepth-v0", residual=False)
+    residual = hyperparameters.load("AUVDepth-v0", residual=True)
     assert "log_std_init" not in scratch["policy_kwargs"] and residual["policy_kwargs"]["log_std_init"] == -2.0
-    assert "n_envs" not in hyperparams.algo_kwargs(residual)
+    assert "n_envs" not in hyperparameters.algo_kwargs(residual)
     with pytest.raises(KeyError):
-        hyperparams.load("CartPole-v1", residual=False)
+        hyperparameters.load("CartPole-v1", residual=False)
 
 
 def test_suite_type_is_immutable_record():

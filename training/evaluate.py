@@ -92,7 +92,7 @@ class LearnedPolicy(Policy):
     uses the validation-selected model."""
 
     def __init__(self, label: str, run_dir: Path, best: bool = True) -> None:
-        from training.algos import load_model
+        from training.agents.algorithms import load_model
 
         run_dir = Path(run_dir)
         self.model, run, stats = load_model(run_dir, best)

@@ -138,7 +138,7 @@ def export(run_dir: Path, out: Path, best: bool = True, onnx: bool = True) -> Pa
     from safetensors.numpy import save_file
 
     import auv_gym
-    from training.algos import load_model, model_files, run_algo
+    from training.agents.algorithms import load_model, model_files, run_algo
 
     run_dir = Path(run_dir)
     out = Path(out)

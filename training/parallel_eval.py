@@ -25,7 +25,7 @@ from auv_gym.suite import Case, Suite
 def _run_files(run_dir: Path, best: bool) -> dict[str, bytes]:
     """The files of a run folder that ``LearnedPolicy(label, folder, best)`` reads, by
     relative path (the model ``model_files`` picks, its statistics, run.json)."""
-    from training.algos import model_files
+    from training.agents.algorithms import model_files
 
     run_dir = Path(run_dir)
     model, stats = model_files(run_dir, best)

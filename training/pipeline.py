@@ -71,7 +71,7 @@ STUDIES = {"v0": (V0, V0_BUDGETS), "fair": (FAIR, FAIR_BUDGETS)}
 
 
 def _train(task: tuple[str, Variant, int, int, int, int]) -> str:
-    from training.train import train
+    from training.agents.train import train
 
     out, v, seed, timesteps, eval_cases, eval_freq = task
     path = Path(out)

@@ -52,8 +52,8 @@ import numpy as np
 import yaml
 
 from auv_gym import registry
-from training import hyperparams
-from training.algos import ALGOS
+from training.agents import hyperparameters
+from training.agents.algorithms import ALGOS
 
 VARIANT_KEYS = {
     "env_id": "AUVDepth-v1",
@@ -116,7 +116,7 @@ def _variant(name: str, given: dict[str, Any]) -> dict[str, Any]:
         spec.residual(v["residual_mode"])  # a ConfigError names the env's modes
     overrides = dict(v["overrides"] or {})
     if isinstance(overrides.get("policy_kwargs"), str):  # the YAML files' dict(...) strings
-        overrides.update(hyperparams.parse_overrides([f"policy_kwargs={overrides['policy_kwargs']}"]))
+        overrides.update(hyperparameters.parse_overrides([f"policy_kwargs={overrides['policy_kwargs']}"]))
     v["overrides"], v["env_kwargs"] = overrides, dict(v["env_kwargs"] or {})
     for key in ("timesteps", "eval_cases", "eval_freq", "checkpoint_freq", "report_freq"):
         if v[key] is not None:
@@ -140,7 +140,7 @@ def trainable(config: dict[str, Any]) -> None:
     import torch
     from ray import tune
 
-    from training.train import train
+    from training.agents.train import train
 
     torch.set_num_threads(1)
     v, seed = config["variants"][config["variant"]], int(config["seed"])
@@ -164,8 +164,8 @@ def trainable(config: dict[str, Any]) -> None:
 
 
 def _params(v: dict[str, Any]) -> dict[str, Any]:
-    path = hyperparams.default_file(v["algo"])
-    return {**hyperparams.load(v["env_id"], residual=v["base"] is not None, path=path, mode=v["residual_mode"]),
+    path = hyperparameters.default_file(v["algo"])
+    return {**hyperparameters.load(v["env_id"], residual=v["base"] is not None, path=path, mode=v["residual_mode"]),
             **v["overrides"]}
 
 
@@ -190,15 +190,12 @@ def _ReportCallback(run: Path, every: int):
     from ray import tune
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from training.train import _save_state
+    from training.agents.resume import save_progress
 
     class ReportCallback(BaseCallback):
         def _on_step(self) -> bool:
             if self.n_calls % every == 0:
-                _save_state(self.model, run)
-                record = json.loads((run / "run.json").read_text())
-                record["completed_timesteps"] = int(self.num_timesteps)
-                (run / "run.json").write_text(json.dumps(record, indent=2))
+                save_progress(self.model, run)
                 tune.report({**run_metrics(run), "done": False},
                             checkpoint=tune.Checkpoint.from_directory(str(run)))
             return True

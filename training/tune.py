@@ -33,8 +33,8 @@ import numpy as np
 
 from auv_gym import registry
 from auv_gym.suite import Suite, load_suite
-from training import hyperparams
-from training.algos import ALGOS, OFF_POLICY
+from training.agents import hyperparameters
+from training.agents.algorithms import ALGOS, OFF_POLICY
 from training.evaluate import ClassicalPolicy, Policy, case_metrics, run_case
 
 STRONGEST_BASE = {"AUVDepth-v1": "ct-aftc-tuned", "ROVPositioning-v1": "afsmc-tuned"}
@@ -169,7 +169,7 @@ def _worker(args: argparse.Namespace, worker: int) -> None:
     """One process's share of the trials (workers share the study's storage)."""
     import optuna
 
-    from training.train import train
+    from training.agents.train import train
 
     study = _study(args, worker)
     suite = load_suite(args.suite)
@@ -202,7 +202,7 @@ def _worker(args: argparse.Namespace, worker: int) -> None:
 
 
 def _n_envs(args: argparse.Namespace) -> int:
-    return int(hyperparams.load(args.env, True, hyperparams.default_file(args.algo), args.residual_mode)["n_envs"])
+    return int(hyperparameters.load(args.env, True, hyperparameters.default_file(args.algo), args.residual_mode)["n_envs"])
 
 
 def write_best(args: argparse.Namespace, study: Any) -> dict[str, Any]:
@@ -267,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     spec = registry.spec(args.env)
     spec.residual(args.residual_mode)
     args.base = args.base or STRONGEST_BASE[args.env]
-    args.hyperparams = args.hyperparams or hyperparams.default_file(args.algo)
+    args.hyperparams = args.hyperparams or hyperparameters.default_file(args.algo)
     args.suite = args.suite or spec.suites["val"]
     if "-val-" not in args.suite:
         p.error(f"--suite must be a validation suite (a name with -val-), got {args.suite!r}")

@@ -33,8 +33,8 @@ from pathlib import Path
 from typing import Any
 
 from auv_gym import registry
-from training import hyperparams
-from training.algos import OFF_POLICY
+from training.agents import hyperparameters
+from training.agents.algorithms import OFF_POLICY
 
 
 class SearchSpace:
@@ -94,7 +94,7 @@ def trial(config: dict[str, Any], settings: dict[str, Any]) -> None:
 
     from auv_gym.suite import load_suite
     from training.evaluate import LearnedPolicy
-    from training.train import train
+    from training.agents.train import train
     from training.tune import env_space, off_policy_space, ppo_space, score, suite_means
 
     torch.set_num_threads(1)
@@ -166,7 +166,7 @@ def run_search(args: argparse.Namespace) -> None:
     if remaining <= 0:
         return
     base = suite_means(ClassicalPolicy(args.base), load_suite(args.suite), args.cases)
-    params = hyperparams.load(args.env, True, hyperparams.default_file(args.algo), args.residual_mode)
+    params = hyperparameters.load(args.env, True, hyperparameters.default_file(args.algo), args.residual_mode)
     n_envs = int(params["n_envs"])
     settings = {"env": args.env, "algo": args.algo, "residual_mode": args.residual_mode, "base": args.base,
                 "suite": args.suite, "cases": args.cases, "timesteps": args.timesteps, "seed": args.seed,

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from auv_gym.suite import load_suite
-from training.algos import run_algo
+from training.agents.algorithms import run_algo
 from training.evaluate import ClassicalPolicy, LearnedPolicy
 from training.tune import score, suite_means
 

@@ -1,5 +1,5 @@
-"""rl-zoo3-style hyperparameters: load ``hyperparams/{algo}.yml`` and resolve the
-entry for an env id (with the ``-residual`` overrides for residual agents)."""
+"""rl-zoo3-style hyperparameters: load ``training/hyperparams/{algo}.yml`` and resolve
+the entry for an env id (with the ``-residual`` overrides for residual agents)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ from typing import Any
 
 import yaml
 
-HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
+# The YAML files are data of the training folder, beside its code packages.
+HYPERPARAMS_DIR = Path(__file__).parents[1] / "hyperparams"
 DEFAULT_FILE = HYPERPARAMS_DIR / "ppo.yml"
 TRAINER_KEYS = {
     "n_envs", "n_timesteps", "policy", "normalize", "warmup_noise", "residual_log_std", "provenance", "env_kwargs",
@@ -21,7 +22,7 @@ std of the actions around the base during ``learning_starts``), ``residual_log_s
 
 
 def default_file(algo: str) -> Path:
-    """``hyperparams/{algo}.yml``."""
+    """``training/hyperparams/{algo}.yml``."""
     return HYPERPARAMS_DIR / f"{algo}.yml"
 
 

@@ -1,0 +1,44 @@
+"""The commands of ``python -m training <command>``, each the ``main`` of one module.
+
+Every command also runs under its own module name, ``python -m training.<command>``
+(what the README, RESULTS.md and the provenance strings name): where the module moved
+into a subpackage, ``training/<command>.py`` is a two-line shim calling :func:`alias`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from dataclasses import dataclass
+from types import ModuleType
+
+
+@dataclass(frozen=True)
+class Command:
+    name: str
+    module: str
+    """The module whose ``main(argv)`` runs it."""
+    summary: str
+    """Its line in ``python -m training --help``."""
+
+
+COMMANDS: tuple[Command, ...] = (
+    Command("train", "training.agents.train", "train one agent (PPO, SAC, TQC), from scratch or residual; --resume"),
+)
+
+
+def find(name: str) -> Command | None:
+    """The command called ``name`` (``make-suite`` and ``make_suite`` alike)."""
+    name = name.replace("-", "_")
+    return next((c for c in COMMANDS if c.name == name), None)
+
+
+def alias(name: str, target: str) -> None:
+    """Make the shim module ``name`` stand for the module ``target``: imported, the shim
+    becomes that module itself in ``sys.modules`` (every name of it, private ones and
+    module attributes included, works under the old path); run as a script
+    (``python -m training.<command>``), it runs the target's ``main``."""
+    module: ModuleType = importlib.import_module(target)
+    if name == "__main__":
+        raise SystemExit(module.main())
+    sys.modules[name] = module
