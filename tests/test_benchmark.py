@@ -15,8 +15,10 @@ import auv_gym
 from auv_gym.errors import ConfigError
 from auv_gym.registry import SPECS, tuned_presets
 from auv_gym.suite import Suite, load_suite
-from training import compare, tune_classical
-from training.evaluate import ClassicalPolicy, case_metrics, run_case
+from training import tune_classical
+from training.evaluation import compare
+from training.evaluation.policies import ClassicalPolicy
+from training.evaluation.rollout import case_metrics, run_case
 
 V1 = [env_id for env_id in SPECS if env_id.endswith("-v1")]
 AUV_LIMITS = np.array([100.0, 1000.0, 200.0])

@@ -204,7 +204,7 @@ def test_rust_and_onnx_actions_match_sb3_predict(name, ws):
 
 @pytest.mark.parametrize("name", ["ppo-mild", "sac-mild", "tqc-mild", "pretrained"])
 def test_a_rust_episode_retraces_python_driving_sb3(name, ws):
-    from training.export_policy import ExportPolicy
+    from training.evaluation.policies import ExportPolicy
 
     _, case, _, python_obs, python_depth = ws.episode(name)
     episode = ExportPolicy(name, ws.export(name)).rollout(case)
@@ -238,7 +238,7 @@ def test_a_run_without_statistics_exports_without_normalization(tmp_path):
 
 def test_the_comparison_evaluates_an_export(ws):
     from auv_gym.suite import Suite
-    from training.compare import evaluate
+    from training.evaluation.compare import evaluate
 
     suite = load_suite("depth-test-v2")
     suite = Suite(suite.name, suite.version, suite.env_id, suite.cases[:1], suite.description, suite.raw)

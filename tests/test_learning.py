@@ -133,7 +133,7 @@ def test_tune_refuses_a_test_suite():
 
 
 def test_rov_trains_end_to_end_and_compares(tmp_path):
-    from training.compare import main as compare
+    from training.evaluation.compare import main as compare
 
     run = tiny_train(tmp_path / "rov", "ROVPositioning-v1", "ppo", "gains")
     cases = tmp_path / "cases.json"

@@ -161,7 +161,7 @@ def test_record_video_writes_an_mp4(env_id, tmp_path, video_libs):
     ("ROVPositioning-v0", "paper-b-case1", "afsmc"),
 ])
 def test_training_video_writes_a_classical_controller_on_a_case(env_id, case, policy, tmp_path, video_libs):
-    from training.video import main
+    from training.evaluation.video import main
 
     out = tmp_path / "video.mp4"
     args = ["--env", env_id, "--case", case, "--policy", policy, "--duration", "0.5", "--out", str(out)]
@@ -174,7 +174,7 @@ def test_training_video_plays_a_pretrained_ppo_run(tmp_path, video_libs):
     pytest.importorskip("stable_baselines3")
     from pathlib import Path
 
-    from training.video import main
+    from training.evaluation.video import main
 
     run = Path(__file__).parents[1] / "training" / "pretrained" / "residual-s0"
     out = tmp_path / "ppo.mp4"
@@ -184,7 +184,7 @@ def test_training_video_plays_a_pretrained_ppo_run(tmp_path, video_libs):
 
 
 def test_training_video_rejects_an_unknown_case_or_policy(tmp_path, capsys):
-    from training.video import main
+    from training.evaluation.video import main
 
     with pytest.raises(SystemExit):
         main(["--case", "no-such-case", "--policy", "ct", "--out", str(tmp_path / "x.mp4")])

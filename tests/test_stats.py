@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from training.stats import iqm, probability_of_improvement, stratified_bootstrap_ci
+from training.evaluation.stats import iqm, probability_of_improvement, stratified_bootstrap_ci
 
 
 def test_iqm_is_the_mean_of_the_middle_half():

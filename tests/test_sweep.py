@@ -99,7 +99,7 @@ def test_a_trial_that_fails_once_is_retried(grid):
 
 
 def test_compare_takes_the_sweep_run_folders_and_ray_gives_the_serial_output(grid, tmp_path):
-    from training import compare
+    from training.evaluation import compare
 
     out, _, _ = grid
     argv = ["--suite", "depth-test-v2", "--limit", "2", "--policy", "ct-aftc-tuned",

@@ -71,7 +71,8 @@ def test_same_seed_same_model(tmp_path):
 
 
 def test_reloaded_model_reproduces_its_evaluation_exactly(tiny_run):
-    from training.evaluate import LearnedPolicy, case_metrics, run_case
+    from training.evaluation.policies import LearnedPolicy
+    from training.evaluation.rollout import case_metrics, run_case
 
     suite = load_suite("depth-val-v1")
     first = [case_metrics(run_case(LearnedPolicy("p", tiny_run), c, suite.env_id)) for c in suite.cases[:2]]
@@ -84,7 +85,7 @@ def test_reloaded_model_reproduces_its_evaluation_exactly(tiny_run):
 
 
 def test_compare_writes_the_report(tiny_run, tmp_path):
-    from training import compare
+    from training.evaluation import compare
 
     assert compare.main(["--out", str(tmp_path), "--limit", "3", "--policy", "ct", "--policy", "ct-aftc-dzc",
                          "--policy", f"PPO residual={tiny_run}"]) == 0
@@ -100,7 +101,8 @@ def test_compare_writes_the_report(tiny_run, tmp_path):
 
 
 def test_common_random_numbers_every_policy_meets_the_same_case():
-    from training.evaluate import ClassicalPolicy, run_case
+    from training.evaluation.policies import ClassicalPolicy
+    from training.evaluation.rollout import run_case
 
     case = load_suite("depth-test-v1").cases[1]
     a = run_case(ClassicalPolicy("ct"), case, "AUVDepth-v0")
@@ -139,7 +141,7 @@ def test_case_file_with_bad_keys_names_them(tmp_path):
 
 
 def test_compare_accepts_a_user_case_file(tmp_path):
-    from training import compare
+    from training.evaluation import compare
 
     suite = load_suite("depth-test-v1")
     path = tmp_path / "mine.json"

@@ -24,6 +24,8 @@ class Command:
 
 COMMANDS: tuple[Command, ...] = (
     Command("train", "training.agents.train", "train one agent (PPO, SAC, TQC), from scratch or residual; --resume"),
+    Command("compare", "training.evaluation.compare", "every policy on the same cases of a suite: report, intervals, the claim"),
+    Command("video", "training.evaluation.video", "a video of a classical controller or a trained run on one case"),
 )
 
 

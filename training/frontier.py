@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 from auv_gym.suite import load_suite
-from training.evaluate import ClassicalPolicy
+from training.evaluation.policies import ClassicalPolicy
 from training.tune import suite_means
 
 

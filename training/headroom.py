@@ -32,7 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from auv_gym.suite import load_suite
-from training.evaluate import ClassicalPolicy, Policy, case_metrics, run_case
+from training.evaluation.policies import ClassicalPolicy, Policy
+from training.evaluation.rollout import case_metrics, run_case
 from training.tune import score, suite_means
 from training.tune_classical import SPACES
 

@@ -37,8 +37,8 @@ def run_chunk(spec: str, member: int, files: dict[str, bytes] | None, best: bool
               env_id: str, keep_traces: bool) -> list[tuple[dict[str, float], Any]]:
     """(metrics, trace or None) of policy ``spec`` (its ``member``-th run) on ``cases``,
     built and run in this process; the body of the Ray task."""
-    from training.compare import parse_policy
-    from training.evaluate import ClassicalPolicy, LearnedPolicy, case_metrics, run_case
+    from training.evaluation.policies import ClassicalPolicy, LearnedPolicy, parse_policy
+    from training.evaluation.rollout import case_metrics, run_case
 
     try:
         import torch
@@ -67,8 +67,8 @@ def evaluate_ray(suite: Suite, specs: list[str], best: bool = True, address: str
                  num_cpus: int | None = None, chunks: int | None = None) -> dict[str, Any]:
     """``training.compare.evaluate`` on Ray: the same per-policy results. Each policy
     run's cases are split into ``chunks`` tasks (default: the cluster's CPUs), one CPU each."""
-    from training.compare import METRICS, parse_policy, policy_result
-    from training.evaluate import ClassicalPolicy
+    from training.evaluation.policies import ClassicalPolicy, parse_policy
+    from training.evaluation.results import METRICS, policy_result
     from training.ray_session import cluster_cpus, ray_session
 
     with ray_session(address, num_cpus) as ray:

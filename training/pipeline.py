@@ -110,7 +110,7 @@ def run(out: Path, study: str, budget: str, seeds: list[int], jobs: int, limit: 
         pretrained: bool) -> list[Path]:
     """Trains (or takes the shipped runs) and compares; returns the reports."""
     from auv_gym import registry
-    from training import compare
+    from training.evaluation import compare
 
     variants, budgets = STUDIES[study]
     out.mkdir(parents=True, exist_ok=True)

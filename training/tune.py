@@ -35,7 +35,8 @@ from auv_gym import registry
 from auv_gym.suite import Suite, load_suite
 from training.agents import hyperparameters
 from training.agents.algorithms import ALGOS, OFF_POLICY
-from training.evaluate import ClassicalPolicy, Policy, case_metrics, run_case
+from training.evaluation.policies import ClassicalPolicy, Policy
+from training.evaluation.rollout import case_metrics, run_case
 
 STRONGEST_BASE = {"AUVDepth-v1": "ct-aftc-tuned", "ROVPositioning-v1": "afsmc-tuned"}
 """The strongest classical baseline on each env's v2 test suite (RESULTS.md)."""
@@ -189,7 +190,7 @@ def _worker(args: argparse.Namespace, worker: int) -> None:
               timesteps=args.timesteps, algo=args.algo, overrides=overrides, eval_suite=args.suite,
               eval_cases=args.cases, eval_freq=max(args.timesteps // 4, 1), checkpoint_freq=args.timesteps,
               env_kwargs=env_kwargs, callback=report)
-        from training.evaluate import LearnedPolicy
+        from training.evaluation.policies import LearnedPolicy
 
         final = suite_means(LearnedPolicy("trial", run_dir, best=False), suite, args.cases)
         trial.set_user_attr("scores", final)
@@ -207,9 +208,8 @@ def _n_envs(args: argparse.Namespace) -> int:
 
 def write_best(args: argparse.Namespace, study: Any) -> dict[str, Any]:
     """Store the best trial as ``<env>-residual-<mode>`` in the algorithm's YAML."""
-    import yaml
-
     import optuna
+    import yaml
 
     best = study.best_trial
     space = off_policy_space if args.algo in OFF_POLICY else ppo_space

@@ -28,7 +28,8 @@ import numpy as np
 
 from auv_gym import registry
 from auv_gym.suite import Suite, load_suite
-from training.evaluate import ClassicalPolicy, case_metrics, run_case
+from training.evaluation.policies import ClassicalPolicy
+from training.evaluation.rollout import case_metrics, run_case
 
 PRESETS_FILE = Path(__file__).resolve().parents[1] / "rust" / "auv-core" / "presets" / "tuned.json"
 

@@ -93,8 +93,8 @@ def trial(config: dict[str, Any], settings: dict[str, Any]) -> None:
     from ray import tune
 
     from auv_gym.suite import load_suite
-    from training.evaluate import LearnedPolicy
     from training.agents.train import train
+    from training.evaluation.policies import LearnedPolicy
     from training.tune import env_space, off_policy_space, ppo_space, score, suite_means
 
     torch.set_num_threads(1)
@@ -156,7 +156,7 @@ def run_search(args: argparse.Namespace) -> None:
     from ray.tune.schedulers import MedianStoppingRule
 
     from auv_gym.suite import load_suite
-    from training.evaluate import ClassicalPolicy
+    from training.evaluation.policies import ClassicalPolicy
     from training.ray_session import ray_session, storage_uri
     from training.tune import _study, suite_means
 

@@ -19,7 +19,7 @@ from typing import Any
 
 from auv_gym.suite import load_suite
 from training.agents.algorithms import run_algo
-from training.evaluate import ClassicalPolicy, LearnedPolicy
+from training.evaluation.policies import ClassicalPolicy, LearnedPolicy
 from training.tune import score, suite_means
 
 

@@ -35,7 +35,14 @@ import auv_gym
 from auv_gym import registry
 from auv_gym.suite import load_suite
 from training.agents import hyperparameters
-from training.agents.algorithms import ALGOS, OFF_POLICY, algo_class, run_algo, with_base_warmup, zero_mean_init
+from training.agents.algorithms import (
+    ALGOS,
+    OFF_POLICY,
+    algo_class,
+    run_algo,
+    with_base_warmup,
+    zero_mean_init,
+)
 from training.agents.resume import continue_evaluations, save_for_resume, save_state
 
 # Training episodes are drawn from Rust streams seeded here; suite cases use seeds >= 1e6.

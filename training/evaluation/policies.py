@@ -1,23 +1,92 @@
-"""An exported policy (``python -m training.export``) evaluated by the Rust core.
+"""The policies the evaluation runs on suite cases, and the ``--policy`` specs naming them.
 
-``ExportPolicy`` is a :class:`training.evaluate.Policy`: the comparison runs it like a
-trained run folder (``--policy "label=export:DIR"``), but its actions come from
-``auv_gym._core.Policy`` (the hand-written MLP of ``auv_core::policy``), so neither
-SB3 nor torch is needed. ``rollout`` runs a whole suite case inside Rust, policy and
-physics in one loop.
+- :class:`ClassicalPolicy`: a Paper A or B controller alone, i.e. the residual env with
+  a zero residual, so the controller runs at 1 kHz inside Rust;
+- :class:`LearnedPolicy`: a trained run folder (PPO, SAC or TQC: its model, its
+  VecNormalize statistics and the env keywords it was trained with);
+- :class:`ExportPolicy`: an export (``python -m training.export``) evaluated by the Rust
+  core: its actions come from ``auv_gym._core.Policy`` (the hand-written MLP of
+  ``auv_core::policy``), so neither SB3 nor torch is needed, and ``rollout`` runs a
+  whole suite case inside Rust, policy and physics in one loop.
+
+A spec is ``"ct"`` (a classical controller) or ``"label=dir1,dir2"`` (one policy per
+run folder, or per ``export:DIR``: the seeds of one learned policy).
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from auv_gym._config import merge_config, to_json
 from auv_gym._seeding import master_seed_of
-from training.evaluate import Policy
+from auv_gym.registry import env_of_controller
+
+
+@dataclass
+class Policy:
+    """Something that picks actions for a case env."""
+
+    label: str
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    classical: bool = False
+    oracle: bool = False
+    """Knows the true plant: shown for headroom, never a baseline."""
+
+    def start(self) -> None:
+        """Called at the start of every episode."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class ClassicalPolicy(Policy):
+    """Paper A or B controller ``name``: the residual env with a zero residual."""
+
+    def __init__(self, name: str, label: str | None = None, **overrides: Any) -> None:
+        owner = env_of_controller(name)
+        if owner is None:
+            raise ValueError(f"unknown classical controller {name!r}")
+        super().__init__(label=label or name, env_kwargs={**overrides, "base_controller": name}, classical=True,
+                         oracle=owner.is_oracle(name))
+        self.dim = next(iter(owner.residual_variants.values())).length
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return np.zeros(self.dim, dtype=np.float32)
+
+
+class LearnedPolicy(Policy):
+    """A trained run folder (PPO, SAC or TQC: ``run.json`` says which); ``best=True``
+    uses the validation-selected model."""
+
+    def __init__(self, label: str, run_dir: Path, best: bool = True) -> None:
+        from training.agents.algorithms import load_model
+
+        run_dir = Path(run_dir)
+        self.model, run, stats = load_model(run_dir, best)
+        super().__init__(label=label, env_kwargs=dict(run["env_kwargs"]))
+        self.run_dir = run_dir
+        self.normalizer = None
+        if stats is not None:
+            from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+            # VecNormalize.load checks the statistics against the env's spaces.
+            spaces_env = DummyVecEnv([lambda: gym.make(run["env_id"], **self.env_kwargs)])
+            self.normalizer = VecNormalize.load(str(stats), spaces_env)
+            self.normalizer.training = False
+            self.normalizer.norm_reward = False
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.normalizer is not None:
+            obs = self.normalizer.normalize_obs(obs)
+        action, _ = self.model.predict(obs, deterministic=True)
+        return action
+
 
 EXPORT_PREFIX = "export:"
 """A ``--policy`` run entry of this form names an export folder instead of a run folder."""
@@ -58,3 +127,21 @@ class ExportPolicy(Policy):
         leading step axis, the keys of the Python env's info)."""
         config = merge_config(case.config, merge_config(self.env_kwargs, env_kwargs))
         return self.native.rollout(case.scenario, to_json(config), master_seed_of(case.seed))
+
+
+def parse_policy(spec: str) -> tuple[str, list[str]]:
+    """``"ct"`` -> a classical controller; ``"label=dir1,dir2"`` -> learned runs."""
+    if "=" not in spec:
+        return spec, []
+    label, dirs = spec.split("=", 1)
+    return label.strip(), [d.strip() for d in dirs.split(",") if d.strip()]
+
+
+def policies_of(spec: str, best: bool = True) -> list[Policy]:
+    """The policies a spec names: one classical controller, or one per run entry
+    (``best``: each run's validation-selected model)."""
+    label, dirs = parse_policy(spec)
+    if not dirs:
+        return [ClassicalPolicy(label)]
+    return [ExportPolicy.from_spec(label, d) if is_export_spec(d) else LearnedPolicy(label, Path(d), best)
+            for d in dirs]

@@ -1,23 +1,19 @@
-"""Run policies on suite cases and compute per-case metrics.
-
-A policy is either a classical controller (the residual env with a zero residual,
-so the controller runs alone at 1 kHz inside Rust) or a trained run folder (PPO, SAC or TQC)
-(its model, its VecNormalize statistics and the env keywords it was trained with).
-"""
+"""One episode of a policy on a suite case (:func:`run_case`, the same episode for every
+policy) and its per-case metrics (:func:`case_metrics`, scored on the benchmark's
+objective whatever reward the policy was trained on)."""
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
-from auv_gym.registry import env_of_controller, spec
 from auv_gym.metrics import tracking_metrics
+from auv_gym.registry import spec
 from auv_gym.suite import Case
+from training.evaluation.policies import Policy
 
 STEADY_HOLD_S = 4.0
 """Samples this long after the latest reference change count as steady state."""
@@ -53,66 +49,6 @@ class Trace:
     saturated: np.ndarray | None = None
     """Per agent step, the share of actuator channels whose command was at or beyond its
     limit at the step's last physics step (None without limits)."""
-
-
-@dataclass
-class Policy:
-    """Something that picks actions for a case env."""
-
-    label: str
-    env_kwargs: dict[str, Any] = field(default_factory=dict)
-    classical: bool = False
-    oracle: bool = False
-    """Knows the true plant: shown for headroom, never a baseline."""
-
-    def start(self) -> None:
-        """Called at the start of every episode."""
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
-
-
-class ClassicalPolicy(Policy):
-    """Paper A or B controller ``name``: the residual env with a zero residual."""
-
-    def __init__(self, name: str, label: str | None = None, **overrides: Any) -> None:
-        owner = env_of_controller(name)
-        if owner is None:
-            raise ValueError(f"unknown classical controller {name!r}")
-        super().__init__(label=label or name, env_kwargs={**overrides, "base_controller": name}, classical=True,
-                         oracle=owner.is_oracle(name))
-        self.dim = next(iter(owner.residual_variants.values())).length
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        return np.zeros(self.dim, dtype=np.float32)
-
-
-class LearnedPolicy(Policy):
-    """A trained run folder (PPO, SAC or TQC: ``run.json`` says which); ``best=True``
-    uses the validation-selected model."""
-
-    def __init__(self, label: str, run_dir: Path, best: bool = True) -> None:
-        from training.agents.algorithms import load_model
-
-        run_dir = Path(run_dir)
-        self.model, run, stats = load_model(run_dir, best)
-        super().__init__(label=label, env_kwargs=dict(run["env_kwargs"]))
-        self.run_dir = run_dir
-        self.normalizer = None
-        if stats is not None:
-            from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-
-            # VecNormalize.load checks the statistics against the env's spaces.
-            spaces_env = DummyVecEnv([lambda: gym.make(run["env_id"], **self.env_kwargs)])
-            self.normalizer = VecNormalize.load(str(stats), spaces_env)
-            self.normalizer.training = False
-            self.normalizer.norm_reward = False
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        if self.normalizer is not None:
-            obs = self.normalizer.normalize_obs(obs)
-        action, _ = self.model.predict(obs, deterministic=True)
-        return action
 
 
 def run_case(policy: Policy, case: Case, env_id: str) -> Trace:

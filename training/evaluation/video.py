@@ -23,7 +23,7 @@ from typing import Any
 from auv_gym.baselines import BaseControllerPolicy
 from auv_gym.render import write_video
 from auv_gym.suite import Case, load_suite
-from training.evaluate import LearnedPolicy
+from training.evaluation.policies import LearnedPolicy
 
 DEFAULT_SUITES = {"AUVDepth-v0": "depth-test-v1", "ROVPositioning-v0": "rov-test-v1"}
 
