@@ -15,10 +15,10 @@ import auv_gym
 from auv_gym.errors import ConfigError
 from auv_gym.registry import SPECS, tuned_presets
 from auv_gym.suite import Suite, load_suite
-from training import tune_classical
 from training.evaluation import compare
 from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
+from training.tuning import classical
 
 V1 = [env_id for env_id in SPECS if env_id.endswith("-v1")]
 AUV_LIMITS = np.array([100.0, 1000.0, 200.0])
@@ -178,9 +178,9 @@ def test_tuning_smoke_run_resumes_and_refuses_test_suites(tmp_path, capsys):
     presets = tmp_path / "tuned.json"
     args = ["--env", "AUVDepth-v1", "--controller", "ct", "--suite", "depth-val-v2", "--cases", "2",
             "--seed", "1", "--storage", str(storage), "--presets", str(presets)]
-    tune_classical.main([*args, "--trials", "3"])
+    classical.main([*args, "--trials", "3"])
     first = storage.read_text()
-    tune_classical.main([*args, "--trials", "4", "--write"])
+    classical.main([*args, "--trials", "4", "--write"])
     assert storage.read_text().startswith(first), "the study resumed instead of starting over"
     import optuna
     from optuna.storages import JournalStorage
@@ -193,7 +193,7 @@ def test_tuning_smoke_run_resumes_and_refuses_test_suites(tmp_path, capsys):
         entry = json.loads(presets.read_text())["Depth"]["ct-tuned"]
         assert entry["provenance"]["trials"] == 4 and entry["provenance"]["suite"] == "depth-val-v2"
     with pytest.raises(SystemExit):
-        tune_classical.main(["--env", "AUVDepth-v1", "--controller", "ct", "--suite", "depth-test-v2", "--trials", "1"])
+        classical.main(["--env", "AUVDepth-v1", "--controller", "ct", "--suite", "depth-test-v2", "--trials", "1"])
 
 
 def test_the_oracle_is_in_the_report_and_never_the_best_classical(tmp_path):

@@ -99,25 +99,23 @@ def test_gains_mode_bounds_and_neutral_reproduces_the_base_bit_for_bit(env_id):
 def test_tune_runs_on_a_tiny_budget_and_resumes_from_its_storage(tmp_path):
     import optuna
 
-    from training import tune
     from training.agents import hyperparameters
+    from training.tuning import rl
 
     yml = tmp_path / "ppo.yml"
     yml.write_text(hyperparameters.default_file("ppo").read_text())
     argv = ["--env", "AUVDepth-v1", "--algo", "ppo", "--residual-mode", "gains", "--timesteps", "512",
             "--cases", "1", "--startup", "1", "--out", str(tmp_path / "study"), "--hyperparams", str(yml)]
-    assert tune.main([*argv, "--trials", "2"]) == 0
+    assert rl.main([*argv, "--trials", "2"]) == 0
     storage = optuna.storages.JournalStorage(
         optuna.storages.journal.JournalFileBackend(str(tmp_path / "study" / "study.journal")))
     name = "AUVDepth-v1/ppo/gains/ct-aftc-tuned"
     assert len(optuna.load_study(study_name=name, storage=storage).trials) == 2
-    assert tune.main([*argv, "--trials", "3", "--write"]) == 0
+    assert rl.main([*argv, "--trials", "3", "--write"]) == 0
     study = optuna.load_study(study_name=name, storage=storage)
     assert len(study.trials) == 3, "the second call resumed the study and added one trial"
     best = study.best_trial
     assert best.user_attrs["base_scores"]["tracking"] > 0 and np.isfinite(best.value)
-    from training.agents import hyperparameters
-
     params = hyperparameters.load("AUVDepth-v1", True, yml, mode="gains")
     assert params["provenance"]["trial"] == best.number and params["provenance"]["suite"] == "depth-val-v2"
     assert params["learning_rate"] == best.params["learning_rate"]
@@ -126,10 +124,10 @@ def test_tune_runs_on_a_tiny_budget_and_resumes_from_its_storage(tmp_path):
 
 
 def test_tune_refuses_a_test_suite():
-    from training import tune
+    from training.tuning import rl
 
     with pytest.raises(SystemExit):
-        tune.main(["--env", "AUVDepth-v1", "--suite", "depth-test-v2", "--trials", "1"])
+        rl.main(["--env", "AUVDepth-v1", "--suite", "depth-test-v2", "--trials", "1"])
 
 
 def test_rov_trains_end_to_end_and_compares(tmp_path):
@@ -196,7 +194,8 @@ def test_shipped_sweep_files_load_and_name_registered_modes(path):
 
 
 def test_variants_table_and_frontier_plot_on_tiny_inputs(tmp_path):
-    from training import frontier, tune_classical, variants
+    from training import frontier, variants
+    from training.tuning import classical
 
     run = tiny_train(tmp_path / "run", "AUVDepth-v1", "ppo", "gains")
     table = tmp_path / "variants.md"
@@ -205,8 +204,8 @@ def test_variants_table_and_frontier_plot_on_tiny_inputs(tmp_path):
     assert len(rows) == 1 and rows[0]["algo"] == "ppo" and rows[0]["suite"] == "depth-val-v2"
     assert np.isfinite(rows[0]["iae_change"]) and "| ppo | gains |" in table.read_text()
     journal = tmp_path / "front.journal"
-    tune_classical.main(["--env", "AUVDepth-v1", "--controller", "ct", "--suite", "depth-val-v2", "--trials", "3",
-                         "--cases", "2", "--tv-budget", "1.5", "--storage", str(journal)])
+    classical.main(["--env", "AUVDepth-v1", "--controller", "ct", "--suite", "depth-val-v2", "--trials", "3",
+                    "--cases", "2", "--tv-budget", "1.5", "--storage", str(journal)])
     png = tmp_path / "front.png"
     assert frontier.main(["--suite", "depth-val-v2", "--base", "ct-aftc-tuned", "--frontier", str(journal),
                           "--variants", str(table.with_suffix(".json")), "--points", "x=-0.01,0.02",

@@ -157,15 +157,16 @@ def test_tune_runs_its_optuna_search_on_ray(cluster, tmp_path):
 
     import optuna
 
-    from training import tune
     from training.agents import hyperparameters
+    from training.tuning import rl
+    from training.tuning.study import open_study
 
     yml = tmp_path / "ppo.yml"
     shutil.copy(hyperparameters.default_file("ppo"), yml)
     # --startup 2: no trial is stopped early (the median rule waits for 2 others).
-    assert tune.main(["--ray", "--jobs", "2", "--trials", "2", "--timesteps", "512", "--cases", "1", "--startup", "2",
-                      "--out", str(tmp_path), "--write", "--hyperparams", str(yml)]) == 0
-    study = tune._study(argparse.Namespace(
+    assert rl.main(["--ray", "--jobs", "2", "--trials", "2", "--timesteps", "512", "--cases", "1", "--startup", "2",
+                    "--out", str(tmp_path), "--write", "--hyperparams", str(yml)]) == 0
+    study = open_study(argparse.Namespace(
         storage=str(tmp_path / "study.journal"), study=None, env="AUVDepth-v1", algo="ppo", residual_mode="gains",
         base="ct-aftc-tuned", seed=0, startup=2, timesteps=512))
     trials = study.trials

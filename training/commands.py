@@ -26,6 +26,8 @@ COMMANDS: tuple[Command, ...] = (
     Command("train", "training.agents.train", "train one agent (PPO, SAC, TQC), from scratch or residual; --resume"),
     Command("compare", "training.evaluation.compare", "every policy on the same cases of a suite: report, intervals, the claim"),
     Command("video", "training.evaluation.video", "a video of a classical controller or a trained run on one case"),
+    Command("tune", "training.tuning.rl", "Optuna search of an agent's hyperparameters on a validation suite; --ray"),
+    Command("tune_classical", "training.tuning.classical", "Optuna search of a controller's gains: the -tuned presets"),
 )
 
 

@@ -22,14 +22,14 @@ from pathlib import Path
 
 from auv_gym.suite import load_suite
 from training.evaluation.policies import ClassicalPolicy
-from training.tune import suite_means
+from training.tuning.objective import suite_means
 
 
 def frontier_points(journals: list[Path]) -> list[tuple[float, float, str]]:
     """(mean IAE, mean TV, study name) of the best feasible trial of each study."""
     import optuna
 
-    from training.tune_classical import best_feasible
+    from training.tuning.classical import best_feasible
 
     out = []
     for path in journals:

@@ -34,8 +34,8 @@ import numpy as np
 from auv_gym.suite import load_suite
 from training.evaluation.policies import ClassicalPolicy, Policy
 from training.evaluation.rollout import case_metrics, run_case
-from training.tune import score, suite_means
-from training.tune_classical import SPACES
+from training.tuning.objective import score, suite_means
+from training.tuning.spaces import SPACES
 
 
 def _base_name(controller: str) -> str:

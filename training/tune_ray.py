@@ -45,7 +45,7 @@ class SearchSpace:
         self.algo, self.env_id, self.mode = algo, env_id, mode
 
     def __call__(self, trial: Any) -> dict[str, Any]:
-        from training.tune import env_space, off_policy_space, ppo_space
+        from training.tuning.spaces import env_space, off_policy_space, ppo_space
 
         (off_policy_space if self.algo in OFF_POLICY else ppo_space)(trial)
         env_space(trial, self.env_id, self.mode)
@@ -95,7 +95,8 @@ def trial(config: dict[str, Any], settings: dict[str, Any]) -> None:
     from auv_gym.suite import load_suite
     from training.agents.train import train
     from training.evaluation.policies import LearnedPolicy
-    from training.tune import env_space, off_policy_space, ppo_space, score, suite_means
+    from training.tuning.objective import score, suite_means
+    from training.tuning.spaces import env_space, off_policy_space, ppo_space
 
     torch.set_num_threads(1)
     s = settings
@@ -133,7 +134,7 @@ def _ScoreCallback(suite: Any, cases: int | None, env_kwargs: dict[str, Any], ba
     from ray import tune
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from training.tune import ModelPolicy, score, suite_means
+    from training.tuning.objective import ModelPolicy, score, suite_means
 
     class ScoreCallback(BaseCallback):
         def _on_step(self) -> bool:
@@ -158,9 +159,10 @@ def run_search(args: argparse.Namespace) -> None:
     from auv_gym.suite import load_suite
     from training.evaluation.policies import ClassicalPolicy
     from training.ray_session import ray_session, storage_uri
-    from training.tune import _study, suite_means
+    from training.tuning.objective import suite_means
+    from training.tuning.study import open_study
 
-    study = _study(args)  # creates it where it does not exist yet, with the serial path's name
+    study = open_study(args)  # creates it where it does not exist yet, with the serial path's name
     done = len([t for t in study.trials if t.state.is_finished()])
     remaining = args.trials - done
     if remaining <= 0:

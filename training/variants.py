@@ -20,7 +20,7 @@ from typing import Any
 from auv_gym.suite import load_suite
 from training.agents.algorithms import run_algo
 from training.evaluation.policies import ClassicalPolicy, LearnedPolicy
-from training.tune import score, suite_means
+from training.tuning.objective import score, suite_means
 
 
 def row(run_dir: Path, best: bool, cache: dict[tuple[str, str], dict[str, float]]) -> dict[str, Any]:

@@ -30,56 +30,10 @@ from auv_gym import registry
 from auv_gym.suite import Suite, load_suite
 from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
+from training.tuning.spaces import SPACES
 
-PRESETS_FILE = Path(__file__).resolve().parents[1] / "rust" / "auv-core" / "presets" / "tuned.json"
-
-Space = Callable[[Any], dict[str, Any]]
-"""Maps an Optuna trial to the ``controller`` overrides it proposes."""
-
-
-def _per_dof(trial: Any, name: str, low: float, high: float, dofs: tuple[str, ...]) -> list[float]:
-    return [trial.suggest_float(f"{name}_{d}", low, high, log=True) for d in dofs]
-
-
-def paper_a_space(controller: str) -> Space:
-    """Per-DOF kp and kv for every Paper A controller; the compensators' adaptation
-    gains where they are present, and for the trajectory compensator q2, which sets
-    the rate its adaptation pins the depth error to (see the README's reading)."""
-
-    def space(trial: Any) -> dict[str, Any]:
-        dofs = ("surge", "heave", "pitch")
-        out: dict[str, Any] = {"kp": _per_dof(trial, "kp", 1.0, 100.0, dofs), "kv": _per_dof(trial, "kv", 1.0, 40.0, dofs)}
-        if "aftc" in controller:
-            out["trajectory"] = {"gamma": trial.suggest_float("aftc_gamma", 0.1, 100.0, log=True)}
-            out["q"] = [500.0, trial.suggest_float("q2", 1.0, 1e5, log=True)]
-        if "dzc" in controller:
-            out["dead_zone"] = {
-                "gamma": trial.suggest_float("dzc_gamma", 1.0, 2000.0, log=True),
-                "kappa": trial.suggest_float("dzc_kappa", 0.0, 1.0),
-            }
-        return out
-
-    return space
-
-
-def paper_b_space(controller: str) -> Space:
-    """lambda, eta and phi of SMC/AFSMC, one value for the three translations and one for yaw."""
-
-    def space(trial: Any) -> dict[str, Any]:
-        def pair(name: str, low: float, high: float) -> list[float]:
-            xyz = trial.suggest_float(f"{name}_xyz", low, high, log=True)
-            yaw = trial.suggest_float(f"{name}_yaw", low, high, log=True)
-            return [xyz, xyz, xyz, yaw]
-
-        return {"lambda": pair("lambda", 0.1, 10.0), "eta": pair("eta", 0.01, 10.0), "phi": pair("phi", 0.005, 1.0)}
-
-    return space
-
-
-SPACES: dict[str, Callable[[str], Space]] = {
-    **{name: paper_a_space for name in (*registry.PAPER_A_CONTROLLERS, "oracle")},
-    **{name: paper_b_space for name in registry.PAPER_B_CONTROLLERS},
-}
+PRESETS_FILE = Path(__file__).resolve().parents[2] / "rust" / "auv-core" / "presets" / "tuned.json"
+"""The presets file the core compiles in (the repository's, beside ``training/``)."""
 
 
 def suite_scores(suite: Suite, controller: str, overrides: dict[str, Any], cases: int | None = None,
@@ -212,7 +166,8 @@ def write_oracle_preset(env_id: str, source: str, path: Path = PRESETS_FILE) -> 
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="python -m training.tune_classical", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--env", default="AUVDepth-v1", help="env id (its suite's env id must match)")
     p.add_argument("--controller", help="classical controller to tune, e.g. ct or afsmc")
     p.add_argument("--suite", help="a validation suite (name with '-val-') or a JSON file")

@@ -15,7 +15,7 @@ Intermediate scores feed a median pruner; the sampler is TPE. The study lives in
 ``--storage`` (an Optuna journal file, or an RDB URL), so an interrupted search
 resumes where it stopped and ``--jobs`` workers share it. Trial runs are normal run
 folders under ``--out``. Only validation suites are accepted. ``--write`` stores the
-best trial's values as ``<env>-residual-<mode>`` in ``hyperparams/<algo>.yml``
+best trial's values as ``<env>-residual-<mode>`` in ``training/hyperparams/<algo>.yml``
 with their provenance (study, suite, score, trials, date).
 """
 
@@ -29,103 +29,17 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from auv_gym import registry
 from auv_gym.suite import Suite, load_suite
 from training.agents import hyperparameters
-from training.agents.algorithms import ALGOS, OFF_POLICY
-from training.evaluation.policies import ClassicalPolicy, Policy
-from training.evaluation.rollout import case_metrics, run_case
+from training.agents.algorithms import ALGOS
+from training.evaluation.policies import ClassicalPolicy, LearnedPolicy
+from training.tuning.objective import ModelPolicy, score, suite_means
+from training.tuning.spaces import agent_space, env_space
+from training.tuning.study import open_study, trial_n_envs
 
 STRONGEST_BASE = {"AUVDepth-v1": "ct-aftc-tuned", "ROVPositioning-v1": "afsmc-tuned"}
 """The strongest classical baseline on each env's v2 test suite (RESULTS.md)."""
-TV_PENALTY = 2.0
-
-
-def ppo_space(trial: Any) -> dict[str, Any]:
-    n_steps = trial.suggest_categorical("n_steps", [128, 256, 512])
-    return {
-        "learning_rate": trial.suggest_float("learning_rate", 1e-5, 1e-3, log=True),
-        "n_steps": n_steps,
-        "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256]),
-        "n_epochs": trial.suggest_categorical("n_epochs", [5, 10, 20]),
-        "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99, 0.995]),
-        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
-        "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
-        "ent_coef": trial.suggest_float("ent_coef", 1e-8, 1e-2, log=True),
-        "policy_kwargs": {"net_arch": [64, 64], "log_std_init": trial.suggest_float("log_std_init", -4.0, -0.5)},
-    }
-
-
-def off_policy_space(trial: Any) -> dict[str, Any]:
-    return {
-        "learning_rate": trial.suggest_float("learning_rate", 3e-5, 1e-3, log=True),
-        "batch_size": trial.suggest_categorical("batch_size", [128, 256, 512]),
-        "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99]),
-        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
-        "learning_starts": trial.suggest_categorical("learning_starts", [2000, 10000, 20000]),
-        "warmup_noise": trial.suggest_float("warmup_noise", 0.02, 0.5, log=True),
-        "residual_log_std": trial.suggest_float("residual_log_std", -4.0, -1.0),
-    }
-
-
-def env_space(trial: Any, env_id: str, mode: str) -> dict[str, Any]:
-    """The residual's authority and the reward weights: levers of the problem, not
-    the learner, searched like hyperparameters (the score stays the benchmark's)."""
-    out: dict[str, Any] = {
-        "reward": {"tracking": {
-            "tv_weight": trial.suggest_float("tv_weight", 1e-6, 1e-3, log=True),
-            "effort_weight": trial.suggest_float("effort_weight", 1e-3, 0.3, log=True),
-        }},
-    }
-    if mode == "gains":
-        out["residual"] = {"gain_range": trial.suggest_categorical("gain_range", [2.0, 4.0, 8.0])}
-    elif mode == "force":
-        fraction = trial.suggest_float("force_fraction", 0.05, 1.0, log=True)
-        out["residual"] = {"force_scale": _force_scale(env_id, fraction)}
-    return out
-
-
-def _force_scale(env_id: str, fraction: float) -> list[float]:
-    import gymnasium as gym
-
-    env = gym.make(env_id)
-    full = env.unwrapped.config["residual"]["force_scale"]
-    env.close()
-    return [fraction * f for f in full]
-
-
-class ModelPolicy(Policy):
-    """A model being trained, acting deterministically on normalized observations."""
-
-    def __init__(self, model: Any, env_kwargs: dict[str, Any]) -> None:
-        super().__init__(label="trial", env_kwargs=env_kwargs)
-        self.model = model
-        venv = model.get_env()
-        self.normalize = getattr(venv, "normalize_obs", None)
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        if self.normalize is not None:
-            obs = self.normalize(obs)
-        return self.model.predict(obs, deterministic=True)[0]
-
-
-def suite_means(policy: Policy, suite: Suite, cases: int | None) -> dict[str, float]:
-    rows = [case_metrics(run_case(policy, case, suite.env_id)) for case in suite.cases[:cases]]
-    keys = ("iae", "iae_yaw", "total_variation", "success", "terminated", "objective")
-    out = {k: float(np.mean([r[k] for r in rows])) for k in keys}
-    out["tracking"] = out["iae"] + out["iae_yaw"]
-    return out
-
-
-def score(trial: dict[str, float], base: dict[str, float]) -> float:
-    """The tuning score (lower is better); see the module docstring."""
-    value = (trial["tracking"] / base["tracking"]
-             + TV_PENALTY * max(0.0, trial["total_variation"] / base["total_variation"] - 1.0)
-             + max(0.0, trial["terminated"] - base["terminated"])
-             + max(0.0, base["success"] - trial["success"]))
-    return value if np.isfinite(value) else 1e9
 
 
 def _pruning_callback(trial: Any, suite: Suite, cases: int | None, env_kwargs: dict[str, Any],
@@ -146,36 +60,16 @@ def _pruning_callback(trial: Any, suite: Suite, cases: int | None, env_kwargs: d
     return Report()
 
 
-def _study(args: argparse.Namespace, worker: int = 0):
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage: Any = args.storage
-    if storage is not None and "://" not in str(storage):
-        from optuna.storages import JournalStorage
-        from optuna.storages.journal import JournalFileBackend
-
-        Path(storage).parent.mkdir(parents=True, exist_ok=True)
-        storage = JournalStorage(JournalFileBackend(str(storage)))
-    return optuna.create_study(
-        study_name=args.study or f"{args.env}/{args.algo}/{args.residual_mode}/{args.base}",
-        storage=storage, load_if_exists=True, direction="minimize",
-        # Each worker its own sampler stream: with one seed they would draw the same trials.
-        sampler=optuna.samplers.TPESampler(seed=args.seed + 1000 * worker, n_startup_trials=args.startup),
-        pruner=optuna.pruners.MedianPruner(n_startup_trials=args.startup, n_warmup_steps=args.timesteps // 3),
-    )
-
-
 def _worker(args: argparse.Namespace, worker: int) -> None:
     """One process's share of the trials (workers share the study's storage)."""
     import optuna
 
     from training.agents.train import train
 
-    study = _study(args, worker)
+    study = open_study(args, worker)
     suite = load_suite(args.suite)
     base = suite_means(ClassicalPolicy(args.base), suite, args.cases)
-    space = off_policy_space if args.algo in OFF_POLICY else ppo_space
+    space = agent_space(args.algo)
 
     def objective(trial: optuna.Trial) -> float:
         overrides = space(trial)
@@ -185,13 +79,11 @@ def _worker(args: argparse.Namespace, worker: int) -> None:
                   **env_kwargs}
         trial.set_user_attr("run_dir", str(run_dir))
         trial.set_user_attr("env_kwargs", env_kwargs)
-        report = _pruning_callback(trial, suite, args.cases, kwargs, base, max(1, args.timesteps // 4 // _n_envs(args)))
+        report = _pruning_callback(trial, suite, args.cases, kwargs, base, max(1, args.timesteps // 4 // trial_n_envs(args)))
         train(run_dir, env_id=args.env, base=args.base, residual_mode=args.residual_mode, seed=args.seed + trial.number,
               timesteps=args.timesteps, algo=args.algo, overrides=overrides, eval_suite=args.suite,
               eval_cases=args.cases, eval_freq=max(args.timesteps // 4, 1), checkpoint_freq=args.timesteps,
               env_kwargs=env_kwargs, callback=report)
-        from training.evaluation.policies import LearnedPolicy
-
         final = suite_means(LearnedPolicy("trial", run_dir, best=False), suite, args.cases)
         trial.set_user_attr("scores", final)
         trial.set_user_attr("base_scores", base)
@@ -202,18 +94,13 @@ def _worker(args: argparse.Namespace, worker: int) -> None:
         study.optimize(objective, n_trials=1)
 
 
-def _n_envs(args: argparse.Namespace) -> int:
-    return int(hyperparameters.load(args.env, True, hyperparameters.default_file(args.algo), args.residual_mode)["n_envs"])
-
-
 def write_best(args: argparse.Namespace, study: Any) -> dict[str, Any]:
     """Store the best trial as ``<env>-residual-<mode>`` in the algorithm's YAML."""
     import optuna
     import yaml
 
     best = study.best_trial
-    space = off_policy_space if args.algo in OFF_POLICY else ppo_space
-    values = space(optuna.trial.FixedTrial(best.params))
+    values = agent_space(args.algo)(optuna.trial.FixedTrial(best.params))
     if "policy_kwargs" in values:
         kw = values["policy_kwargs"]
         values["policy_kwargs"] = "dict(" + ", ".join(f"{k}={v!r}" for k, v in kw.items()) + ")"
@@ -255,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--startup", type=int, default=5, help="random trials before TPE, and before pruning")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--jobs", type=int, default=1, help="worker processes sharing the study (--ray: trials at once)")
-    p.add_argument("--ray", action="store_true", help="run the trials on Ray Tune (training.tune_ray)")
+    p.add_argument("--ray", action="store_true", help="run the trials on Ray Tune (training.distributed.tune)")
     p.add_argument("--address", default=None, help="--ray: a Ray cluster (default: RAY_ADDRESS, else local)")
     p.add_argument("--ray-storage-path", default=None, help="--ray: Tune's storage (default: OUT/ray)")
     p.add_argument("--storage", default=None, help="journal file or RDB URL (default: OUT/study.journal)")
@@ -275,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     args.storage = args.storage or str(Path(args.out) / "study.journal")
     Path(args.out).mkdir(parents=True, exist_ok=True)
     if args.ray:
-        from training.tune_ray import run_search
+        from training.distributed.tune import run_search
 
         run_search(args)
     elif args.jobs > 1:
@@ -283,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
             list(pool.map(_worker, [args] * args.jobs, range(args.jobs)))
     else:
         _worker(args, 0)
-    study = _study(args)
+    study = open_study(args)
     done = [t for t in study.trials if t.value is not None]
     print(f"{len(study.trials)} trials ({len(done)} complete); best #{study.best_trial.number}: "
           f"score {study.best_value:.4f} {json.dumps(study.best_trial.user_attrs.get('scores', {}))}")
