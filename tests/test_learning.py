@@ -164,7 +164,7 @@ def test_params_overrides_parse_yaml_values():
 
 
 def test_headroom_on_a_tiny_budget(tmp_path):
-    from training import headroom
+    from training.analysis import headroom
 
     out = tmp_path / "h.json"
     assert headroom.main(["--suite", "depth-val-v2", "--cases", "2", "--trials", "3", "--schedule-trials", "3",
@@ -186,7 +186,7 @@ def test_a_time_budget_stops_training_early(tmp_path):
 @pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).parents[1] / "training" / "sweeps").glob("*.yaml")),
                          ids=lambda p: p.name)
 def test_shipped_sweep_files_load_and_name_registered_modes(path):
-    from training.sweep import load_sweep
+    from training.distributed.sweep import load_sweep
 
     sweep = load_sweep(path)  # validates keys, algorithms and residual modes
     assert sweep["variants"] and sweep["seeds"]
@@ -194,7 +194,7 @@ def test_shipped_sweep_files_load_and_name_registered_modes(path):
 
 
 def test_variants_table_and_frontier_plot_on_tiny_inputs(tmp_path):
-    from training import frontier, variants
+    from training.analysis import frontier, variants
     from training.tuning import classical
 
     run = tiny_train(tmp_path / "run", "AUVDepth-v1", "ppo", "gains")

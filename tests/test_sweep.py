@@ -25,7 +25,7 @@ for key, value in {"RAY_USAGE_STATS_ENABLED": "0", "RAY_DEDUP_LOGS": "0",
 
 from ray.tune import Callback  # noqa: E402
 
-from training import sweep  # noqa: E402
+from training.distributed import sweep  # noqa: E402
 
 TINY = {"env_id": "AUVDepth-v1", "base": "ct-aftc-tuned", "timesteps": 512, "eval_cases": 1, "eval_freq": 512,
         "report_freq": 1024}

@@ -28,6 +28,10 @@ COMMANDS: tuple[Command, ...] = (
     Command("video", "training.evaluation.video", "a video of a classical controller or a trained run on one case"),
     Command("tune", "training.tuning.rl", "Optuna search of an agent's hyperparameters on a validation suite; --ray"),
     Command("tune_classical", "training.tuning.classical", "Optuna search of a controller's gains: the -tuned presets"),
+    Command("headroom", "training.analysis.headroom", "what a learned correction could gain: hindsight gains, a schedule"),
+    Command("frontier", "training.analysis.frontier", "the IAE-TV plot: tuned classical gains against learned runs"),
+    Command("variants", "training.analysis.variants", "the table of learned runs scored against their base on validation"),
+    Command("sweep", "training.distributed.sweep", "seeds x variants of train as Ray Tune trials, here or on a cluster"),
 )
 
 

@@ -5,9 +5,9 @@ runs to play, a chunk of the suite's cases (plain data: id, scenario, seed, conf
 and, for a learned policy, the run folder's files it loads (run.json, the model and
 its VecNormalize statistics, read on the driver and shipped with the task), so a
 worker needs no shared filesystem and builds the policy and every env itself; no env
-object is pickled. The results are assembled exactly as ``training.compare.evaluate``
-assembles its serial loop, so ``results.json`` and ``per_case.csv`` are the same
-(tested bit for bit).
+object is pickled. The results are assembled exactly as the serial loop
+(``training.evaluation.compare.evaluate``) assembles them, so ``results.json`` and
+``per_case.csv`` are the same (tested bit for bit).
 """
 
 from __future__ import annotations
@@ -20,13 +20,16 @@ from typing import Any
 import numpy as np
 
 from auv_gym.suite import Case, Suite
+from training.agents.algorithms import model_files
+from training.distributed.session import cluster_cpus, ray_session
+from training.evaluation.policies import ClassicalPolicy, LearnedPolicy, parse_policy
+from training.evaluation.results import METRICS, policy_result
+from training.evaluation.rollout import case_metrics, run_case
 
 
 def _run_files(run_dir: Path, best: bool) -> dict[str, bytes]:
     """The files of a run folder that ``LearnedPolicy(label, folder, best)`` reads, by
     relative path (the model ``model_files`` picks, its statistics, run.json)."""
-    from training.agents.algorithms import model_files
-
     run_dir = Path(run_dir)
     model, stats = model_files(run_dir, best)
     paths = [run_dir / "run.json", model] + ([stats] if stats is not None else [])
@@ -37,9 +40,6 @@ def run_chunk(spec: str, member: int, files: dict[str, bytes] | None, best: bool
               env_id: str, keep_traces: bool) -> list[tuple[dict[str, float], Any]]:
     """(metrics, trace or None) of policy ``spec`` (its ``member``-th run) on ``cases``,
     built and run in this process; the body of the Ray task."""
-    from training.evaluation.policies import ClassicalPolicy, LearnedPolicy, parse_policy
-    from training.evaluation.rollout import case_metrics, run_case
-
     try:
         import torch
 
@@ -65,12 +65,8 @@ def run_chunk(spec: str, member: int, files: dict[str, bytes] | None, best: bool
 
 def evaluate_ray(suite: Suite, specs: list[str], best: bool = True, address: str | None = None,
                  num_cpus: int | None = None, chunks: int | None = None) -> dict[str, Any]:
-    """``training.compare.evaluate`` on Ray: the same per-policy results. Each policy
+    """``training.evaluation.compare.evaluate`` on Ray: the same per-policy results. Each policy
     run's cases are split into ``chunks`` tasks (default: the cluster's CPUs), one CPU each."""
-    from training.evaluation.policies import ClassicalPolicy, parse_policy
-    from training.evaluation.results import METRICS, policy_result
-    from training.ray_session import cluster_cpus, ray_session
-
     with ray_session(address, num_cpus) as ray:
         task = ray.remote(num_cpus=1)(run_chunk)
         n_chunks = max(1, min(len(suite.cases), chunks or cluster_cpus(ray)))

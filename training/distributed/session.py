@@ -1,8 +1,8 @@
 """Connecting to Ray for the sweep, the Ray path of ``training.tune`` and the parallel
 comparison: Ray started embedded on this machine by default, a cluster by address.
 
-Ray is the ``sweep`` extra (``pip install "auv-gym[sweep]"``); nothing outside these
-modules imports it.
+Ray is the ``sweep`` extra (``pip install "auv-gym[sweep]"``); nothing outside
+``training.distributed`` imports it.
 """
 
 from __future__ import annotations

@@ -220,7 +220,7 @@ def build_tuner(sweep: dict[str, Any], storage_path: Path | str, max_failures: i
     library use and tests."""
     from ray import tune
 
-    from training.ray_session import storage_uri
+    from training.distributed.session import storage_uri
 
     fn = tune.with_resources(trainable_fn or trainable, {"cpu": 1})
     storage = storage_uri(storage_path)
@@ -287,7 +287,7 @@ def run_sweep(sweep: dict[str, Any] | Path | str, out: Path, storage_path: Path 
               max_failures: int = 1, verbose: int = 1, **tuner_kwargs: Any) -> list[dict[str, Any]]:
     """Runs (or with ``resume`` continues) a sweep; returns the rows of ``out/sweep.csv``.
     ``storage_path`` defaults to ``out/ray``."""
-    from training.ray_session import ray_session
+    from training.distributed.session import ray_session
 
     sweep = sweep if isinstance(sweep, dict) and "variants" in sweep and isinstance(sweep["variants"], list) \
         else load_sweep(sweep)

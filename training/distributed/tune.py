@@ -5,8 +5,8 @@ run as Ray Tune trials, ``--jobs`` at a time, on this machine or a cluster.
     python -m training.tune --ray --jobs 16 --address auto ...     # a Ray cluster
 
 Ray Tune's ``OptunaSearch`` asks the study (TPE, seeded) for each trial through a
-define-by-run function that calls ``training.tune``'s own search-space functions
-(``ppo_space`` or ``off_policy_space``, and ``env_space``), so both paths search the
+define-by-run function that calls the serial path's search-space functions
+(``training.tuning.spaces``: ``agent_space`` and ``env_space``), so both paths search the
 same space under the same parameter names. The study lives in the same storage as the
 serial path's (``--storage``: a journal file or an RDB URL), so ``--write`` and the
 summary work unchanged, and a search resumes up to ``--trials`` from what the
@@ -33,8 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from auv_gym import registry
-from training.agents import hyperparameters
-from training.agents.algorithms import OFF_POLICY
+from training.tuning.spaces import agent_space, env_space
 
 
 class SearchSpace:
@@ -45,9 +44,7 @@ class SearchSpace:
         self.algo, self.env_id, self.mode = algo, env_id, mode
 
     def __call__(self, trial: Any) -> dict[str, Any]:
-        from training.tuning.spaces import env_space, off_policy_space, ppo_space
-
-        (off_policy_space if self.algo in OFF_POLICY else ppo_space)(trial)
+        agent_space(self.algo)(trial)
         env_space(trial, self.env_id, self.mode)
         return {"trial_number": trial.number}  # names the run folder and the seed, as in the serial path
 
@@ -72,19 +69,6 @@ def _searcher_class():
     return StudySearch
 
 
-def _storage(path: str) -> Any:
-    """The study's storage, as ``training.tune`` opens it (journal file or RDB URL)."""
-    import optuna
-
-    if "://" in path:
-        return optuna.storages.get_storage(path)
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
-
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    return JournalStorage(JournalFileBackend(path))
-
-
 def trial(config: dict[str, Any], settings: dict[str, Any]) -> None:
     """One tuning trial inside a Ray worker: the serial objective's training and score,
     reported to Tune (intermediate scores, then the final one with the run folder)."""
@@ -96,13 +80,12 @@ def trial(config: dict[str, Any], settings: dict[str, Any]) -> None:
     from training.agents.train import train
     from training.evaluation.policies import LearnedPolicy
     from training.tuning.objective import score, suite_means
-    from training.tuning.spaces import env_space, off_policy_space, ppo_space
 
     torch.set_num_threads(1)
     s = settings
     number = int(config["trial_number"])
     fixed = optuna.trial.FixedTrial({k: v for k, v in config.items() if k != "trial_number"})
-    overrides = (off_policy_space if s["algo"] in OFF_POLICY else ppo_space)(fixed)
+    overrides = agent_space(s["algo"])(fixed)
     env_kwargs = env_space(fixed, s["env"], s["residual_mode"])
     variant = registry.spec(s["env"]).residual(s["residual_mode"])
     kwargs = {"base_controller": s["base"], **variant.kwargs, **env_kwargs}
@@ -157,10 +140,10 @@ def run_search(args: argparse.Namespace) -> None:
     from ray.tune.schedulers import MedianStoppingRule
 
     from auv_gym.suite import load_suite
+    from training.distributed.session import ray_session, storage_uri
     from training.evaluation.policies import ClassicalPolicy
-    from training.ray_session import ray_session, storage_uri
     from training.tuning.objective import suite_means
-    from training.tuning.study import open_study
+    from training.tuning.study import open_storage, open_study, trial_n_envs
 
     study = open_study(args)  # creates it where it does not exist yet, with the serial path's name
     done = len([t for t in study.trials if t.state.is_finished()])
@@ -168,8 +151,7 @@ def run_search(args: argparse.Namespace) -> None:
     if remaining <= 0:
         return
     base = suite_means(ClassicalPolicy(args.base), load_suite(args.suite), args.cases)
-    params = hyperparameters.load(args.env, True, hyperparameters.default_file(args.algo), args.residual_mode)
-    n_envs = int(params["n_envs"])
+    n_envs = trial_n_envs(args)
     settings = {"env": args.env, "algo": args.algo, "residual_mode": args.residual_mode, "base": args.base,
                 "suite": args.suite, "cases": args.cases, "timesteps": args.timesteps, "seed": args.seed,
                 "n_envs": n_envs, "base_scores": base, "out": str(Path(args.out).resolve())}
@@ -178,7 +160,7 @@ def run_search(args: argparse.Namespace) -> None:
         # Seeded like the serial sampler, offset by the trials already done so that a
         # resumed search does not draw its first points again.
         sampler=optuna.samplers.TPESampler(seed=args.seed + done, n_startup_trials=args.startup),
-        study_name=study.study_name, storage=_storage(str(args.storage)),
+        study_name=study.study_name, storage=open_storage(str(args.storage)),
     )
     scheduler = MedianStoppingRule(time_attr="timesteps", metric="score", mode="min",
                                    grace_period=max(1, args.timesteps // 3), min_samples_required=max(1, args.startup))
