@@ -1,8 +1,8 @@
 """The commands of ``python -m training <command>``, each the ``main`` of one module.
 
 Every command also runs under its own module name, ``python -m training.<command>``
-(what the README, RESULTS.md and the provenance strings name): where the module moved
-into a subpackage, ``training/<command>.py`` is a two-line shim calling :func:`alias`.
+(what the README, RESULTS.md and the provenance strings name): where the module lives
+in a subpackage, ``training/<command>.py`` is a shim, one call of :func:`alias`.
 """
 
 from __future__ import annotations
@@ -23,15 +23,31 @@ class Command:
 
 
 COMMANDS: tuple[Command, ...] = (
-    Command("train", "training.agents.train", "train one agent (PPO, SAC, TQC), from scratch or residual; --resume"),
-    Command("compare", "training.evaluation.compare", "every policy on the same cases of a suite: report, intervals, the claim"),
-    Command("video", "training.evaluation.video", "a video of a classical controller or a trained run on one case"),
-    Command("tune", "training.tuning.rl", "Optuna search of an agent's hyperparameters on a validation suite; --ray"),
-    Command("tune_classical", "training.tuning.classical", "Optuna search of a controller's gains: the -tuned presets"),
-    Command("headroom", "training.analysis.headroom", "what a learned correction could gain: hindsight gains, a schedule"),
-    Command("frontier", "training.analysis.frontier", "the IAE-TV plot: tuned classical gains against learned runs"),
-    Command("variants", "training.analysis.variants", "the table of learned runs scored against their base on validation"),
-    Command("sweep", "training.distributed.sweep", "seeds x variants of train as Ray Tune trials, here or on a cluster"),
+    # In the order of a study: run it, train, evaluate, tune, analyse, scale out, ship.
+    Command("pipeline", "training.pipeline",
+            "the main job: train the learned variants for several seeds, compare them on the test suites"),
+    Command("train", "training.agents.train",
+            "train one agent (PPO, SAC or TQC), from scratch or residual on a classical controller"),
+    Command("compare", "training.evaluation.compare",
+            "every policy on the same cases of a suite: report, bootstrap intervals, the claim"),
+    Command("video", "training.evaluation.video",
+            "a video of a classical controller or a trained run on one case"),
+    Command("tune", "training.tuning.rl",
+            "Optuna search of an agent's hyperparameters on a validation suite (--ray: on Ray Tune)"),
+    Command("tune_classical", "training.tuning.classical",
+            "Optuna search of a classical controller's gains: the -tuned presets"),
+    Command("headroom", "training.analysis.headroom",
+            "what a learned correction could gain: hindsight gains, a scripted schedule"),
+    Command("frontier", "training.analysis.frontier",
+            "the IAE-TV plot of tuned classical gains against learned runs"),
+    Command("variants", "training.analysis.variants",
+            "the table of learned runs scored against their base on the validation suite"),
+    Command("sweep", "training.distributed.sweep",
+            "a grid of seeds x variants of train as Ray Tune trials, here or on a cluster"),
+    Command("export", "training.export",
+            "a trained actor as safetensors + JSON and ONNX, for the Rust core"),
+    Command("make_suite", "training.make_suite",
+            "generate a benchmark suite's explicit cases from the randomized ranges"),
 )
 
 
