@@ -268,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--algo", default="ppo", choices=ALGOS)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--timesteps", type=int, default=None, help="default: n_timesteps of the YAML")
-    p.add_argument("--hyperparams", type=Path, default=None, help="default: hyperparams/{algo}.yml")
+    p.add_argument("--hyperparams", type=Path, default=None, help="default: training/hyperparams/{algo}.yml")
     p.add_argument("--params", nargs="*", default=[], metavar="KEY=VALUE",
                    help="override hyperparameters of the YAML entry, values in YAML (e.g. learning_starts=1000)")
     p.add_argument("--eval-suite", default=None, help="default: the env's validation suite (registry)")

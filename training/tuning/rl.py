@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--study", default=None, help="study name (default: env/algo/mode/base)")
     p.add_argument("--out", type=Path, default=None, help="trial run folders (default: runs/tune/ENV-ALGO-MODE)")
     p.add_argument("--write", action="store_true", help="store the best trial in --hyperparams")
-    p.add_argument("--hyperparams", type=Path, default=None, help="the YAML --write stores into (default: hyperparams/ALGO.yml)")
+    p.add_argument("--hyperparams", type=Path, default=None, help="the YAML --write stores into (default: training/hyperparams/ALGO.yml)")
     args = p.parse_args(argv)
     spec = registry.spec(args.env)
     spec.residual(args.residual_mode)
