@@ -1,27 +1,58 @@
-//! Fixed-step explicit integration.
+//! Fixed-step explicit integration, written once for one env (`f64`) and for lanes
+//! ([`Real`]).
+
+use crate::sim::real::Real;
+
+/// The right-hand side `x' = f(x)` of an autonomous system of `N` states.
+pub trait VectorField<R, const N: usize> {
+    /// f(x).
+    fn derivative(&self, x: &[R; N]) -> [R; N];
+    /// f at the step's start state (the same as `derivative`; a field may reuse what
+    /// it knows of that state, such as carried trigonometry).
+    #[inline(always)]
+    fn at_start(&self, x: &[R; N]) -> [R; N] {
+        self.derivative(x)
+    }
+}
 
 /// One classical 4th-order Runge-Kutta step of `x' = f(x)` with step `h`.
 ///
 /// The right-hand side is autonomous on purpose: callers hold time-varying inputs
 /// (zero-order-held forces, a disturbance sample) constant over the step, which is
 /// exactly how the papers integrate their plants.
-pub fn rk4_step<const N: usize>(x: &[f64; N], h: f64, mut f: impl FnMut(&[f64; N]) -> [f64; N]) -> [f64; N] {
-    let k1 = f(x);
-    let k2 = f(&axpy(x, 0.5 * h, &k1));
-    let k3 = f(&axpy(x, 0.5 * h, &k2));
-    let k4 = f(&axpy(x, h, &k3));
+#[inline(always)]
+pub fn rk4<R: Real, F: VectorField<R, N>, const N: usize>(f: &F, x: &[R; N], h: R) -> [R; N] {
+    let half = h * 0.5;
+    let k1 = f.at_start(x);
+    let k2 = f.derivative(&axpy(x, half, &k1));
+    let k3 = f.derivative(&axpy(x, half, &k2));
+    let k4 = f.derivative(&axpy(x, h, &k3));
+    let sixth = h / 6.0;
     let mut out = *x;
     for i in 0..N {
-        out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        out[i] = x[i] + sixth * (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]);
     }
     out
 }
 
+/// [`rk4`] of a closure, for one env.
+pub fn rk4_step<const N: usize>(x: &[f64; N], h: f64, f: impl Fn(&[f64; N]) -> [f64; N]) -> [f64; N] {
+    struct Closure<F>(F);
+    impl<F: Fn(&[f64; N]) -> [f64; N], const N: usize> VectorField<f64, N> for Closure<F> {
+        #[inline(always)]
+        fn derivative(&self, x: &[f64; N]) -> [f64; N] {
+            (self.0)(x)
+        }
+    }
+    rk4(&Closure(f), x, h)
+}
+
 /// `x + a * y`, element-wise.
-fn axpy<const N: usize>(x: &[f64; N], a: f64, y: &[f64; N]) -> [f64; N] {
+#[inline(always)]
+pub fn axpy<R: Real, const N: usize>(x: &[R; N], a: R, y: &[R; N]) -> [R; N] {
     let mut out = *x;
     for i in 0..N {
-        out[i] += a * y[i];
+        out[i] = x[i] + a * y[i];
     }
     out
 }

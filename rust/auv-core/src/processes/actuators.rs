@@ -4,6 +4,35 @@
 //! saturation: eight thruster commands in units of Omega|Omega|).
 
 use crate::error::{CoreError, CoreResult};
+use crate::sim::real::Real;
+
+/// One channel through symmetric limits: `x` clipped to [-limit, limit] (infinite
+/// without limits; NaN kept).
+#[inline(always)]
+pub fn saturate<R: Real>(x: R, limit: R) -> R {
+    x.clamp(-limit, limit)
+}
+
+/// One channel through the unit-slope dead zone `x - clip(x, b_minus, b_plus)`:
+/// shifted by b+ at or above b+, by b- at or below b-, zero between (and for NaN).
+#[inline(always)]
+pub fn dead_zone<R: Real>(x: R, b_minus: R, b_plus: R) -> R {
+    let zero = x.splat(0.0);
+    R::select(x.ge(b_plus), x - b_plus, R::select(x.le(b_minus), x - b_minus, zero))
+}
+
+/// 1 where |x| is at or beyond `limit` (the channel saturates), else 0.
+#[inline(always)]
+pub fn saturated<R: Real>(x: R, limit: R) -> R {
+    R::select(x.abs().ge(limit), x.splat(1.0), x.splat(0.0))
+}
+
+/// 1 where `x` lies strictly inside the dead band (b-, b+), else 0.
+#[inline(always)]
+pub fn in_band<R: Real>(x: R, b_minus: R, b_plus: R) -> R {
+    let (zero, one) = (x.splat(0.0), x.splat(1.0));
+    R::select(x.gt(b_minus), R::select(x.lt(b_plus), one, zero), zero)
+}
 
 /// Symmetric limits |x_i| <= limit_i, or none.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -33,7 +62,7 @@ impl<const N: usize> Saturation<N> {
     #[inline]
     pub fn saturated(&self, x: &[f64; N]) -> [bool; N] {
         match &self.limit {
-            Some(l) => std::array::from_fn(|i| x[i].abs() >= l[i]),
+            Some(l) => std::array::from_fn(|i| saturated(x[i], l[i]) != 0.0),
             None => [false; N],
         }
     }
@@ -42,7 +71,7 @@ impl<const N: usize> Saturation<N> {
     #[inline]
     pub fn apply(&self, x: &[f64; N]) -> [f64; N] {
         match &self.limit {
-            Some(l) => std::array::from_fn(|i| x[i].clamp(-l[i], l[i])),
+            Some(l) => std::array::from_fn(|i| saturate(x[i], l[i])),
             None => *x,
         }
     }
@@ -83,22 +112,13 @@ impl<const N: usize> DeadZone<N> {
     /// What passes the dead zone for command `x`.
     #[inline]
     pub fn apply(&self, x: &[f64; N]) -> [f64; N] {
-        std::array::from_fn(|i| {
-            let t = x[i];
-            if t >= self.b_plus[i] {
-                t - self.b_plus[i]
-            } else if t <= self.b_minus[i] {
-                t - self.b_minus[i]
-            } else {
-                0.0
-            }
-        })
+        std::array::from_fn(|i| dead_zone(x[i], self.b_minus[i], self.b_plus[i]))
     }
 
     /// Whether channel `i` of `x` lies strictly inside the dead band.
     #[inline]
     pub fn in_band(&self, x: &[f64; N], i: usize) -> bool {
-        x[i] > self.b_minus[i] && x[i] < self.b_plus[i]
+        in_band(x[i], self.b_minus[i], self.b_plus[i]) != 0.0
     }
 }
 

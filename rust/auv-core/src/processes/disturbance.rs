@@ -8,6 +8,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::rng;
+use crate::sim::real::Real;
 
 /// Which disturbance process acts on the vehicle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -121,14 +122,9 @@ impl<const N: usize> Disturbance<N> {
                 } else {
                     self.carrier
                 };
-                let (sh, ch) = self.step_trig;
-                self.carrier = (s * ch + c * sh, c * ch - s * sh);
+                self.carrier = advance_carrier((s, c), self.step_trig);
                 self.samples += 1;
-                // sin(w t + phi) = sin(w t) cos(phi) + cos(w t) sin(phi)
-                std::array::from_fn(|i| {
-                    let (sp, cp) = self.phase_trig[i];
-                    self.amplitude[i] * (s * cp + c * sp)
-                })
+                std::array::from_fn(|i| sinusoid(self.amplitude[i], (s, c), self.phase_trig[i]))
             }
             DisturbanceKind::Uniform => std::array::from_fn(|i| rng::symmetric(&mut self.rng, self.amplitude[i])),
             DisturbanceKind::GaussMarkov => {
@@ -169,6 +165,21 @@ impl<const N: usize> Disturbance<N> {
     pub fn amplitude(&self) -> [f64; N] {
         self.amplitude
     }
+}
+
+/// `amplitude * sin(w t + phi)` from the carrier (sin, cos of w t) and (sin, cos) of
+/// the phase phi: sin(w t) cos(phi) + cos(w t) sin(phi).
+#[inline(always)]
+pub fn sinusoid<R: Real>(amplitude: R, carrier: (R, R), phase: (R, R)) -> R {
+    let ((s, c), (sp, cp)) = (carrier, phase);
+    amplitude * (s * cp + c * sp)
+}
+
+/// The carrier (sin, cos of w t) one physics step on: rotated by (sin, cos of w dt).
+#[inline(always)]
+pub fn advance_carrier<R: Real>(carrier: (R, R), step: (R, R)) -> (R, R) {
+    let ((s, c), (sh, ch)) = (carrier, step);
+    (s * ch + c * sh, c * ch - s * sh)
 }
 
 fn normal(rng: &mut ChaCha8Rng) -> f64 {

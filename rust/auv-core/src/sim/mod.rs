@@ -13,6 +13,7 @@ pub mod lane_exp;
 pub mod objective;
 pub mod outputs;
 pub mod plant;
+pub mod real;
 pub mod record;
 pub mod reward;
 pub mod simd;

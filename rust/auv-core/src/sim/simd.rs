@@ -272,6 +272,39 @@ impl<S: pulp::Simd> V<S> {
         Mask(s, m)
     }
 
+    /// Lanes where this is at most `rhs`.
+    #[inline(always)]
+    pub fn le(self, rhs: Self) -> Mask<S> {
+        let s = self.0;
+        let mut m = [s.less_than_f64s(self.1[0], self.1[0]); REGISTERS];
+        for r in 0..REGISTERS {
+            m[r] = s.less_than_or_equal_f64s(self.1[r], rhs.1[r]);
+        }
+        Mask(s, m)
+    }
+
+    /// Lanes where this is at least `rhs`.
+    #[inline(always)]
+    pub fn ge(self, rhs: Self) -> Mask<S> {
+        let s = self.0;
+        let mut m = [s.less_than_f64s(self.1[0], self.1[0]); REGISTERS];
+        for r in 0..REGISTERS {
+            m[r] = s.greater_than_or_equal_f64s(self.1[r], rhs.1[r]);
+        }
+        Mask(s, m)
+    }
+
+    /// Lanes where this equals `rhs` (+0 equals -0).
+    #[inline(always)]
+    pub fn eq(self, rhs: Self) -> Mask<S> {
+        let s = self.0;
+        let mut m = [s.less_than_f64s(self.1[0], self.1[0]); REGISTERS];
+        for r in 0..REGISTERS {
+            m[r] = s.equal_f64s(self.1[r], rhs.1[r]);
+        }
+        Mask(s, m)
+    }
+
     /// The correctly rounded square root (as `f64::sqrt`).
     #[inline(always)]
     pub fn sqrt(self) -> Self {
@@ -280,13 +313,6 @@ impl<S: pulp::Simd> V<S> {
             out[r] = s.sqrt_f64s(self.1[r]);
         }
         V(s, out)
-    }
-
-    /// `x.clamp(lo, hi)` of `f64` (`lo` below `lo`, `hi` above `hi`, NaN kept).
-    #[inline(always)]
-    pub fn clamp(self, lo: Self, hi: Self) -> Self {
-        let low = self.lt(lo).select(lo, self);
-        low.gt(hi).select(hi, low)
     }
 
     /// `f64::sin_cos` of every lane (libm's, so bit for bit the scalar code's),
@@ -310,16 +336,6 @@ impl<S: pulp::Simd> V<S> {
         }
         V::load(self.0, &x, 0)
     }
-}
-
-/// `x + a * y`, element-wise: `integrate::rk4_step`'s stage state in lanes.
-#[inline(always)]
-pub fn axpy<S: pulp::Simd, const N: usize>(x: &[V<S>; N], a: V<S>, y: &[V<S>; N]) -> [V<S>; N] {
-    let mut out = *x;
-    for i in 0..N {
-        out[i] = x[i] + a * y[i];
-    }
-    out
 }
 
 macro_rules! v_op {

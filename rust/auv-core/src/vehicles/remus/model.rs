@@ -6,6 +6,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::params::RemusParams;
 use crate::error::{CoreError, CoreResult};
+use crate::integrate::VectorField;
+use crate::sim::real::Real;
 
 /// Plant state [x, z, theta, u, w, q] in m, m, rad, m/s, m/s, rad/s.
 pub type RemusState = [f64; 6];
@@ -139,23 +141,34 @@ impl RemusModel {
     }
 
     /// [`derivative`](Self::derivative) with sin(theta) and cos(theta) supplied by the
-    /// caller; written out in scalars because it is the innermost loop of every step.
+    /// caller (the generic [`derivative`] of this model).
     pub fn derivative_with_trig(&self, state: &RemusState, force: &Vector3<f64>, sin: f64, cos: f64) -> RemusState {
+        derivative(&self.coefficients(), state, &[force[0], force[1], force[2]], sin, cos)
+    }
+
+    /// The coefficients [`derivative`] reads.
+    #[inline(always)]
+    pub fn coefficients(&self) -> RemusCoefficients<f64> {
         let (p, k) = (&self.params, &self.fast);
-        let (u, w, q) = (state[3], state[4], state[5]);
-        let (uu, ww, qq) = (u.abs() * u, w.abs() * w, q.abs() * q);
-        // Right-hand side: force - D(v) v + c(v).
-        let f1 = force[0] + p.x_uu * uu + k.cor_wq * w * q + k.cor_qq * q * q;
-        let f2 = force[1] + p.z_ww * ww + p.z_qq * qq + p.z_uw * u * w + p.z_uq * u * q + k.cor_uq * u * q;
-        let f3 = force[2] + p.m_ww * ww + p.m_qq * qq + p.m_uw * u * w + p.m_uq * u * q;
-        [
-            cos * u + sin * w,
-            -sin * u + cos * w,
-            q,
-            k.i11 * f1,
-            k.i22 * f2 + k.i23 * f3,
-            k.i32 * f2 + k.i33 * f3,
-        ]
+        RemusCoefficients {
+            x_uu: p.x_uu,
+            z_ww: p.z_ww,
+            z_qq: p.z_qq,
+            z_uw: p.z_uw,
+            z_uq: p.z_uq,
+            m_ww: p.m_ww,
+            m_qq: p.m_qq,
+            m_uw: p.m_uw,
+            m_uq: p.m_uq,
+            i11: k.i11,
+            i22: k.i22,
+            i23: k.i23,
+            i32: k.i32,
+            i33: k.i33,
+            cor_wq: k.cor_wq,
+            cor_qq: k.cor_qq,
+            cor_uq: k.cor_uq,
+        }
     }
 
     /// Kinetic energy 1/2 v^T M v [J].
@@ -180,22 +193,103 @@ fn mass_matrix(p: &RemusParams) -> Matrix3<f64> {
     )
 }
 
+crate::lane_struct! {
+    /// What the hot-path derivative reads of a model: the damping coefficients, M^-1
+    /// (which keeps M's block structure: surge decoupled) and the Coriolis terms (zero
+    /// coefficients when switched off).
+    #[derive(Debug, Clone, Copy, PartialEq, Default)]
+    pub struct RemusCoefficients<T> {
+        pub x_uu: T,
+        pub z_ww: T,
+        pub z_qq: T,
+        pub z_uw: T,
+        pub z_uq: T,
+        pub m_ww: T,
+        pub m_qq: T,
+        pub m_uw: T,
+        pub m_uq: T,
+        pub i11: T,
+        pub i22: T,
+        pub i23: T,
+        pub i32: T,
+        pub i33: T,
+        /// X_wq - m, or 0 without Coriolis.
+        pub cor_wq: T,
+        /// X_qq, or 0 without Coriolis.
+        pub cor_qq: T,
+        /// m, or 0 without Coriolis.
+        pub cor_uq: T,
+    }
+}
+
+/// Time derivative of the state [x, z, theta, u, w, q] under `force` (tau + tau_d,
+/// held over the step) with sin(theta) and cos(theta) supplied by the caller; written
+/// out in scalars because it is the innermost loop of every step.
+#[inline(always)]
+pub fn derivative<R: Real>(k: &RemusCoefficients<R>, state: &[R; 6], force: &[R; 3], sin: R, cos: R) -> [R; 6] {
+    let (u, w, q) = (state[3], state[4], state[5]);
+    let (uu, ww, qq) = (u.abs() * u, w.abs() * w, q.abs() * q);
+    // Right-hand side: force - D(v) v + c(v).
+    let f1 = force[0] + k.x_uu * uu + k.cor_wq * w * q + k.cor_qq * q * q;
+    let f2 = force[1] + k.z_ww * ww + k.z_qq * qq + k.z_uw * u * w + k.z_uq * u * q + k.cor_uq * u * q;
+    let f3 = force[2] + k.m_ww * ww + k.m_qq * qq + k.m_uw * u * w + k.m_uq * u * q;
+    [
+        cos * u + sin * w,
+        -sin * u + cos * w,
+        q,
+        k.i11 * f1,
+        k.i22 * f2 + k.i23 * f3,
+        k.i32 * f2 + k.i33 * f3,
+    ]
+}
+
 /// sin and cos of `theta0 + delta` from those of `theta0`. An RK4 stage moves theta
 /// by q h / 2 (about 1e-5 rad at 1 ms), where the angle-addition formula with short
-/// Taylor series is exact to rounding and about 10x cheaper than libm's sin and cos.
-pub fn rotate_trig(sin0: f64, cos0: f64, theta0: f64, theta: f64) -> (f64, f64) {
+/// Taylor series is exact to rounding and about 10x cheaper than libm's sin and cos;
+/// the exact pair where the step is zero, libm where it is large (|d| > 1e-3, rare).
+#[inline(always)]
+pub fn rotate_trig<R: Real>(sin0: R, cos0: R, theta0: R, theta: R) -> (R, R) {
     let d = theta - theta0;
-    if d == 0.0 {
-        return (sin0, cos0);
-    }
-    if d.abs() > 1e-3 {
-        return theta.sin_cos();
-    }
     // Truncation errors below d^7 / 5040 < 2e-25.
-    let d2 = d * d;
-    let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
-    let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
-    (sin0 * cd + cos0 * sd, cos0 * cd - sin0 * sd)
+    let (one, d2) = (d.splat(1.0), d * d);
+    let sd = d * (one - d2 / 6.0 * (one - d2 / 20.0));
+    let cd = one - d2 / 2.0 * (one - d2 / 12.0 * (one - d2 / 30.0));
+    let zero = d.is_zero();
+    let s = R::select(zero, sin0, sin0 * cd + cos0 * sd);
+    let c = R::select(zero, cos0, cos0 * cd - sin0 * sd);
+    if d.any_abs_above(1e-3) {
+        let large = d.abs().gt(d.splat(1e-3));
+        let (ls, lc) = theta.sin_cos();
+        return (R::select(large, ls, s), R::select(large, lc, c));
+    }
+    (s, c)
+}
+
+/// The REMUS equations at one RK4 step: the force held over it and the trig of the
+/// step's start pitch, from which every stage's trig follows by [`rotate_trig`].
+pub struct RemusField<'a, R> {
+    /// The model.
+    pub k: &'a RemusCoefficients<R>,
+    /// The force held over the step.
+    pub force: [R; 3],
+    /// sin and cos of `theta0`.
+    pub trig0: (R, R),
+    /// The pitch at the step's start.
+    pub theta0: R,
+}
+
+impl<R: Real> VectorField<R, 6> for RemusField<'_, R> {
+    #[inline(always)]
+    fn derivative(&self, x: &[R; 6]) -> [R; 6] {
+        let (sin, cos) = rotate_trig(self.trig0.0, self.trig0.1, self.theta0, x[2]);
+        derivative(self.k, x, &self.force, sin, cos)
+    }
+    /// At the start the pitch is `theta0`, where [`rotate_trig`] returns the carried
+    /// pair (d = 0) for every finite pitch; a non-finite one diverges either way.
+    #[inline(always)]
+    fn at_start(&self, x: &[R; 6]) -> [R; 6] {
+        derivative(self.k, x, &self.force, self.trig0.0, self.trig0.1)
+    }
 }
 
 /// J(theta): body velocities [u, w, q] to inertial rates [x', z', theta'].

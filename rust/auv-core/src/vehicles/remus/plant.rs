@@ -1,11 +1,10 @@
 //! The actuated plant of one episode: command -> saturation -> dead zone ->
 //! (+ disturbance) -> RK4 substep. No task logic lives here.
 
-use nalgebra::Vector3;
-
-use crate::integrate::rk4_step;
+use crate::integrate::rk4;
 use crate::vehicles::remus::actuators::{DeadZone, Saturation};
 use crate::vehicles::remus::disturbance::RemusDisturbance;
+use crate::vehicles::remus::model::RemusField;
 use crate::vehicles::remus::{rotate_trig, RemusModel, RemusState};
 
 /// One physics step's actuator and disturbance values.
@@ -100,17 +99,19 @@ impl ActuatedPlant {
     /// The RK4 step under `force`; on divergence the state stays the last finite one.
     /// `vehicles::remus::lanes` does the same for several plants at once.
     fn advance(&mut self, force: &[f64; 3]) -> Result<(), Diverged> {
-        let force = Vector3::new(force[0], force[1], force[2]);
-        let model = &self.model;
         let theta0 = self.state[2];
         // The pitch moves by about q h per step, so every sin/cos the four RK4 stages and
         // the next step need follows from the carried pair by angle addition; an exact
         // libm evaluation every TRIG_REANCHOR_STEPS keeps rounding from accumulating.
         let (sin0, cos0) = self.step_trig();
-        let next = rk4_step(&self.state, self.dt, |s| {
-            let (sin, cos) = rotate_trig(sin0, cos0, theta0, s[2]);
-            model.derivative_with_trig(s, &force, sin, cos)
-        });
+        let k = self.model.coefficients();
+        let field = RemusField {
+            k: &k,
+            force: *force,
+            trig0: (sin0, cos0),
+            theta0,
+        };
+        let next = rk4(&field, &self.state, self.dt);
         if crate::sim::plant::diverged(&next, self.divergence_limit) {
             return Err(Diverged);
         }

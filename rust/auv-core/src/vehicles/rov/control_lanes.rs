@@ -15,6 +15,7 @@ use super::control::{RovBaseController, RovControlTerms, RovController};
 use super::fuzzy::{check_centers, MAX_SETS};
 use super::model::{wrap_angle, RovState};
 use crate::processes::pose_reference::RovRefPoint;
+use crate::sim::real::Real;
 use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
 
 /// What makes two controllers steppable together: the same kind and TSK size.

@@ -13,10 +13,13 @@ use pulp::Simd;
 
 use super::control::{RovControlTerms, RovController};
 use super::control_lanes::{RovInputs, RovLanes};
+use super::model::{RovCoefficients, RovField};
 use super::plant::{PlantStep, RovPlant};
 use super::RovState;
+use crate::integrate::rk4;
 use crate::processes::pose_reference::RovRefPoint;
-use crate::sim::simd::{axpy, F64x, Kernel, LaneOp, LANES, V};
+use crate::sim::real::{gather, LaneStore};
+use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
 use crate::sim::{Diverged, StepRecord, SubstepTally};
 
 /// An ROV closed loop as the lane driver runs it: one physics step is `begin` (the
@@ -172,55 +175,35 @@ pub fn substeps_lanes<L: RovLoop>(
 
 /// Each lane's model coefficients and physics step.
 struct Coefficients {
-    mass: [F64x; 4],
-    linear: [F64x; 4],
-    quadratic: [F64x; 4],
-    /// m1 and m2 of the Coriolis terms, and whether they are on (1.0) or off (0.0).
-    coriolis: F64x,
+    model: RovCoefficients<F64x>,
     dt: F64x,
 }
 
 impl Coefficients {
     /// Lanes past the plants given copy the first plant (their results are dropped).
     fn gather<'a>(plants: impl Iterator<Item = &'a RovPlant>) -> Self {
-        let mut rows = [[0.0; 14]; LANES];
-        let mut n = 0;
-        for (row, p) in rows.iter_mut().zip(plants) {
-            let c = p.model().params();
-            row[..4].copy_from_slice(&c.mass);
-            row[4..8].copy_from_slice(&c.linear_damping);
-            row[8..12].copy_from_slice(&c.quadratic_damping);
-            row[12] = f64::from(u8::from(c.coriolis));
-            row[13] = p.dt();
-            n += 1;
+        let mut dt = [0.0; LANES];
+        let mut models = Vec::with_capacity(LANES);
+        for (d, p) in dt.iter_mut().zip(plants) {
+            *d = p.dt();
+            models.push(p.model().coefficients());
         }
-        for l in n.max(1)..LANES {
-            rows[l] = rows[0];
+        for l in models.len().max(1)..LANES {
+            dt[l] = dt[0];
         }
-        let col = |j: usize| F64x::from_fn(|l| rows[l][j]);
-        Self {
-            mass: std::array::from_fn(&col),
-            linear: std::array::from_fn(|i| col(4 + i)),
-            quadratic: std::array::from_fn(|i| col(8 + i)),
-            coriolis: col(12),
-            dt: col(13),
-        }
+        let model = match gather(models) {
+            Some((m, _)) => m,
+            None => LaneStore::splat_lane(RovCoefficients::default()),
+        };
+        Self { model, dt: F64x(dt) }
     }
 }
 
-/// `integrate::rk4_step` of `RovModel::derivative`, lane by lane.
+/// The generic [`rk4`] of [`RovField`] (the scalar plant's own code), lane by lane.
 struct Rk4<'a> {
     x: [F64x; 8],
     force: [F64x; 4],
     c: &'a Coefficients,
-}
-
-/// One register of [`Coefficients`].
-struct Coeffs<S: Simd> {
-    mass: [V<S>; 4],
-    linear: [V<S>; 4],
-    quadratic: [V<S>; 4],
-    coriolis: V<S>,
 }
 
 impl LaneOp for Rk4<'_> {
@@ -231,67 +214,13 @@ impl LaneOp for Rk4<'_> {
         let Rk4 { x, force, c } = self;
         let mut next = [F64x::splat(0.0); 8];
         for ch in 0..V::<S>::CHUNKS {
-            let zero = V::splat(simd, 0.0);
-            let mut k = Coeffs {
-                mass: [zero; 4],
-                linear: [zero; 4],
-                quadratic: [zero; 4],
-                coriolis: V::load(simd, &c.coriolis, ch),
+            let model = c.model.load(simd, ch);
+            let field = RovField {
+                c: &model,
+                force: force.load(simd, ch),
             };
-            let mut f = [zero; 4];
-            for i in 0..4 {
-                k.mass[i] = V::load(simd, &c.mass[i], ch);
-                k.linear[i] = V::load(simd, &c.linear[i], ch);
-                k.quadratic[i] = V::load(simd, &c.quadratic[i], ch);
-                f[i] = V::load(simd, &force[i], ch);
-            }
-            let mut xs = [zero; 8];
-            for i in 0..8 {
-                xs[i] = V::load(simd, &x[i], ch);
-            }
-            let h = V::load(simd, &c.dt, ch);
-            let half = 0.5 * h;
-            let k1 = derivative(&k, &xs, &f);
-            let k2 = derivative(&k, &axpy(&xs, half, &k1), &f);
-            let k3 = derivative(&k, &axpy(&xs, half, &k2), &f);
-            let k4 = derivative(&k, &axpy(&xs, h, &k3), &f);
-            let sixth = h / 6.0;
-            for i in 0..8 {
-                let out = xs[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-                out.store(&mut next[i], ch);
-            }
+            next.store(rk4(&field, &x.load(simd, ch), c.dt.load(simd, ch)), ch);
         }
         next
     }
-}
-
-/// `RovModel::derivative`: x' = J(psi) v, M v' = force - k(v) - h(v).
-#[inline(always)]
-fn derivative<S: Simd>(c: &Coeffs<S>, s: &[V<S>; 8], force: &[V<S>; 4]) -> [V<S>; 8] {
-    let v = [s[4], s[5], s[6], s[7]];
-    let (sn, cs) = s[3].sin_cos();
-    let zero = V::splat(s[0].0, 0.0);
-    let [m1, m2, _, _] = c.mass;
-    let on = c.coriolis.gt(zero);
-    let k = [
-        on.select((-m2) * v[1] * v[3], zero),
-        on.select(m1 * v[0] * v[3], zero),
-        zero,
-        on.select((m2 - m1) * v[0] * v[1], zero),
-    ];
-    let mut a = [zero; 4];
-    for i in 0..4 {
-        let h = c.linear[i] * v[i] + c.quadratic[i] * v[i] * v[i].abs();
-        a[i] = (force[i] - k[i] - h) / c.mass[i];
-    }
-    [
-        cs * v[0] - sn * v[1],
-        sn * v[0] + cs * v[1],
-        v[2],
-        v[3],
-        a[0],
-        a[1],
-        a[2],
-        a[3],
-    ]
 }

@@ -5,6 +5,8 @@
 use super::params::RovParams;
 use crate::config::{check_non_negative, check_positive};
 use crate::error::CoreResult;
+use crate::integrate::VectorField;
+use crate::sim::real::Real;
 
 /// Plant state [x, y, z, psi, v_x, v_y, v_z, w_z] in m, m, m, rad, m/s, m/s, m/s, rad/s.
 pub type RovState = [f64; 8];
@@ -32,13 +34,79 @@ impl RovModel {
     /// Time derivative of the state under the body-frame force `force` = tau - d,
     /// held constant over the step.
     pub fn derivative(&self, s: &RovState, force: &[f64; 4]) -> RovState {
-        let v = body_velocity(s);
-        let xd = body_to_inertial(s[3], &v);
-        let h = damping(&self.params, &v);
-        let k = coriolis(&self.params, &v);
-        let m = &self.params.mass;
-        let a: [f64; 4] = std::array::from_fn(|i| (force[i] - k[i] - h[i]) / m[i]);
-        [xd[0], xd[1], xd[2], xd[3], a[0], a[1], a[2], a[3]]
+        derivative(&self.coefficients(), s, force)
+    }
+
+    /// The coefficients [`derivative`] reads.
+    #[inline(always)]
+    pub fn coefficients(&self) -> RovCoefficients<f64> {
+        let p = &self.params;
+        RovCoefficients {
+            mass: p.mass,
+            linear: p.linear_damping,
+            quadratic: p.quadratic_damping,
+            coriolis: if p.coriolis { 1.0 } else { 0.0 },
+        }
+    }
+}
+
+crate::lane_struct! {
+    /// What the derivative reads of a model: the diagonal of M, the damping and
+    /// whether the Coriolis terms are on (1.0) or off (0.0).
+    #[derive(Debug, Clone, Copy, PartialEq, Default)]
+    pub struct RovCoefficients<T> {
+        pub mass: [T; 4],
+        pub linear: [T; 4],
+        pub quadratic: [T; 4],
+        pub coriolis: T,
+    }
+}
+
+/// x' = J(psi) v, M v' = force - k(v) - h(v), for a body-frame force held over the step.
+#[inline(always)]
+pub fn derivative<R: Real>(c: &RovCoefficients<R>, s: &[R; 8], force: &[R; 4]) -> [R; 8] {
+    let v = [s[4], s[5], s[6], s[7]];
+    let (sn, cs) = s[3].sin_cos();
+    let zero = s[0].splat(0.0);
+    let [m1, m2, _, _] = c.mass;
+    // k(v) = C(v) v for a diagonal M (B.1), as a left-hand-side force.
+    let on = c.coriolis.gt(zero);
+    let k = [
+        R::select(on, -m2 * v[1] * v[3], zero),
+        R::select(on, m1 * v[0] * v[3], zero),
+        zero,
+        R::select(on, (m2 - m1) * v[0] * v[1], zero),
+    ];
+    let mut a = [zero; 4];
+    for i in 0..4 {
+        // h(v): linear plus quadratic damping.
+        let h = c.linear[i] * v[i] + c.quadratic[i] * v[i] * v[i].abs();
+        a[i] = (force[i] - k[i] - h) / c.mass[i];
+    }
+    [
+        cs * v[0] - sn * v[1],
+        sn * v[0] + cs * v[1],
+        v[2],
+        v[3],
+        a[0],
+        a[1],
+        a[2],
+        a[3],
+    ]
+}
+
+/// The ROV equations under a force held over one step.
+pub struct RovField<'a, R> {
+    /// The model.
+    pub c: &'a RovCoefficients<R>,
+    /// tau - d.
+    pub force: [R; 4],
+}
+
+impl<R: Real> VectorField<R, 8> for RovField<'_, R> {
+    #[inline(always)]
+    fn derivative(&self, x: &[R; 8]) -> [R; 8] {
+        derivative(self.c, x, &self.force)
     }
 }
 

@@ -3,9 +3,9 @@
 
 use super::allocation::{Allocation, THRUSTERS};
 use super::disturbance::RovDisturbance;
-use super::model::{RovModel, RovState};
+use super::model::{RovField, RovModel, RovState};
 use super::thrusters::{Saturation, ThrusterDeadZone};
-use crate::integrate::rk4_step;
+use crate::integrate::rk4;
 
 /// One physics step's actuator and disturbance values.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -66,8 +66,8 @@ impl RovPlant {
     #[inline]
     pub fn substep(&mut self, u: &[f64; THRUSTERS]) -> Result<PlantStep, Diverged> {
         let (step, force) = self.actuate(u);
-        let model = &self.model;
-        let next = rk4_step(&self.state, self.dt, |s| model.derivative(s, &force));
+        let c = self.model.coefficients();
+        let next = rk4(&RovField { c: &c, force }, &self.state, self.dt);
         self.commit(next)?;
         Ok(step)
     }

@@ -13,6 +13,7 @@
 
 use super::paper_a::{BaseController, ControlTerms, DepthTarget, PaperAController};
 use crate::sim::lane_exp::LaneExp;
+use crate::sim::real::Real;
 use crate::sim::simd::{F64x, Kernel, LaneOp, Mask, LANES, V};
 use crate::vehicles::remus::RemusState;
 

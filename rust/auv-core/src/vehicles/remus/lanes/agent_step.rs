@@ -15,7 +15,8 @@ use super::super::control::lanes::{LaneInputs, LaneTerms, PaperALanes};
 use super::super::plant::TRIG_REANCHOR_STEPS;
 use super::rk4::{diverged, rk4_lanes, Coefficients};
 use super::RemusLoop;
-use crate::processes::disturbance::DisturbanceKind;
+use crate::processes::actuators::{dead_zone, in_band, saturate, saturated};
+use crate::processes::disturbance::{advance_carrier, sinusoid, DisturbanceKind};
 use crate::sim::simd::{F64x, LaneOp, LANES, V};
 use crate::sim::{CommandRecord, Diverged, SubstepTally};
 
@@ -405,20 +406,17 @@ fn actuate<S: Simd>(
     force: &[F64x; 3],
     band_channels: &[usize],
 ) {
-    let (zero, one) = (V::splat(simd, 0.0), V::splat(simd, 1.0));
-    let mut band = zero;
+    let mut band = V::splat(simd, 0.0);
     for i in 0..3 {
         let command = V::load(simd, &held[i], chunk) + V::load(simd, &force[i], chunk);
-        let limit = V::load(simd, &act.limit[i], chunk);
-        let t = command.clamp(-limit, limit);
+        let t = saturate(command, V::load(simd, &act.limit[i], chunk));
         let (bm, bp) = (
             V::load(simd, &act.b_minus[i], chunk),
             V::load(simd, &act.b_plus[i], chunk),
         );
-        // t >= b+: t - b+; t <= b-: t - b-; else 0 (finite t, so `!(t < b+)` is `t >= b+`).
-        let applied = t.lt(bp).select(t.gt(bm).select(zero, t - bm), t - bp);
+        let applied = dead_zone(t, bm, bp);
         if band_channels.contains(&i) {
-            band = band + command.gt(bm).select(command.lt(bp).select(one, zero), zero);
+            band = band + in_band(command, bm, bp);
         }
         command.store(&mut st.command[i], chunk);
         applied.store(&mut st.applied[i], chunk);
@@ -443,20 +441,23 @@ fn disturb<S: Simd>(
     let (s, cc) = (V::load(simd, &st.carrier.0, chunk), V::load(simd, &st.carrier.1, chunk));
     let live_v = V::load(simd, live_mask, chunk);
     for i in 0..3 {
-        // amplitude * (sin(w t) cos(phi) + cos(w t) sin(phi)); drawn lanes as drawn.
-        let sinusoid = V::load(simd, &sinus.amplitude[i], chunk)
-            * (s * V::load(simd, &sinus.phase_cos[i], chunk) + cc * V::load(simd, &sinus.phase_sin[i], chunk));
+        let phase = (
+            V::load(simd, &sinus.phase_sin[i], chunk),
+            V::load(simd, &sinus.phase_cos[i], chunk),
+        );
+        let wave = sinusoid(V::load(simd, &sinus.amplitude[i], chunk), (s, cc), phase);
         // Drawn lanes take their draw, the others the sinusoid (0 for no disturbance).
         V::load(simd, drawn_mask, chunk)
-            .select_zero(sinusoid, V::load(simd, &drawn_dist[i], chunk))
+            .select_zero(wave, V::load(simd, &drawn_dist[i], chunk))
             .store(&mut dist[i], chunk);
     }
-    let (sh, ch) = (
+    let step = (
         V::load(simd, &sinus.step_sin, chunk),
         V::load(simd, &sinus.step_cos, chunk),
     );
-    live_v.select_zero(s, s * ch + cc * sh).store(&mut st.carrier.0, chunk);
-    live_v.select_zero(cc, cc * ch - s * sh).store(&mut st.carrier.1, chunk);
+    let (s1, c1) = advance_carrier((s, cc), step);
+    live_v.select_zero(s, s1).store(&mut st.carrier.0, chunk);
+    live_v.select_zero(cc, c1).store(&mut st.carrier.1, chunk);
 }
 
 /// The lanes of register `chunk` where `ok` is set take this physics step: the new
@@ -509,9 +510,9 @@ fn commit<S: Simd>(
         pick(simd, chunk, ok, &mut st.last_command[i], command);
         pick(simd, chunk, ok, &mut st.last_applied[i], applied);
         if let Some(act) = saturation {
-            // `Saturation::saturated`: |command| >= limit (finite commands; never without limits).
-            let saturated = command.abs().lt(V::load(simd, &act.limit[i], chunk)).select(zero, one);
-            pick(simd, chunk, ok, &mut st.saturated[i], saturated);
+            // `Saturation::saturated` (never without limits: the limit is infinite).
+            let flag = saturated(command, V::load(simd, &act.limit[i], chunk));
+            pick(simd, chunk, ok, &mut st.saturated[i], flag);
         }
     }
     let (tv, applied_tv) = (
