@@ -254,9 +254,9 @@ fn an_rov_group_with_a_base_of_another_shape_updates_it_alone() {
 }
 
 #[test]
-fn an_rov_base_with_descending_centres_in_a_hand_edited_state_updates_alone() {
-    // The lane memberships assume ascending centres (what the configuration checks);
-    // a state edited to reverse them is stepped as the scalar code steps it.
+fn an_rov_base_with_descending_centres_in_a_hand_edited_state_steps_in_lanes_as_alone() {
+    // The configuration checks ascending centres; a state edited to reverse them runs
+    // the same generic memberships in lanes and alone, so it stays in its lane group.
     let proto = rov(r#"{"base_controller": "afsmc"}"#, "case1");
     let edit = |state: &mut serde_json::Value| {
         for tsk in state[3][0]["episode"]["lp"]["base"]["controller"]["fuzzy"]
@@ -277,8 +277,9 @@ fn an_rov_base_with_descending_centres_in_a_hand_edited_state_updates_alone() {
 }
 
 #[test]
-fn a_depth_base_with_descending_centres_in_a_hand_edited_state_updates_alone() {
-    // Reversed centres (which the configuration rejects) neither panic nor join the lanes.
+fn a_depth_base_with_descending_centres_in_a_hand_edited_state_steps_in_lanes_as_alone() {
+    // Reversed centres (which the configuration rejects) neither panic nor change the
+    // bits: the generic basis leaves an input unclamped alone and in lanes alike.
     let proto = depth(r#"{"base_controller": "ct-aftc-dzc"}"#, "randomized");
     let edit = |state: &mut serde_json::Value| {
         let centers = &mut state[4][0]["episode"]["lp"]["base"]["controller"]["aftc"]["grid"]["centers"][1];

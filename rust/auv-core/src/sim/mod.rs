@@ -10,6 +10,7 @@ mod exp_table;
 pub mod hold;
 pub mod info;
 pub mod lane_exp;
+pub mod lane_group;
 pub mod objective;
 pub mod outputs;
 pub mod plant;

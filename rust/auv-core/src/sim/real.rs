@@ -196,28 +196,111 @@ impl<S: pulp::Simd> Real for V<S> {
     }
 }
 
-/// What lanes keep between kernel calls: one value per lane ([`F64x`]) or an array
-/// of them, with its register form `Reg<S>` and its one-lane form `Lane`.
+/// Where generic code keeps values between calls, and reads and writes them: one
+/// env's `f64`s ([`One`]) or register `chunk` of a lane group's [`F64x`]s ([`Chunk`]).
+pub trait Lanes: Copy {
+    /// The numbers it computes on.
+    type R: Real;
+    /// What it keeps one number in.
+    type Store: Copy;
+    /// The kept value.
+    fn load(self, x: &Self::Store) -> Self::R;
+    /// Keeps `v`.
+    fn store(self, x: &mut Self::Store, v: Self::R);
+    /// `v` in every lane.
+    fn splat(self, v: f64) -> Self::R;
+}
+
+/// One env: values kept as `f64`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct One;
+
+impl Lanes for One {
+    type R = f64;
+    type Store = f64;
+
+    #[inline(always)]
+    fn load(self, x: &f64) -> f64 {
+        *x
+    }
+    #[inline(always)]
+    fn store(self, x: &mut f64, v: f64) {
+        *x = v;
+    }
+    #[inline(always)]
+    fn splat(self, v: f64) -> f64 {
+        v
+    }
+}
+
+/// Register `.1` of lane groups kept as [`F64x`], under instruction set `.0`.
+#[derive(Debug, Clone, Copy)]
+pub struct Chunk<S>(pub S, pub usize);
+
+impl<S: pulp::Simd> Lanes for Chunk<S> {
+    type R = V<S>;
+    type Store = F64x;
+
+    #[inline(always)]
+    fn load(self, x: &F64x) -> V<S> {
+        V::load(self.0, x, self.1)
+    }
+    #[inline(always)]
+    fn store(self, x: &mut F64x, v: V<S>) {
+        v.store(x, self.1)
+    }
+    #[inline(always)]
+    fn splat(self, v: f64) -> V<S> {
+        V::splat(self.0, v)
+    }
+}
+
+/// What a lane group keeps of [`LANES`] envs' values of one shape (`Lane`): gathered
+/// from them and scattered back, lane by lane.
 pub trait LaneStore: Sized {
+    /// The same shape for one env.
+    type Lane;
+    /// Lane `l` takes `v` (nothing past the end; a shorter `v` sets what it has).
+    fn gather_lane(&mut self, l: usize, v: &Self::Lane);
+    /// Lane `l` (the last lane past the end) written into `v`.
+    fn scatter_lane(&self, l: usize, v: &mut Self::Lane);
+    /// `v` in every lane.
+    fn splat_lane(v: &Self::Lane) -> Self;
+}
+
+/// A [`LaneStore`] of fixed shape that registers hold: loaded and stored as `Reg<S>`.
+pub trait RegStore: LaneStore {
     /// The same shape in registers.
     type Reg<S: pulp::Simd>: Copy;
-    /// The same shape for one lane.
-    type Lane: Copy;
     /// Register `chunk` of every value.
     fn load<S: pulp::Simd>(&self, simd: S, chunk: usize) -> Self::Reg<S>;
     /// Writes register `chunk` of every value.
     fn store<S: pulp::Simd>(&mut self, v: Self::Reg<S>, chunk: usize);
-    /// Lane `l` (the last lane past the end).
-    fn lane(&self, l: usize) -> Self::Lane;
-    /// Sets lane `l` (nothing past the end).
-    fn set_lane(&mut self, l: usize, v: Self::Lane);
-    /// Lane `l`'s value in every lane.
-    fn splat_lane(v: Self::Lane) -> Self;
+    /// Takes `new`'s values in the lanes of register `chunk` where `due` is not zero.
+    fn take_where<S: pulp::Simd>(&mut self, new: &Self, due: V<S>, chunk: usize);
 }
 
 impl LaneStore for F64x {
-    type Reg<S: pulp::Simd> = V<S>;
     type Lane = f64;
+
+    #[inline(always)]
+    fn gather_lane(&mut self, l: usize, v: &f64) {
+        if let Some(x) = self.0.get_mut(l) {
+            *x = *v;
+        }
+    }
+    #[inline(always)]
+    fn scatter_lane(&self, l: usize, v: &mut f64) {
+        *v = self.0[l.min(LANES - 1)];
+    }
+    #[inline(always)]
+    fn splat_lane(v: &f64) -> Self {
+        F64x::splat(*v)
+    }
+}
+
+impl RegStore for F64x {
+    type Reg<S: pulp::Simd> = V<S>;
 
     #[inline(always)]
     fn load<S: pulp::Simd>(&self, simd: S, chunk: usize) -> V<S> {
@@ -228,24 +311,53 @@ impl LaneStore for F64x {
         v.store(self, chunk)
     }
     #[inline(always)]
-    fn lane(&self, l: usize) -> f64 {
-        self.0[l.min(LANES - 1)]
+    fn take_where<S: pulp::Simd>(&mut self, new: &Self, due: V<S>, chunk: usize) {
+        let s = due.0;
+        due.select_zero(V::load(s, self, chunk), V::load(s, new, chunk))
+            .store(self, chunk);
+    }
+}
+
+/// A shape setting, the same in every lane of a group (its members share their shape):
+/// kept from the first lane.
+impl LaneStore for bool {
+    type Lane = bool;
+
+    #[inline(always)]
+    fn gather_lane(&mut self, _l: usize, _v: &bool) {}
+    #[inline(always)]
+    fn scatter_lane(&self, _l: usize, v: &mut bool) {
+        *v = *self;
     }
     #[inline(always)]
-    fn set_lane(&mut self, l: usize, v: f64) {
-        if let Some(x) = self.0.get_mut(l) {
-            *x = v;
-        }
-    }
-    #[inline(always)]
-    fn splat_lane(v: f64) -> Self {
-        F64x::splat(v)
+    fn splat_lane(v: &bool) -> Self {
+        *v
     }
 }
 
 impl<T: LaneStore, const N: usize> LaneStore for [T; N] {
-    type Reg<S: pulp::Simd> = [T::Reg<S>; N];
     type Lane = [T::Lane; N];
+
+    #[inline(always)]
+    fn gather_lane(&mut self, l: usize, v: &Self::Lane) {
+        for i in 0..N {
+            self[i].gather_lane(l, &v[i]);
+        }
+    }
+    #[inline(always)]
+    fn scatter_lane(&self, l: usize, v: &mut Self::Lane) {
+        for i in 0..N {
+            self[i].scatter_lane(l, &mut v[i]);
+        }
+    }
+    #[inline(always)]
+    fn splat_lane(v: &Self::Lane) -> Self {
+        std::array::from_fn(|i| T::splat_lane(&v[i]))
+    }
+}
+
+impl<T: RegStore, const N: usize> RegStore for [T; N] {
+    type Reg<S: pulp::Simd> = [T::Reg<S>; N];
 
     #[inline(always)]
     fn load<S: pulp::Simd>(&self, simd: S, chunk: usize) -> Self::Reg<S> {
@@ -262,79 +374,132 @@ impl<T: LaneStore, const N: usize> LaneStore for [T; N] {
         }
     }
     #[inline(always)]
-    fn lane(&self, l: usize) -> Self::Lane {
-        let mut out = [self[0].lane(l); N];
-        for i in 1..N {
-            out[i] = self[i].lane(l);
-        }
-        out
-    }
-    #[inline(always)]
-    fn set_lane(&mut self, l: usize, v: Self::Lane) {
+    fn take_where<S: pulp::Simd>(&mut self, new: &Self, due: V<S>, chunk: usize) {
         for i in 0..N {
-            self[i].set_lane(l, v[i]);
+            self[i].take_where(&new[i], due, chunk);
         }
-    }
-    #[inline(always)]
-    fn splat_lane(v: Self::Lane) -> Self {
-        std::array::from_fn(|i| T::splat_lane(v[i]))
     }
 }
 
-/// Declares a struct generic over its number type `T` (every field `T` or an array of
-/// `T`), with `load` / `store` of a register (`Name<F64x>` to and from `Name<V<S>>`),
-/// `lane` / `set_lane` (to and from `Name<f64>`) and `splat_lane`: the gather, scatter
-/// and register moves of a lane kernel, generated from the one declaration.
+/// A list of the same length in every lane of a group (its members share their shape).
+impl<T: LaneStore> LaneStore for Vec<T> {
+    type Lane = Vec<T::Lane>;
+
+    #[inline(always)]
+    fn gather_lane(&mut self, l: usize, v: &Self::Lane) {
+        for (x, v) in self.iter_mut().zip(v) {
+            x.gather_lane(l, v);
+        }
+    }
+    #[inline(always)]
+    fn scatter_lane(&self, l: usize, v: &mut Self::Lane) {
+        for (x, v) in self.iter().zip(v.iter_mut()) {
+            x.scatter_lane(l, v);
+        }
+    }
+    #[inline(always)]
+    fn splat_lane(v: &Self::Lane) -> Self {
+        v.iter().map(T::splat_lane).collect()
+    }
+}
+
+impl<T: LaneStore> LaneStore for Option<T> {
+    type Lane = Option<T::Lane>;
+
+    #[inline(always)]
+    fn gather_lane(&mut self, l: usize, v: &Self::Lane) {
+        if let (Some(x), Some(v)) = (self, v) {
+            x.gather_lane(l, v);
+        }
+    }
+    #[inline(always)]
+    fn scatter_lane(&self, l: usize, v: &mut Self::Lane) {
+        if let (Some(x), Some(v)) = (self, v) {
+            x.scatter_lane(l, v);
+        }
+    }
+    #[inline(always)]
+    fn splat_lane(v: &Self::Lane) -> Self {
+        v.as_ref().map(T::splat_lane)
+    }
+}
+
+/// Declares a struct generic over its number type `T` whose fields are `T`, arrays,
+/// lists or options of them (or `bool` shape settings), and implements from the one
+/// declaration what a lane group does with `Name<F64x>`: [`LaneStore`] (gather from
+/// and scatter to `Name<f64>`, lane by lane) and, with `regs` before `struct` (fields
+/// of `T` and arrays of `T` only), [`RegStore`] (load and store `Name<V<S>>`).
 #[macro_export]
 macro_rules! lane_struct {
     (
         $(#[$meta:meta])*
-        $vis:vis struct $name:ident<$t:ident> {
+        $vis:vis regs struct $name:ident<$t:ident $(= $default:ty)?> {
+            $($(#[$fmeta:meta])* $fvis:vis $field:ident: $ty:ty),* $(,)?
+        }
+    ) => {
+        $crate::lane_struct! {
+            $(#[$meta])*
+            $vis struct $name<$t $(= $default)?> { $($(#[$fmeta])* $fvis $field: $ty),* }
+        }
+
+        impl $crate::sim::real::RegStore for $name<$crate::sim::simd::F64x> {
+            type Reg<S: pulp::Simd> = $name<$crate::sim::simd::V<S>>;
+
+            #[inline(always)]
+            fn load<S: pulp::Simd>(&self, simd: S, chunk: usize) -> Self::Reg<S> {
+                $name { $($field: $crate::sim::real::RegStore::load(&self.$field, simd, chunk)),* }
+            }
+            #[inline(always)]
+            fn store<S: pulp::Simd>(&mut self, v: Self::Reg<S>, chunk: usize) {
+                $($crate::sim::real::RegStore::store(&mut self.$field, v.$field, chunk);)*
+            }
+            #[inline(always)]
+            fn take_where<S: pulp::Simd>(&mut self, new: &Self, due: $crate::sim::simd::V<S>, chunk: usize) {
+                $($crate::sim::real::RegStore::take_where(&mut self.$field, &new.$field, due, chunk);)*
+            }
+        }
+    };
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident<$t:ident $(= $default:ty)?> {
             $($(#[$fmeta:meta])* $fvis:vis $field:ident: $ty:ty),* $(,)?
         }
     ) => {
         $(#[$meta])*
-        $vis struct $name<$t> {
+        $vis struct $name<$t $(= $default)?> {
             $($(#[$fmeta])* $fvis $field: $ty),*
         }
 
         impl $crate::sim::real::LaneStore for $name<$crate::sim::simd::F64x> {
-            type Reg<S: pulp::Simd> = $name<$crate::sim::simd::V<S>>;
             type Lane = $name<f64>;
 
             #[inline(always)]
-            fn load<S: pulp::Simd>(&self, simd: S, chunk: usize) -> Self::Reg<S> {
-                $name { $($field: $crate::sim::real::LaneStore::load(&self.$field, simd, chunk)),* }
+            fn gather_lane(&mut self, l: usize, v: &Self::Lane) {
+                $($crate::sim::real::LaneStore::gather_lane(&mut self.$field, l, &v.$field);)*
             }
             #[inline(always)]
-            fn store<S: pulp::Simd>(&mut self, v: Self::Reg<S>, chunk: usize) {
-                $($crate::sim::real::LaneStore::store(&mut self.$field, v.$field, chunk);)*
+            fn scatter_lane(&self, l: usize, v: &mut Self::Lane) {
+                $($crate::sim::real::LaneStore::scatter_lane(&self.$field, l, &mut v.$field);)*
             }
             #[inline(always)]
-            fn lane(&self, l: usize) -> Self::Lane {
-                $name { $($field: $crate::sim::real::LaneStore::lane(&self.$field, l)),* }
-            }
-            #[inline(always)]
-            fn set_lane(&mut self, l: usize, v: Self::Lane) {
-                $($crate::sim::real::LaneStore::set_lane(&mut self.$field, l, v.$field);)*
-            }
-            #[inline(always)]
-            fn splat_lane(v: Self::Lane) -> Self {
-                $name { $($field: $crate::sim::real::LaneStore::splat_lane(v.$field)),* }
+            fn splat_lane(v: &Self::Lane) -> Self {
+                $name { $($field: $crate::sim::real::LaneStore::splat_lane(&v.$field)),* }
             }
         }
     };
 }
 
-/// Lanes `0..n` from `values` and the rest copies of lane 0 (harmless values whose
-/// results are dropped); `n` is at most [`LANES`].
-pub fn gather<T: LaneStore>(values: impl IntoIterator<Item = T::Lane>) -> Option<(T, usize)> {
+/// Lanes `0..n` from `values` and the rest copies of the first (harmless values whose
+/// results are dropped), and `n` (at most [`LANES`]); `None` without values.
+pub fn gather<'a, T: LaneStore>(values: impl IntoIterator<Item = &'a T::Lane>) -> Option<(T, usize)>
+where
+    T::Lane: 'a,
+{
     let mut it = values.into_iter();
-    let first = it.next()?;
-    let mut out = T::splat_lane(first);
+    let mut out = T::splat_lane(it.next()?);
     let mut n = 1;
     for (l, v) in (1..LANES).zip(it) {
-        out.set_lane(l, v);
+        out.gather_lane(l, v);
         n = l + 1;
     }
     Some((out, n))
@@ -347,7 +512,7 @@ mod tests {
 
     crate::lane_struct! {
         #[derive(Debug, Clone, Copy, PartialEq)]
-        struct Pair<T> {
+        regs struct Pair<T> {
             a: T,
             b: [T; 2],
         }
@@ -364,12 +529,13 @@ mod tests {
     fn generic_code_gives_each_lane_the_one_lane_bits() {
         let xs = [0.3, -2.0, f64::NAN, 0.0, -0.0, 7.5, 1e300, -1e-300];
         let ys = [0.1, 3.0, 1.0, -0.0, 2.0, f64::INFINITY, -4.0, 0.5];
-        let pair: Pair<F64x> = gather((0..LANES).map(|l| Pair {
-            a: xs[l],
-            b: [ys[l], 2.0 * ys[l]],
-        }))
-        .unwrap()
-        .0;
+        let rows: Vec<Pair<f64>> = (0..LANES)
+            .map(|l| Pair {
+                a: xs[l],
+                b: [ys[l], 2.0 * ys[l]],
+            })
+            .collect();
+        let pair: Pair<F64x> = gather(&rows).unwrap().0;
         struct Op(Pair<F64x>);
         impl LaneOp for Op {
             type Output = F64x;
@@ -390,14 +556,18 @@ mod tests {
                 assert_eq!(got.0[l].to_bits(), f(xs[l], ys[l]).to_bits(), "{isa} lane {l}");
             }
         }
-        assert_eq!(pair.lane(2).b, [1.0, 2.0]);
+        let mut third = Pair { a: 0.0, b: [0.0; 2] };
+        pair.scatter_lane(1, &mut third);
+        assert_eq!(third, rows[1]);
         assert_eq!(<f64 as Real>::clamp(0.5, 2.0, 1.0), 1.0, "no panic for lo > hi");
     }
 
     #[test]
     fn gather_fills_missing_lanes_with_the_first() {
-        let (x, n): (F64x, usize) = gather([4.0, 5.0]).unwrap();
+        let (x, n): (F64x, usize) = gather(&[4.0, 5.0]).unwrap();
         assert_eq!((x.0, n), ([4.0, 5.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0], 2));
-        assert!(gather::<F64x>([]).is_none());
+        assert!(gather::<F64x>(&[]).is_none());
+        let (v, _): (Vec<F64x>, usize) = gather(&[vec![1.0, 2.0], vec![3.0, 4.0]]).unwrap();
+        assert_eq!((v[0].0[1], v[1].0[1], v[1].0[7]), (3.0, 4.0, 2.0));
     }
 }

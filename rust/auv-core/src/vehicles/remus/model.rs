@@ -198,7 +198,7 @@ crate::lane_struct! {
     /// (which keeps M's block structure: surge decoupled) and the Coriolis terms (zero
     /// coefficients when switched off).
     #[derive(Debug, Clone, Copy, PartialEq, Default)]
-    pub struct RemusCoefficients<T> {
+    pub regs struct RemusCoefficients<T> {
         pub x_uu: T,
         pub z_ww: T,
         pub z_qq: T,

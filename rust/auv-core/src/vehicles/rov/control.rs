@@ -4,12 +4,14 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::fuzzy::{check_centers, AdaptiveTsk};
-use super::model::{body_to_inertial, body_velocity, wrap_angle, InertialForm, RovState};
+use super::fuzzy::{check_centers, AdaptiveTsk, MAX_SETS};
+use super::model::{RovCoefficients, RovState};
 use super::params::RovParams;
+use super::sliding::{update, SlidingConstants, SlidingInputs};
 use crate::config::{check_non_negative, check_positive};
 use crate::error::{CoreError, CoreResult};
 use crate::processes::pose_reference::RovRefPoint;
+use crate::sim::real::One;
 
 /// Which controller (or none) runs as the base.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -149,21 +151,23 @@ impl RovControllerConfig {
     }
 }
 
-/// A controller's command and each of its terms, inertial frame (x, y, z, psi).
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct RovControlTerms {
-    /// tau_bar = model + fuzzy + switching [N, N, N, N m].
-    pub total: [f64; 4],
-    /// Equivalent (model) part k_hat + h_hat + m_hat (x''_d - lambda x~').
-    pub model: [f64; 4],
-    /// Fuzzy compensation d_hat(s) (0 for the SMC).
-    pub fuzzy: [f64; 4],
-    /// Switching part -K sat(s / phi).
-    pub switching: [f64; 4],
-    /// Gain K of Eq. 11.
-    pub gain: [f64; 4],
-    /// Sliding variable s = x~' + lambda x~ [m/s, m/s, m/s, rad/s].
-    pub s: [f64; 4],
+crate::lane_struct! {
+    /// A controller's command and each of its terms, inertial frame (x, y, z, psi).
+    #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+    pub regs struct RovControlTerms<T = f64> {
+        /// tau_bar = model + fuzzy + switching [N, N, N, N m].
+        pub total: [T; 4],
+        /// Equivalent (model) part k_hat + h_hat + m_hat (x''_d - lambda x~').
+        pub model: [T; 4],
+        /// Fuzzy compensation d_hat(s) (0 for the SMC).
+        pub fuzzy: [T; 4],
+        /// Switching part -K sat(s / phi).
+        pub switching: [T; 4],
+        /// Gain K of Eq. 11.
+        pub gain: [T; 4],
+        /// Sliding variable s = x~' + lambda x~ [m/s, m/s, m/s, rad/s].
+        pub s: [T; 4],
+    }
 }
 
 /// The SMC or AFSMC of one episode.
@@ -263,36 +267,50 @@ impl RovController {
 
     /// tau_bar for `state` tracking `r`; advances the adaptive laws by one period.
     pub fn compute(&mut self, state: &RovState, r: &RovRefPoint) -> RovControlTerms {
-        let psi = state[3];
-        let v = body_velocity(state);
-        let x_dot = body_to_inertial(psi, &v);
-        let f = InertialForm::of(&self.est, psi, &v);
-        let mut t = RovControlTerms::default();
-        for i in 0..4 {
-            let mut e = state[i] - r.pose[i];
-            if i == 3 && self.wrap_yaw {
-                e = wrap_angle(e);
-            }
-            let e_dot = x_dot[i] - r.velocity[i];
-            let s = e_dot + self.lambda[i] * e;
-            let a = r.acceleration[i] - self.lambda[i] * e_dot;
-            let (k_hat, h_hat, m_hat) = (f.coriolis[i], f.damping[i], f.mass[i]);
-            let d_hat = match self.fuzzy.as_mut() {
-                Some(fz) => fz[i].step(s, self.dt, self.anti_windup && self.saturated[i]),
-                None => 0.0,
-            };
-            let p = self.p_gain * (k_hat.abs() + h_hat.abs()) + self.p_offset[i];
-            let g = self.g[i];
-            let gain =
-                (p + self.eta[i] * g * m_hat + d_hat.abs() + m_hat * (g - 1.0) * a.abs()) * self.switching_scale[i];
-            t.model[i] = k_hat + h_hat + m_hat * a;
-            t.fuzzy[i] = d_hat;
-            t.switching[i] = -gain * sat(s / self.phi[i]);
-            t.gain[i] = gain;
-            t.s[i] = s;
-            t.total[i] = t.model[i] + t.fuzzy[i] + t.switching[i];
+        let (c, x) = (self.constants(), self.inputs(state, r));
+        let sets = self
+            .fuzzy
+            .as_ref()
+            .map_or(0, |f| f.iter().map(|t| t.centers.len()).max().unwrap_or(0));
+        if sets <= MAX_SETS {
+            update(One, &c, self.fuzzy.as_mut(), &x, true, &mut [0.0; MAX_SETS])
+        } else {
+            // Only a hand-edited state has more sets than the configuration allows.
+            update(One, &c, self.fuzzy.as_mut(), &x, true, &mut vec![0.0; sets])
         }
-        t
+    }
+
+    /// What an update reads of this controller besides its TSK compensators and gains.
+    pub(super) fn constants(&self) -> SlidingConstants<f64> {
+        SlidingConstants {
+            model: RovCoefficients::of(&self.est),
+            g: self.g,
+            phi: self.phi,
+            eta: self.eta,
+            p_gain: self.p_gain,
+            p_offset: self.p_offset,
+            wrap_yaw: if self.wrap_yaw { 1.0 } else { 0.0 },
+            dt: self.dt,
+        }
+    }
+
+    /// An update's inputs for `state` tracking `r`.
+    pub(super) fn inputs(&self, state: &RovState, r: &RovRefPoint) -> SlidingInputs<f64> {
+        SlidingInputs {
+            state: *state,
+            pose: r.pose,
+            velocity: r.velocity,
+            acceleration: r.acceleration,
+            lambda: self.lambda,
+            switching: self.switching_scale,
+            frozen: std::array::from_fn(|i| {
+                if self.anti_windup && self.saturated[i] {
+                    1.0
+                } else {
+                    0.0
+                }
+            }),
+        }
     }
 }
 

@@ -1,21 +1,20 @@
-//! Paper B's SMC and AFSMC for up to [`LANES`] episodes at once (structure of
-//! arrays): [`RovController::compute`] with the inertial-frame model
-//! ([`InertialForm::of`](super::model::InertialForm::of)) and the adaptive TSK
-//! compensator ([`AdaptiveTsk::step`](super::fuzzy::AdaptiveTsk::step)), written
-//! lane-wise in the same operations and order as the scalar code, so every lane is
-//! bit for bit the controller updated alone. The yaw's `sin_cos` and the yaw-error
-//! wrap are libm's, lane by lane. The TSK parameters and memberships live here for
-//! a whole agent step: [`RovLanes::gather`] copies them in, [`RovLanes::write_back`]
-//! returns them.
+//! Paper B's SMC and AFSMC for up to [`LANES`] episodes at once: the generic
+//! [`update`] (the one env's own code) on a lane group whose constants, TSK
+//! parameters and memberships are gathered once per agent step
+//! ([`RovLanes::gather`]) and returned at its end ([`RovLanes::write_back`]). The yaw's
+//! `sin_cos` and the yaw-error wrap are libm's, lane by lane, so every lane is bit for
+//! bit the controller updated alone.
 
-// Lane, channel and rule indices address several arrays at once here.
+// Channel, set and lane indices address several arrays at once here.
 #![allow(clippy::needless_range_loop)]
 
 use super::control::{RovBaseController, RovControlTerms, RovController};
-use super::fuzzy::{check_centers, MAX_SETS};
-use super::model::{wrap_angle, RovState};
+use super::fuzzy::{AdaptiveTsk, MAX_SETS};
+use super::model::RovState;
+use super::sliding::{update, SlidingConstants, SlidingInputs};
 use crate::processes::pose_reference::RovRefPoint;
-use crate::sim::real::Real;
+use crate::sim::lane_group::{Due, LaneGroup};
+use crate::sim::real::{gather, Chunk, LaneStore, Lanes, RegStore};
 use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
 
 /// What makes two controllers steppable together: the same kind and TSK size.
@@ -27,21 +26,18 @@ struct Shape {
 }
 
 impl Shape {
-    /// `None` for a controller the lane buffers cannot hold (a hand-edited state).
+    /// `None` for a controller the lane buffers cannot hold (a hand-edited state):
+    /// every channel's TSK with the same 1 to [`MAX_SETS`] sets, one parameter and
+    /// one membership per set.
     fn of(c: &RovController) -> Option<Self> {
         let sets = match &c.fuzzy {
             None => None,
             Some(f) => {
-                // The lane memberships assume what the configuration checks: 2 to
-                // MAX_SETS finite, strictly ascending centres.
                 let n = f[0].centers.len();
-                let fits = f.iter().all(|t| {
-                    t.centers.len() == n
-                        && t.d_hat.len() == n
-                        && t.psi.len() == n
-                        && check_centers("centers", &t.centers).is_ok()
-                });
-                if !(fits && (2..=MAX_SETS).contains(&n)) {
+                let fits = f
+                    .iter()
+                    .all(|t| t.centers.len() == n && t.d_hat.len() == n && t.psi.len() == n);
+                if !(fits && (1..=MAX_SETS).contains(&n)) {
                     return None;
                 }
                 Some(n)
@@ -51,96 +47,39 @@ impl Shape {
     }
 }
 
-/// Each channel's TSK compensator, per lane.
-#[derive(Debug, Clone)]
-struct Tsk {
-    centers: [[F64x; MAX_SETS]; 4],
-    gamma: [F64x; 4],
-    d_hat: [[F64x; MAX_SETS]; 4],
-    psi: [[F64x; MAX_SETS]; 4],
-}
-
 /// Up to [`LANES`] controllers of one shape, gathered.
 #[derive(Debug, Clone)]
 pub struct RovLanes {
     members: [bool; LANES],
-    shape: Shape,
-    /// The design model: mass, linear and quadratic damping, Coriolis on (1.0).
-    mass: [F64x; 4],
-    linear: [F64x; 4],
-    quadratic: [F64x; 4],
-    coriolis: F64x,
-    g: [F64x; 4],
-    phi: [F64x; 4],
-    eta: [F64x; 4],
-    p_gain: F64x,
-    p_offset: [F64x; 4],
-    /// Whether the yaw error is wrapped (1.0).
-    wrap_yaw: F64x,
-    dt: F64x,
-    tsk: Option<Tsk>,
+    constants: SlidingConstants<F64x>,
+    tsk: Option<[AdaptiveTsk<F64x>; 4]>,
 }
 
-/// One update's measurements: lane `l` updates where its due mask is set.
+/// One update's measurements: lane `l` updates where it is due.
 #[derive(Debug, Clone, Default)]
 pub struct RovInputs {
-    due: [bool; LANES],
-    due_mask: F64x,
-    state: [F64x; 8],
-    pose: [F64x; 4],
-    velocity: [F64x; 4],
-    acceleration: [F64x; 4],
-    lambda: [F64x; 4],
-    switching: [F64x; 4],
-    /// Channels whose adaptive law holds still (1.0).
-    frozen: [F64x; 4],
+    due: Due,
+    x: SlidingInputs<F64x>,
 }
 
 impl RovInputs {
     /// Lane `l` updates `c` for `state` tracking `target`.
     pub fn set(&mut self, l: usize, c: &RovController, state: &RovState, target: &RovRefPoint) {
-        let Some(due) = self.due.get_mut(l) else {
-            return;
-        };
-        *due = true;
-        self.due_mask.0[l] = 1.0;
-        for i in 0..8 {
-            self.state[i].0[l] = state[i];
-        }
-        for i in 0..4 {
-            self.pose[i].0[l] = target.pose[i];
-            self.velocity[i].0[l] = target.velocity[i];
-            self.acceleration[i].0[l] = target.acceleration[i];
-            self.lambda[i].0[l] = c.lambda[i];
-            self.switching[i].0[l] = c.switching_scale[i];
-            self.frozen[i].0[l] = if c.anti_windup && c.saturated[i] { 1.0 } else { 0.0 };
+        if l < LANES {
+            self.due.set(l);
+            self.x.gather_lane(l, &c.inputs(state, target));
         }
     }
 
-    /// Whether lane `l` updates.
-    pub fn is_due(&self, l: usize) -> bool {
-        self.due.get(l).copied().unwrap_or(false)
+    /// The lanes that update (the other inputs stay: lanes that are not due are dropped).
+    pub fn due(&self) -> &Due {
+        &self.due
     }
 
-    /// Whether any lane updates.
-    pub fn any(&self) -> bool {
-        self.due.contains(&true)
+    /// The same, to change.
+    pub fn due_mut(&mut self) -> &mut Due {
+        &mut self.due
     }
-
-    /// No lane updates (the other inputs stay: lanes that are not due are dropped).
-    pub fn clear_due(&mut self) {
-        (self.due, self.due_mask) = ([false; LANES], F64x::splat(0.0));
-    }
-}
-
-/// The terms of one update, per lane.
-struct LaneTerms {
-    total: [F64x; 4],
-    model: [F64x; 4],
-    fuzzy: [F64x; 4],
-    switching: [F64x; 4],
-    gain: [F64x; 4],
-    s: [F64x; 4],
 }
 
 impl RovLanes {
@@ -160,43 +99,14 @@ impl RovLanes {
                 _ => first,
             }
         };
-        let lanes = |f: &dyn Fn(&RovController) -> f64| F64x::from_fn(|l| f(at(l)));
-        let per_dof =
-            |f: &dyn Fn(&RovController, usize) -> f64| -> [F64x; 4] { std::array::from_fn(|i| lanes(&|c| f(c, i))) };
-        let tsk = shape.sets.map(|n| {
-            let get = |f: &dyn Fn(&super::fuzzy::AdaptiveTsk) -> &[f64], i: usize, j: usize| {
-                F64x::from_fn(|l| {
-                    at(l)
-                        .fuzzy
-                        .as_ref()
-                        .and_then(|t| f(&t[i]).get(j).copied())
-                        .unwrap_or(0.0)
-                })
-            };
-            let table = |f: &dyn Fn(&super::fuzzy::AdaptiveTsk) -> &[f64]| -> [[F64x; MAX_SETS]; 4] {
-                std::array::from_fn(|i| std::array::from_fn(|j| if j < n { get(f, i, j) } else { F64x::splat(0.0) }))
-            };
-            Tsk {
-                centers: table(&|t| &t.centers),
-                gamma: per_dof(&|c, i| c.fuzzy.as_ref().map_or(0.0, |t| t[i].gamma)),
-                d_hat: table(&|t| &t.d_hat),
-                psi: table(&|t| &t.psi),
-            }
-        });
+        let constants: Vec<SlidingConstants<f64>> = (0..LANES).map(|l| at(l).constants()).collect();
+        let mut tsk = first.fuzzy.as_ref().map(LaneStore::splat_lane);
+        for l in 0..LANES {
+            tsk.gather_lane(l, &at(l).fuzzy);
+        }
         Some(Self {
             members,
-            shape,
-            mass: per_dof(&|c, i| c.est.mass[i]),
-            linear: per_dof(&|c, i| c.est.linear_damping[i]),
-            quadratic: per_dof(&|c, i| c.est.quadratic_damping[i]),
-            coriolis: lanes(&|c| f64::from(u8::from(c.est.coriolis))),
-            g: per_dof(&|c, i| c.g[i]),
-            phi: per_dof(&|c, i| c.phi[i]),
-            eta: per_dof(&|c, i| c.eta[i]),
-            p_gain: lanes(&|c| c.p_gain),
-            p_offset: per_dof(&|c, i| c.p_offset[i]),
-            wrap_yaw: lanes(&|c| f64::from(u8::from(c.wrap_yaw))),
-            dt: lanes(&|c| c.dt),
+            constants: gather(&constants)?.0,
             tsk,
         })
     }
@@ -209,33 +119,46 @@ impl RovLanes {
     /// One update of every due lane: each one's terms (those of other lanes are
     /// meaningless), and its TSK parameters advanced.
     pub fn update(&mut self, kernel: &Kernel, inputs: &RovInputs) -> [RovControlTerms; LANES] {
-        let t = kernel.run(Update { c: self, x: inputs });
-        let lane = |v: &[F64x; 4], l: usize| std::array::from_fn(|i| v[i].0[l]);
-        std::array::from_fn(|l| RovControlTerms {
-            total: lane(&t.total, l),
-            model: lane(&t.model, l),
-            fuzzy: lane(&t.fuzzy, l),
-            switching: lane(&t.switching, l),
-            gain: lane(&t.gain, l),
-            s: lane(&t.s, l),
+        let out = kernel.run(Update { c: self, x: inputs });
+        std::array::from_fn(|l| {
+            let mut terms = RovControlTerms::default();
+            out.scatter_lane(l, &mut terms);
+            terms
         })
     }
 
     /// Returns lane `l`'s TSK parameters and memberships to its controller `c`.
     pub fn write_back(&self, l: usize, c: &mut RovController) {
-        if !self.is_member(l) || l >= LANES {
-            return;
+        if self.is_member(l) {
+            self.tsk.scatter_lane(l, &mut c.fuzzy);
         }
-        if let (Some(t), Some(f)) = (&self.tsk, c.fuzzy.as_mut()) {
-            for i in 0..4 {
-                for (j, d) in f[i].d_hat.iter_mut().enumerate().take(MAX_SETS) {
-                    *d = t.d_hat[i][j].0[l];
-                }
-                for (j, p) in f[i].psi.iter_mut().enumerate().take(MAX_SETS) {
-                    *p = t.psi[i][j].0[l];
-                }
-            }
-        }
+    }
+}
+
+impl LaneGroup for RovLanes {
+    type Controller = RovController;
+    type State = RovState;
+    type Target = RovRefPoint;
+    type Terms = RovControlTerms;
+    type Inputs = RovInputs;
+
+    fn gather(controllers: &[Option<&RovController>; LANES]) -> Option<Self> {
+        RovLanes::gather(controllers)
+    }
+    fn is_member(&self, l: usize) -> bool {
+        RovLanes::is_member(self, l)
+    }
+    fn set(inputs: &mut RovInputs, l: usize, c: &RovController, state: &RovState, target: &RovRefPoint) {
+        inputs.set(l, c, state, target);
+    }
+    fn due(inputs: &mut RovInputs) -> &mut Due {
+        inputs.due_mut()
+    }
+    fn update(&mut self, kernel: &Kernel, inputs: &RovInputs) -> [RovControlTerms; LANES] {
+        RovLanes::update(self, kernel, inputs)
+    }
+    fn write_back(&self, l: usize, c: &mut RovController) {
+        RovLanes::write_back(self, l, c);
     }
 }
 
@@ -245,168 +168,28 @@ struct Update<'a> {
 }
 
 impl LaneOp for Update<'_> {
-    type Output = LaneTerms;
+    type Output = RovControlTerms<F64x>;
 
     #[inline(always)]
-    fn run<S: pulp::Simd>(self, simd: S) -> LaneTerms {
+    fn run<S: pulp::Simd>(self, simd: S) -> RovControlTerms<F64x> {
         let (c, x) = (self.c, self.x);
-        let zeros = [F64x::splat(0.0); 4];
-        let mut out = LaneTerms {
-            total: zeros,
-            model: zeros,
-            fuzzy: zeros,
-            switching: zeros,
-            gain: zeros,
-            s: zeros,
-        };
-        let sets = c.shape.sets.unwrap_or(0).min(MAX_SETS);
+        let mut out = RovControlTerms::default();
         for ch in 0..V::<S>::CHUNKS {
-            macro_rules! ld {
-                ($v:expr) => {
-                    V::load(simd, &$v, ch)
-                };
-            }
-            let (zero, one) = (V::splat(simd, 0.0), V::splat(simd, 1.0));
-            let due = ld!(x.due_mask).gt(zero);
-            let mut st = [zero; 8];
-            for i in 0..8 {
-                st[i] = ld!(x.state[i]);
-            }
-            let psi = st[3];
-            let v = [st[4], st[5], st[6], st[7]];
-            let (s, co) = psi.sin_cos();
-            // body_to_inertial(psi, v)
-            let x_dot = [co * v[0] - s * v[1], s * v[0] + co * v[1], v[2], v[3]];
-            // InertialForm::of(est, psi, v)
-            let m: [V<S>; 4] = [ld!(c.mass[0]), ld!(c.mass[1]), ld!(c.mass[2]), ld!(c.mass[3])];
-            let r = v[3];
-            let jdot_t_xd = [
-                r * ((-s) * x_dot[0] + co * x_dot[1]),
-                r * ((-co) * x_dot[0] - s * x_dot[1]),
-                zero,
-                zero,
-            ];
-            let on = ld!(c.coriolis).gt(zero);
-            let k = [
-                on.select((-m[1]) * v[1] * v[3], zero),
-                on.select(m[0] * v[0] * v[3], zero),
-                zero,
-                on.select((m[1] - m[0]) * v[0] * v[1], zero),
-            ];
-            let mut inner = [zero; 4];
-            let mut damp = [zero; 4];
-            for i in 0..4 {
-                inner[i] = k[i] + m[i] * jdot_t_xd[i];
-                damp[i] = ld!(c.linear[i]) * v[i] + ld!(c.quadratic[i]) * v[i] * v[i].abs();
-            }
-            let mass = [m[0] * co * co + m[1] * s * s, m[0] * s * s + m[1] * co * co, m[2], m[3]];
-            let coriolis = [
-                co * inner[0] - s * inner[1],
-                s * inner[0] + co * inner[1],
-                inner[2],
-                inner[3],
-            ];
-            let damping = [co * damp[0] - s * damp[1], s * damp[0] + co * damp[1], damp[2], damp[3]];
-            let dt = ld!(c.dt);
-            for i in 0..4 {
-                let mut e = st[i] - ld!(x.pose[i]);
-                if i == 3 {
-                    e = ld!(c.wrap_yaw).gt(zero).select(e.map_lanes(wrap_angle), e);
-                }
-                let e_dot = x_dot[i] - ld!(x.velocity[i]);
-                let lambda = ld!(x.lambda[i]);
-                let s_i = e_dot + lambda * e;
-                let a = ld!(x.acceleration[i]) - lambda * e_dot;
-                let (k_hat, h_hat, m_hat) = (coriolis[i], damping[i], mass[i]);
-                let d_hat = match c.tsk.as_mut() {
-                    Some(t) => tsk_step(simd, ch, t, i, sets, s_i, dt, ld!(x.frozen[i]), due),
-                    None => zero,
-                };
-                let p = ld!(c.p_gain) * (k_hat.abs() + h_hat.abs()) + ld!(c.p_offset[i]);
-                let g = ld!(c.g[i]);
-                let gain =
-                    (p + ld!(c.eta[i]) * g * m_hat + d_hat.abs() + m_hat * (g - one) * a.abs()) * ld!(x.switching[i]);
-                let model = k_hat + h_hat + m_hat * a;
-                let switching = (-gain) * (s_i / ld!(c.phi[i])).clamp(-one, one);
-                (model + d_hat + switching).store(&mut out.total[i], ch);
-                model.store(&mut out.model[i], ch);
-                d_hat.store(&mut out.fuzzy[i], ch);
-                switching.store(&mut out.switching[i], ch);
-                gain.store(&mut out.gain[i], ch);
-                s_i.store(&mut out.s[i], ch);
-            }
+            let cx = Chunk(simd, ch);
+            let due = cx.load(x.due.mask()).gt(cx.splat(0.0));
+            let mut psi = [cx.splat(0.0); MAX_SETS];
+            let terms = update(
+                cx,
+                &c.constants.load(simd, ch),
+                c.tsk.as_mut(),
+                &x.x.load(simd, ch),
+                due,
+                &mut psi,
+            );
+            out.store(terms, ch);
         }
         out
     }
-}
-
-/// `AdaptiveTsk::step` of channel `i` in register `chunk` (its memberships, output
-/// and, where due, finite and not frozen, the adaptation), as written in `fuzzy.rs`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn tsk_step<S: pulp::Simd>(
-    simd: S,
-    chunk: usize,
-    t: &mut Tsk,
-    i: usize,
-    sets: usize,
-    s: V<S>,
-    dt: V<S>,
-    frozen: V<S>,
-    due: crate::sim::simd::Mask<S>,
-) -> V<S> {
-    let (zero, one) = (V::splat(simd, 0.0), V::splat(simd, 1.0));
-    let inf = V::splat(simd, f64::INFINITY);
-    let n = sets.max(2);
-    // No closures in lane code: one not inlined loses the dispatched instruction set.
-    let mut c = [zero; MAX_SETS];
-    for j in 0..MAX_SETS {
-        c[j] = V::load(simd, &t.centers[i][j], chunk);
-    }
-    let (first, last) = (c[0], c[n - 1]);
-    // `memberships`: s <= first: the first set; s >= last: the last; between, the
-    // window [c_k, c_k+1) holding s splits 1 between its two sets; NaN: none.
-    let finite_or_inf = s.lt(inf).select(one, s.gt(-inf).select(one, zero));
-    let below = s.gt(first).select(zero, finite_or_inf);
-    let above = s.lt(last).select(zero, finite_or_inf);
-    // The window: the last k with c_k <= s (centres ascend), and its ends.
-    let (mut window, mut a, mut b) = (zero, c[0], c[1]);
-    for k in 1..n - 1 {
-        let inside = s.lt(c[k]);
-        window = inside.select(window, V::splat(simd, k as f64));
-        a = inside.select(a, c[k]);
-        b = inside.select(b, c[k + 1]);
-    }
-    let left = (b - s) / (b - a);
-    let interior = s.gt(first).select(s.lt(last).select(one, zero), zero);
-    let mut out = V::splat(simd, -0.0);
-    let mut psi = [zero; MAX_SETS];
-    for j in 0..n {
-        let at = window - V::splat(simd, j as f64);
-        let after = window - V::splat(simd, j as f64 - 1.0);
-        let split = at.select_zero(left, after.select_zero(one - left, zero));
-        let edge = if j == 0 {
-            below
-        } else if j == n - 1 {
-            above
-        } else {
-            zero
-        };
-        psi[j] = interior.select_zero(edge, split);
-        out = out + V::load(simd, &t.d_hat[i][j], chunk) * psi[j];
-    }
-    // Adapt where the update is due, s is finite and the channel is not frozen.
-    let finite = s.lt(inf).select(s.gt(-inf).select(one, zero), zero);
-    let adapt = frozen.gt(zero).select(zero, finite);
-    let gamma = V::load(simd, &t.gamma[i], chunk);
-    for j in 0..n {
-        let d = V::load(simd, &t.d_hat[i][j], chunk);
-        let adapted = adapt.select_zero(d, d - gamma * s * psi[j] * dt);
-        due.select(adapted, d).store(&mut t.d_hat[i][j], chunk);
-        let p = V::load(simd, &t.psi[i][j], chunk);
-        due.select(psi[j], p).store(&mut t.psi[i][j], chunk);
-    }
-    out
 }
 
 #[cfg(test)]

@@ -18,7 +18,8 @@ use super::plant::{PlantStep, RovPlant};
 use super::RovState;
 use crate::integrate::rk4;
 use crate::processes::pose_reference::RovRefPoint;
-use crate::sim::real::{gather, LaneStore};
+use crate::sim::lane_group::{gather_bases, update_bases, write_back_bases, BaseLoop};
+use crate::sim::real::{gather, LaneStore, RegStore};
 use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
 use crate::sim::{Diverged, StepRecord, SubstepTally};
 
@@ -79,39 +80,13 @@ pub fn substeps_lanes<L: RovLoop>(
     let mut commands = [L::Command::default(); LANES];
     let mut steps = [PlantStep::default(); LANES];
     // The bases of one shape update together in lanes; any other updates alone in `begin`.
-    let mut base = {
-        let mut controllers: [Option<&RovController>; LANES] = [None; LANES];
-        for k in 0..n {
-            controllers[k] = loops[k].base();
-        }
-        RovLanes::gather(&controllers)
-    };
+    let mut base: Option<RovLanes> = gather_bases(&loops[..n]);
     let mut inputs = RovInputs::default();
     for _ in 0..substeps {
-        let mut in_lanes = [false; LANES];
-        if let Some(b) = base.as_mut() {
-            inputs.clear_due();
-            for k in 0..n {
-                if !(live[k] && b.is_member(k)) {
-                    continue;
-                }
-                in_lanes[k] = true;
-                if let Some(target) = loops[k].base_target(&residuals[k]) {
-                    let state = *loops[k].plant_mut().state();
-                    if let Some(c) = loops[k].base() {
-                        inputs.set(k, c, &state, &target);
-                    }
-                }
-            }
-            if inputs.any() {
-                let terms = b.update(kernel, &inputs);
-                for k in 0..n {
-                    if inputs.is_due(k) {
-                        loops[k].hold_terms(terms[k]);
-                    }
-                }
-            }
-        }
+        let in_lanes = match base.as_mut() {
+            Some(b) => update_bases(kernel, b, &mut inputs, &mut loops[..n], residuals, &live),
+            None => [false; LANES],
+        };
         let mut x = [[0.0; LANES]; 8];
         let mut force = [[0.0; LANES]; 4];
         for k in 0..n {
@@ -165,11 +140,27 @@ pub fn substeps_lanes<L: RovLoop>(
         }
     }
     if let Some(b) = base.as_ref() {
-        for k in 0..n {
-            if let Some(c) = loops[k].base_mut() {
-                b.write_back(k, c);
-            }
-        }
+        write_back_bases(b, &mut loops[..n]);
+    }
+}
+
+impl<L: RovLoop> BaseLoop<RovLanes> for L {
+    type Residual = L::Residual;
+
+    fn base(&self) -> Option<&RovController> {
+        RovLoop::base(self)
+    }
+    fn base_mut(&mut self) -> Option<&mut RovController> {
+        RovLoop::base_mut(self)
+    }
+    fn base_target(&mut self, residual: &L::Residual) -> Option<RovRefPoint> {
+        RovLoop::base_target(self, residual)
+    }
+    fn hold_terms(&mut self, terms: RovControlTerms) {
+        RovLoop::hold_terms(self, terms);
+    }
+    fn measured(&mut self) -> RovState {
+        *self.plant_mut().state()
     }
 }
 
@@ -191,9 +182,9 @@ impl Coefficients {
         for l in models.len().max(1)..LANES {
             dt[l] = dt[0];
         }
-        let model = match gather(models) {
+        let model = match gather(&models) {
             Some((m, _)) => m,
-            None => LaneStore::splat_lane(RovCoefficients::default()),
+            None => LaneStore::splat_lane(&RovCoefficients::default()),
         };
         Self { model, dt: F64x(dt) }
     }

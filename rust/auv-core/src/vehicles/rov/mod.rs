@@ -10,6 +10,7 @@ pub mod lanes;
 pub mod model;
 pub mod params;
 pub mod plant;
+pub mod sliding;
 pub mod thrusters;
 pub mod uncertainty;
 

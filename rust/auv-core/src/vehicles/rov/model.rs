@@ -2,6 +2,9 @@
 //! `x' = J(psi) v`, with x = [x, y, z, psi] (inertial) and v = [v_x, v_y, v_z, w_z] (body).
 //! Also the inertial-frame quantities (B.1 Eq. 8) the decentralized controllers use.
 
+// Channel, set and lane indices address several arrays at once here.
+#![allow(clippy::needless_range_loop)]
+
 use super::params::RovParams;
 use crate::config::{check_non_negative, check_positive};
 use crate::error::CoreResult;
@@ -40,8 +43,27 @@ impl RovModel {
     /// The coefficients [`derivative`] reads.
     #[inline(always)]
     pub fn coefficients(&self) -> RovCoefficients<f64> {
-        let p = &self.params;
-        RovCoefficients {
+        RovCoefficients::of(&self.params)
+    }
+}
+
+crate::lane_struct! {
+    /// What the derivative reads of a model: the diagonal of M, the damping and
+    /// whether the Coriolis terms are on (1.0) or off (0.0).
+    #[derive(Debug, Clone, Copy, PartialEq, Default)]
+    pub regs struct RovCoefficients<T> {
+        pub mass: [T; 4],
+        pub linear: [T; 4],
+        pub quadratic: [T; 4],
+        pub coriolis: T,
+    }
+}
+
+impl RovCoefficients<f64> {
+    /// The coefficients of parameters `p`.
+    #[inline(always)]
+    pub fn of(p: &RovParams) -> Self {
+        Self {
             mass: p.mass,
             linear: p.linear_damping,
             quadratic: p.quadratic_damping,
@@ -50,48 +72,46 @@ impl RovModel {
     }
 }
 
-crate::lane_struct! {
-    /// What the derivative reads of a model: the diagonal of M, the damping and
-    /// whether the Coriolis terms are on (1.0) or off (0.0).
-    #[derive(Debug, Clone, Copy, PartialEq, Default)]
-    pub struct RovCoefficients<T> {
-        pub mass: [T; 4],
-        pub linear: [T; 4],
-        pub quadratic: [T; 4],
-        pub coriolis: T,
-    }
-}
-
 /// x' = J(psi) v, M v' = force - k(v) - h(v), for a body-frame force held over the step.
 #[inline(always)]
 pub fn derivative<R: Real>(c: &RovCoefficients<R>, s: &[R; 8], force: &[R; 4]) -> [R; 8] {
     let v = [s[4], s[5], s[6], s[7]];
-    let (sn, cs) = s[3].sin_cos();
-    let zero = s[0].splat(0.0);
+    let xd = rotate_z(s[3].sin_cos(), &v);
+    let (k, h) = (coriolis_of(c, &v), damping_of(c, &v));
+    let mut a = [v[0]; 4];
+    for i in 0..4 {
+        a[i] = (force[i] - k[i] - h[i]) / c.mass[i];
+    }
+    [xd[0], xd[1], xd[2], xd[3], a[0], a[1], a[2], a[3]]
+}
+
+/// J(psi) a with (sin, cos) of psi: body frame to inertial (z and yaw pass through).
+#[inline(always)]
+pub fn rotate_z<R: Real>((s, c): (R, R), a: &[R; 4]) -> [R; 4] {
+    [c * a[0] - s * a[1], s * a[0] + c * a[1], a[2], a[3]]
+}
+
+/// h(v): linear plus quadratic damping, as a left-hand-side force.
+#[inline(always)]
+pub fn damping_of<R: Real>(c: &RovCoefficients<R>, v: &[R; 4]) -> [R; 4] {
+    let mut h = *v;
+    for i in 0..4 {
+        h[i] = c.linear[i] * v[i] + c.quadratic[i] * v[i] * v[i].abs();
+    }
+    h
+}
+
+/// k(v) = C(v) v for a diagonal M (B.1), as a left-hand-side force; zero when off.
+#[inline(always)]
+pub fn coriolis_of<R: Real>(c: &RovCoefficients<R>, v: &[R; 4]) -> [R; 4] {
+    let zero = v[0].splat(0.0);
     let [m1, m2, _, _] = c.mass;
-    // k(v) = C(v) v for a diagonal M (B.1), as a left-hand-side force.
     let on = c.coriolis.gt(zero);
-    let k = [
+    [
         R::select(on, -m2 * v[1] * v[3], zero),
         R::select(on, m1 * v[0] * v[3], zero),
         zero,
         R::select(on, (m2 - m1) * v[0] * v[1], zero),
-    ];
-    let mut a = [zero; 4];
-    for i in 0..4 {
-        // h(v): linear plus quadratic damping.
-        let h = c.linear[i] * v[i] + c.quadratic[i] * v[i] * v[i].abs();
-        a[i] = (force[i] - k[i] - h) / c.mass[i];
-    }
-    [
-        cs * v[0] - sn * v[1],
-        sn * v[0] + cs * v[1],
-        v[2],
-        v[3],
-        a[0],
-        a[1],
-        a[2],
-        a[3],
     ]
 }
 
@@ -122,8 +142,7 @@ pub fn pose(s: &RovState) -> [f64; 4] {
 
 /// J(psi) a: body-frame vector to inertial frame (rotation about z; z and yaw pass through).
 pub fn body_to_inertial(psi: f64, a: &[f64; 4]) -> [f64; 4] {
-    let (s, c) = psi.sin_cos();
-    [c * a[0] - s * a[1], s * a[0] + c * a[1], a[2], a[3]]
+    rotate_z(psi.sin_cos(), a)
 }
 
 /// J(psi)^T a = J^-1 a: inertial-frame vector to body frame.
@@ -134,16 +153,12 @@ pub fn inertial_to_body(psi: f64, a: &[f64; 4]) -> [f64; 4] {
 
 /// h(v): linear plus quadratic damping, as a left-hand-side force.
 pub fn damping(p: &RovParams, v: &[f64; 4]) -> [f64; 4] {
-    std::array::from_fn(|i| p.linear_damping[i] * v[i] + p.quadratic_damping[i] * v[i] * v[i].abs())
+    damping_of(&RovCoefficients::of(p), v)
 }
 
 /// k(v) = C(v) v for a diagonal M (B.1), as a left-hand-side force; zero when off.
 pub fn coriolis(p: &RovParams, v: &[f64; 4]) -> [f64; 4] {
-    if !p.coriolis {
-        return [0.0; 4];
-    }
-    let [m1, m2, _, _] = p.mass;
-    [-m2 * v[1] * v[3], m1 * v[0] * v[3], 0.0, (m2 - m1) * v[0] * v[1]]
+    coriolis_of(&RovCoefficients::of(p), v)
 }
 
 /// The decentralized inertial-frame model of B.1 Eq. 8-9 at one instant.
@@ -160,20 +175,34 @@ pub struct InertialForm {
 impl InertialForm {
     /// The inertial-frame terms of model `p` at heading `psi`, body velocity `v`.
     pub fn of(p: &RovParams, psi: f64, v: &[f64; 4]) -> Self {
-        let (s, c) = psi.sin_cos();
-        let [m1, m2, m3, m4] = p.mass;
-        // J^-T = J. d/dt J^-1 = (dJ/dt)^T with dJ/dt = w_z dJ/dpsi.
-        let xd = body_to_inertial(psi, v);
-        let r = v[3];
-        let jdot_t_xd = [r * (-s * xd[0] + c * xd[1]), r * (-c * xd[0] - s * xd[1]), 0.0, 0.0];
-        let k = coriolis(p, v);
-        let inner: [f64; 4] = std::array::from_fn(|i| k[i] + p.mass[i] * jdot_t_xd[i]);
+        let (mass, coriolis, damping) = inertial_form(&RovCoefficients::of(p), psi.sin_cos(), v);
         Self {
-            mass: [m1 * c * c + m2 * s * s, m1 * s * s + m2 * c * c, m3, m4],
-            coriolis: body_to_inertial(psi, &inner),
-            damping: body_to_inertial(psi, &damping(p, v)),
+            mass,
+            coriolis,
+            damping,
         }
     }
+}
+
+/// [`InertialForm`] (M_bar, k_bar, h_bar) of design model `c` at the heading whose
+/// (sin, cos) is `trig`, body velocity `v`.
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+pub fn inertial_form<R: Real>(c: &RovCoefficients<R>, trig: (R, R), v: &[R; 4]) -> ([R; 4], [R; 4], [R; 4]) {
+    let (s, co) = trig;
+    let zero = s.splat(0.0);
+    let [m1, m2, m3, m4] = c.mass;
+    // J^-T = J. d/dt J^-1 = (dJ/dt)^T with dJ/dt = w_z dJ/dpsi.
+    let xd = rotate_z(trig, v);
+    let r = v[3];
+    let jdot_t_xd = [r * (-s * xd[0] + co * xd[1]), r * (-co * xd[0] - s * xd[1]), zero, zero];
+    let k = coriolis_of(c, v);
+    let mut inner = [zero; 4];
+    for i in 0..4 {
+        inner[i] = k[i] + c.mass[i] * jdot_t_xd[i];
+    }
+    let mass = [m1 * co * co + m2 * s * s, m1 * s * s + m2 * co * co, m3, m4];
+    (mass, rotate_z(trig, &inner), rotate_z(trig, &damping_of(c, v)))
 }
 
 /// `angle` wrapped to [-pi, pi).

@@ -2,19 +2,44 @@
 //! paper Eqs. 9, 18-19): `tau_f,i = b^+_i X+(tau_c,i) + b^-_i X-(tau_c,i)` with the
 //! e-modification law `b^'_i = Gamma2 [sigma_i X(tau_c,i) - kappa |E| b^_i]`.
 
+// Channel, set and lane indices address several arrays at once here.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{Matrix3, Vector3};
 
-/// Break-point estimates of the compensator.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct DeadZoneCompensator {
-    pub(super) gamma: f64,
-    pub(super) kappa: f64,
-    pub(super) sigma_dz: f64,
-    pub(super) channelwise: bool,
-    /// Per DOF, [P01, P11] of that DOF's Lyapunov solution: R_j = P01 e_j + P11 e_j'.
-    pub(super) pb: [[f64; 2]; 3],
-    pub(super) b_plus: [f64; 3],
-    pub(super) b_minus: [f64; 3],
+use crate::sim::lane_exp::LaneExp;
+use crate::sim::real::{Lanes, One, Real};
+
+crate::lane_struct! {
+    /// Break-point estimates of the compensator.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct DeadZoneCompensator<T = f64> {
+        pub(super) gamma: T,
+        pub(super) kappa: T,
+        pub(super) sigma_dz: T,
+        pub(super) channelwise: bool,
+        /// Per DOF, [P01, P11] of that DOF's Lyapunov solution: R_j = P01 e_j + P11 e_j'.
+        pub(super) pb: [[T; 2]; 3],
+        pub(super) b_plus: [T; 3],
+        pub(super) b_minus: [T; 3],
+    }
+}
+
+/// What the compensator reads of the tracking at one update: the designed command,
+/// the per-DOF errors, the norm of all six, and J(theta) M^-1 (row-major), which maps
+/// a force error into eta''.
+#[derive(Debug, Clone, Copy)]
+pub struct DeadZoneInputs<R> {
+    /// tau_c.
+    pub tau_c: [R; 3],
+    /// e.
+    pub e: [R; 3],
+    /// e'.
+    pub e_dot: [R; 3],
+    /// |[e, e']|.
+    pub error_norm: R,
+    /// J M^-1.
+    pub jm: [R; 9],
 }
 
 impl DeadZoneCompensator {
@@ -52,25 +77,70 @@ impl DeadZoneCompensator {
         dt: f64,
         frozen: [bool; 3],
     ) -> Vector3<f64> {
-        let r = Vector3::from_fn(|j, _| self.pb[j][0] * e[j] + self.pb[j][1] * e_dot[j]);
-        let sigma = if self.channelwise { r } else { jm.transpose() * r };
-        let mut tau_f = Vector3::zeros();
-        for i in 0..3 {
-            let (xp, xm) = memberships(tau_c[i], self.sigma_dz);
-            tau_f[i] = self.b_plus[i] * xp + self.b_minus[i] * xm;
-            if frozen[i] {
-                continue;
-            }
-            let leak = self.kappa * error_norm;
-            self.b_plus[i] += dt * self.gamma * (sigma[i] * xp - leak * self.b_plus[i]);
-            self.b_minus[i] += dt * self.gamma * (sigma[i] * xm - leak * self.b_minus[i]);
-        }
-        tau_f
+        let x = DeadZoneInputs {
+            tau_c: [tau_c[0], tau_c[1], tau_c[2]],
+            e: [e[0], e[1], e[2]],
+            e_dot: [e_dot[0], e_dot[1], e_dot[2]],
+            error_norm,
+            jm: std::array::from_fn(|k| jm[(k / 3, k % 3)]),
+        };
+        Vector3::from(self.step(One, &x, dt, frozen, true, LaneExp::Libm))
     }
 
     /// Current estimates (b^-, b^+).
     pub fn estimates(&self) -> ([f64; 3], [f64; 3]) {
         (self.b_minus, self.b_plus)
+    }
+}
+
+impl<T> DeadZoneCompensator<T> {
+    /// [`DeadZoneCompensator::update`] for one env or a lane group: the estimates
+    /// advance only in the lanes of `due`. Returns tau_f.
+    #[inline(always)]
+    pub(crate) fn step<L: Lanes<Store = T>>(
+        &mut self,
+        cx: L,
+        x: &DeadZoneInputs<L::R>,
+        dt: L::R,
+        frozen: [<L::R as Real>::Mask; 3],
+        due: <L::R as Real>::Mask,
+        exp: LaneExp,
+    ) -> [L::R; 3] {
+        let (zero, one) = (cx.splat(0.0), cx.splat(1.0));
+        let (e, e_dot, jm) = (&x.e, &x.e_dot, &x.jm);
+        let mut r = [zero; 3];
+        for j in 0..3 {
+            r[j] = cx.load(&self.pb[j][0]) * e[j] + cx.load(&self.pb[j][1]) * e_dot[j];
+        }
+        // sigma = (J M^-1)^T R, or R channelwise.
+        let sigma = if self.channelwise {
+            r
+        } else {
+            std::array::from_fn(|i| jm[i] * r[0] + jm[3 + i] * r[1] + jm[6 + i] * r[2])
+        };
+        let width = cx.load(&self.sigma_dz);
+        let mut decay = [zero; 3];
+        for i in 0..3 {
+            // (-tau) / width is -(tau / width) exactly: one division serves both sides.
+            let ratio = x.tau_c[i] / width;
+            decay[i] = L::R::select(x.tau_c[i].gt(zero), -ratio, ratio);
+        }
+        L::R::exp_each(&mut decay, exp);
+        let (gamma, leak) = (cx.load(&self.gamma), cx.load(&self.kappa) * x.error_norm);
+        let mut tau_f = [zero; 3];
+        for i in 0..3 {
+            // X+ and X- (`memberships`): one-sided, zero at 0 and for NaN.
+            let tau = x.tau_c[i];
+            let xp = L::R::select(tau.gt(zero), one - decay[i], zero);
+            let xm = L::R::select(tau.lt(zero), one - decay[i], zero);
+            let (bp, bm) = (cx.load(&self.b_plus[i]), cx.load(&self.b_minus[i]));
+            tau_f[i] = bp * xp + bm * xm;
+            let bp_new = L::R::select(frozen[i], bp, bp + dt * gamma * (sigma[i] * xp - leak * bp));
+            let bm_new = L::R::select(frozen[i], bm, bm + dt * gamma * (sigma[i] * xm - leak * bm));
+            cx.store(&mut self.b_plus[i], L::R::select(due, bp_new, bp));
+            cx.store(&mut self.b_minus[i], L::R::select(due, bm_new, bm));
+        }
+        tau_f
     }
 }
 

@@ -7,5 +7,6 @@ pub mod lanes;
 pub mod lyapunov;
 pub mod paper_a;
 pub mod trajectory_compensator;
+pub mod update;
 
 pub use paper_a::{BaseController, ControlTerms, DepthTarget, PaperAConfig, PaperAController};

@@ -5,14 +5,17 @@
 use nalgebra::{Matrix2, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::computed_torque::{computed_torque, EtaReference, TrackingError};
+use super::computed_torque::CtModel;
 use super::dead_zone_compensator::DeadZoneCompensator;
-use super::fuzzy::GaussianGrid;
+use super::fuzzy::{GaussianGrid, MAX_SETS};
 use super::lyapunov;
 use super::trajectory_compensator::TrajectoryCompensator;
+use super::update::{update, LawConstants, Parts, UpdateInputs};
 use crate::config::{check_non_negative, check_positive};
 use crate::error::{CoreError, CoreResult};
-use crate::vehicles::remus::{kinematics, RemusModel, RemusParams, RemusState};
+use crate::sim::lane_exp::LaneExp;
+use crate::sim::real::One;
+use crate::vehicles::remus::{RemusModel, RemusParams, RemusState};
 
 /// Which of Paper A's controllers (or none) runs as the base.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -276,21 +279,23 @@ pub struct DepthTarget {
     pub z_ddot: f64,
 }
 
-/// A controller's command and each of its terms.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct ControlTerms {
-    /// The command sent to the actuators [N, N, N m].
-    pub total: [f64; 3],
-    /// The computed-torque part.
-    pub computed_torque: [f64; 3],
-    /// Trajectory-compensator output y_f [m] (0 without AFTC).
-    pub y_f: f64,
-    /// Dead-zone compensation tau_f [N, N, N m] (0 without DZC).
-    pub tau_f: [f64; 3],
-    /// Dead-zone estimates b^- (0 without DZC).
-    pub b_minus_hat: [f64; 3],
-    /// Dead-zone estimates b^+ (0 without DZC).
-    pub b_plus_hat: [f64; 3],
+crate::lane_struct! {
+    /// A controller's command and each of its terms.
+    #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+    pub regs struct ControlTerms<T = f64> {
+        /// The command sent to the actuators [N, N, N m].
+        pub total: [T; 3],
+        /// The computed-torque part.
+        pub computed_torque: [T; 3],
+        /// Trajectory-compensator output y_f [m] (0 without AFTC).
+        pub y_f: T,
+        /// Dead-zone compensation tau_f [N, N, N m] (0 without DZC).
+        pub tau_f: [T; 3],
+        /// Dead-zone estimates b^- (0 without DZC).
+        pub b_minus_hat: [T; 3],
+        /// Dead-zone estimates b^+ (0 without DZC).
+        pub b_plus_hat: [T; 3],
+    }
 }
 
 /// One of Paper A's Examples 1-4.
@@ -419,59 +424,49 @@ impl PaperAController {
 
     /// The command for `state` tracking `target`; advances the adaptive states by one period.
     pub fn compute(&mut self, state: &RemusState, target: &DepthTarget) -> ControlTerms {
-        let (sin, cos) = state[2].sin_cos();
-        let z_dot = -state[3] * sin + state[4] * cos;
+        let x = self.inputs(state, target);
+        let k = self.constants();
+        let parts = Parts {
+            aftc: self.aftc.as_mut(),
+            dzc: self.dzc.as_mut(),
+            oracle: self.inverse.is_some(),
+        };
+        let sets = parts
+            .aftc
+            .as_ref()
+            .map_or(0, |a| a.grid.centers[0].len().max(a.grid.centers[1].len()));
+        if sets <= MAX_SETS {
+            let mut m = [[0.0; MAX_SETS]; 2];
+            let [m1, m2] = &mut m;
+            update(One, &k, parts, &x, true, [m1, m2], LaneExp::Libm)
+        } else {
+            // Only a hand-edited state has more sets than the configuration allows.
+            let (mut m1, mut m2) = (vec![0.0; sets], vec![0.0; sets]);
+            update(One, &k, parts, &x, true, [&mut m1, &mut m2], LaneExp::Libm)
+        }
+    }
+
+    /// What an update reads of this controller besides its compensators and gains.
+    pub(super) fn constants(&self) -> LawConstants<f64> {
+        let (b_minus, b_plus) = self.inverse.unwrap_or(([0.0; 3], [0.0; 3]));
+        LawConstants {
+            model: CtModel::of(&self.model),
+            pitch_ref: self.pitch_ref,
+            dt: self.dt,
+            inverse: [b_minus, b_plus],
+        }
+    }
+
+    /// An update's inputs for `state` tracking `target`.
+    pub(super) fn inputs(&self, state: &RemusState, target: &DepthTarget) -> UpdateInputs<f64> {
         let frozen = if self.anti_windup { self.saturated } else { [false; 3] };
-        let filter = match self.aftc.as_mut() {
-            // The depth shift acts through every channel, so any saturation freezes it.
-            Some(a) => a.update(
-                target.z - state[1],
-                target.z_dot - z_dot,
-                self.dt,
-                frozen.contains(&true),
-            ),
-            None => super::trajectory_compensator::FilterOutput {
-                y: 0.0,
-                y_dot: 0.0,
-                y_ddot: 0.0,
-            },
-        };
-        let r = EtaReference {
-            eta: Vector3::new(target.x, target.z - filter.y, self.pitch_ref),
-            eta_dot: Vector3::new(target.x_dot, target.z_dot - filter.y_dot, 0.0),
-            eta_ddot: Vector3::new(0.0, target.z_ddot - filter.y_ddot, 0.0),
-        };
-        let tau_ct = computed_torque(&self.model, &self.kp, &self.kv, state, &r);
-        let mut terms = ControlTerms {
-            computed_torque: tau_ct.into(),
-            y_f: filter.y,
-            ..ControlTerms::default()
-        };
-        let mut total = tau_ct;
-        if let Some(d) = self.dzc.as_mut() {
-            let err = TrackingError::of(state, &r);
-            let jm = kinematics(state[2]) * self.model.mass_inverse();
-            let tau_f = d.update(&tau_ct, &err.e, &err.e_dot, err.norm(), &jm, self.dt, frozen);
-            total += tau_f;
-            terms.tau_f = tau_f.into();
-            (terms.b_minus_hat, terms.b_plus_hat) = d.estimates();
+        UpdateInputs {
+            state: *state,
+            target: [target.x, target.x_dot, target.z, target.z_dot, target.z_ddot],
+            kp: self.kp.into(),
+            kv: self.kv.into(),
+            frozen: frozen.map(|f| if f { 1.0 } else { 0.0 }),
         }
-        if let Some((b_minus, b_plus)) = self.inverse {
-            // applied = command - clip(command, b-, b+), so this command applies `total` exactly.
-            for i in 0..3 {
-                let shift = if total[i] > 0.0 {
-                    b_plus[i]
-                } else if total[i] < 0.0 {
-                    b_minus[i]
-                } else {
-                    0.0
-                };
-                terms.tau_f[i] = shift;
-                total[i] += shift;
-            }
-        }
-        terms.total = total.into();
-        terms
     }
 }
 

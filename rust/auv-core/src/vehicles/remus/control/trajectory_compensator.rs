@@ -15,32 +15,39 @@
 //! gains, q2 = q1 (kv / lambda - 1) / kp with lambda near the CT slow pole, removes
 //! the slowdown (IAE 0.48 at kp = 25); the tuner searches q2 for this reason.
 
-use super::fuzzy::GaussianGrid;
+// Channel, set and lane indices address several arrays at once here.
+#![allow(clippy::needless_range_loop)]
 
-/// Filter and adaptive-parameter state of the compensator.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct TrajectoryCompensator {
-    pub(super) grid: GaussianGrid,
-    pub(super) gamma: f64,
-    pub(super) kp: f64,
-    pub(super) kv: f64,
-    /// Row b^T P of the Lyapunov solution: E1^T P b = pb[0] e1 + pb[1] e1'.
-    pub(super) pb: [f64; 2],
-    pub(super) theta: Vec<f64>,
-    pub(super) xi: Vec<f64>,
-    pub(super) y: f64,
-    pub(super) y_dot: f64,
+use super::fuzzy::{GaussianGrid, MAX_SETS};
+use crate::sim::lane_exp::LaneExp;
+use crate::sim::real::{Lanes, One, Real};
+
+crate::lane_struct! {
+    /// Filter and adaptive-parameter state of the compensator.
+    #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct TrajectoryCompensator<T = f64> {
+        pub(super) grid: GaussianGrid<T>,
+        pub(super) gamma: T,
+        pub(super) kp: T,
+        pub(super) kv: T,
+        /// Row b^T P of the Lyapunov solution: E1^T P b = pb[0] e1 + pb[1] e1'.
+        pub(super) pb: [T; 2],
+        pub(super) theta: Vec<T>,
+        pub(super) xi: Vec<T>,
+        pub(super) y: T,
+        pub(super) y_dot: T,
+    }
 }
 
 /// The compensator's outputs at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct FilterOutput {
+pub struct FilterOutput<R = f64> {
     /// y_f [m].
-    pub y: f64,
+    pub y: R,
     /// y_f' [m/s].
-    pub y_dot: f64,
+    pub y_dot: R,
     /// y_f'' [m/s^2].
-    pub y_ddot: f64,
+    pub y_ddot: R,
 }
 
 impl TrajectoryCompensator {
@@ -72,26 +79,60 @@ impl TrajectoryCompensator {
     /// then one forward-Euler step of `dt` of the filter and, unless `frozen`
     /// (anti-windup), of the adaptive law.
     pub fn update(&mut self, e1: f64, e1_dot: f64, dt: f64, frozen: bool) -> FilterOutput {
-        self.grid.basis([e1, e1_dot], &mut self.xi);
-        let u_f: f64 = self.theta.iter().zip(&self.xi).map(|(t, x)| t * x).sum();
-        let out = FilterOutput {
-            y: self.y,
-            y_dot: self.y_dot,
-            y_ddot: u_f - self.kv * self.y_dot - self.kp * self.y,
-        };
-        if !frozen {
-            let s = self.pb[0] * e1 + self.pb[1] * e1_dot;
-            for (t, x) in self.theta.iter_mut().zip(&self.xi) {
-                *t -= dt * self.gamma * s * x;
-            }
+        let n = self.grid.centers[0].len().max(self.grid.centers[1].len());
+        if n <= MAX_SETS {
+            let mut m = [[0.0; MAX_SETS]; 2];
+            let [m1, m2] = &mut m;
+            self.step(One, [e1, e1_dot], dt, frozen, true, [m1, m2], LaneExp::Libm)
+        } else {
+            // Only a hand-edited state has more sets than the configuration allows.
+            let (mut m1, mut m2) = (vec![0.0; n], vec![0.0; n]);
+            self.step(One, [e1, e1_dot], dt, frozen, true, [&mut m1, &mut m2], LaneExp::Libm)
         }
-        self.y += dt * out.y_dot;
-        self.y_dot += dt * out.y_ddot;
-        out
     }
 
     /// The adaptive parameters theta^ (one per rule).
     pub fn parameters(&self) -> &[f64] {
         &self.theta
+    }
+}
+
+impl<T> TrajectoryCompensator<T> {
+    /// [`TrajectoryCompensator::update`] for one env or a lane group: the state
+    /// advances only in the lanes of `due`; `memberships` holds each input's sets.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn step<L: Lanes<Store = T>>(
+        &mut self,
+        cx: L,
+        e: [L::R; 2],
+        dt: L::R,
+        frozen: <L::R as Real>::Mask,
+        due: <L::R as Real>::Mask,
+        memberships: [&mut [L::R]; 2],
+        exp: LaneExp,
+    ) -> FilterOutput<L::R> {
+        let [m1, m2] = memberships;
+        let total = self.grid.memberships(cx, 0, e[0], m1, exp) * self.grid.memberships(cx, 1, e[1], m2, exp);
+        let (n1, n2) = (self.grid.centers[0].len().min(m1.len()), self.grid.centers[1].len());
+        let (y, y_dot) = (cx.load(&self.y), cx.load(&self.y_dot));
+        let s = cx.load(&self.pb[0]) * e[0] + cx.load(&self.pb[1]) * e[1];
+        let step = dt * cx.load(&self.gamma) * s;
+        // Sums start at -0.0, as `Iterator::sum` on f64 does.
+        let mut u_f = cx.splat(-0.0);
+        let rules = self.theta.len().min(self.xi.len()).min(n1 * n2);
+        for l in 0..rules {
+            let x_l = m1[l / n2] * m2[l % n2] / total;
+            let th = cx.load(&self.theta[l]);
+            u_f = u_f + th * x_l;
+            let adapted = L::R::select(frozen, th, th - step * x_l);
+            cx.store(&mut self.theta[l], L::R::select(due, adapted, th));
+            let xi = cx.load(&self.xi[l]);
+            cx.store(&mut self.xi[l], L::R::select(due, x_l, xi));
+        }
+        let y_ddot = u_f - cx.load(&self.kv) * y_dot - cx.load(&self.kp) * y;
+        cx.store(&mut self.y, L::R::select(due, y + dt * y_dot, y));
+        cx.store(&mut self.y_dot, L::R::select(due, y_dot + dt * y_ddot, y_dot));
+        FilterOutput { y, y_dot, y_ddot }
     }
 }

@@ -12,11 +12,13 @@
 use pulp::Simd;
 
 use super::super::control::lanes::{LaneInputs, LaneTerms, PaperALanes};
+use super::super::control::ControlTerms;
 use super::super::plant::TRIG_REANCHOR_STEPS;
 use super::rk4::{diverged, rk4_lanes, Coefficients};
 use super::RemusLoop;
 use crate::processes::actuators::{dead_zone, in_band, saturate, saturated};
 use crate::processes::disturbance::{advance_carrier, sinusoid, DisturbanceKind};
+use crate::sim::real::{LaneStore, RegStore};
 use crate::sim::simd::{F64x, LaneOp, LANES, V};
 use crate::sim::{CommandRecord, Diverged, SubstepTally};
 
@@ -174,7 +176,7 @@ impl<L: RemusLoop> LaneOp for AgentStep<'_, '_, L> {
                     .count() as f64;
             }
             if let Commands::Base { residuals, .. } = &commands {
-                held.set(k, &loops[k].held_terms());
+                held.gather_lane(k, &loops[k].held_terms());
                 let f = loops[k].residual_force(&residuals[k]);
                 if let Some(b) = loops[k].base() {
                     anti_windup.0[k] = if b.anti_windup() { 1.0 } else { 0.0 };
@@ -237,7 +239,7 @@ impl<L: RemusLoop> LaneOp for AgentStep<'_, '_, L> {
             }
             if let Commands::Base { base, residuals } = &mut commands {
                 // The bases' update where due, then the command through the actuators.
-                inputs.clear_due();
+                inputs.due_mut().clear();
                 for k in 0..n {
                     if !live[k] {
                         continue;
@@ -248,7 +250,7 @@ impl<L: RemusLoop> LaneOp for AgentStep<'_, '_, L> {
                         }
                     }
                 }
-                if inputs.any() {
+                if inputs.due().any() {
                     let mut frozen = [zero; 3];
                     for ch in 0..V::<S>::CHUNKS {
                         let aw = V::load(simd, &anti_windup, ch);
@@ -259,10 +261,10 @@ impl<L: RemusLoop> LaneOp for AgentStep<'_, '_, L> {
                     inputs.set_lanes(&st.x, &frozen);
                     let terms = base.update_in(simd, &inputs);
                     for ch in 0..V::<S>::CHUNKS {
-                        held.take_where(simd, ch, inputs.due_mask(), &terms);
+                        held.take_where(&terms, V::load(simd, inputs.due().mask(), ch), ch);
                     }
                     for k in 0..n {
-                        updated[k] |= inputs.is_due(k);
+                        updated[k] |= inputs.due().is_due(k);
                     }
                 }
                 for ch in 0..V::<S>::CHUNKS {
@@ -362,7 +364,9 @@ impl<L: RemusLoop> LaneOp for AgentStep<'_, '_, L> {
             }
             if let Commands::Base { base, .. } = &commands {
                 if updated[k] {
-                    loops[k].hold_terms(held.terms(k));
+                    let mut terms = ControlTerms::default();
+                    held.scatter_lane(k, &mut terms);
+                    loops[k].hold_terms(terms);
                 }
                 if let Some(b) = loops[k].base_mut() {
                     base.write_back(k, b);

@@ -20,6 +20,8 @@ mod rk4;
 use super::control::lanes::{LaneInputs, PaperALanes};
 use super::control::{ControlTerms, DepthTarget, PaperAController};
 use super::plant::{ActuatedPlant, Substep};
+use super::RemusState;
+use crate::sim::lane_group::{gather_bases, update_bases, write_back_bases, BaseLoop};
 use crate::sim::simd::{Kernel, LANES};
 use crate::sim::{CommandRecord, Diverged, SubstepTally};
 use agent_step::{AgentStep, Commands};
@@ -128,13 +130,7 @@ pub fn substeps_lanes<L: RemusLoop>(
         return;
     }
     // The bases of one shape update together in lanes; any other updates alone in `begin`.
-    let mut base = {
-        let mut controllers: [Option<&PaperAController>; LANES] = [None; LANES];
-        for k in 0..n {
-            controllers[k] = loops[k].base();
-        }
-        PaperALanes::gather(&controllers)
-    };
+    let mut base: Option<PaperALanes> = gather_bases(&loops[..n]);
     if let Some(b) = base.as_mut() {
         if (0..n).all(|k| b.is_member(k)) {
             kernel.run(AgentStep {
@@ -156,30 +152,10 @@ pub fn substeps_lanes<L: RemusLoop>(
     let mut subs = [Substep::default(); LANES];
     let mut inputs = LaneInputs::default();
     for _ in 0..substeps {
-        let mut in_lanes = [false; LANES];
-        if let Some(b) = base.as_mut() {
-            inputs.clear_due();
-            for k in 0..n {
-                if !(live[k] && b.is_member(k)) {
-                    continue;
-                }
-                in_lanes[k] = true;
-                if let Some(target) = loops[k].base_target(&residuals[k]) {
-                    let state = *loops[k].plant_mut().state();
-                    if let Some(c) = loops[k].base() {
-                        inputs.set(k, c, &state, &target);
-                    }
-                }
-            }
-            if inputs.any() {
-                let terms = b.update(kernel, &inputs);
-                for k in 0..n {
-                    if inputs.is_due(k) {
-                        loops[k].hold_terms(terms[k]);
-                    }
-                }
-            }
-        }
+        let in_lanes = match base.as_mut() {
+            Some(b) => update_bases(kernel, b, &mut inputs, &mut loops[..n], residuals, &live),
+            None => [false; LANES],
+        };
         let mut forces = [[0.0; 3]; LANES];
         for k in 0..n {
             if !live[k] {
@@ -225,10 +201,26 @@ pub fn substeps_lanes<L: RemusLoop>(
         }
     }
     if let Some(b) = base.as_ref() {
-        for k in 0..n {
-            if let Some(c) = loops[k].base_mut() {
-                b.write_back(k, c);
-            }
-        }
+        write_back_bases(b, &mut loops[..n]);
+    }
+}
+
+impl<L: RemusLoop> BaseLoop<PaperALanes> for L {
+    type Residual = L::Residual;
+
+    fn base(&self) -> Option<&PaperAController> {
+        RemusLoop::base(self)
+    }
+    fn base_mut(&mut self) -> Option<&mut PaperAController> {
+        RemusLoop::base_mut(self)
+    }
+    fn base_target(&mut self, residual: &L::Residual) -> Option<DepthTarget> {
+        RemusLoop::base_target(self, residual)
+    }
+    fn hold_terms(&mut self, terms: ControlTerms) {
+        RemusLoop::hold_terms(self, terms);
+    }
+    fn measured(&mut self) -> RemusState {
+        *self.plant_mut().state()
     }
 }

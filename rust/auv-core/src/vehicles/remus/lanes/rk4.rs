@@ -10,7 +10,7 @@ use pulp::Simd;
 use super::super::model::{rotate_trig, RemusCoefficients, RemusField};
 use super::super::plant::ActuatedPlant;
 use crate::integrate::rk4;
-use crate::sim::real::{gather, LaneStore};
+use crate::sim::real::{gather, LaneStore, RegStore};
 use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
 
 /// The model coefficients of each lane's plant, and its step and divergence limit.
@@ -33,9 +33,9 @@ impl Coefficients {
         for l in n..LANES {
             rows[l] = rows[0];
         }
-        let model = match gather(models) {
+        let model = match gather(&models) {
             Some((m, _)) => m,
-            None => LaneStore::splat_lane(RemusCoefficients::default()),
+            None => LaneStore::splat_lane(&RemusCoefficients::default()),
         };
         Self {
             model,
@@ -58,9 +58,9 @@ pub(super) fn advance(
     let mut force = [F64x::splat(0.0); 3];
     for (l, p) in plants.iter().enumerate() {
         if let Some(p) = p {
-            x.set_lane(l, p.state);
+            x.gather_lane(l, &p.state);
             (sin0.0[l], cos0.0[l]) = p.step_trig();
-            force.set_lane(l, forces[l]);
+            force.gather_lane(l, &forces[l]);
         }
     }
     let (next, trig, bad) = kernel.run(Rk4 {
@@ -73,7 +73,7 @@ pub(super) fn advance(
     for (l, p) in plants.iter_mut().enumerate() {
         if let Some(p) = p {
             if !bad[l] {
-                p.state = next.lane(l);
+                next.scatter_lane(l, &mut p.state);
                 p.pitch_trig = (trig.0 .0[l], trig.1 .0[l]);
                 p.steps += 1;
             }
