@@ -1,9 +1,11 @@
 //! What the skeleton needs of every task's configuration, written once: named
-//! presets, JSON overrides merged in and validated, timing and the action size.
+//! presets, JSON overrides merged in and validated, the shared sections, timing
+//! and the action size.
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
+use super::sections::{EnvelopeSection, ObservationSection, RewardSection};
 use super::Timing;
 use crate::error::{CoreError, CoreResult};
 
@@ -17,14 +19,26 @@ pub trait TaskConfig: Clone + PartialEq + std::fmt::Debug + Send + Sync + Serial
     /// (`base_controller = "<name>-tuned"`), if its controllers have any.
     const TUNED_FAMILY: Option<&'static str> = None;
 
+    /// The `observation` section.
+    type Observation: ObservationSection;
+    /// The `reward` section.
+    type Reward: RewardSection;
+    /// The `envelope` section.
+    type Envelope: EnvelopeSection;
+
     /// The defaults of a preset.
     fn preset(scenario: Self::Scenario) -> Self;
-    /// Checks every value; the error names the first offending field.
+    /// Checks every value; the error names the first offending field. Checks the shared
+    /// sections with [`TaskConfig::validate_sections`].
     fn validate(&self) -> CoreResult<()>;
     /// Physics step, agent step and episode length [s].
     fn timing(&self) -> Timing;
-    /// Every observation component lies in [-clip, clip].
-    fn observation_clip(&self) -> f64;
+    /// The `observation` section.
+    fn observation_section(&self) -> &Self::Observation;
+    /// The `reward` section.
+    fn reward_section(&self) -> &Self::Reward;
+    /// The `envelope` section.
+    fn envelope_section(&self) -> &Self::Envelope;
     /// Action length.
     fn action_dim(&self) -> usize;
     /// Whether a base controller runs under the agent (none by default).
@@ -32,6 +46,17 @@ pub trait TaskConfig: Clone + PartialEq + std::fmt::Debug + Send + Sync + Serial
         false
     }
 
+    /// Checks the `observation`, `reward` and `envelope` sections with the rules of
+    /// [`super::sections`], the same for every task.
+    fn validate_sections(&self) -> CoreResult<()> {
+        self.observation_section().validate("observation")?;
+        self.reward_section().validate("reward")?;
+        self.envelope_section().validate("envelope")
+    }
+    /// Every observation component lies in [-clip, clip].
+    fn observation_clip(&self) -> f64 {
+        self.observation_section().clip()
+    }
     /// Physics steps per agent step (validated to be a whole number).
     fn substeps(&self) -> usize {
         self.timing().substeps()

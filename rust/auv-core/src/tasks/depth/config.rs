@@ -7,7 +7,8 @@ use crate::config::{check_non_negative, check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
 use crate::processes::depth_reference::{ReferenceConfig, ReferenceProfile};
 use crate::sim::objective::{RewardKind, TrackingRewardConfig};
-use crate::sim::{TaskConfig, Timing};
+use crate::sim::sections::{DEFAULT_CLIP, DEFAULT_DIVERGENCE_LIMIT};
+use crate::sim::{EnvelopeSection, ObservationSection, RewardSection, TaskConfig, Timing};
 use crate::vehicles::remus::actuators::{DeadZone, SaturationConfig};
 use crate::vehicles::remus::control::{BaseController, PaperAConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
@@ -101,7 +102,8 @@ impl Default for ActionConfig {
     }
 }
 
-/// Normalization of the observation vector.
+/// Normalization of the observation vector (the rules of every task's `observation`:
+/// [`crate::sim::sections`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ObservationConfig {
@@ -119,7 +121,7 @@ pub struct ObservationConfig {
     pub heave_scale: f64,
     /// Look-ahead times of the reference preview [s], each >= 0 (at most 16).
     pub preview: Vec<f64>,
-    /// Every component is clipped to [-clip, clip] after scaling.
+    /// Every component is clipped to [-clip, clip] after scaling, in (0, 1e6].
     pub clip: f64,
 }
 
@@ -133,8 +135,29 @@ impl Default for ObservationConfig {
             surge_scale: 1.0,
             heave_scale: 0.5,
             preview: vec![0.5, 1.0, 2.0],
-            clip: 5.0,
+            clip: DEFAULT_CLIP,
         }
+    }
+}
+
+impl ObservationSection for ObservationConfig {
+    fn scales(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("depth_scale", self.depth_scale),
+            ("depth_rate_scale", self.depth_rate_scale),
+            ("pitch_scale", self.pitch_scale),
+            ("pitch_rate_scale", self.pitch_rate_scale),
+            ("surge_scale", self.surge_scale),
+            ("heave_scale", self.heave_scale),
+        ]
+    }
+
+    fn clip(&self) -> f64 {
+        self.clip
+    }
+
+    fn preview(&self) -> Option<&[f64]> {
+        Some(&self.preview)
     }
 }
 
@@ -201,6 +224,32 @@ impl RewardConfig {
     }
 }
 
+impl RewardSection for RewardConfig {
+    fn tracking(&self) -> Option<&TrackingRewardConfig> {
+        Some(&self.tracking)
+    }
+
+    fn weights(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("depth_weight", self.depth_weight),
+            ("precision_weight", self.precision_weight),
+            ("pitch_weight", self.pitch_weight),
+            ("surge_weight", self.surge_weight),
+            ("effort_weight", self.effort_weight),
+            ("rate_weight", self.rate_weight),
+        ]
+    }
+
+    fn scales(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("depth_scale", self.depth_scale),
+            ("precision_scale", self.precision_scale),
+            ("pitch_scale", self.pitch_scale),
+            ("surge_scale", self.surge_scale),
+        ]
+    }
+}
+
 /// The safe envelope; leaving it terminates the episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -224,8 +273,23 @@ impl Default for EnvelopeConfig {
             max_pitch: 1.2,
             max_speed: 10.0,
             max_pitch_rate: 5.0,
-            divergence_limit: 1e6,
+            divergence_limit: DEFAULT_DIVERGENCE_LIMIT,
         }
+    }
+}
+
+impl EnvelopeSection for EnvelopeConfig {
+    fn limits(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("max_depth_error", self.max_depth_error),
+            ("max_pitch", self.max_pitch),
+            ("max_speed", self.max_speed),
+            ("max_pitch_rate", self.max_pitch_rate),
+        ]
+    }
+
+    fn divergence_limit(&self) -> f64 {
+        self.divergence_limit
     }
 }
 
@@ -317,6 +381,9 @@ impl Default for DepthConfig {
 
 impl TaskConfig for DepthConfig {
     type Scenario = Scenario;
+    type Observation = ObservationConfig;
+    type Reward = RewardConfig;
+    type Envelope = EnvelopeConfig;
     const TUNED_FAMILY: Option<&'static str> = Some("Depth");
     const SCENARIOS: &'static [(&'static str, Scenario)] = &[
         ("paper", Scenario::Paper),
@@ -336,8 +403,16 @@ impl TaskConfig for DepthConfig {
         Timing::of(self.physics_dt, self.control_dt, self.episode_time)
     }
 
-    fn observation_clip(&self) -> f64 {
-        self.observation.clip
+    fn observation_section(&self) -> &ObservationConfig {
+        &self.observation
+    }
+
+    fn reward_section(&self) -> &RewardConfig {
+        &self.reward
+    }
+
+    fn envelope_section(&self) -> &EnvelopeConfig {
+        &self.envelope
     }
 
     fn action_dim(&self) -> usize {
@@ -419,46 +494,7 @@ impl DepthConfig {
         self.disturbance.validate("disturbance.")?;
         self.reference.validate("reference.")?;
         check_positive("action.scale", &self.action.scale)?;
-        let o = &self.observation;
-        check_positive("observation.depth_scale", &[o.depth_scale])?;
-        check_positive("observation.depth_rate_scale", &[o.depth_rate_scale])?;
-        check_positive("observation.pitch_scale", &[o.pitch_scale])?;
-        check_positive("observation.pitch_rate_scale", &[o.pitch_rate_scale])?;
-        check_positive("observation.surge_scale", &[o.surge_scale])?;
-        check_positive("observation.heave_scale", &[o.heave_scale])?;
-        check_positive("observation.clip", &[o.clip])?;
-        if o.clip > 1e6 {
-            return Err(CoreError::config(
-                "observation.clip",
-                format!("must be <= 1e6 (float32 bounds), got {}", o.clip),
-            ));
-        }
-        check_non_negative("observation.preview", &o.preview)?;
-        if o.preview.len() > 16 {
-            return Err(CoreError::config(
-                "observation.preview",
-                format!("at most 16 look-ahead times, got {}", o.preview.len()),
-            ));
-        }
-        let r = &self.reward;
-        r.tracking.validate("reward.tracking.")?;
-        check_non_negative("reward.depth_weight", &[r.depth_weight])?;
-        check_non_negative("reward.precision_weight", &[r.precision_weight])?;
-        check_positive("reward.precision_scale", &[r.precision_scale])?;
-        check_non_negative("reward.pitch_weight", &[r.pitch_weight])?;
-        check_non_negative("reward.surge_weight", &[r.surge_weight])?;
-        check_non_negative("reward.effort_weight", &[r.effort_weight])?;
-        check_non_negative("reward.rate_weight", &[r.rate_weight])?;
-        crate::config::check_total_weight("reward", r.total_weight())?;
-        check_positive("reward.depth_scale", &[r.depth_scale])?;
-        check_positive("reward.pitch_scale", &[r.pitch_scale])?;
-        check_positive("reward.surge_scale", &[r.surge_scale])?;
-        let e = &self.envelope;
-        check_positive("envelope.max_depth_error", &[e.max_depth_error])?;
-        check_positive("envelope.max_pitch", &[e.max_pitch])?;
-        check_positive("envelope.max_speed", &[e.max_speed])?;
-        check_positive("envelope.max_pitch_rate", &[e.max_pitch_rate])?;
-        check_positive("envelope.divergence_limit", &[e.divergence_limit])?;
+        self.validate_sections()?;
         check_positive("residual.force_scale", &self.residual.force_scale)?;
         check_positive("residual.reference_scale", &[self.residual.reference_scale])?;
         let g = self.residual.gain_range;

@@ -3,9 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_non_negative, check_positive, check_range, check_total_weight};
+use crate::config::{check_non_negative, check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
-use crate::sim::{TaskConfig, Timing};
+use crate::sim::sections::{DEFAULT_CLIP, DEFAULT_DIVERGENCE_LIMIT};
+use crate::sim::{EnvelopeSection, ObservationSection, RewardSection, TaskConfig, Timing};
 use crate::vehicles::remus::actuators::SaturationConfig;
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
@@ -80,7 +81,8 @@ impl Default for PitchInitialConfig {
     }
 }
 
-/// Observation scaling: [e_theta, e_q, theta, q, u - u(0)] / scales, previous action.
+/// Observation scaling: [e_theta, e_q, theta, q, u - u(0)] / scales, previous action
+/// (the rules of every task's `observation`: [`crate::sim::sections`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PitchObservationConfig {
@@ -90,7 +92,7 @@ pub struct PitchObservationConfig {
     pub pitch_rate_scale: f64,
     /// [m/s]. Default 1.
     pub surge_scale: f64,
-    /// Every component is clipped to [-clip, clip]. Default 5.
+    /// Every component is clipped to [-clip, clip], in (0, 1e6]. Default 5.
     pub clip: f64,
 }
 
@@ -100,8 +102,22 @@ impl Default for PitchObservationConfig {
             pitch_scale: 0.5,
             pitch_rate_scale: 0.5,
             surge_scale: 1.0,
-            clip: 5.0,
+            clip: DEFAULT_CLIP,
         }
+    }
+}
+
+impl ObservationSection for PitchObservationConfig {
+    fn scales(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("pitch_scale", self.pitch_scale),
+            ("pitch_rate_scale", self.pitch_rate_scale),
+            ("surge_scale", self.surge_scale),
+        ]
+    }
+
+    fn clip(&self) -> f64 {
+        self.clip
     }
 }
 
@@ -143,6 +159,24 @@ impl PitchRewardConfig {
     }
 }
 
+impl RewardSection for PitchRewardConfig {
+    fn weights(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("pitch_weight", self.pitch_weight),
+            ("pitch_rate_weight", self.pitch_rate_weight),
+            ("effort_weight", self.effort_weight),
+            ("rate_weight", self.rate_weight),
+        ]
+    }
+
+    fn scales(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("pitch_scale", self.pitch_scale),
+            ("pitch_rate_scale", self.pitch_rate_scale),
+        ]
+    }
+}
+
 /// The safe envelope; leaving it terminates the episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -160,8 +194,21 @@ impl Default for PitchEnvelopeConfig {
         Self {
             max_pitch_error: 1.0,
             max_pitch_rate: 3.0,
-            divergence_limit: 1e6,
+            divergence_limit: DEFAULT_DIVERGENCE_LIMIT,
         }
+    }
+}
+
+impl EnvelopeSection for PitchEnvelopeConfig {
+    fn limits(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("max_pitch_error", self.max_pitch_error),
+            ("max_pitch_rate", self.max_pitch_rate),
+        ]
+    }
+
+    fn divergence_limit(&self) -> f64 {
+        self.divergence_limit
     }
 }
 
@@ -209,6 +256,9 @@ impl Default for PitchConfig {
 
 impl TaskConfig for PitchConfig {
     type Scenario = Scenario;
+    type Observation = PitchObservationConfig;
+    type Reward = PitchRewardConfig;
+    type Envelope = PitchEnvelopeConfig;
     const SCENARIOS: &'static [(&'static str, Scenario)] =
         &[("nominal", Scenario::Nominal), ("randomized", Scenario::Randomized)];
 
@@ -224,8 +274,16 @@ impl TaskConfig for PitchConfig {
         Timing::of(self.physics_dt, self.control_dt, self.episode_time)
     }
 
-    fn observation_clip(&self) -> f64 {
-        self.observation.clip
+    fn observation_section(&self) -> &PitchObservationConfig {
+        &self.observation
+    }
+
+    fn reward_section(&self) -> &PitchRewardConfig {
+        &self.reward
+    }
+
+    fn envelope_section(&self) -> &PitchEnvelopeConfig {
+        &self.envelope
     }
 
     fn action_dim(&self) -> usize {
@@ -294,28 +352,7 @@ impl PitchConfig {
             }
         }
         check_non_negative("initial.pitch_range", &[i.pitch_range])?;
-        let o = &self.observation;
-        check_positive("observation.pitch_scale", &[o.pitch_scale])?;
-        check_positive("observation.pitch_rate_scale", &[o.pitch_rate_scale])?;
-        check_positive("observation.surge_scale", &[o.surge_scale])?;
-        check_positive("observation.clip", &[o.clip])?;
-        let w = &self.reward;
-        for (name, v) in [
-            ("pitch_weight", w.pitch_weight),
-            ("pitch_rate_weight", w.pitch_rate_weight),
-            ("effort_weight", w.effort_weight),
-            ("rate_weight", w.rate_weight),
-        ] {
-            check_non_negative(&format!("reward.{name}"), &[v])?;
-        }
-        check_total_weight("reward", w.total_weight())?;
-        check_positive("reward.pitch_scale", &[w.pitch_scale])?;
-        check_positive("reward.pitch_rate_scale", &[w.pitch_rate_scale])?;
-        let e = &self.envelope;
-        check_positive("envelope.max_pitch_error", &[e.max_pitch_error])?;
-        check_positive("envelope.max_pitch_rate", &[e.max_pitch_rate])?;
-        check_positive("envelope.divergence_limit", &[e.divergence_limit])?;
-        Ok(())
+        self.validate_sections()
     }
 }
 

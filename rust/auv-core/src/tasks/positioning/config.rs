@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::task_config::{
-    validate_task, ActionConfig, ActionMode, EnvelopeConfig, ObservationConfig, ResidualConfig, RewardConfig,
+    validate_scaling, ActionConfig, ActionMode, EnvelopeConfig, ObservationConfig, ResidualConfig, RewardConfig,
 };
 use crate::config::check_non_negative;
 use crate::error::{CoreError, CoreResult};
@@ -99,7 +99,8 @@ pub struct RovConfig {
     pub reference: RovReferenceConfig,
     /// Initial state.
     pub initial: InitialConfig,
-    /// What the action commands: "force" (4) or "thrusters" (8). Default "force".
+    /// What the action commands: "force" (4), "thrusters" (8) or, with a base
+    /// controller, "gains" (8). Default "force".
     pub action_mode: ActionMode,
     /// Action scaling without a base controller.
     pub action: ActionConfig,
@@ -125,6 +126,9 @@ impl Default for RovConfig {
 
 impl TaskConfig for RovConfig {
     type Scenario = Scenario;
+    type Observation = ObservationConfig;
+    type Reward = RewardConfig;
+    type Envelope = EnvelopeConfig;
     const TUNED_FAMILY: Option<&'static str> = Some("Rov");
     const SCENARIOS: &'static [(&'static str, Scenario)] = &[
         ("case1", Scenario::Case1),
@@ -145,8 +149,16 @@ impl TaskConfig for RovConfig {
         Timing::of(self.physics_dt, self.control_dt, self.episode_time)
     }
 
-    fn observation_clip(&self) -> f64 {
-        self.observation.clip
+    fn observation_section(&self) -> &ObservationConfig {
+        &self.observation
+    }
+
+    fn reward_section(&self) -> &RewardConfig {
+        &self.reward
+    }
+
+    fn envelope_section(&self) -> &EnvelopeConfig {
+        &self.envelope
     }
 
     fn action_dim(&self) -> usize {
@@ -223,13 +235,8 @@ impl RovConfig {
         self.thrusters.validate("thrusters.")?;
         self.disturbance.validate("disturbance.")?;
         self.reference.validate("reference.")?;
-        validate_task(
-            &self.action,
-            &self.residual,
-            &self.observation,
-            &self.reward,
-            &self.envelope,
-        )?;
+        validate_scaling(&self.action, &self.residual)?;
+        self.validate_sections()?;
         self.controller.validate("controller.", self.physics_dt)?;
         if self.action_mode == ActionMode::Gains && !self.has_base() {
             return Err(CoreError::config(

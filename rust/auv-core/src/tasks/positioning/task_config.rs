@@ -1,11 +1,14 @@
 //! Task-side configuration of `ROVPositioning`: action and residual scaling,
-//! observation normalization, reward shaping and the termination envelope.
+//! observation normalization, reward shaping and the termination envelope (the last
+//! three checked by the rules of every task's sections, [`crate::sim::sections`]).
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_non_negative, check_positive};
+use crate::config::check_positive;
 use crate::error::{CoreError, CoreResult};
 use crate::sim::objective::{RewardKind, TrackingRewardConfig};
+use crate::sim::sections::{DEFAULT_CLIP, DEFAULT_DIVERGENCE_LIMIT};
+use crate::sim::{EnvelopeSection, ObservationSection, RewardSection};
 
 /// What the agent's action commands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -89,8 +92,27 @@ impl Default for ObservationConfig {
             velocity_scale: 0.5,
             yaw_rate_scale: 0.5,
             preview: vec![1.0, 3.0],
-            clip: 5.0,
+            clip: DEFAULT_CLIP,
         }
+    }
+}
+
+impl ObservationSection for ObservationConfig {
+    fn scales(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("position_scale", self.position_scale),
+            ("yaw_scale", self.yaw_scale),
+            ("velocity_scale", self.velocity_scale),
+            ("yaw_rate_scale", self.yaw_rate_scale),
+        ]
+    }
+
+    fn clip(&self) -> f64 {
+        self.clip
+    }
+
+    fn preview(&self) -> Option<&[f64]> {
+        Some(&self.preview)
     }
 }
 
@@ -146,6 +168,30 @@ impl RewardConfig {
     }
 }
 
+impl RewardSection for RewardConfig {
+    fn tracking(&self) -> Option<&TrackingRewardConfig> {
+        Some(&self.tracking)
+    }
+
+    fn weights(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("position_weight", self.position_weight),
+            ("yaw_weight", self.yaw_weight),
+            ("velocity_weight", self.velocity_weight),
+            ("effort_weight", self.effort_weight),
+            ("rate_weight", self.rate_weight),
+        ]
+    }
+
+    fn scales(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("position_scale", self.position_scale),
+            ("yaw_scale", self.yaw_scale),
+            ("velocity_scale", self.velocity_scale),
+        ]
+    }
+}
+
 /// The safe envelope; leaving it terminates the episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -166,19 +212,28 @@ impl Default for EnvelopeConfig {
             max_position_error: 10.0,
             max_speed: 3.0,
             max_yaw_rate: 3.0,
-            divergence_limit: 1e6,
+            divergence_limit: DEFAULT_DIVERGENCE_LIMIT,
         }
     }
 }
 
-/// Validates the four task sections.
-pub fn validate_task(
-    action: &ActionConfig,
-    residual: &ResidualConfig,
-    o: &ObservationConfig,
-    r: &RewardConfig,
-    e: &EnvelopeConfig,
-) -> CoreResult<()> {
+impl EnvelopeSection for EnvelopeConfig {
+    fn limits(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("max_position_error", self.max_position_error),
+            ("max_speed", self.max_speed),
+            ("max_yaw_rate", self.max_yaw_rate),
+        ]
+    }
+
+    fn divergence_limit(&self) -> f64 {
+        self.divergence_limit
+    }
+}
+
+/// Validates the action and residual scaling (the other task sections follow the
+/// shared rules: [`crate::sim::TaskConfig::validate_sections`]).
+pub fn validate_scaling(action: &ActionConfig, residual: &ResidualConfig) -> CoreResult<()> {
     check_positive("action.force_scale", &action.force_scale)?;
     check_positive("action.thruster_scale", &[action.thruster_scale])?;
     check_positive("residual.force_scale", &residual.force_scale)?;
@@ -189,54 +244,6 @@ pub fn validate_task(
             "residual.gain_range",
             format!("must be in (1, 100], got {g}"),
         ));
-    }
-    for (name, v) in [
-        ("position_scale", o.position_scale),
-        ("yaw_scale", o.yaw_scale),
-        ("velocity_scale", o.velocity_scale),
-        ("yaw_rate_scale", o.yaw_rate_scale),
-        ("clip", o.clip),
-    ] {
-        check_positive(&format!("observation.{name}"), &[v])?;
-    }
-    if o.clip > 1e6 {
-        return Err(CoreError::config(
-            "observation.clip",
-            format!("must be <= 1e6 (float32 bounds), got {}", o.clip),
-        ));
-    }
-    check_non_negative("observation.preview", &o.preview)?;
-    if o.preview.len() > 16 {
-        return Err(CoreError::config(
-            "observation.preview",
-            format!("at most 16 look-ahead times, got {}", o.preview.len()),
-        ));
-    }
-    for (name, v) in [
-        ("position_weight", r.position_weight),
-        ("yaw_weight", r.yaw_weight),
-        ("velocity_weight", r.velocity_weight),
-        ("effort_weight", r.effort_weight),
-        ("rate_weight", r.rate_weight),
-    ] {
-        check_non_negative(&format!("reward.{name}"), &[v])?;
-    }
-    crate::config::check_total_weight("reward", r.total_weight())?;
-    r.tracking.validate("reward.tracking.")?;
-    for (name, v) in [
-        ("position_scale", r.position_scale),
-        ("yaw_scale", r.yaw_scale),
-        ("velocity_scale", r.velocity_scale),
-    ] {
-        check_positive(&format!("reward.{name}"), &[v])?;
-    }
-    for (name, v) in [
-        ("max_position_error", e.max_position_error),
-        ("max_speed", e.max_speed),
-        ("max_yaw_rate", e.max_yaw_rate),
-        ("divergence_limit", e.divergence_limit),
-    ] {
-        check_positive(&format!("envelope.{name}"), &[v])?;
     }
     Ok(())
 }
