@@ -11,15 +11,17 @@ use crate::error::{CoreError, CoreResult};
 /// `defaults` with the JSON object `overrides` merged in (nested objects merge key
 /// by key; anything else replaces), parsed back into `T`.
 pub fn resolve<T: Serialize + DeserializeOwned>(defaults: &T, overrides: &str) -> CoreResult<T> {
-    resolve_in(defaults, overrides, None)
+    resolve_in(defaults, overrides, None, &[])
 }
 
-/// [`resolve`], with a tuned `base_controller` of preset `family` expanded first
-/// (see [`crate::presets`]).
+/// [`resolve`], with the top-level keys `renamed` (former name, name) moved to their
+/// names and a tuned `base_controller` of preset `family` expanded first (see
+/// [`crate::presets`]).
 pub fn resolve_in<T: Serialize + DeserializeOwned>(
     defaults: &T,
     overrides: &str,
     family: Option<&str>,
+    renamed: &[(&str, &str)],
 ) -> CoreResult<T> {
     let overrides: Value = serde_json::from_str(overrides).map_err(|e| CoreError::ConfigType {
         field: "<config>".into(),
@@ -31,6 +33,7 @@ pub fn resolve_in<T: Serialize + DeserializeOwned>(
             reason: "overrides must be a mapping of keys to values".into(),
         });
     }
+    let overrides = rename_keys(overrides, renamed)?;
     let overrides = match family {
         Some(f) => crate::presets::expand(f, overrides)?,
         None => overrides,
@@ -38,6 +41,24 @@ pub fn resolve_in<T: Serialize + DeserializeOwned>(
     let mut merged = serde_json::to_value(defaults).map_err(|e| CoreError::config("<defaults>", e.to_string()))?;
     merge(&mut merged, overrides, "")?;
     parse(merged)
+}
+
+/// `overrides` with each top-level key of `renamed` (former name, name) under its
+/// name; both names at once are an error naming the former.
+pub fn rename_keys(mut overrides: Value, renamed: &[(&str, &str)]) -> CoreResult<Value> {
+    if let Some(map) = overrides.as_object_mut() {
+        for &(old, new) in renamed {
+            let Some(value) = map.remove(old) else { continue };
+            if map.contains_key(new) {
+                return Err(CoreError::config(
+                    old,
+                    format!("is the former name of `{new}`, which is also given: pass `{new}` only"),
+                ));
+            }
+            map.insert(new.to_string(), value);
+        }
+    }
+    Ok(overrides)
 }
 
 /// Parses a complete configuration value, naming the key path on failure.
@@ -253,6 +274,21 @@ mod tests {
             matches!(err, CoreError::ConfigType { ref field, .. } if field == "inner"),
             "{err:?}"
         );
+    }
+
+    #[test]
+    fn renamed_keys_move_to_their_names() {
+        let renamed = [("inner_old", "inner")];
+        let out: Outer = resolve_in(&Outer::default(), r#"{"inner_old": {"a": 5}}"#, None, &renamed).unwrap();
+        assert_eq!(out.inner, Inner { a: 5.0, b: [2.0, 3.0] });
+        let err = resolve_in(&Outer::default(), r#"{"inner_old": {}, "inner": {}}"#, None, &renamed).unwrap_err();
+        assert!(
+            matches!(err, CoreError::Config { ref field, .. } if field == "inner_old"),
+            "{err:?}"
+        );
+        // Without the table the former name is an unknown key.
+        let err = resolve(&Outer::default(), r#"{"inner_old": {"a": 5}}"#).unwrap_err();
+        assert!(matches!(err, CoreError::UnknownKey { ref field, .. } if field == "inner_old"));
     }
 
     fn err_reason(e: &CoreError) -> String {

@@ -55,9 +55,10 @@ pub struct EnvSection {
     /// The base controller under the agent (`"none"` without one), for information.
     #[serde(default)]
     pub base_controller: Option<String>,
-    /// The residual mode when a base controller runs, for information.
-    #[serde(default)]
-    pub residual_mode: Option<String>,
+    /// The action mode when a base controller runs, for information (`residual_mode`
+    /// in exports from before the AUV's key was renamed `action_mode`).
+    #[serde(default, alias = "residual_mode")]
+    pub action_mode: Option<String>,
     /// The residual scales of the configuration, for information.
     #[serde(default)]
     pub residual: Value,

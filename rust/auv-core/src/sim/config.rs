@@ -1,6 +1,6 @@
 //! What the skeleton needs of every task's configuration, written once: named
-//! presets, JSON overrides merged in and validated, the shared sections, timing
-//! and the action size.
+//! presets, JSON overrides merged in (renamed keys under their new names) and
+//! validated, the shared sections, timing and the action size.
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -18,6 +18,10 @@ pub trait TaskConfig: Clone + PartialEq + std::fmt::Debug + Send + Sync + Serial
     /// The family of this task's tuned controller presets in `presets/tuned.json`
     /// (`base_controller = "<name>-tuned"`), if its controllers have any.
     const TUNED_FAMILY: Option<&'static str> = None;
+    /// Top-level keys renamed since they were published, as (former name, name): the
+    /// former name is still accepted, in overrides ([`TaskConfig::resolve`]) and in a
+    /// saved configuration (a serde alias on the field).
+    const RENAMED_KEYS: &'static [(&'static str, &'static str)] = &[];
 
     /// The `observation` section.
     type Observation: ObservationSection;
@@ -70,10 +74,11 @@ pub trait TaskConfig: Clone + PartialEq + std::fmt::Debug + Send + Sync + Serial
         scenario_from_name(name, Self::SCENARIOS)
     }
     /// The configuration of preset `scenario` with the JSON object `overrides` merged
-    /// in, parsed with unknown keys rejected and validated.
+    /// in (a key of [`TaskConfig::RENAMED_KEYS`] under its new name), parsed with
+    /// unknown keys rejected and validated.
     fn resolve(scenario: &str, overrides: &str) -> CoreResult<Self> {
         let preset = Self::preset(Self::scenario(scenario)?);
-        let cfg: Self = crate::config::resolve_in(&preset, overrides, Self::TUNED_FAMILY)?;
+        let cfg: Self = crate::config::resolve_in(&preset, overrides, Self::TUNED_FAMILY, Self::RENAMED_KEYS)?;
         cfg.validate()?;
         Ok(cfg)
     }

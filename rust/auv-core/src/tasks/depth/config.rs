@@ -293,10 +293,11 @@ impl EnvelopeSection for EnvelopeConfig {
     }
 }
 
-/// What the agent's action means when a base controller runs.
+/// What the agent's action means when a base controller runs (`action_mode`; without
+/// one the action is the 3 forces whatever the mode).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum ResidualMode {
+pub enum ActionMode {
     /// The action (3) is a force added to the base command: tau = tau_base + a * residual.force_scale.
     Force,
     /// The action (1) shifts the depth reference the base tracks: z_r = z_d + a * residual.reference_scale.
@@ -307,15 +308,19 @@ pub enum ResidualMode {
     Gains,
 }
 
+/// The former name of [`ActionMode`] (the key was `residual_mode`).
+#[deprecated(note = "renamed `ActionMode` (the key `action_mode`)")]
+pub type ResidualMode = ActionMode;
+
 /// Scaling of the residual action.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ResidualConfig {
-    /// Force for residual +1 [N, N, N m] (`residual_mode = "force"`).
+    /// Force for residual +1 [N, N, N m] (`action_mode = "force"`).
     pub force_scale: [f64; 3],
-    /// Reference shift for residual +1 [m] (`residual_mode = "reference"`).
+    /// Reference shift for residual +1 [m] (`action_mode = "reference"`).
     pub reference_scale: f64,
-    /// Largest gain factor of `residual_mode = "gains"`, > 1: factors span
+    /// Largest gain factor of `action_mode = "gains"`, > 1: factors span
     /// [1 / gain_range, gain_range] (default 4: x[0.25, 4]).
     pub gain_range: f64,
 }
@@ -365,8 +370,11 @@ pub struct DepthConfig {
     /// Paper A controller running inside the physics loop under the agent ("none",
     /// "ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc").
     pub base_controller: BaseController,
-    /// Meaning of the action when `base_controller` is set.
-    pub residual_mode: ResidualMode,
+    /// Meaning of the action when `base_controller` is set: "force" (default),
+    /// "reference" or "gains". Formerly `residual_mode`, still accepted (the name the
+    /// ROV's `action_mode` has always had).
+    #[serde(alias = "residual_mode")]
+    pub action_mode: ActionMode,
     /// Residual action scaling.
     pub residual: ResidualConfig,
     /// Gains and options of the base controller.
@@ -385,6 +393,7 @@ impl TaskConfig for DepthConfig {
     type Reward = RewardConfig;
     type Envelope = EnvelopeConfig;
     const TUNED_FAMILY: Option<&'static str> = Some("Depth");
+    const RENAMED_KEYS: &'static [(&'static str, &'static str)] = &[("residual_mode", "action_mode")];
     const SCENARIOS: &'static [(&'static str, Scenario)] = &[
         ("paper", Scenario::Paper),
         ("randomized", Scenario::Randomized),
@@ -417,9 +426,9 @@ impl TaskConfig for DepthConfig {
 
     fn action_dim(&self) -> usize {
         // 1 in reference-residual mode, 6 in gains mode, else 3.
-        match (self.has_base(), self.residual_mode) {
-            (true, ResidualMode::Reference) => 1,
-            (true, ResidualMode::Gains) => 6,
+        match (self.has_base(), self.action_mode) {
+            (true, ActionMode::Reference) => 1,
+            (true, ActionMode::Gains) => 6,
             _ => 3,
         }
     }
@@ -448,7 +457,7 @@ impl DepthConfig {
             reward: RewardConfig::default(),
             envelope: EnvelopeConfig::default(),
             base_controller: BaseController::None,
-            residual_mode: ResidualMode::Force,
+            action_mode: ActionMode::Force,
             residual: ResidualConfig::default(),
             controller: PaperAConfig::default(),
         };
@@ -648,6 +657,33 @@ mod tests {
             ..DepthConfig::default()
         };
         assert!(matches!(cfg.validate().unwrap_err(), CoreError::Config { ref field, .. } if field == "physics_dt"));
+    }
+
+    #[test]
+    fn residual_mode_is_the_former_name_of_action_mode() {
+        let new = resolve_config("paper", r#"{"base_controller": "ct", "action_mode": "gains"}"#).unwrap();
+        let old = resolve_config("paper", r#"{"base_controller": "ct", "residual_mode": "gains"}"#).unwrap();
+        assert_eq!((new.action_mode, new.action_dim()), (ActionMode::Gains, 6));
+        assert_eq!(old, new);
+        let err = resolve_config("paper", r#"{"residual_mode": "gains", "action_mode": "force"}"#).unwrap_err();
+        assert!(
+            matches!(err, CoreError::Config { ref field, .. } if field == "residual_mode"),
+            "{err:?}"
+        );
+        let err = resolve_config("paper", r#"{"residual_mode": "sideways"}"#).unwrap_err();
+        assert!(
+            matches!(err, CoreError::Config { ref field, .. } if field == "action_mode"),
+            "{err:?}"
+        );
+        // A configuration saved before the rename (a state, a policy manifest) parses as it is.
+        let mut saved = serde_json::to_value(&new).unwrap();
+        let map = saved.as_object_mut().unwrap();
+        let mode = map.remove("action_mode").unwrap();
+        map.insert("residual_mode".into(), mode);
+        assert_eq!(serde_json::from_value::<DepthConfig>(saved).unwrap(), new);
+        // It is written under the new name only.
+        let json = serde_json::to_string(&DepthConfig::default()).unwrap();
+        assert!(json.contains(r#""action_mode":"force""#) && !json.contains("residual_mode"));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! terms, envelope, info) is the generic [`crate::sim::Env`].
 
 use super::closed_loop::{ClosedLoop, Sample, SubstepRecord};
-use super::config::{DepthConfig, ResidualMode};
+use super::config::{ActionMode, DepthConfig};
 use super::episode::EpisodeDraw;
 use super::task::{self, Termination};
 use crate::error::CoreResult;
@@ -254,16 +254,16 @@ fn action_effect(cfg: &DepthConfig, action: &Action) -> DepthResidual {
         let force = std::array::from_fn(|i| action[i] * cfg.action.scale[i]);
         return DepthResidual { force, ..neutral };
     }
-    match cfg.residual_mode {
-        ResidualMode::Force => DepthResidual {
+    match cfg.action_mode {
+        ActionMode::Force => DepthResidual {
             force: std::array::from_fn(|i| action[i] * cfg.residual.force_scale[i]),
             ..neutral
         },
-        ResidualMode::Reference => DepthResidual {
+        ActionMode::Reference => DepthResidual {
             ref_shift: action[0] * cfg.residual.reference_scale,
             ..neutral
         },
-        ResidualMode::Gains => {
+        ActionMode::Gains => {
             // a = 0 gives exactly 1 (powf(0) = 1), so the neutral action is the base itself.
             let factor = |a: f64| cfg.residual.gain_range.powf(a);
             DepthResidual {
@@ -284,7 +284,7 @@ pub struct DepthResidual {
     pub force: [f64; 3],
     /// Shift of the depth the base tracks [m].
     pub ref_shift: f64,
-    /// Gain factors (kp, kv per DOF) of the base (`residual_mode = "gains"`).
+    /// Gain factors (kp, kv per DOF) of the base (`action_mode = "gains"`).
     pub gains: Option<([f64; 3], [f64; 3])>,
 }
 
@@ -370,14 +370,14 @@ mod tests {
         assert!(out.reward.is_finite());
     }
 
-    fn trajectory(mode: ResidualMode, action: &[f64], steps: usize) -> Vec<[f64; 6]> {
+    fn trajectory(mode: ActionMode, action: &[f64], steps: usize) -> Vec<[f64; 6]> {
         let cfg: DepthConfig = crate::sim::TaskConfig::resolve(
             "benchmark",
-            r#"{"base_controller": "ct-aftc-dzc", "residual_mode": "force"}"#,
+            r#"{"base_controller": "ct-aftc-dzc", "action_mode": "force"}"#,
         )
         .unwrap();
         let cfg = DepthConfig {
-            residual_mode: mode,
+            action_mode: mode,
             ..cfg
         };
         let mut env = DepthEnv::new(cfg).unwrap();
@@ -390,10 +390,10 @@ mod tests {
 
     #[test]
     fn neutral_gains_reproduce_the_base_bit_for_bit() {
-        let base = trajectory(ResidualMode::Force, &[0.0; 3], 60);
-        assert_eq!(trajectory(ResidualMode::Gains, &[0.0; 6], 60), base);
+        let base = trajectory(ActionMode::Force, &[0.0; 3], 60);
+        assert_eq!(trajectory(ActionMode::Gains, &[0.0; 6], 60), base);
         assert_ne!(
-            trajectory(ResidualMode::Gains, &[0.5, 0.5, 0.5, -0.5, -0.5, -0.5], 60),
+            trajectory(ActionMode::Gains, &[0.5, 0.5, 0.5, -0.5, -0.5, -0.5], 60),
             base
         );
     }
@@ -402,7 +402,7 @@ mod tests {
     fn gain_factors_span_the_configured_range() {
         let cfg = DepthConfig {
             base_controller: crate::vehicles::remus::control::BaseController::Ct,
-            residual_mode: ResidualMode::Gains,
+            action_mode: ActionMode::Gains,
             ..DepthConfig::default()
         };
         let mut action = [0.0; crate::sim::MAX_ACTION];

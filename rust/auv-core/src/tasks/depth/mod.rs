@@ -7,6 +7,8 @@ pub mod episode;
 pub mod task;
 
 pub use closed_loop::{simulate, ClosedLoop, Sample};
-pub use config::{resolve_config, DepthConfig, ResidualMode, Scenario};
+#[allow(deprecated)]
+pub use config::ResidualMode;
+pub use config::{resolve_config, ActionMode, DepthConfig, Scenario};
 pub use env::{DepthEnv, DepthFields, DepthInfo, DepthTask};
 pub use task::Termination;

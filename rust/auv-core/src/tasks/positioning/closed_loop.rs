@@ -175,7 +175,7 @@ impl ClosedLoop {
         self.held_command(residual)
     }
 
-    /// The gains the residual schedules on the base (`residual_mode = "gains"`).
+    /// The gains the residual schedules on the base (`action_mode = "gains"`).
     #[inline(always)]
     fn schedule_gains(&mut self, residual: &Residual) {
         if let (Residual::Gains { lambda, switching }, Some(c)) = (residual, self.base.controller_mut()) {

@@ -100,7 +100,7 @@ pub struct RovConfig {
     /// Initial state.
     pub initial: InitialConfig,
     /// What the action commands: "force" (4), "thrusters" (8) or, with a base
-    /// controller, "gains" (8). Default "force".
+    /// controller, "gains" (8). Default "force". The AUV's key of the same name.
     pub action_mode: ActionMode,
     /// Action scaling without a base controller.
     pub action: ActionConfig,
