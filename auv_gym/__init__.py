@@ -10,13 +10,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium
 
 from auv_gym import _core
-from auv_gym._config import from_json
+from auv_gym._config import from_json, rename_keys
 from auv_gym.registry import ENV_IDS, SPECS
+from auv_gym.registry import spec as registry_spec
 from auv_gym.errors import (
     ActionError,
     ActionTypeError,
@@ -41,6 +43,19 @@ def default_config(env_id: str = "AUVDepth-v0", scenario: str | None = None) -> 
     if spec is None:
         return from_json(_core.default_config(env_id, scenario or "randomized"))  # names the known ids
     return from_json(_core.default_config(spec.core_id, scenario or spec.default_scenario))
+
+
+def migrate_config(env_id: str, config: Mapping[str, Any]) -> dict[str, Any]:
+    """``config`` (``make`` keywords of ``env_id``) with every key renamed since it was
+    written under its current name, silently (``AUVDepth``: ``residual_mode`` is now
+    ``action_mode``).
+
+    For configurations read back from files written before a rename, such as a run
+    folder's recorded env keywords; code that passes a former name to ``make`` gets a
+    ``DeprecationWarning`` instead. Suites (:func:`auv_gym.suite.load_suite`) and
+    pickles migrate by themselves.
+    """
+    return rename_keys(config, registry_spec(env_id).renamed_keys, warn=False)
 
 
 def _register() -> None:
@@ -69,4 +84,5 @@ __all__ = [
     "UnknownConfigKeyError",
     "__version__",
     "default_config",
+    "migrate_config",
 ]

@@ -2,14 +2,19 @@
 
 Only transport lives here: NumPy scalars and arrays become plain numbers and
 lists, and non-finite floats are rejected with the key path (JSON cannot carry
-them). Every other check, unknown keys included, happens in Rust.
+them), and a key the core renamed moves to its new name (:func:`rename_keys`).
+Every other check, unknown keys included, happens in Rust.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+import os
+import sys
+import warnings
+from collections.abc import Iterable, Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -64,3 +69,49 @@ def merge_config(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
         else:
             out[key] = value
     return out
+
+
+
+
+def rename_keys(config: Mapping[str, Any], renamed: Iterable[tuple[str, str]], *, warn: bool) -> dict[str, Any]:
+    """``config`` with each top-level key the core renamed under its new name.
+
+    ``renamed`` holds (former name, name) pairs: the ``renamed_keys`` of the env's
+    core class. With ``warn`` (user code passed the keys) each former name gives a
+    ``DeprecationWarning`` naming both keys, attributed to the caller's line; keys read
+    back from what auv-gym wrote before the rename (pickles, shipped files) move
+    silently. Both names at once raise :class:`~auv_gym.errors.ConfigError` with
+    ``field`` the former name.
+    """
+    out = dict(config)
+    for old, new in renamed:
+        if old not in out:
+            continue
+        if new in out:
+            err = ConfigError(
+                f"invalid configuration value for `{old}`: is the former name of `{new}`, which is also given: "
+                f"pass `{new}` only",
+                field=old,
+            )
+            raise err
+        if warn:
+            warnings.warn(
+                f"the configuration key `{old}` is deprecated: it is now `{new}` (same values); pass {new}=... instead",
+                DeprecationWarning,
+                stacklevel=_user_stacklevel(),
+            )
+        out = {(new if key == old else key): value for key, value in out.items()}
+    return out
+
+
+def _user_stacklevel() -> int:
+    """The ``stacklevel`` of ``warnings.warn`` (called from :func:`rename_keys`) that
+    names the first frame outside auv-gym and Gymnasium."""
+    import gymnasium
+
+    # auv-gym's and Gymnasium's own frames (make, wrappers, the vector and SB3 classes).
+    internal = tuple(str(Path(m).resolve().parent) + os.sep for m in (__file__, gymnasium.__file__))
+    frame, level = sys._getframe(2), 2
+    while frame is not None and str(Path(frame.f_code.co_filename).resolve()).startswith(internal):
+        frame, level = frame.f_back, level + 1
+    return level

@@ -9,6 +9,7 @@ import numpy.typing as npt
 __version__: str
 
 class _SingleEnv:
+    renamed_keys: list[tuple[str, str]]
     def __init__(self, scenario: str, overrides_json: str) -> None: ...
     @property
     def observation_dim(self) -> int: ...
@@ -31,6 +32,7 @@ class _SingleEnv:
     def time_native_steps(self, steps: int) -> float: ...
 
 class _Batch:
+    renamed_keys: list[tuple[str, str]]
     def __init__(
         self,
         scenario: str,

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 from auv_gym import _core
-from auv_gym._config import to_json
+from auv_gym._config import rename_keys, to_json
 from auv_gym._seeding import master_seed_of
 from auv_gym.errors import ConfigError
 from auv_gym.registry import PAPER_A_CONTROLLERS, PAPER_B_CONTROLLERS, SPECS, env_of_controller
@@ -49,7 +49,7 @@ def simulate_base(
     if name not in PAPER_A_CONTROLLERS:
         err = ConfigError(f"unknown controller {name!r}; choose one of {PAPER_A_CONTROLLERS}", field="base_controller")
         raise err
-    overrides = dict(config, base_controller=name)
+    overrides = dict(rename_keys(config, _core.DepthEnv.renamed_keys, warn=True), base_controller=name)
     physics_dt = float(overrides.get("physics_dt", 0.001))
     steps = int(round(duration / physics_dt))
     if not (np.isfinite(duration) and duration > 0):
@@ -72,7 +72,7 @@ def simulate_rov(
     if name not in PAPER_B_CONTROLLERS:
         err = ConfigError(f"unknown ROV controller {name!r}; choose one of {PAPER_B_CONTROLLERS}", field="base_controller")
         raise err
-    overrides = dict(config, base_controller=name)
+    overrides = dict(rename_keys(config, _core.RovEnv.renamed_keys, warn=True), base_controller=name)
     if duration is None:
         from auv_gym import default_config
 
@@ -89,9 +89,9 @@ class BaseControllerPolicy:
 
     It outputs the zero residual, so it must be used with an env made with
     ``base_controller=controller`` (use :meth:`make_env`). Paper A's controllers
-    drive ``AUVDepth-v0`` (``action_dim`` 3 for ``residual_mode="force"``, 1 for
-    ``"reference"``), Paper B's ``ROVPositioning-v0`` (4 in force mode, 8 with
-    thruster commands).
+    drive ``AUVDepth-v0`` (``action_dim`` 3 for ``action_mode="force"``, 1 for
+    ``"reference"``, 6 for ``"gains"``), Paper B's ``ROVPositioning-v0`` (4 in force
+    mode, 8 with thruster commands or gains).
     """
 
     def __init__(

@@ -52,7 +52,7 @@ def pitch_tracking(info: dict[str, Any]) -> Tracking:
 
 class ResidualVariant(NamedTuple):
     """One way an agent acts on a base controller: its action length and the
-    ``make`` keywords (besides ``base_controller``) that select it."""
+    ``make`` keywords (besides ``base_controller``) that select it (an ``action_mode``)."""
 
     length: int
     kwargs: dict[str, Any]
@@ -120,6 +120,12 @@ class EnvSpec:
         return self.rust_id or self.id
 
     @property
+    def renamed_keys(self) -> list[tuple[str, str]]:
+        """The configuration keys the core renamed, as (former name, name): the former
+        names still work (``make`` warns that they are deprecated)."""
+        return list(getattr(_core, f"{self.core}Env").renamed_keys)
+
+    @property
     def entry_point(self) -> str:
         return f"auv_gym.envs.{self.module}:{self.stem}Env"
 
@@ -144,8 +150,8 @@ _AUV_V0 = EnvSpec(
     "$z_d - z$ [mm]", signed_error=True, down_positive=True,
     residual_variants={
         "force": ResidualVariant(3, {}),
-        "reference": ResidualVariant(1, {"residual_mode": "reference"}),
-        "gains": ResidualVariant(6, {"residual_mode": "gains"}),
+        "reference": ResidualVariant(1, {"action_mode": "reference"}),
+        "gains": ResidualVariant(6, {"action_mode": "gains"}),
     },
     suites={"val": "depth-val-v1", "test": "depth-test-v1"},
 )

@@ -26,7 +26,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 
 from auv_gym import _core
 from auv_gym._actions import as_batch_actions
-from auv_gym._config import to_json
+from auv_gym._config import rename_keys, to_json
 from auv_gym.registry import SPECS, EnvSpec, stems
 from auv_gym.vector import NativeBatch, check_num_envs
 
@@ -79,6 +79,7 @@ class NativeSB3VecEnv(VecEnv):
         **config: Any,
     ) -> None:
         num_envs = check_num_envs(num_envs)
+        config = rename_keys(config, self._batch_class.renamed_keys, warn=True)
         self._init_kwargs = dict(
             num_envs=num_envs, scenario=scenario, seed=seed, threads=threads, max_episode_steps=max_episode_steps, **config
         )
@@ -165,7 +166,8 @@ class NativeSB3VecEnv(VecEnv):
         }
 
     def __setstate__(self, state):
-        init = dict(state["init"], seed=None)
+        # A pickle from before a key was renamed holds the former name: it moves silently.
+        init = dict(rename_keys(state["init"], self._batch_class.renamed_keys, warn=False), seed=None)
         self.__init__(**init)
         self._batch.core.set_state(state["core"])
         self._batch.seeded = state["seeded"]

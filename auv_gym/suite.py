@@ -21,8 +21,9 @@ from typing import Any
 
 import gymnasium as gym
 
-from auv_gym._config import merge_config
+from auv_gym._config import merge_config, rename_keys
 from auv_gym.errors import ConfigError, ConfigTypeError, UnknownConfigKeyError
+from auv_gym.registry import SPECS
 
 SUITES_DIR = Path(__file__).parent / "suites"
 CASE_KEYS = {"id", "scenario", "seed", "config", "tags"}
@@ -41,7 +42,8 @@ class Case:
 
     def make_env(self, env_id: str, **extra: Any) -> gym.Env:
         """The case's env; ``extra`` (e.g. ``base_controller``) is merged over the case config."""
-        return gym.make(env_id, scenario=self.scenario, **merge_config(self.config, extra))
+        config, extra = _current_keys(env_id, self.config, warn=False), _current_keys(env_id, extra, warn=True)
+        return gym.make(env_id, scenario=self.scenario, **merge_config(config, extra))
 
 
 @dataclass(frozen=True)
@@ -110,6 +112,9 @@ def parse_suite(data: Any, source: str = "<suite>") -> Suite:
         config = raw.get("config", {})
         if not isinstance(config, dict):
             _type_error(f"{where}.config", f"{source}: {where}.config must be an object")
+        # A suite written before a key was renamed loads silently under the new name (the
+        # checksum above covers the cases as written).
+        config = _current_keys(data["env_id"], config, warn=False)
         cases.append(
             Case(raw["id"], str(raw.get("scenario", "randomized")), seed, config, tuple(raw.get("tags", ())))
         )
@@ -127,6 +132,13 @@ def validate_cases(suite: Suite) -> None:
             field_name = f"{case.id}.config.{exc.field}" if exc.field else case.id
             new = type(exc)(f"case {case.id!r}: {exc}", field=field_name)
             raise new from None
+
+
+def _current_keys(env_id: str, config: dict[str, Any], warn: bool) -> dict[str, Any]:
+    """``config`` with the keys ``env_id``'s core renamed under their names (an
+    unregistered id: as it is; its env reports the id when made)."""
+    spec = SPECS.get(env_id)
+    return config if spec is None else rename_keys(config, spec.renamed_keys, warn=warn)
 
 
 def _check_keys(data: dict[str, Any], allowed: set[str], prefix: str, source: str) -> None:

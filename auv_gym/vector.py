@@ -20,7 +20,7 @@ from gymnasium.vector.utils import batch_space
 
 from auv_gym import _core
 from auv_gym._actions import as_batch_actions
-from auv_gym._config import to_json
+from auv_gym._config import rename_keys, to_json
 from auv_gym._seeding import master_seed, master_seed_of
 from auv_gym.errors import ConfigError, UnknownConfigKeyError
 from auv_gym.registry import SPECS, EnvSpec, stems
@@ -142,6 +142,7 @@ class NativeVectorEnv(gym.vector.VectorEnv):
             err = ConfigError(f"render_mode {render_mode!r} is not supported", field="render_mode")
             raise err
         num_envs = check_num_envs(num_envs)
+        config = rename_keys(config, self._batch_class.renamed_keys, warn=True)
         try:
             mode = AutoresetMode(autoreset_mode)
         except ValueError:
@@ -242,7 +243,8 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         }
 
     def __setstate__(self, state):
-        self.__init__(**state["init"])
+        # A pickle from before a key was renamed holds the former name: it moves silently.
+        self.__init__(**rename_keys(state["init"], self._batch_class.renamed_keys, warn=False))
         self._batch.core.set_state(state["core"])
         self._batch.seeded = state["seeded"]
         self._np_random, self._np_random_seed = state["np_random"], state["np_random_seed"]

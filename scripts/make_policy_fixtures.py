@@ -37,7 +37,7 @@ def sac_run(folder: Path) -> Path:
 
     import auv_gym  # noqa: F401
 
-    kwargs = {"base_controller": "ct-aftc-dzc", "residual_mode": "force"}
+    kwargs = {"base_controller": "ct-aftc-dzc", "action_mode": "force"}
     venv = VecNormalize(DummyVecEnv([lambda: gym.make("AUVDepth-v1", **kwargs)]))
     rng = np.random.default_rng(5)
     dim = venv.observation_space.shape[0]

@@ -14,7 +14,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from auv_gym._actions import as_action
-from auv_gym._config import from_json, merge_config, to_json
+from auv_gym._config import from_json, merge_config, rename_keys, to_json
 from auv_gym._seeding import master_seed
 from auv_gym.errors import ConfigError, ConfigTypeError, UnknownConfigKeyError
 
@@ -38,6 +38,9 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     _renderer: str = ""
 
     def __init__(self, scenario: str = "randomized", render_mode: str | None = None, **config: Any) -> None:
+        # A renamed key (AUVDepth's residual_mode) warns and travels under its new name,
+        # into pickles too.
+        config = rename_keys(config, self._core_class.renamed_keys, warn=True)
         EzPickle.__init__(self, scenario=scenario, render_mode=render_mode, **config)
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ConfigError(
@@ -90,7 +93,7 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         ``field="options.config"``; unknown option keys raise
         :class:`~auv_gym.errors.UnknownConfigKeyError`.
         """
-        source, case_seed = _episode_source(self._scenario, self._make_config, options)
+        source, case_seed = _episode_source(self._scenario, self._make_config, options, self._core_class.renamed_keys)
         if source != self._episode_source:
             scenario, config = source or (self._scenario, self._make_config)
             self._core.reconfigure(scenario, to_json(config))
@@ -151,10 +154,15 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         native = state.pop("_native_state", None)
+        # A pickle from before a key was renamed holds the former name: it moves silently
+        # (the core state parses it as it is).
+        renamed = self._core_class.renamed_keys
+        state["_ezpickle_kwargs"] = rename_keys(state.get("_ezpickle_kwargs", {}), renamed, warn=False)
         EzPickle.__setstate__(self, state)
         if native is not None:
             source = native.get("episode_source")
             if source is not None:
+                source = (source[0], rename_keys(source[1], renamed, warn=False))
                 self._core.reconfigure(source[0], to_json(source[1]))
                 self._episode_source = source
             self._core.set_state(native["core"])
@@ -167,10 +175,12 @@ RESET_OPTIONS = ("config", "case")
 
 
 def _episode_source(
-    scenario: str, make_config: dict[str, Any], options: dict[str, Any] | None
+    scenario: str, make_config: dict[str, Any], options: dict[str, Any] | None, renamed: list[tuple[str, str]]
 ) -> tuple[tuple[str, dict[str, Any]] | None, int | None]:
     """The (scenario, config) that ``options`` asks for this one episode (None: the
-    env's own), and the seed a suite case brings."""
+    env's own), and the seed a suite case brings; a renamed key (``renamed``: the
+    core's (former name, name) pairs) moves to its name, with a warning in
+    ``options["config"]``."""
     if not options:
         return None, None
     if not isinstance(options, dict):
@@ -186,7 +196,7 @@ def _episode_source(
         overrides = options["config"]
         if not isinstance(overrides, dict):
             raise ConfigTypeError("options['config'] must be a dict of make() keywords", field="options.config")
-        return (scenario, merge_config(make_config, overrides)), None
+        return (scenario, merge_config(make_config, rename_keys(overrides, renamed, warn=True))), None
     case = options["case"]
     if isinstance(case, dict):
         missing = [k for k in ("scenario", "seed", "config") if k not in case]
@@ -200,5 +210,7 @@ def _episode_source(
             "options['case'] must be an auv_gym.suite.Case or a dict with scenario, seed and config",
             field="options.case",
         )
-    # As Case.make_env(env_id, **make_config): the env's own keywords (a base controller, ...) win.
+    # As Case.make_env(env_id, **make_config): the env's own keywords (a base controller, ...) win,
+    # and a case's renamed key (suite data, perhaps written before the rename) moves silently.
+    case_config = rename_keys(case_config, renamed, warn=False)
     return (case_scenario, merge_config(case_config, make_config)), int(case_seed)

@@ -1,7 +1,7 @@
 //! What the binding needs from each env kind, and the two macros that generate the
 //! single-env and batch Python classes from it, so every env gets the same surface.
 
-use auv_core::sim::{Env, EnvInfo, InfoFields, Task, Value, MAX_ACTION};
+use auv_core::sim::{Env, EnvInfo, InfoFields, Task, TaskConfig, Value, MAX_ACTION};
 use auv_core::{CoreError, CoreResult, EnvCore};
 use numpy::{PyArray1, PyReadonlyArray1};
 
@@ -34,6 +34,8 @@ where
     fn same_config(&self, other: &Self) -> bool;
     /// Replaces the configuration (same spaces), keeping the seed sequence.
     fn reconfigure(&mut self, scenario: &str, overrides: &str) -> CoreResult<()>;
+    /// Top-level configuration keys renamed since they were published (former name, name).
+    fn renamed_keys() -> &'static [(&'static str, &'static str)];
 }
 
 /// Every env of the skeleton is exposed the same way: its info from the task's field table.
@@ -56,6 +58,10 @@ impl<T: Task> NativeEnv for Env<T> {
 
     fn reconfigure(&mut self, scenario: &str, overrides: &str) -> CoreResult<()> {
         self.set_config(T::resolve_config(scenario, overrides)?)
+    }
+
+    fn renamed_keys() -> &'static [(&'static str, &'static str)] {
+        <T::Config as TaskConfig>::RENAMED_KEYS
     }
 
     fn config_json(&self) -> CoreResult<String> {
@@ -185,6 +191,13 @@ macro_rules! single_env_class {
                     obs,
                     keys: Vec::new(),
                 })
+            }
+
+            /// Top-level configuration keys renamed since they were published, as
+            /// (former name, name): the core still accepts the former name.
+            #[classattr]
+            fn renamed_keys() -> Vec<(&'static str, &'static str)> {
+                <$env as $crate::native::NativeEnv>::renamed_keys().to_vec()
             }
 
             #[getter]
@@ -357,6 +370,13 @@ macro_rules! batch_class {
                 let same_step = mode == auv_core::batch::AutoresetMode::SameStep;
                 let buffers = $crate::buffers::BatchBuffers::new(py, num_envs, d, &specs, same_step);
                 Ok(Self { batch, buffers })
+            }
+
+            /// Top-level configuration keys renamed since they were published, as
+            /// (former name, name): the core still accepts the former name.
+            #[classattr]
+            fn renamed_keys() -> Vec<(&'static str, &'static str)> {
+                <$env as $crate::native::NativeEnv>::renamed_keys().to_vec()
             }
 
             /// The path a step runs: "<kernel>-lanes8-<isa>" or "scalar".
