@@ -213,7 +213,7 @@ def test_v2_suites_are_pinned():
 @pytest.mark.parametrize("env_id", ["AUVDepth-v0", "AUVDepth-v1"])
 def test_neutral_gain_schedule_is_the_base_controller_bit_for_bit(env_id):
     def states(mode: str, action: np.ndarray) -> list[np.ndarray]:
-        env = gym.make(env_id, base_controller="ct-aftc-dzc", residual_mode=mode)
+        env = gym.make(env_id, base_controller="ct-aftc-dzc", action_mode=mode)
         assert env.action_space.shape == action.shape
         env.reset(seed=2)
         return [env.step(action)[4]["state"].copy() for _ in range(80)]
@@ -226,5 +226,5 @@ def test_neutral_gain_schedule_is_the_base_controller_bit_for_bit(env_id):
 
 def test_gain_range_is_validated():
     with pytest.raises(ConfigError) as err:
-        gym.make("AUVDepth-v1", base_controller="ct", residual_mode="gains", residual={"gain_range": 1.0})
+        gym.make("AUVDepth-v1", base_controller="ct", action_mode="gains", residual={"gain_range": 1.0})
     assert err.value.field == "residual.gain_range"

@@ -188,3 +188,74 @@ def test_bad_config_through_make_raises_package_error(env_id):
     with pytest.raises(ConfigError) as exc_info:
         gymnasium.make(env_id, control_dt=0.0)
     assert exc_info.value.field == "control_dt"
+
+
+# --------------------------------------------------------------------------- the shared sections
+#
+# observation, reward and envelope keep each env's own keys but obey one set of rules
+# (rust/auv-core/src/sim/sections.rs): the same bad value must give the same error
+# (class, field and message) in every env.
+
+REFERENCE_ENV = ENV_IDS[0]
+
+SHARED_BAD_VALUES = [
+    pytest.param({"observation": {"clip": 1e300}}, "observation.clip", id="clip-1e300"),  # AUVPitch-v0 took it
+    pytest.param({"observation": {"clip": 1e39}}, "observation.clip", id="clip-beyond-float32"),
+    pytest.param({"observation": {"clip": 1e6 * (1 + 1e-12)}}, "observation.clip", id="clip-just-above-1e6"),
+    pytest.param({"observation": {"clip": 0.0}}, "observation.clip", id="clip-0"),
+    pytest.param({"reward": {"effort_weight": -0.5}}, "reward.effort_weight", id="negative-weight"),
+    pytest.param({"reward": {"rate_weight": 1e308, "effort_weight": 1e308}}, "reward", id="weights-add-up-to-inf"),
+    pytest.param({"envelope": {"divergence_limit": -1.0}}, "envelope.divergence_limit", id="divergence-limit"),
+]
+
+
+@EVERY_ENV
+@pytest.mark.parametrize(("config", "field"), SHARED_BAD_VALUES)
+def test_a_bad_shared_section_value_gets_the_same_error_in_every_env(env_id, env_class, config, field):
+    got = config_error(env_class(env_id), config)
+    assert got[:2] == ("ConfigError", field), got
+    assert got == config_error(env_class(REFERENCE_ENV), config)
+
+
+@EVERY_ENV
+def test_the_largest_observation_clip_is_accepted_and_bounds_the_space(env_id, env_class):
+    env = env_class(env_id)(observation={"clip": 1e6})
+    assert env.observation_space.high.max() == np.float32(1e6) and np.isfinite(env.observation_space.low).all()
+
+
+def section_rule(path: tuple[str, ...], value: Any) -> list[tuple[Any, str]] | None:
+    """The values key ``path`` of a shared section must reject, with the field each
+    error names (None: a key without a rule: a string option or a sub-section)."""
+    field, key = ".".join(path), path[-1]
+    if isinstance(value, (str, dict)):
+        return None
+    if key == "preview":
+        return [([1.0, -0.5], f"{field}[1]"), ([0.0] * 17, field)]
+    if key.endswith("_weight"):
+        return [(-1.0, field)]
+    if key.endswith("_scale") or key.startswith("max_") or key in ("clip", "divergence_limit"):
+        return [(0.0, field), (-1.0, field)]
+    return []  # a number without a known rule: reported below
+
+
+@EVERY_ENV
+def test_every_key_of_the_shared_sections_follows_the_shared_rules(env_id, env_class):
+    """Every key of the env's default observation, reward and envelope sections, walked:
+    weights reject negatives, scales, clips and limits reject 0 and negatives, a preview
+    rejects a negative time and more than 16, each naming the key; a number with none of
+    these names has no shared rule and fails here."""
+    default = auv_gym.default_config(env_id)
+    wrong, checked = [], 0
+    for section in ("observation", "reward", "envelope"):
+        for path, value in leaves(default[section], (section,)):
+            rule = section_rule(path, value)
+            if rule is None:
+                continue
+            if not rule:
+                wrong.append(f"{'.'.join(path)}: no shared rule")
+            for bad, field in rule:
+                checked += 1
+                name, got, _ = config_error(env_class(env_id), nested(path, bad))
+                if (name, got) != ("ConfigError", field):
+                    wrong.append(f"{'.'.join(path)} = {bad!r}: {name} field={got!r}")
+    assert checked >= 12 and not wrong, "\n".join(wrong)

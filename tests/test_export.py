@@ -20,6 +20,7 @@ pytest.importorskip("safetensors")  # the export extra
 
 import gymnasium as gym  # noqa: E402
 
+import auv_gym  # noqa: E402
 from auv_gym import _core  # noqa: E402
 from auv_gym.errors import ConfigError  # noqa: E402
 from auv_gym.suite import load_suite  # noqa: E402
@@ -30,7 +31,7 @@ DEPTH_TOL = 1e-6
 """Closed loop: depth of the Rust episode against the Python one [m]."""
 
 ENV_ID = "AUVDepth-v1"
-ENV_KWARGS = {"base_controller": "ct-aftc-dzc", "residual_mode": "force"}
+ENV_KWARGS = {"base_controller": "ct-aftc-dzc", "action_mode": "force"}
 PRETRAINED = Path(__file__).resolve().parents[1] / "training" / "pretrained" / "residual-s0"
 
 
@@ -164,8 +165,10 @@ def test_export_writes_a_manifest_that_names_everything(name, ws):
     manifest = json.loads((export / "policy.json").read_text())
     run = json.loads((ws.run(name) / "run.json").read_text())
     assert manifest["format"] == "auv-gym-policy" and manifest["algo"] == run.get("algo", "ppo")
-    assert manifest["env"]["env_id"] == run["env_id"] and manifest["env"]["env_kwargs"] == run["env_kwargs"]
-    assert manifest["env"]["base_controller"] == "ct-aftc-dzc" and manifest["env"]["residual_mode"] == "force"
+    # The shipped run recorded the former residual_mode: the export names the current keys.
+    env_kwargs = auv_gym.migrate_config(run["env_id"], run["env_kwargs"])
+    assert manifest["env"]["env_id"] == run["env_id"] and manifest["env"]["env_kwargs"] == env_kwargs
+    assert manifest["env"]["base_controller"] == "ct-aftc-dzc" and manifest["env"]["action_mode"] == "force"
     assert [layer["activation"] for layer in manifest["layers"]] == (
         ["tanh", "tanh", "identity"] if manifest["algo"] == "ppo" else ["relu", "relu", "identity"])
     assert [layer["out_features"] for layer in manifest["layers"]] == [64, 64, 3]

@@ -35,7 +35,7 @@ def policies(env_id: str) -> list[tuple[str, dict[str, Any]]]:
     reference residual, and the bare plant under a seeded open-loop action sequence."""
     out = [(name, {"base_controller": name}) for name in CONTROLLERS[env_id]]
     if env_id == "AUVDepth-v0":
-        out.append(("ct-aftc-dzc/reference", {"base_controller": "ct-aftc-dzc", "residual_mode": "reference"}))
+        out.append(("ct-aftc-dzc/reference", {"base_controller": "ct-aftc-dzc", "action_mode": "reference"}))
     else:
         out.append(("thrusters", {"action_mode": "thrusters"}))
     return out + [("open-loop", {})]

@@ -63,7 +63,7 @@ def test_off_policy_warmup_acts_around_the_base(tmp_path):
     from training.algos import algo_class, with_base_warmup
 
     cls = with_base_warmup(algo_class("sac"), noise=0.05, seed=3)
-    env = gym.make("AUVDepth-v1", base_controller="ct-aftc-tuned", residual_mode="gains")
+    env = gym.make("AUVDepth-v1", base_controller="ct-aftc-tuned", action_mode="gains")
     model = cls("MlpPolicy", env, learning_starts=1000, seed=0, device="cpu")
     model._last_obs = np.zeros((1, *env.observation_space.shape), np.float32)
     actions = np.concatenate([model._sample_action(1000)[0] for _ in range(200)])

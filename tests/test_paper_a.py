@@ -87,7 +87,7 @@ def test_force_residual_adds_to_the_base_command():
 
 
 def test_reference_residual_shifts_the_tracked_depth():
-    base = gymnasium.make("AUVDepth-v0", scenario="paper", base_controller="ct", residual_mode="reference").unwrapped
+    base = gymnasium.make("AUVDepth-v0", scenario="paper", base_controller="ct", action_mode="reference").unwrapped
     assert base.action_space.shape == (1,)
     base.reset(seed=0)
     for _ in range(200):

@@ -47,7 +47,7 @@ REASONS = {
 CHOICES = {
     "AUVDepth-v0": {
         ("base_controller",): ["none", "ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc"],
-        ("residual_mode",): ["force", "reference"],
+        ("action_mode",): ["force", "reference"],
         ("disturbance", "kind"): ["none", "sinusoid", "uniform", "gauss_markov"],
         ("reference", "profile"): ["constant", "steps", "sine"],
     },
@@ -268,7 +268,7 @@ ACTION_CONFIGS = {
         {"scenario": "randomized", "episode_time": 0.5},
         {"scenario": "paper", "envelope": {"max_pitch_rate": 0.05}},
         {"scenario": "randomized", "base_controller": "ct-aftc-dzc", "episode_time": 0.6},
-        {"scenario": "paper", "base_controller": "ct", "residual_mode": "reference", "episode_time": 0.4},
+        {"scenario": "paper", "base_controller": "ct", "action_mode": "reference", "episode_time": 0.4},
     ],
     "ROVPositioning-v0": [
         {"scenario": "randomized", "episode_time": 0.5},

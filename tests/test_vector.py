@@ -30,7 +30,7 @@ def make_native(num_envs: int, **kwargs) -> AUVDepthVectorEnv:
     [
         ({}, 12, 3),
         ({"base_controller": "ct-aftc-dzc"}, 15, 3),
-        ({"base_controller": "ct-aftc-dzc", "residual_mode": "reference"}, 13, 1),
+        ({"base_controller": "ct-aftc-dzc", "action_mode": "reference"}, 13, 1),
     ],
     ids=["plain", "base-controller", "reference-residual"],
 )
