@@ -134,7 +134,8 @@ class AUVDepthEnv(NativeSingleEnv):
     | ``disturbance`` | see scenario | ``kind`` (none, sinusoid, uniform, gauss_markov), ``amplitude``, ``frequency``, ``phase``, ``time_constant``, randomization ranges |
     | ``reference`` | see scenario | ``profile`` (constant, steps, sine), ``depth``, step and sine parameters, ``surge_speed`` |
     | ``initial`` | see scenario | initial state and its ranges |
-    | ``action``, ``observation``, ``reward``, ``envelope`` | as above | scaling, shaping, limits |
+    | ``action``, ``observation``, ``reward``, ``envelope`` | as above | scaling, shaping, limits (``observation.clip`` in (0, 1e6]) |
+    | ``base_controller``, ``action_mode``, ``residual``, ``controller`` | none, force | see below |
 
     ## Base controller and residual RL
 
@@ -144,14 +145,15 @@ class AUVDepthEnv(NativeSingleEnv):
     ``"ct-aftc"`` (Example 2, + adaptive fuzzy trajectory compensator), ``"ct-dzc"``
     (Example 3, + adaptive fuzzy dead-zone compensator), ``"ct-aftc-dzc"`` (Example
     4, both). Its adaptive states reset with the episode. The action then becomes a
-    residual:
+    residual, chosen by ``action_mode`` (the ROV's key of the same name; without a base
+    controller the action is the three forces whatever the mode):
 
-    - ``residual_mode="force"`` (default): ``Box(-1, 1, (3,))``, the command is
+    - ``action_mode="force"`` (default): ``Box(-1, 1, (3,))``, the command is
       :math:`\tau_{base} + a \cdot` ``residual.force_scale`` (default
       [10 N, 50 N, 10 N m]) at every physics step;
-    - ``residual_mode="reference"``: ``Box(-1, 1, (1,))``, the base tracks
+    - ``action_mode="reference"``: ``Box(-1, 1, (1,))``, the base tracks
       :math:`z_d + a \cdot` ``residual.reference_scale`` (1 m) instead of :math:`z_d`;
-    - ``residual_mode="gains"``: ``Box(-1, 1, (6,))``, gain scheduling: the base's
+    - ``action_mode="gains"``: ``Box(-1, 1, (6,))``, gain scheduling: the base's
       computed-torque gains become :math:`k_{p,i} g^{a_i}` and :math:`k_{v,i} g^{a_{3+i}}`
       (surge, heave, pitch) with :math:`g` = ``residual.gain_range`` (4, so factors in
       [0.25, 4]); :math:`a = 0` is the base itself, bit for bit. The compensators keep
@@ -162,6 +164,11 @@ class AUVDepthEnv(NativeSingleEnv):
     and ``info`` gains ``base_command``, ``base_computed_torque``, ``base_y_f``,
     ``base_tau_f``, ``base_b_minus_hat`` and ``base_b_plus_hat``. Effort and rate
     costs apply to the residual.
+
+    ``action_mode`` was called ``residual_mode`` before; the former name still works
+    and raises a ``DeprecationWarning`` naming both (pickles, saved states, suites and
+    ``auv_gym.migrate_config`` move it silently). ``default_config`` has
+    ``action_mode``.
 
     ## Info
 

@@ -29,7 +29,8 @@ class AUVPitchEnv(NativeSingleEnv):
 
     ## Observation Space
 
-    ``Box(-clip, clip, (6,), float32)``, ``clip = observation.clip`` (5):
+    ``Box(-clip, clip, (6,), float32)``, ``clip = observation.clip`` (5, in (0, 1e6]
+    as in every env, so the float32 bounds stay finite):
 
     | Num | Observation | Scale |
     |-----|-------------|-------|

@@ -91,9 +91,9 @@ class ROVPositioningEnv(NativeSingleEnv):
     dicts merged key by key (``plant``, ``uncertainty``, ``thrusters``,
     ``disturbance``, ``reference``, ``initial``, ``action``, ``residual``,
     ``observation``, ``reward``, ``envelope``, ``controller``, ``physics_dt``,
-    ``control_dt``, ``episode_time``, ``action_mode``, ``base_controller``). Unknown
-    keys, wrong types and invalid values raise the errors of ``auv_gym.errors``
-    naming the key path.
+    ``control_dt``, ``episode_time``, ``action_mode`` (also the AUV's key),
+    ``base_controller``). Unknown keys, wrong types and invalid values raise the errors
+    of ``auv_gym.errors`` naming the key path; ``observation.clip`` lies in (0, 1e6].
 
     ## Info
 
