@@ -81,7 +81,9 @@ class Reference:
         from training.export import load_normalizer
 
         self.model, self.run, stats = load_model(run_dir)
-        self.normalizer = load_normalizer(stats, self.run["env_id"], self.run["env_kwargs"])
+        # The shipped run recorded the former residual_mode: read back as training does.
+        self.env_kwargs = auv_gym.migrate_config(self.run["env_id"], self.run["env_kwargs"])
+        self.normalizer = load_normalizer(stats, self.run["env_id"], self.env_kwargs)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         if self.normalizer is not None:
@@ -91,7 +93,7 @@ class Reference:
 
 def python_episode(ref: Reference, case, env_id: str) -> tuple[np.ndarray, np.ndarray]:
     """One episode of the case with Python stepping the env and SB3 choosing: (observations seen, depths)."""
-    env = case.make_env(env_id, **ref.run["env_kwargs"])
+    env = case.make_env(env_id, **ref.env_kwargs)
     obs, _ = env.reset(seed=case.seed)
     seen, depths = [obs], []
     while True:
