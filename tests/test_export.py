@@ -20,6 +20,7 @@ pytest.importorskip("safetensors")  # the export extra
 
 import gymnasium as gym  # noqa: E402
 
+import auv_gym  # noqa: E402
 from auv_gym import _core  # noqa: E402
 from auv_gym.errors import ConfigError  # noqa: E402
 from auv_gym.suite import load_suite  # noqa: E402
@@ -30,7 +31,7 @@ DEPTH_TOL = 1e-6
 """Closed loop: depth of the Rust episode against the Python one [m]."""
 
 ENV_ID = "AUVDepth-v1"
-ENV_KWARGS = {"base_controller": "ct-aftc-dzc", "residual_mode": "force"}
+ENV_KWARGS = {"base_controller": "ct-aftc-dzc", "action_mode": "force"}
 PRETRAINED = Path(__file__).resolve().parents[1] / "training" / "pretrained" / "residual-s0"
 
 
@@ -80,7 +81,9 @@ class Reference:
         from training.export import load_normalizer
 
         self.model, self.run, stats = load_model(run_dir)
-        self.normalizer = load_normalizer(stats, self.run["env_id"], self.run["env_kwargs"])
+        # The shipped run recorded the former residual_mode: read back as training does.
+        self.env_kwargs = auv_gym.migrate_config(self.run["env_id"], self.run["env_kwargs"])
+        self.normalizer = load_normalizer(stats, self.run["env_id"], self.env_kwargs)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         if self.normalizer is not None:
@@ -90,7 +93,7 @@ class Reference:
 
 def python_episode(ref: Reference, case, env_id: str) -> tuple[np.ndarray, np.ndarray]:
     """One episode of the case with Python stepping the env and SB3 choosing: (observations seen, depths)."""
-    env = case.make_env(env_id, **ref.run["env_kwargs"])
+    env = case.make_env(env_id, **ref.env_kwargs)
     obs, _ = env.reset(seed=case.seed)
     seen, depths = [obs], []
     while True:
@@ -164,8 +167,10 @@ def test_export_writes_a_manifest_that_names_everything(name, ws):
     manifest = json.loads((export / "policy.json").read_text())
     run = json.loads((ws.run(name) / "run.json").read_text())
     assert manifest["format"] == "auv-gym-policy" and manifest["algo"] == run.get("algo", "ppo")
-    assert manifest["env"]["env_id"] == run["env_id"] and manifest["env"]["env_kwargs"] == run["env_kwargs"]
-    assert manifest["env"]["base_controller"] == "ct-aftc-dzc" and manifest["env"]["residual_mode"] == "force"
+    # The shipped run recorded the former residual_mode: the export names the current keys.
+    env_kwargs = auv_gym.migrate_config(run["env_id"], run["env_kwargs"])
+    assert manifest["env"]["env_id"] == run["env_id"] and manifest["env"]["env_kwargs"] == env_kwargs
+    assert manifest["env"]["base_controller"] == "ct-aftc-dzc" and manifest["env"]["action_mode"] == "force"
     assert [layer["activation"] for layer in manifest["layers"]] == (
         ["tanh", "tanh", "identity"] if manifest["algo"] == "ppo" else ["relu", "relu", "identity"])
     assert [layer["out_features"] for layer in manifest["layers"]] == [64, 64, 3]

@@ -7,7 +7,8 @@ use crate::config::{check_non_negative, check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
 use crate::processes::depth_reference::{ReferenceConfig, ReferenceProfile};
 use crate::sim::objective::{RewardKind, TrackingRewardConfig};
-use crate::sim::{TaskConfig, Timing};
+use crate::sim::sections::{DEFAULT_CLIP, DEFAULT_DIVERGENCE_LIMIT};
+use crate::sim::{EnvelopeSection, ObservationSection, RewardSection, TaskConfig, Timing};
 use crate::vehicles::remus::actuators::{DeadZone, SaturationConfig};
 use crate::vehicles::remus::control::{BaseController, PaperAConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
@@ -101,7 +102,8 @@ impl Default for ActionConfig {
     }
 }
 
-/// Normalization of the observation vector.
+/// Normalization of the observation vector (the rules of every task's `observation`:
+/// [`crate::sim::sections`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ObservationConfig {
@@ -119,7 +121,7 @@ pub struct ObservationConfig {
     pub heave_scale: f64,
     /// Look-ahead times of the reference preview [s], each >= 0 (at most 16).
     pub preview: Vec<f64>,
-    /// Every component is clipped to [-clip, clip] after scaling.
+    /// Every component is clipped to [-clip, clip] after scaling, in (0, 1e6].
     pub clip: f64,
 }
 
@@ -133,8 +135,29 @@ impl Default for ObservationConfig {
             surge_scale: 1.0,
             heave_scale: 0.5,
             preview: vec![0.5, 1.0, 2.0],
-            clip: 5.0,
+            clip: DEFAULT_CLIP,
         }
+    }
+}
+
+impl ObservationSection for ObservationConfig {
+    fn scales(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("depth_scale", self.depth_scale),
+            ("depth_rate_scale", self.depth_rate_scale),
+            ("pitch_scale", self.pitch_scale),
+            ("pitch_rate_scale", self.pitch_rate_scale),
+            ("surge_scale", self.surge_scale),
+            ("heave_scale", self.heave_scale),
+        ]
+    }
+
+    fn clip(&self) -> f64 {
+        self.clip
+    }
+
+    fn preview(&self) -> Option<&[f64]> {
+        Some(&self.preview)
     }
 }
 
@@ -201,6 +224,32 @@ impl RewardConfig {
     }
 }
 
+impl RewardSection for RewardConfig {
+    fn tracking(&self) -> Option<&TrackingRewardConfig> {
+        Some(&self.tracking)
+    }
+
+    fn weights(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("depth_weight", self.depth_weight),
+            ("precision_weight", self.precision_weight),
+            ("pitch_weight", self.pitch_weight),
+            ("surge_weight", self.surge_weight),
+            ("effort_weight", self.effort_weight),
+            ("rate_weight", self.rate_weight),
+        ]
+    }
+
+    fn scales(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("depth_scale", self.depth_scale),
+            ("precision_scale", self.precision_scale),
+            ("pitch_scale", self.pitch_scale),
+            ("surge_scale", self.surge_scale),
+        ]
+    }
+}
+
 /// The safe envelope; leaving it terminates the episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -224,15 +273,31 @@ impl Default for EnvelopeConfig {
             max_pitch: 1.2,
             max_speed: 10.0,
             max_pitch_rate: 5.0,
-            divergence_limit: 1e6,
+            divergence_limit: DEFAULT_DIVERGENCE_LIMIT,
         }
     }
 }
 
-/// What the agent's action means when a base controller runs.
+impl EnvelopeSection for EnvelopeConfig {
+    fn limits(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("max_depth_error", self.max_depth_error),
+            ("max_pitch", self.max_pitch),
+            ("max_speed", self.max_speed),
+            ("max_pitch_rate", self.max_pitch_rate),
+        ]
+    }
+
+    fn divergence_limit(&self) -> f64 {
+        self.divergence_limit
+    }
+}
+
+/// What the agent's action means when a base controller runs (`action_mode`; without
+/// one the action is the 3 forces whatever the mode).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum ResidualMode {
+pub enum ActionMode {
     /// The action (3) is a force added to the base command: tau = tau_base + a * residual.force_scale.
     Force,
     /// The action (1) shifts the depth reference the base tracks: z_r = z_d + a * residual.reference_scale.
@@ -243,15 +308,19 @@ pub enum ResidualMode {
     Gains,
 }
 
+/// The former name of [`ActionMode`] (the key was `residual_mode`).
+#[deprecated(note = "renamed `ActionMode` (the key `action_mode`)")]
+pub type ResidualMode = ActionMode;
+
 /// Scaling of the residual action.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ResidualConfig {
-    /// Force for residual +1 [N, N, N m] (`residual_mode = "force"`).
+    /// Force for residual +1 [N, N, N m] (`action_mode = "force"`).
     pub force_scale: [f64; 3],
-    /// Reference shift for residual +1 [m] (`residual_mode = "reference"`).
+    /// Reference shift for residual +1 [m] (`action_mode = "reference"`).
     pub reference_scale: f64,
-    /// Largest gain factor of `residual_mode = "gains"`, > 1: factors span
+    /// Largest gain factor of `action_mode = "gains"`, > 1: factors span
     /// [1 / gain_range, gain_range] (default 4: x[0.25, 4]).
     pub gain_range: f64,
 }
@@ -301,8 +370,11 @@ pub struct DepthConfig {
     /// Paper A controller running inside the physics loop under the agent ("none",
     /// "ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc").
     pub base_controller: BaseController,
-    /// Meaning of the action when `base_controller` is set.
-    pub residual_mode: ResidualMode,
+    /// Meaning of the action when `base_controller` is set: "force" (default),
+    /// "reference" or "gains". Formerly `residual_mode`, still accepted (the name the
+    /// ROV's `action_mode` has always had).
+    #[serde(alias = "residual_mode")]
+    pub action_mode: ActionMode,
     /// Residual action scaling.
     pub residual: ResidualConfig,
     /// Gains and options of the base controller.
@@ -317,7 +389,11 @@ impl Default for DepthConfig {
 
 impl TaskConfig for DepthConfig {
     type Scenario = Scenario;
+    type Observation = ObservationConfig;
+    type Reward = RewardConfig;
+    type Envelope = EnvelopeConfig;
     const TUNED_FAMILY: Option<&'static str> = Some("Depth");
+    const RENAMED_KEYS: &'static [(&'static str, &'static str)] = &[("residual_mode", "action_mode")];
     const SCENARIOS: &'static [(&'static str, Scenario)] = &[
         ("paper", Scenario::Paper),
         ("randomized", Scenario::Randomized),
@@ -336,15 +412,23 @@ impl TaskConfig for DepthConfig {
         Timing::of(self.physics_dt, self.control_dt, self.episode_time)
     }
 
-    fn observation_clip(&self) -> f64 {
-        self.observation.clip
+    fn observation_section(&self) -> &ObservationConfig {
+        &self.observation
+    }
+
+    fn reward_section(&self) -> &RewardConfig {
+        &self.reward
+    }
+
+    fn envelope_section(&self) -> &EnvelopeConfig {
+        &self.envelope
     }
 
     fn action_dim(&self) -> usize {
         // 1 in reference-residual mode, 6 in gains mode, else 3.
-        match (self.has_base(), self.residual_mode) {
-            (true, ResidualMode::Reference) => 1,
-            (true, ResidualMode::Gains) => 6,
+        match (self.has_base(), self.action_mode) {
+            (true, ActionMode::Reference) => 1,
+            (true, ActionMode::Gains) => 6,
             _ => 3,
         }
     }
@@ -373,7 +457,7 @@ impl DepthConfig {
             reward: RewardConfig::default(),
             envelope: EnvelopeConfig::default(),
             base_controller: BaseController::None,
-            residual_mode: ResidualMode::Force,
+            action_mode: ActionMode::Force,
             residual: ResidualConfig::default(),
             controller: PaperAConfig::default(),
         };
@@ -419,46 +503,7 @@ impl DepthConfig {
         self.disturbance.validate("disturbance.")?;
         self.reference.validate("reference.")?;
         check_positive("action.scale", &self.action.scale)?;
-        let o = &self.observation;
-        check_positive("observation.depth_scale", &[o.depth_scale])?;
-        check_positive("observation.depth_rate_scale", &[o.depth_rate_scale])?;
-        check_positive("observation.pitch_scale", &[o.pitch_scale])?;
-        check_positive("observation.pitch_rate_scale", &[o.pitch_rate_scale])?;
-        check_positive("observation.surge_scale", &[o.surge_scale])?;
-        check_positive("observation.heave_scale", &[o.heave_scale])?;
-        check_positive("observation.clip", &[o.clip])?;
-        if o.clip > 1e6 {
-            return Err(CoreError::config(
-                "observation.clip",
-                format!("must be <= 1e6 (float32 bounds), got {}", o.clip),
-            ));
-        }
-        check_non_negative("observation.preview", &o.preview)?;
-        if o.preview.len() > 16 {
-            return Err(CoreError::config(
-                "observation.preview",
-                format!("at most 16 look-ahead times, got {}", o.preview.len()),
-            ));
-        }
-        let r = &self.reward;
-        r.tracking.validate("reward.tracking.")?;
-        check_non_negative("reward.depth_weight", &[r.depth_weight])?;
-        check_non_negative("reward.precision_weight", &[r.precision_weight])?;
-        check_positive("reward.precision_scale", &[r.precision_scale])?;
-        check_non_negative("reward.pitch_weight", &[r.pitch_weight])?;
-        check_non_negative("reward.surge_weight", &[r.surge_weight])?;
-        check_non_negative("reward.effort_weight", &[r.effort_weight])?;
-        check_non_negative("reward.rate_weight", &[r.rate_weight])?;
-        crate::config::check_total_weight("reward", r.total_weight())?;
-        check_positive("reward.depth_scale", &[r.depth_scale])?;
-        check_positive("reward.pitch_scale", &[r.pitch_scale])?;
-        check_positive("reward.surge_scale", &[r.surge_scale])?;
-        let e = &self.envelope;
-        check_positive("envelope.max_depth_error", &[e.max_depth_error])?;
-        check_positive("envelope.max_pitch", &[e.max_pitch])?;
-        check_positive("envelope.max_speed", &[e.max_speed])?;
-        check_positive("envelope.max_pitch_rate", &[e.max_pitch_rate])?;
-        check_positive("envelope.divergence_limit", &[e.divergence_limit])?;
+        self.validate_sections()?;
         check_positive("residual.force_scale", &self.residual.force_scale)?;
         check_positive("residual.reference_scale", &[self.residual.reference_scale])?;
         let g = self.residual.gain_range;
@@ -612,6 +657,33 @@ mod tests {
             ..DepthConfig::default()
         };
         assert!(matches!(cfg.validate().unwrap_err(), CoreError::Config { ref field, .. } if field == "physics_dt"));
+    }
+
+    #[test]
+    fn residual_mode_is_the_former_name_of_action_mode() {
+        let new = resolve_config("paper", r#"{"base_controller": "ct", "action_mode": "gains"}"#).unwrap();
+        let old = resolve_config("paper", r#"{"base_controller": "ct", "residual_mode": "gains"}"#).unwrap();
+        assert_eq!((new.action_mode, new.action_dim()), (ActionMode::Gains, 6));
+        assert_eq!(old, new);
+        let err = resolve_config("paper", r#"{"residual_mode": "gains", "action_mode": "force"}"#).unwrap_err();
+        assert!(
+            matches!(err, CoreError::Config { ref field, .. } if field == "residual_mode"),
+            "{err:?}"
+        );
+        let err = resolve_config("paper", r#"{"residual_mode": "sideways"}"#).unwrap_err();
+        assert!(
+            matches!(err, CoreError::Config { ref field, .. } if field == "action_mode"),
+            "{err:?}"
+        );
+        // A configuration saved before the rename (a state, a policy manifest) parses as it is.
+        let mut saved = serde_json::to_value(&new).unwrap();
+        let map = saved.as_object_mut().unwrap();
+        let mode = map.remove("action_mode").unwrap();
+        map.insert("residual_mode".into(), mode);
+        assert_eq!(serde_json::from_value::<DepthConfig>(saved).unwrap(), new);
+        // It is written under the new name only.
+        let json = serde_json::to_string(&DepthConfig::default()).unwrap();
+        assert!(json.contains(r#""action_mode":"force""#) && !json.contains("residual_mode"));
     }
 
     #[test]
