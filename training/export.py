@@ -144,7 +144,8 @@ def export(run_dir: Path, out: Path, best: bool = True, onnx: bool = True) -> Pa
     out = Path(out)
     model, run, stats = load_model(run_dir, best)
     algo = run_algo(run)
-    env_id, env_kwargs = run["env_id"], dict(run["env_kwargs"])
+    env_id = run["env_id"]
+    env_kwargs = auv_gym.migrate_config(env_id, run["env_kwargs"])  # a run recorded before a key was renamed
     env = gym.make(env_id, **env_kwargs)
     config = env.unwrapped.config
     scenario = env.spec.kwargs["scenario"]  # the registered default unless the run named one
@@ -189,7 +190,7 @@ def export(run_dir: Path, out: Path, best: bool = True, onnx: bool = True) -> Pa
             "observation_dim": int(obs_dim),
             "action_dim": int(action_dim),
             "base_controller": config.get("base_controller"),
-            "residual_mode": config.get("residual_mode") if has_base else None,
+            "action_mode": config.get("action_mode") if has_base else None,
             "residual": config.get("residual"),
         },
         "observation": observation,

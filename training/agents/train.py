@@ -113,7 +113,7 @@ def train(
         run = previous = json.loads((out / "run.json").read_text())
         env_id, base, residual_mode, seed = run["env_id"], run["base"], run["residual_mode"], run["seed"]
         algo = run_algo(run)
-        env_kwargs = run["env_kwargs"]
+        env_kwargs = auv_gym.migrate_config(env_id, run["env_kwargs"])  # recorded before a key was renamed
         params = run["hyperparams"]
         eval_suite = eval_suite or run["eval_suite"]
     else:

@@ -23,6 +23,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from auv_gym import migrate_config
 from auv_gym._config import merge_config, to_json
 from auv_gym._seeding import master_seed_of
 from auv_gym.registry import env_of_controller
@@ -69,7 +70,8 @@ class LearnedPolicy(Policy):
 
         run_dir = Path(run_dir)
         self.model, run, stats = load_model(run_dir, best)
-        super().__init__(label=label, env_kwargs=dict(run["env_kwargs"]))
+        # A run recorded before a key was renamed (residual_mode) makes its env under the new name.
+        super().__init__(label=label, env_kwargs=migrate_config(run["env_id"], run["env_kwargs"]))
         self.run_dir = run_dir
         self.normalizer = None
         if stats is not None:
@@ -105,7 +107,9 @@ class ExportPolicy(Policy):
 
         native = _core.Policy(str(export_dir))
         manifest = json.loads(native.manifest_json())
-        super().__init__(label=label, env_kwargs=dict(manifest["env"]["env_kwargs"]))
+        # An export from before a key was renamed (residual_mode) makes its env under the new name.
+        env_kwargs = migrate_config(manifest["env"]["env_id"], manifest["env"]["env_kwargs"])
+        super().__init__(label=label, env_kwargs=env_kwargs)
         self.native = native
         self.manifest: dict[str, Any] = manifest
         self.env_id: str = manifest["env"]["env_id"]

@@ -82,10 +82,14 @@ impl RovInputs {
     }
 }
 
-impl RovLanes {
-    /// The controllers of the first lane's shape; `None` without any controller.
-    /// Lanes of another shape (or none) are not members: they update alone.
-    pub fn gather(controllers: &[Option<&RovController>; LANES]) -> Option<Self> {
+impl LaneGroup for RovLanes {
+    type Controller = RovController;
+    type State = RovState;
+    type Target = RovRefPoint;
+    type Terms = RovControlTerms;
+    type Inputs = RovInputs;
+
+    fn gather(controllers: &[Option<&RovController>; LANES]) -> Option<Self> {
         let (first, shape) = controllers
             .iter()
             .flatten()
@@ -110,15 +114,21 @@ impl RovLanes {
             tsk,
         })
     }
-
     /// Whether lane `l` is stepped here.
-    pub fn is_member(&self, l: usize) -> bool {
+    fn is_member(&self, l: usize) -> bool {
         self.members.get(l).copied().unwrap_or(false)
+    }
+    fn set(inputs: &mut RovInputs, l: usize, c: &RovController, state: &RovState, target: &RovRefPoint) {
+        inputs.set(l, c, state, target);
+    }
+
+    fn due(inputs: &mut RovInputs) -> &mut Due {
+        inputs.due_mut()
     }
 
     /// One update of every due lane: each one's terms (those of other lanes are
     /// meaningless), and its TSK parameters advanced.
-    pub fn update(&mut self, kernel: &Kernel, inputs: &RovInputs) -> [RovControlTerms; LANES] {
+    fn update(&mut self, kernel: &Kernel, inputs: &RovInputs) -> [RovControlTerms; LANES] {
         let out = kernel.run(Update { c: self, x: inputs });
         std::array::from_fn(|l| {
             let mut terms = RovControlTerms::default();
@@ -126,39 +136,11 @@ impl RovLanes {
             terms
         })
     }
-
     /// Returns lane `l`'s TSK parameters and memberships to its controller `c`.
-    pub fn write_back(&self, l: usize, c: &mut RovController) {
+    fn write_back(&self, l: usize, c: &mut RovController) {
         if self.is_member(l) {
             self.tsk.scatter_lane(l, &mut c.fuzzy);
         }
-    }
-}
-
-impl LaneGroup for RovLanes {
-    type Controller = RovController;
-    type State = RovState;
-    type Target = RovRefPoint;
-    type Terms = RovControlTerms;
-    type Inputs = RovInputs;
-
-    fn gather(controllers: &[Option<&RovController>; LANES]) -> Option<Self> {
-        RovLanes::gather(controllers)
-    }
-    fn is_member(&self, l: usize) -> bool {
-        RovLanes::is_member(self, l)
-    }
-    fn set(inputs: &mut RovInputs, l: usize, c: &RovController, state: &RovState, target: &RovRefPoint) {
-        inputs.set(l, c, state, target);
-    }
-    fn due(inputs: &mut RovInputs) -> &mut Due {
-        inputs.due_mut()
-    }
-    fn update(&mut self, kernel: &Kernel, inputs: &RovInputs) -> [RovControlTerms; LANES] {
-        RovLanes::update(self, kernel, inputs)
-    }
-    fn write_back(&self, l: usize, c: &mut RovController) {
-        RovLanes::write_back(self, l, c);
     }
 }
 

@@ -117,9 +117,21 @@ impl LaneInputs {
 pub type LaneTerms = ControlTerms<F64x>;
 
 impl PaperALanes {
-    /// The controllers of the first lane's shape; `None` without any controller.
-    /// Lanes of another shape (or none) are not members: they update alone.
-    pub fn gather(controllers: &[Option<&PaperAController>; LANES]) -> Option<Self> {
+    /// [`LaneGroup::update`] inside a lane kernel, with its terms in lanes.
+    #[inline(always)]
+    pub fn update_in<S: pulp::Simd>(&mut self, simd: S, inputs: &LaneInputs) -> LaneTerms {
+        Update { c: self, x: inputs }.run(simd)
+    }
+}
+
+impl LaneGroup for PaperALanes {
+    type Controller = PaperAController;
+    type State = RemusState;
+    type Target = DepthTarget;
+    type Terms = ControlTerms;
+    type Inputs = LaneInputs;
+
+    fn gather(controllers: &[Option<&PaperAController>; LANES]) -> Option<Self> {
         let first = controllers.iter().flatten().next()?;
         let shape = Shape::of(first);
         let members: [bool; LANES] =
@@ -152,15 +164,21 @@ impl PaperALanes {
             exp: LaneExp::detect(),
         })
     }
-
     /// Whether lane `l` is stepped here.
-    pub fn is_member(&self, l: usize) -> bool {
+    fn is_member(&self, l: usize) -> bool {
         self.members.get(l).copied().unwrap_or(false)
+    }
+    fn set(inputs: &mut LaneInputs, l: usize, c: &PaperAController, state: &RemusState, target: &DepthTarget) {
+        inputs.set(l, c, state, target);
+    }
+
+    fn due(inputs: &mut LaneInputs) -> &mut Due {
+        inputs.due_mut()
     }
 
     /// One update of every due lane: each one's terms (those of other lanes are
     /// meaningless), and its adaptive and filter states advanced.
-    pub fn update(&mut self, kernel: &Kernel, inputs: &LaneInputs) -> [ControlTerms; LANES] {
+    fn update(&mut self, kernel: &Kernel, inputs: &LaneInputs) -> [ControlTerms; LANES] {
         let out = kernel.run(Update { c: self, x: inputs });
         std::array::from_fn(|l| {
             let mut terms = ControlTerms::default();
@@ -168,46 +186,12 @@ impl PaperALanes {
             terms
         })
     }
-
-    /// [`PaperALanes::update`] inside a lane kernel, with its terms in lanes.
-    #[inline(always)]
-    pub fn update_in<S: pulp::Simd>(&mut self, simd: S, inputs: &LaneInputs) -> LaneTerms {
-        Update { c: self, x: inputs }.run(simd)
-    }
-
     /// Returns lane `l`'s adaptive and filter states to its controller `c`.
-    pub fn write_back(&self, l: usize, c: &mut PaperAController) {
+    fn write_back(&self, l: usize, c: &mut PaperAController) {
         if self.is_member(l) {
             self.aftc.scatter_lane(l, &mut c.aftc);
             self.dzc.scatter_lane(l, &mut c.dzc);
         }
-    }
-}
-
-impl LaneGroup for PaperALanes {
-    type Controller = PaperAController;
-    type State = RemusState;
-    type Target = DepthTarget;
-    type Terms = ControlTerms;
-    type Inputs = LaneInputs;
-
-    fn gather(controllers: &[Option<&PaperAController>; LANES]) -> Option<Self> {
-        PaperALanes::gather(controllers)
-    }
-    fn is_member(&self, l: usize) -> bool {
-        PaperALanes::is_member(self, l)
-    }
-    fn set(inputs: &mut LaneInputs, l: usize, c: &PaperAController, state: &RemusState, target: &DepthTarget) {
-        inputs.set(l, c, state, target);
-    }
-    fn due(inputs: &mut LaneInputs) -> &mut Due {
-        inputs.due_mut()
-    }
-    fn update(&mut self, kernel: &Kernel, inputs: &LaneInputs) -> [ControlTerms; LANES] {
-        PaperALanes::update(self, kernel, inputs)
-    }
-    fn write_back(&self, l: usize, c: &mut PaperAController) {
-        PaperALanes::write_back(self, l, c);
     }
 }
 

@@ -18,6 +18,7 @@ use super::rk4::{diverged, rk4_lanes, Coefficients};
 use super::RemusLoop;
 use crate::processes::actuators::{dead_zone, in_band, saturate, saturated};
 use crate::processes::disturbance::{advance_carrier, sinusoid, DisturbanceKind};
+use crate::sim::lane_group::LaneGroup;
 use crate::sim::real::{LaneStore, RegStore};
 use crate::sim::simd::{F64x, LaneOp, LANES, V};
 use crate::sim::{CommandRecord, Diverged, SubstepTally};

@@ -21,7 +21,7 @@ use super::control::lanes::{LaneInputs, PaperALanes};
 use super::control::{ControlTerms, DepthTarget, PaperAController};
 use super::plant::{ActuatedPlant, Substep};
 use super::RemusState;
-use crate::sim::lane_group::{gather_bases, update_bases, write_back_bases, BaseLoop};
+use crate::sim::lane_group::{gather_bases, update_bases, write_back_bases, BaseLoop, LaneGroup};
 use crate::sim::simd::{Kernel, LANES};
 use crate::sim::{CommandRecord, Diverged, SubstepTally};
 use agent_step::{AgentStep, Commands};
