@@ -76,10 +76,20 @@ crate::lane_struct! {
 impl CtModel<f64> {
     /// The terms of `model`.
     pub fn of(model: &RemusModel) -> Self {
-        let (m, mi, p) = (model.mass_matrix(), model.mass_inverse(), model.params());
+        // Row-major from nalgebra's column-major arrays (constant indices: no checks).
+        let (m, mi, p) = (
+            &model.mass_matrix().data.0,
+            &model.mass_inverse().data.0,
+            model.params(),
+        );
+        let rows = |c: &[[f64; 3]; 3]| {
+            [
+                c[0][0], c[1][0], c[2][0], c[0][1], c[1][1], c[2][1], c[0][2], c[1][2], c[2][2],
+            ]
+        };
         Self {
-            mass: std::array::from_fn(|k| m[(k / 3, k % 3)]),
-            mass_inv: std::array::from_fn(|k| mi[(k / 3, k % 3)]),
+            mass: rows(m),
+            mass_inv: rows(mi),
             damping: [p.x_uu, p.z_ww, p.z_qq, p.z_uw, p.z_uq, p.m_ww, p.m_qq, p.m_uw, p.m_uq],
         }
     }
@@ -170,7 +180,10 @@ pub fn law<R: Real>(
         accel[i] = r.eta_ddot[i] + kv[i] * e_dot[i] + kp[i] * e[i] - jr_nu;
     }
     // J^-1 = J^T: column i of J.
-    let body: [R; 3] = std::array::from_fn(|i| j[i] * accel[0] + j[3 + i] * accel[1] + j[6 + i] * accel[2]);
+    let mut body = [zero; 3];
+    for i in 0..3 {
+        body[i] = j[i] * accel[0] + j[3 + i] * accel[1] + j[6 + i] * accel[2];
+    }
     let d = &m.damping;
     let (au, aw, aq) = (u.abs(), w.abs(), q.abs());
     let damping = [
@@ -178,9 +191,11 @@ pub fn law<R: Real>(
         -d[1] * aw * w - d[2] * aq * q - d[3] * u * w - d[4] * u * q,
         -d[5] * aw * w - d[6] * aq * q - d[7] * u * w - d[8] * u * q,
     ];
-    std::array::from_fn(|i| {
-        m.mass[3 * i] * body[0] + m.mass[3 * i + 1] * body[1] + m.mass[3 * i + 2] * body[2] + damping[i]
-    })
+    let mut tau = [zero; 3];
+    for i in 0..3 {
+        tau[i] = m.mass[3 * i] * body[0] + m.mass[3 * i + 1] * body[1] + m.mass[3 * i + 2] * body[2] + damping[i];
+    }
+    tau
 }
 
 #[cfg(test)]

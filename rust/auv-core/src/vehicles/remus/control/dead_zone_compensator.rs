@@ -113,11 +113,12 @@ impl<T> DeadZoneCompensator<T> {
             r[j] = cx.load(&self.pb[j][0]) * e[j] + cx.load(&self.pb[j][1]) * e_dot[j];
         }
         // sigma = (J M^-1)^T R, or R channelwise.
-        let sigma = if self.channelwise {
-            r
-        } else {
-            std::array::from_fn(|i| jm[i] * r[0] + jm[3 + i] * r[1] + jm[6 + i] * r[2])
-        };
+        let mut sigma = r;
+        if !self.channelwise {
+            for i in 0..3 {
+                sigma[i] = jm[i] * r[0] + jm[3 + i] * r[1] + jm[6 + i] * r[2];
+            }
+        }
         let width = cx.load(&self.sigma_dz);
         let mut decay = [zero; 3];
         for i in 0..3 {

@@ -120,15 +120,23 @@ impl<T> TrajectoryCompensator<T> {
         let step = dt * cx.load(&self.gamma) * s;
         // Sums start at -0.0, as `Iterator::sum` on f64 does.
         let mut u_f = cx.splat(-0.0);
+        // Rule l = a n2 + b fires m1[a] m2[b] / total (rules beyond theta or xi: none).
         let rules = self.theta.len().min(self.xi.len()).min(n1 * n2);
-        for l in 0..rules {
-            let x_l = m1[l / n2] * m2[l % n2] / total;
-            let th = cx.load(&self.theta[l]);
-            u_f = u_f + th * x_l;
-            let adapted = L::R::select(frozen, th, th - step * x_l);
-            cx.store(&mut self.theta[l], L::R::select(due, adapted, th));
-            let xi = cx.load(&self.xi[l]);
-            cx.store(&mut self.xi[l], L::R::select(due, x_l, xi));
+        let mut l = 0;
+        for a in m1.iter().take(n1) {
+            for b in m2.iter().take(n2) {
+                if l >= rules {
+                    break;
+                }
+                let x_l = *a * *b / total;
+                let th = cx.load(&self.theta[l]);
+                u_f = u_f + th * x_l;
+                let adapted = L::R::select(frozen, th, th - step * x_l);
+                cx.store(&mut self.theta[l], L::R::select(due, adapted, th));
+                let xi = cx.load(&self.xi[l]);
+                cx.store(&mut self.xi[l], L::R::select(due, x_l, xi));
+                l += 1;
+            }
         }
         let y_ddot = u_f - cx.load(&self.kv) * y_dot - cx.load(&self.kp) * y;
         cx.store(&mut self.y, L::R::select(due, y + dt * y_dot, y));
