@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::fuzzy::{check_centers, AdaptiveTsk, MAX_SETS};
 use super::model::{RovCoefficients, RovState};
 use super::params::RovParams;
+pub use super::sliding::RovControlTerms;
 use super::sliding::{update, SlidingConstants, SlidingInputs};
 use crate::config::{check_non_negative, check_positive};
 use crate::error::{CoreError, CoreResult};
@@ -148,25 +149,6 @@ impl RovControllerConfig {
         };
         let g = std::array::from_fn(|i| (self.mass_max_scale[i] / self.mass_min_scale[i]).sqrt());
         (est, g)
-    }
-}
-
-crate::lane_struct! {
-    /// A controller's command and each of its terms, inertial frame (x, y, z, psi).
-    #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-    pub regs struct RovControlTerms<T = f64> {
-        /// tau_bar = model + fuzzy + switching [N, N, N, N m].
-        pub total: [T; 4],
-        /// Equivalent (model) part k_hat + h_hat + m_hat (x''_d - lambda x~').
-        pub model: [T; 4],
-        /// Fuzzy compensation d_hat(s) (0 for the SMC).
-        pub fuzzy: [T; 4],
-        /// Switching part -K sat(s / phi).
-        pub switching: [T; 4],
-        /// Gain K of Eq. 11.
-        pub gain: [T; 4],
-        /// Sliding variable s = x~' + lambda x~ [m/s, m/s, m/s, rad/s].
-        pub s: [T; 4],
     }
 }
 

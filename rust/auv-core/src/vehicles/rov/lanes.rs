@@ -1,8 +1,7 @@
 //! The ROV physics of up to [`LANES`] episodes at once (structure of arrays): the
-//! RK4 step of [`RovModel::derivative`](super::model::RovModel::derivative) and the
-//! divergence test, written lane-wise in the same operations and order as the
-//! scalar code (the yaw's `sin_cos` is libm's, lane by lane), so every lane is bit
-//! for bit the plant stepped alone. The Paper B bases of the group update together
+//! one env's generic RK4 step of [`RovField`] on registers of lanes (the yaw's
+//! `sin_cos` is libm's, lane by lane), so every lane is bit for bit the plant stepped
+//! alone. The Paper B bases of the group update together
 //! in lanes too ([`RovLanes`]). The thrusters, allocation, disturbance draw and
 //! records stay per episode: [`substeps_lanes`] interleaves them.
 

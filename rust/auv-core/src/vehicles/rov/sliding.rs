@@ -7,10 +7,28 @@
 // Channel, set and lane indices address several arrays at once here.
 #![allow(clippy::needless_range_loop)]
 
-use super::control::RovControlTerms;
 use super::fuzzy::AdaptiveTsk;
 use super::model::{inertial_form, rotate_z, wrap_angle, RovCoefficients};
 use crate::sim::real::{Lanes, Real};
+
+crate::lane_struct! {
+    /// A controller's command and each of its terms, inertial frame (x, y, z, psi).
+    #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+    pub regs struct RovControlTerms<T = f64> {
+        /// tau_bar = model + fuzzy + switching [N, N, N, N m].
+        pub total: [T; 4],
+        /// Equivalent (model) part k_hat + h_hat + m_hat (x''_d - lambda x~').
+        pub model: [T; 4],
+        /// Fuzzy compensation d_hat(s) (0 for the SMC).
+        pub fuzzy: [T; 4],
+        /// Switching part -K sat(s / phi).
+        pub switching: [T; 4],
+        /// Gain K of Eq. 11.
+        pub gain: [T; 4],
+        /// Sliding variable s = x~' + lambda x~ [m/s, m/s, m/s, rad/s].
+        pub s: [T; 4],
+    }
+}
 
 crate::lane_struct! {
     /// What an update reads of a controller besides its TSK compensators and the

@@ -10,6 +10,7 @@ use super::dead_zone_compensator::DeadZoneCompensator;
 use super::fuzzy::{GaussianGrid, MAX_SETS};
 use super::lyapunov;
 use super::trajectory_compensator::TrajectoryCompensator;
+pub use super::update::ControlTerms;
 use super::update::{update, LawConstants, Parts, UpdateInputs};
 use crate::config::{check_non_negative, check_positive};
 use crate::error::{CoreError, CoreResult};
@@ -277,25 +278,6 @@ pub struct DepthTarget {
     pub z_dot: f64,
     /// z_d'' [m/s^2].
     pub z_ddot: f64,
-}
-
-crate::lane_struct! {
-    /// A controller's command and each of its terms.
-    #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-    pub regs struct ControlTerms<T = f64> {
-        /// The command sent to the actuators [N, N, N m].
-        pub total: [T; 3],
-        /// The computed-torque part.
-        pub computed_torque: [T; 3],
-        /// Trajectory-compensator output y_f [m] (0 without AFTC).
-        pub y_f: T,
-        /// Dead-zone compensation tau_f [N, N, N m] (0 without DZC).
-        pub tau_f: [T; 3],
-        /// Dead-zone estimates b^- (0 without DZC).
-        pub b_minus_hat: [T; 3],
-        /// Dead-zone estimates b^+ (0 without DZC).
-        pub b_plus_hat: [T; 3],
-    }
 }
 
 /// One of Paper A's Examples 1-4.

@@ -9,10 +9,28 @@
 
 use super::computed_torque::{error_norm, kinematics_of, law, tracking, CtModel, Reference};
 use super::dead_zone_compensator::{DeadZoneCompensator, DeadZoneInputs};
-use super::paper_a::ControlTerms;
 use super::trajectory_compensator::{FilterOutput, TrajectoryCompensator};
 use crate::sim::lane_exp::LaneExp;
 use crate::sim::real::{Lanes, Real};
+
+crate::lane_struct! {
+    /// A controller's command and each of its terms.
+    #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+    pub regs struct ControlTerms<T = f64> {
+        /// The command sent to the actuators [N, N, N m].
+        pub total: [T; 3],
+        /// The computed-torque part.
+        pub computed_torque: [T; 3],
+        /// Trajectory-compensator output y_f [m] (0 without AFTC).
+        pub y_f: T,
+        /// Dead-zone compensation tau_f [N, N, N m] (0 without DZC).
+        pub tau_f: [T; 3],
+        /// Dead-zone estimates b^- (0 without DZC).
+        pub b_minus_hat: [T; 3],
+        /// Dead-zone estimates b^+ (0 without DZC).
+        pub b_plus_hat: [T; 3],
+    }
+}
 
 crate::lane_struct! {
     /// What an update reads of a controller besides its compensators and gains.

@@ -4,7 +4,8 @@
 //! process at every physics step). The
 //! command is either the same at every physics step (no controller) or the Paper A
 //! base's, updated in lanes when due, plus the residual's force, through the
-//! saturation and the dead zone in lanes. Masks are lanes of 1.0 (set) and 0.0.
+//! saturation and the dead zone in lanes (`processes::actuators`, generic). Masks are
+//! lanes of 1.0 (set) and 0.0.
 
 // Lane and channel indices address several arrays at once here.
 #![allow(clippy::needless_range_loop)]

@@ -1,7 +1,7 @@
 //! The REMUS physics of up to [`LANES`] episodes at once (structure of arrays): the
-//! RK4 step with the carried pitch trigonometry, the derivative and the divergence
-//! test of [`ActuatedPlant`], written lane-wise in the same operations and order as
-//! the scalar code, so every lane is bit for bit the plant stepped alone.
+//! one env's own generic code (the RK4 step of `RemusField` with the carried pitch
+//! trigonometry, the actuators, the Paper A update) on registers of lanes, so every
+//! lane is bit for bit the plant stepped alone ([`ActuatedPlant`]).
 //! [`substeps_lanes`] runs a whole agent step in lanes (`agent_step.rs`) when no
 //! controller runs or when every loop's Paper A base belongs to one lane group
 //! ([`PaperALanes`](super::control::lanes::PaperALanes)): the command, the
