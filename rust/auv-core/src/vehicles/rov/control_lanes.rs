@@ -103,7 +103,7 @@ impl LaneGroup for RovLanes {
                 _ => first,
             }
         };
-        let constants: Vec<SlidingConstants<f64>> = (0..LANES).map(|l| at(l).constants()).collect();
+        let constants: [SlidingConstants<f64>; LANES] = std::array::from_fn(|l| at(l).constants());
         let mut tsk = first.fuzzy.as_ref().map(LaneStore::splat_lane);
         for l in 0..LANES {
             tsk.gather_lane(l, &at(l).fuzzy);

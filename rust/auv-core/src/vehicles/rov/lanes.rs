@@ -173,15 +173,16 @@ impl Coefficients {
     /// Lanes past the plants given copy the first plant (their results are dropped).
     fn gather<'a>(plants: impl Iterator<Item = &'a RovPlant>) -> Self {
         let mut dt = [0.0; LANES];
-        let mut models = Vec::with_capacity(LANES);
-        for (d, p) in dt.iter_mut().zip(plants) {
-            *d = p.dt();
-            models.push(p.model().coefficients());
+        let mut models = [RovCoefficients::default(); LANES];
+        let mut n = 0;
+        for ((d, m), p) in dt.iter_mut().zip(models.iter_mut()).zip(plants) {
+            (*d, *m) = (p.dt(), p.model().coefficients());
+            n += 1;
         }
-        for l in models.len().max(1)..LANES {
+        for l in n.max(1)..LANES {
             dt[l] = dt[0];
         }
-        let model = match gather(&models) {
+        let model = match gather(&models[..n]) {
             Some((m, _)) => m,
             None => LaneStore::splat_lane(&RovCoefficients::default()),
         };

@@ -106,7 +106,7 @@ impl<T> DeadZoneCompensator<T> {
         due: <L::R as Real>::Mask,
         exp: LaneExp,
     ) -> [L::R; 3] {
-        let (zero, one) = (cx.splat(0.0), cx.splat(1.0));
+        let zero = cx.splat(0.0);
         let (e, e_dot, jm) = (&x.e, &x.e_dot, &x.jm);
         let mut r = [zero; 3];
         for j in 0..3 {
@@ -123,17 +123,14 @@ impl<T> DeadZoneCompensator<T> {
         let mut decay = [zero; 3];
         for i in 0..3 {
             // (-tau) / width is -(tau / width) exactly: one division serves both sides.
-            let ratio = x.tau_c[i] / width;
-            decay[i] = L::R::select(x.tau_c[i].gt(zero), -ratio, ratio);
+            decay[i] = exponent(x.tau_c[i], width);
         }
         L::R::exp_each(&mut decay, exp);
         let (gamma, leak) = (cx.load(&self.gamma), cx.load(&self.kappa) * x.error_norm);
         let mut tau_f = [zero; 3];
         for i in 0..3 {
-            // X+ and X- (`memberships`): one-sided, zero at 0 and for NaN.
             let tau = x.tau_c[i];
-            let xp = L::R::select(tau.gt(zero), one - decay[i], zero);
-            let xm = L::R::select(tau.lt(zero), one - decay[i], zero);
+            let (xp, xm) = one_sided(tau, decay[i]);
             let (bp, bm) = (cx.load(&self.b_plus[i]), cx.load(&self.b_minus[i]));
             tau_f[i] = bp * xp + bm * xm;
             let bp_new = L::R::select(frozen[i], bp, bp + dt * gamma * (sigma[i] * xp - leak * bp));
@@ -147,13 +144,25 @@ impl<T> DeadZoneCompensator<T> {
 
 /// X+(tau) = 1 - exp(-tau/sigma) for tau > 0 and X-(tau) = 1 - exp(tau/sigma) for tau < 0.
 pub fn memberships(tau: f64, sigma: f64) -> (f64, f64) {
-    if tau > 0.0 {
-        (1.0 - (-tau / sigma).exp(), 0.0)
-    } else if tau < 0.0 {
-        (0.0, 1.0 - (tau / sigma).exp())
-    } else {
-        (0.0, 0.0)
-    }
+    one_sided(tau, exponent(tau, sigma).exp())
+}
+
+/// -|tau| / sigma, the exponent of both memberships ((-tau) / sigma is -(tau / sigma)
+/// exactly: one division serves both sides).
+#[inline(always)]
+fn exponent<R: Real>(tau: R, sigma: R) -> R {
+    let ratio = tau / sigma;
+    R::select(tau.gt(tau.splat(0.0)), -ratio, ratio)
+}
+
+/// (X+, X-) from `decay` = exp of [`exponent`]: one-sided, zero at 0 and for NaN.
+#[inline(always)]
+fn one_sided<R: Real>(tau: R, decay: R) -> (R, R) {
+    let (zero, one) = (tau.splat(0.0), tau.splat(1.0));
+    (
+        R::select(tau.gt(zero), one - decay, zero),
+        R::select(tau.lt(zero), one - decay, zero),
+    )
 }
 
 #[cfg(test)]

@@ -146,7 +146,7 @@ impl LaneGroup for PaperALanes {
                 _ => first,
             }
         };
-        let laws: Vec<LawConstants<f64>> = (0..LANES).map(|l| at(l).constants()).collect();
+        let laws: [LawConstants<f64>; LANES] = std::array::from_fn(|l| at(l).constants());
         let (mut aftc, mut dzc) = (
             first.aftc.as_ref().map(LaneStore::splat_lane),
             first.dzc.as_ref().map(LaneStore::splat_lane),

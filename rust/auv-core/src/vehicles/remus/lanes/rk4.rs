@@ -24,16 +24,16 @@ impl Coefficients {
     /// Lanes past the plants given copy the first plant (their results are dropped).
     pub(super) fn gather<'a>(plants: impl Iterator<Item = &'a ActuatedPlant>) -> Self {
         let mut rows = [(0.0, 0.0); LANES];
-        let mut models = Vec::with_capacity(LANES);
-        for (row, p) in rows.iter_mut().zip(plants) {
-            *row = (p.dt, p.divergence_limit);
-            models.push(p.model.coefficients());
+        let mut models = [RemusCoefficients::default(); LANES];
+        let mut n = 0;
+        for ((row, m), p) in rows.iter_mut().zip(models.iter_mut()).zip(plants) {
+            (*row, *m) = ((p.dt, p.divergence_limit), p.model.coefficients());
+            n += 1;
         }
-        let n = models.len().max(1);
-        for l in n..LANES {
+        for l in n.max(1)..LANES {
             rows[l] = rows[0];
         }
-        let model = match gather(&models) {
+        let model = match gather(&models[..n]) {
             Some((m, _)) => m,
             None => LaneStore::splat_lane(&RemusCoefficients::default()),
         };
