@@ -391,3 +391,12 @@ fn rov_divergence_ends_some_lanes_of_a_group_mid_step() {
         i.termination == Some(auv_core::rov::Termination::Diverged)
     });
 }
+
+#[test]
+fn rov_extreme_forces_without_a_base_end_episodes_as_on_the_scalar_path() {
+    // Forces near the largest float: the plant diverges at once, in some lanes before others.
+    let cfg = r#"{"action": {"force_scale": [1e308, 1e308, 1e308, 1e308]}, "envelope": {"max_position_error": 1e300,
+        "max_speed": 1e300, "max_yaw_rate": 1e300}}"#;
+    let ended = compare_on(rov(cfg, "randomized"), 20, AutoresetMode::NextStep, &every_isa());
+    assert!(ended > 0);
+}

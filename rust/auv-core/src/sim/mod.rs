@@ -2,6 +2,7 @@
 //! generic [`Env`] (reset, substep loop, divergence, truncation, reward terms, info),
 //! standalone closed-loop runs, timing, reward terms and the info field table.
 
+pub mod agent_lanes;
 pub mod batch;
 pub mod config;
 pub mod env;

@@ -230,9 +230,6 @@ impl RemusLoop for ClosedLoop {
         ClosedLoop::hold_terms(self, terms);
     }
 
-    fn held_command(&mut self, residual: &DepthResidual) -> Result<[f64; 3], Diverged> {
-        ClosedLoop::held_command(self, &residual.force)
-    }
 
     fn held_terms(&self) -> ControlTerms {
         *self.terms()

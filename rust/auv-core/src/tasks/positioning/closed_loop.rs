@@ -245,14 +245,20 @@ impl ClosedLoop {
             .last_command
             .map_or(0.0, |last| (0..THRUSTERS).map(|j| (u[j] - last[j]).abs()).sum());
         self.last_command = Some(u);
+        let applied_change = l1_change(&mut self.last_applied, &step.thrust_applied);
+        Self::record_of(&command, &step, command_change, applied_change)
+    }
+
+    /// The record of a physics step under `command` with these changes.
+    fn record_of(command: &Command, step: &PlantStep, command_change: f64, applied_change: f64) -> SubstepRecord {
         SubstepRecord {
             tau_command: command.force,
-            thrust_command: u,
+            thrust_command: command.thrusts,
             thrust_applied: step.thrust_applied,
             tau_applied: step.tau_applied,
             disturbance: step.disturbance,
             command_change,
-            applied_change: l1_change(&mut self.last_applied, &step.thrust_applied),
+            applied_change,
             channels_in_band: step.in_band,
         }
     }
@@ -345,6 +351,22 @@ impl crate::vehicles::rov::lanes::RovLoop for ClosedLoop {
 
     fn end_into(&mut self, command: &Command, step: &PlantStep, tally: &mut SubstepTally<SubstepRecord>) {
         tally.add(self.record(*command, *step));
+    }
+
+    fn constant_command(&mut self, residual: &Residual) -> Option<Result<Command, Diverged>> {
+        (!self.base.is_active()).then(|| self.command(residual))
+    }
+
+    fn baselines(&self) -> (Option<[f64; THRUSTERS]>, Option<[f64; THRUSTERS]>) {
+        (self.last_command, self.last_applied)
+    }
+
+    fn set_baselines(&mut self, command: [f64; THRUSTERS], applied: [f64; THRUSTERS]) {
+        (self.last_command, self.last_applied) = (Some(command), Some(applied));
+    }
+
+    fn record_of(command: &Command, step: &PlantStep, command_change: f64, applied_change: f64) -> SubstepRecord {
+        ClosedLoop::record_of(command, step, command_change, applied_change)
     }
 
     fn base(&self) -> Option<&RovController> {

@@ -1,9 +1,12 @@
 //! The ROV physics of up to [`LANES`] episodes at once (structure of arrays): the
 //! one env's generic RK4 step of [`RovField`] on registers of lanes (the yaw's
 //! `sin_cos` is libm's, lane by lane), so every lane is bit for bit the plant stepped
-//! alone. The Paper B bases of the group update together
-//! in lanes too ([`RovLanes`]). The thrusters, allocation, disturbance draw and
-//! records stay per episode: [`substeps_lanes`] interleaves them.
+//! alone. Without a controller, the command is the same at every physics step, so the
+//! thrusters and the allocation act once per agent step and the whole agent step runs
+//! in lanes ([`AgentLanes`]; the disturbance draw stays per episode). With a base,
+//! the Paper B bases of the group update together in lanes ([`RovLanes`]) and the
+//! thrusters, allocation, disturbance draw and records stay per episode:
+//! [`substeps_lanes`] interleaves them.
 
 // Lane and state indices address several arrays at once here.
 #![allow(clippy::needless_range_loop)]
@@ -14,9 +17,10 @@ use super::control::{RovControlTerms, RovController};
 use super::control_lanes::{RovInputs, RovLanes};
 use super::model::{RovCoefficients, RovField};
 use super::plant::{PlantStep, RovPlant};
-use super::RovState;
+use super::{RovState, THRUSTERS};
 use crate::integrate::rk4;
 use crate::processes::pose_reference::RovRefPoint;
+use crate::sim::agent_lanes::{lane_of, pick, set_lane, AgentLanes, Channels, PlantLanes, SinusoidLanes, Source, StepLanes};
 use crate::sim::lane_group::{gather_bases, update_bases, write_back_bases, BaseLoop};
 use crate::sim::real::{gather, LaneStore, RegStore};
 use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
@@ -39,6 +43,21 @@ pub trait RovLoop {
     fn plant_mut(&mut self) -> &mut RovPlant;
     /// The record of a completed physics step, added to `tally`.
     fn end_into(&mut self, command: &Self::Command, step: &PlantStep, tally: &mut SubstepTally<Self::Record>);
+
+    /// `Some(begin(residual))` when no controller runs under the agent, so the command
+    /// is the same at every physics step of the agent step and `begin` has no other
+    /// effect; `end_into` then adds [`RovLoop::record_of`] with the changes from
+    /// [`RovLoop::baselines`]. Such loops run the whole agent step in lanes.
+    fn constant_command(&mut self, _residual: &Self::Residual) -> Option<Result<Self::Command, Diverged>> {
+        None
+    }
+    /// The previous physics step's thruster commands and applied thrusts (`None` at
+    /// the start of an episode), from which `end_into` takes the changes.
+    fn baselines(&self) -> (Option<[f64; THRUSTERS]>, Option<[f64; THRUSTERS]>);
+    /// What `end_into` leaves as the baselines after a step that commanded `command` and applied `applied`.
+    fn set_baselines(&mut self, command: [f64; THRUSTERS], applied: [f64; THRUSTERS]);
+    /// The record `end_into` makes of a step under `command` with these changes.
+    fn record_of(command: &Self::Command, step: &PlantStep, command_change: f64, applied_change: f64) -> Self::Record;
 
     /// The Paper B base under the agent, if any (the lane driver updates it in
     /// lanes). A loop that has one must implement `base_mut`, `base_target`,
@@ -74,6 +93,22 @@ pub fn substeps_lanes<L: RovLoop>(
 ) {
     let n = loops.len().min(LANES).min(residuals.len()).min(tallies.len());
     let coefficients = Coefficients::gather(loops[..n].iter_mut().map(|l| &*l.plant_mut()));
+    let mut constant = [None; LANES];
+    for k in 0..n {
+        match loops[k].constant_command(&residuals[k]) {
+            Some(c) => constant[k] = Some(c),
+            None => break,
+        }
+    }
+    if constant[..n].iter().all(Option::is_some) {
+        let commands = constant.map(|c| c.unwrap_or(Err(Diverged)));
+        kernel.run(AgentLanes {
+            plant: ConstantLanes::new(&mut loops[..n], commands, &coefficients),
+            substeps,
+            tallies: &mut tallies[..n],
+        });
+        return;
+    }
     let mut live = [false; LANES];
     live[..n].fill(true);
     let mut commands = [L::Command::default(); LANES];
@@ -117,7 +152,7 @@ pub fn substeps_lanes<L: RovLoop>(
                 }
             }
         }
-        let next = kernel.run(Rk4 {
+        let next = kernel.run(Rk4Op {
             x: x.map(F64x),
             force: force.map(F64x),
             c: &coefficients,
@@ -163,55 +198,183 @@ impl<L: RovLoop> BaseLoop<RovLanes> for L {
     }
 }
 
-/// Each lane's model coefficients and physics step.
+/// Each lane's model coefficients, physics step and divergence limit.
 struct Coefficients {
     model: RovCoefficients<F64x>,
     dt: F64x,
+    limit: F64x,
 }
 
 impl Coefficients {
     /// Lanes past the plants given copy the first plant (their results are dropped).
     fn gather<'a>(plants: impl Iterator<Item = &'a RovPlant>) -> Self {
-        let mut dt = [0.0; LANES];
+        let mut rows = [(0.0, 0.0); LANES];
         let mut models = [RovCoefficients::default(); LANES];
         let mut n = 0;
-        for ((d, m), p) in dt.iter_mut().zip(models.iter_mut()).zip(plants) {
-            (*d, *m) = (p.dt(), p.model().coefficients());
+        for ((row, m), p) in rows.iter_mut().zip(models.iter_mut()).zip(plants) {
+            (*row, *m) = ((p.dt(), p.divergence_limit()), p.model().coefficients());
             n += 1;
         }
         for l in n.max(1)..LANES {
-            dt[l] = dt[0];
+            rows[l] = rows[0];
         }
         let model = match gather(&models[..n]) {
             Some((m, _)) => m,
             None => LaneStore::splat_lane(&RovCoefficients::default()),
         };
-        Self { model, dt: F64x(dt) }
+        Self {
+            model,
+            dt: F64x::from_fn(|l| rows[l].0),
+            limit: F64x::from_fn(|l| rows[l].1),
+        }
     }
 }
 
-/// The generic [`rk4`] of [`RovField`] (the scalar plant's own code), lane by lane.
-struct Rk4<'a> {
+/// The generic [`rk4`] of [`RovField`] (the scalar plant's own code), dispatched.
+struct Rk4Op<'a> {
     x: [F64x; 8],
     force: [F64x; 4],
     c: &'a Coefficients,
 }
 
-impl LaneOp for Rk4<'_> {
+impl LaneOp for Rk4Op<'_> {
     type Output = [F64x; 8];
 
     #[inline(always)]
     fn run<S: Simd>(self, simd: S) -> [F64x; 8] {
-        let Rk4 { x, force, c } = self;
-        let mut next = [F64x::splat(0.0); 8];
-        for ch in 0..V::<S>::CHUNKS {
-            let model = c.model.load(simd, ch);
-            let field = RovField {
-                c: &model,
-                force: force.load(simd, ch),
-            };
-            next.store(rk4(&field, &x.load(simd, ch), c.dt.load(simd, ch)), ch);
+        rk4_lanes(simd, &self.x, &self.force, self.c)
+    }
+}
+
+/// The RK4 step of every lane under `force`, register by register.
+#[inline(always)]
+fn rk4_lanes<S: Simd>(simd: S, x: &[F64x; 8], force: &[F64x; 4], c: &Coefficients) -> [F64x; 8] {
+    let mut next = [F64x::splat(0.0); 8];
+    for ch in 0..V::<S>::CHUNKS {
+        let model = c.model.load(simd, ch);
+        let field = RovField {
+            c: &model,
+            force: force.load(simd, ch),
+        };
+        next.store(rk4(&field, &x.load(simd, ch), c.dt.load(simd, ch)), ch);
+    }
+    next
+}
+
+/// The ROV lanes of an agent step without a controller: each lane's command, and
+/// what its thrusters apply, are the same at every physics step.
+struct ConstantLanes<'a, 'b, L: RovLoop> {
+    loops: &'a mut [&'b mut L],
+    commands: [Result<L::Command, Diverged>; LANES],
+    /// What each lane's thrusters apply ([`RovPlant::actuators`]).
+    steps: [PlantStep; LANES],
+    tau_applied: [F64x; 4],
+    c: &'a Coefficients,
+    x: [F64x; 8],
+    /// The RK4 step's result, until the lanes that did not diverge take it.
+    next: [F64x; 8],
+}
+
+impl<'a, 'b, L: RovLoop> ConstantLanes<'a, 'b, L> {
+    fn new(loops: &'a mut [&'b mut L], commands: [Result<L::Command, Diverged>; LANES], c: &'a Coefficients) -> Self {
+        let zero = F64x::splat(0.0);
+        Self {
+            loops,
+            commands,
+            steps: [PlantStep::default(); LANES],
+            tau_applied: [zero; 4],
+            c,
+            x: [zero; 8],
+            next: [zero; 8],
         }
-        next
+    }
+}
+
+impl<L: RovLoop> PlantLanes for ConstantLanes<'_, '_, L> {
+    type Record = L::Record;
+    const COMMAND: usize = THRUSTERS;
+    const APPLIED: usize = THRUSTERS;
+    const DISTURBANCE: usize = 4;
+    const CHANGE_CHANNELS: &'static [usize] = &[0, 1, 2, 3, 4, 5, 6, 7];
+
+    fn loops(&self) -> usize {
+        self.loops.len()
+    }
+
+    fn gather(&mut self, k: usize, st: &mut StepLanes, _sinus: &mut SinusoidLanes) -> Result<Source, Diverged> {
+        let command = self.commands[k]?;
+        let (last_command, last_applied) = self.loops[k].baselines();
+        st.set_baselines(k, last_command.as_ref().map(|c| &c[..]), last_applied.as_ref().map(|a| &a[..]));
+        let p = self.loops[k].plant_mut();
+        let u = L::thrusts(&command);
+        let step = p.actuators(u);
+        st.set_command(k, u, &step.thrust_applied, step.in_band);
+        self.tau_applied.gather_lane(k, &step.tau_applied);
+        self.steps[k] = step;
+        self.x.gather_lane(k, p.state());
+        // The plant's disturbance adds its bias to the random process: drawn per episode.
+        Ok(Source::Drawn)
+    }
+
+    fn command<S: Simd>(&mut self, _simd: S, _st: &mut StepLanes, _live: &[bool; LANES]) -> [bool; LANES] {
+        [false; LANES]
+    }
+
+    fn draw(&mut self, k: usize, dist: &mut Channels) {
+        set_lane(dist, k, &self.loops[k].plant_mut().sample_disturbance());
+    }
+
+    fn time(&mut self, k: usize) -> f64 {
+        self.loops[k].plant_mut().time()
+    }
+
+    #[inline(always)]
+    fn integrate<S: Simd>(&mut self, simd: S, _st: &StepLanes, dist: &Channels, _live: &[bool; LANES]) -> [bool; LANES] {
+        // M v' + k + h + d = tau: d enters with a minus sign (B.1).
+        let mut force = [F64x::splat(0.0); 4];
+        for ch in 0..V::<S>::CHUNKS {
+            for i in 0..4 {
+                (V::load(simd, &self.tau_applied[i], ch) - V::load(simd, &dist[i], ch)).store(&mut force[i], ch);
+            }
+        }
+        self.next = rk4_lanes(simd, &self.x, &force, self.c);
+        // `sim::plant::diverged` of each lane.
+        let mut bad = [false; LANES];
+        for v in &self.next {
+            for l in 0..LANES {
+                bad[l] |= v.0[l].is_nan() | (v.0[l].abs() > self.c.limit.0[l]);
+            }
+        }
+        bad
+    }
+
+    #[inline(always)]
+    fn commit<S: Simd>(&mut self, simd: S, chunk: usize, ok: V<S>, _st: &StepLanes) {
+        for i in 0..8 {
+            let v = V::load(simd, &self.next[i], chunk);
+            pick(simd, chunk, ok, &mut self.x[i], v);
+        }
+    }
+
+    fn completed(&mut self, k: usize) {
+        self.loops[k].plant_mut().count_step();
+    }
+
+    fn record(&mut self, k: usize, st: &StepLanes) -> L::Record {
+        let (command, applied) = (lane_of(&st.last_command, k), lane_of(&st.last_applied, k));
+        self.loops[k].set_baselines(command, applied);
+        let step = PlantStep {
+            disturbance: lane_of(&st.last_dist, k),
+            in_band: st.last_band.0[k] as u32,
+            ..self.steps[k]
+        };
+        let cmd = self.commands[k].unwrap_or_default();
+        L::record_of(&cmd, &step, st.last_command_change.0[k], st.last_applied_change.0[k])
+    }
+
+    fn scatter(&mut self, k: usize, _st: &StepLanes, _carrier: Option<((f64, f64), u64)>) {
+        let mut state = RovState::default();
+        self.x.scatter_lane(k, &mut state);
+        self.loops[k].plant_mut().set_stepped_state(state);
     }
 }

@@ -77,19 +77,46 @@ impl RovPlant {
     /// tau - d that the RK4 step holds.
     #[inline(always)]
     pub fn actuate(&mut self, u: &[f64; THRUSTERS]) -> (PlantStep, [f64; 4]) {
+        let mut step = self.actuators(u);
+        step.disturbance = self.sample_disturbance();
+        // M v' + k + h + d = tau: d enters with a minus sign (B.1).
+        let force: [f64; 4] = std::array::from_fn(|i| step.tau_applied[i] - step.disturbance[i]);
+        (step, force)
+    }
+
+    /// What the thrusters apply under commands `u` (the step without its disturbance).
+    #[inline(always)]
+    pub fn actuators(&self, u: &[f64; THRUSTERS]) -> PlantStep {
         let u = self.saturation.apply(u);
         let thrust_applied = self.dead_zone.apply(&u);
-        let tau_applied = self.allocation.force(&thrust_applied);
-        let disturbance = self.disturbance.sample(self.time());
-        // M v' + k + h + d = tau: d enters with a minus sign (B.1).
-        let force: [f64; 4] = std::array::from_fn(|i| tau_applied[i] - disturbance[i]);
-        let step = PlantStep {
+        PlantStep {
             thrust_applied,
-            tau_applied,
-            disturbance,
+            tau_applied: self.allocation.force(&thrust_applied),
+            disturbance: [0.0; 4],
             in_band: self.dead_zone.count_in_band(&u),
-        };
-        (step, force)
+        }
+    }
+
+    /// The disturbance held over the physics step that starts now (advances its process).
+    #[inline]
+    pub fn sample_disturbance(&mut self) -> [f64; 4] {
+        self.disturbance.sample(self.time())
+    }
+
+    /// A physics step that a lane kernel completed (its state is written at the end
+    /// of the agent step, [`RovPlant::set_stepped_state`]).
+    pub(super) fn count_step(&mut self) {
+        self.steps += 1;
+    }
+
+    /// The state a lane kernel advanced, already checked for divergence.
+    pub(super) fn set_stepped_state(&mut self, state: RovState) {
+        self.state = state;
+    }
+
+    /// The bound on |state| beyond which the plant diverged.
+    pub fn divergence_limit(&self) -> f64 {
+        self.divergence_limit
     }
 
     /// Ends the physics step at `next` (the state after the RK4 step), unless it diverged.

@@ -1,11 +1,9 @@
-//! A whole agent step in lanes: the state, the carried trig, a sinusoidal
-//! disturbance and the step statistics stay in lanes across the physics steps and
-//! are written back at the end (a random disturbance is drawn by each episode's own
-//! process at every physics step). The
-//! command is either the same at every physics step (no controller) or the Paper A
-//! base's, updated in lanes when due, plus the residual's force, through the
-//! saturation and the dead zone in lanes (`processes::actuators`, generic). Masks are
-//! lanes of 1.0 (set) and 0.0.
+//! The REMUS in a whole agent step in lanes ([`AgentLanes`] runs the loop, the
+//! disturbance and the records): the state and the carried trig in lanes, the RK4
+//! step of `rk4.rs`, and a command that is either the same at every physics step (no
+//! controller) or the Paper A base's, updated in lanes when due, plus the residual's
+//! force, through the saturation and the dead zone in lanes (`processes::actuators`,
+//! generic). Masks are lanes of 1.0 (set) and 0.0.
 
 // Lane and channel indices address several arrays at once here.
 #![allow(clippy::needless_range_loop)]
@@ -18,11 +16,12 @@ use super::super::plant::TRIG_REANCHOR_STEPS;
 use super::rk4::{diverged, rk4_lanes, Coefficients};
 use super::RemusLoop;
 use crate::processes::actuators::{dead_zone, in_band, saturate, saturated};
-use crate::processes::disturbance::{advance_carrier, sinusoid, DisturbanceKind};
+use crate::processes::disturbance::DisturbanceKind;
+use crate::sim::agent_lanes::{lane_of, pick, set_lane, Channels, PlantLanes, SinusoidLanes, Source, StepLanes};
 use crate::sim::lane_group::LaneGroup;
 use crate::sim::real::{LaneStore, RegStore};
-use crate::sim::simd::{F64x, LaneOp, LANES, V};
-use crate::sim::{CommandRecord, Diverged, SubstepTally};
+use crate::sim::simd::{F64x, LANES, V};
+use crate::sim::{CommandRecord, Diverged};
 
 /// Where the lanes' commands come from (built once per agent step on the stack:
 /// boxing the larger variant would cost an allocation per step).
@@ -39,505 +38,272 @@ pub(super) enum Commands<'a, R> {
     },
 }
 
-/// One agent step of up to [`LANES`] loops.
-pub(super) struct AgentStep<'a, 'b, L: RemusLoop> {
-    pub(super) loops: &'a mut [&'b mut L],
-    pub(super) commands: Commands<'a, L::Residual>,
-    pub(super) substeps: usize,
-    pub(super) tallies: &'a mut [SubstepTally<CommandRecord<3>>],
-    pub(super) c: &'a Coefficients,
-}
-
-/// The lanes' sinusoid parameters (`Disturbance::sample`'s sinusoid branch).
-struct SinusoidLanes {
-    amplitude: [F64x; 3],
-    phase_sin: [F64x; 3],
-    phase_cos: [F64x; 3],
-    step_sin: F64x,
-    step_cos: F64x,
-    frequency: [f64; LANES],
-}
-
-/// The actuators of each lane: symmetric limits (infinite when disabled) and the dead zone.
-struct ActuatorLanes {
+/// The REMUS lanes of one agent step of up to [`LANES`] loops.
+pub(super) struct RemusLanes<'a, 'b, L: RemusLoop> {
+    loops: &'a mut [&'b mut L],
+    commands: Commands<'a, L::Residual>,
+    c: &'a Coefficients,
+    x: [F64x; 6],
+    /// The carried pitch trig (sin, cos of the state's pitch).
+    trig: (F64x, F64x),
+    /// The RK4 step's result, until the lanes that did not diverge take it.
+    next: ([F64x; 6], (F64x, F64x)),
+    /// Symmetric limits (infinite when disabled) and the dead zone.
     limit: [F64x; 3],
     b_minus: [F64x; 3],
     b_plus: [F64x; 3],
-}
-
-/// What the agent step keeps per lane across the physics steps.
-struct LaneState {
-    x: [F64x; 6],
-    sin0: F64x,
-    cos0: F64x,
-    /// This physics step's command, what the actuators apply, and its channels in
-    /// the dead band (a count).
-    command: [F64x; 3],
-    applied: [F64x; 3],
-    band: F64x,
-    /// The record's baselines (the last completed step's command and applied
-    /// force), and whether there are any (mask).
-    last_command: [F64x; 3],
-    last_applied: [F64x; 3],
-    has_last: F64x,
-    /// Step statistics and the rest of the last completed step's record.
-    dist_sum: [F64x; 3],
-    tv: F64x,
-    applied_tv: F64x,
-    band_sum: F64x,
-    last_dist: [F64x; 3],
-    last_cc: F64x,
-    last_ac: F64x,
-    last_band: F64x,
-    /// Channels at their limit at the last completed step (mask per channel).
+    /// With a base: the held terms, the residuals' forces, the anti-windup mask, the
+    /// channels at their limit at the last completed step (mask per channel), the
+    /// update's inputs, and which lanes' held terms changed.
+    held: LaneTerms,
+    force: [F64x; 3],
+    anti_windup: F64x,
     saturated: [F64x; 3],
-    /// The sinusoid's carrier (sin, cos of w t at the next sample).
-    carrier: (F64x, F64x),
+    inputs: LaneInputs,
+    updated: [bool; LANES],
 }
 
-impl<L: RemusLoop> LaneOp for AgentStep<'_, '_, L> {
-    type Output = ();
-
-    #[inline(always)]
-    fn run<S: Simd>(self, simd: S) {
-        let AgentStep {
+impl<'a, 'b, L: RemusLoop> RemusLanes<'a, 'b, L> {
+    pub(super) fn new(loops: &'a mut [&'b mut L], commands: Commands<'a, L::Residual>, c: &'a Coefficients) -> Self {
+        let (zero, one) = (F64x::splat(0.0), F64x::splat(1.0));
+        Self {
             loops,
-            mut commands,
-            substeps,
-            tallies,
+            commands,
             c,
-        } = self;
-        let mut n = loops.len().min(tallies.len()).min(LANES);
-        if let Commands::Base { residuals, .. } = &commands {
-            n = n.min(residuals.len());
-        }
-        let zero = F64x::splat(0.0);
-        let one = F64x::splat(1.0);
-        let mut st = LaneState {
             x: [zero; 6],
-            sin0: zero,
-            cos0: one,
-            command: [zero; 3],
-            applied: [zero; 3],
-            band: zero,
-            last_command: [zero; 3],
-            last_applied: [zero; 3],
-            has_last: zero,
-            dist_sum: [zero; 3],
-            tv: zero,
-            applied_tv: zero,
-            band_sum: zero,
-            last_dist: [zero; 3],
-            last_cc: zero,
-            last_ac: zero,
-            last_band: zero,
-            saturated: [zero; 3],
-            carrier: (zero, one),
-        };
-        let mut sinus = SinusoidLanes {
-            amplitude: [zero; 3],
-            phase_sin: [zero; 3],
-            phase_cos: [zero; 3],
-            step_sin: zero,
-            step_cos: one,
-            frequency: [0.0; LANES],
-        };
-        let mut act = ActuatorLanes {
+            trig: (zero, one),
+            next: ([zero; 6], (zero, one)),
             limit: [F64x::splat(f64::INFINITY); 3],
             b_minus: [zero; 3],
             b_plus: [zero; 3],
-        };
-        // With a base: the held terms, the residuals' forces, the anti-windup mask,
-        // and which lanes' held terms changed.
-        let mut held = LaneTerms::default();
-        let mut force = [zero; 3];
-        let mut anti_windup = zero;
-        let mut updated = [false; LANES];
-        // Lanes whose disturbance each episode's process draws (uniform, Gauss-Markov)
-        // and a mask of them; lanes with a sinusoid.
-        let mut drawn = [false; LANES];
-        let mut drawn_mask = zero;
-        let mut sinusoid = [false; LANES];
-        let mut live = [false; LANES];
-        let mut started = [false; LANES];
-        let mut samples = [0u64; LANES];
-        for k in 0..n {
-            if let Commands::Constant(cmds) = &commands {
-                let Ok(cmd) = cmds[k] else {
-                    tallies[k].diverged = true;
-                    continue;
-                };
-                let p = loops[k].plant_mut();
-                let app = p.applied(&cmd);
-                for i in 0..3 {
-                    (st.command[i].0[k], st.applied[i].0[k]) = (cmd[i], app[i]);
-                }
-                st.band.0[k] = L::BAND_CHANNELS
+            held: LaneTerms::default(),
+            force: [zero; 3],
+            anti_windup: zero,
+            saturated: [zero; 3],
+            inputs: LaneInputs::default(),
+            updated: [false; LANES],
+        }
+    }
+}
+
+impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
+    type Record = CommandRecord<3>;
+    const COMMAND: usize = 3;
+    const APPLIED: usize = 3;
+    const DISTURBANCE: usize = 3;
+    const CHANGE_CHANNELS: &'static [usize] = L::CHANGE_CHANNELS;
+
+    fn loops(&self) -> usize {
+        match &self.commands {
+            Commands::Base { residuals, .. } => self.loops.len().min(residuals.len()),
+            Commands::Constant(_) => self.loops.len(),
+        }
+    }
+
+    fn gather(&mut self, k: usize, st: &mut StepLanes, sinus: &mut SinusoidLanes) -> Result<Source, Diverged> {
+        match &self.commands {
+            Commands::Constant(cmds) => {
+                let cmd = cmds[k]?;
+                let p = self.loops[k].plant_mut();
+                let band = L::BAND_CHANNELS
                     .iter()
                     .filter(|&&i| p.dead_zone().in_band(&cmd, i))
-                    .count() as f64;
+                    .count() as u32;
+                st.set_command(k, &cmd, &p.applied(&cmd), band);
             }
-            if let Commands::Base { residuals, .. } = &commands {
-                held.gather_lane(k, &loops[k].held_terms());
-                let f = loops[k].residual_force(&residuals[k]);
-                if let Some(b) = loops[k].base() {
-                    anti_windup.0[k] = if b.anti_windup() { 1.0 } else { 0.0 };
+            Commands::Base { residuals, .. } => {
+                let lp = &mut self.loops[k];
+                self.held.gather_lane(k, &lp.held_terms());
+                self.force.gather_lane(k, &lp.residual_force(&residuals[k]));
+                if let Some(b) = lp.base() {
+                    self.anti_windup.0[k] = if b.anti_windup() { 1.0 } else { 0.0 };
                     let s = b.saturated();
                     for i in 0..3 {
-                        st.saturated[i].0[k] = if s[i] { 1.0 } else { 0.0 };
+                        self.saturated[i].0[k] = if s[i] { 1.0 } else { 0.0 };
                     }
                 }
-                for i in 0..3 {
-                    force[i].0[k] = f[i];
-                }
-            }
-            let (last_command, last_applied) = loops[k].baselines();
-            let p = loops[k].plant_mut();
-            for i in 0..6 {
-                st.x[i].0[k] = p.state[i];
-            }
-            (st.sin0.0[k], st.cos0.0[k]) = p.pitch_trig;
-            let limits = p.saturation().limits();
-            for i in 0..3 {
-                if let Some(l) = limits {
-                    act.limit[i].0[k] = l[i];
-                }
-                act.b_minus[i].0[k] = p.dead_zone().b_minus[i];
-                act.b_plus[i].0[k] = p.dead_zone().b_plus[i];
-            }
-            if let (Some(lc), Some(la)) = (last_command, last_applied) {
-                st.has_last.0[k] = 1.0;
-                for i in 0..3 {
-                    (st.last_command[i].0[k], st.last_applied[i].0[k]) = (lc[i], la[i]);
-                }
-            }
-            match p.disturbance.sinusoid() {
-                Some(d) => {
-                    for i in 0..3 {
-                        sinus.amplitude[i].0[k] = d.amplitude[i];
-                        (sinus.phase_sin[i].0[k], sinus.phase_cos[i].0[k]) = d.phase_trig[i];
-                    }
-                    (sinus.step_sin.0[k], sinus.step_cos.0[k]) = d.step_trig;
-                    (st.carrier.0 .0[k], st.carrier.1 .0[k]) = d.carrier;
-                    sinus.frequency[k] = d.frequency;
-                    samples[k] = d.samples;
-                    sinusoid[k] = true;
-                }
-                None => {
-                    drawn[k] = p.disturbance.kind() != DisturbanceKind::None;
-                    drawn_mask.0[k] = if drawn[k] { 1.0 } else { 0.0 };
-                }
-            }
-            live[k] = true;
-            started[k] = true;
-        }
-        // The base's anti-windup reads the saturation flags of the last step.
-        let base = matches!(commands, Commands::Base { .. });
-        let mut inputs = LaneInputs::default();
-        let mut done = [0u32; LANES];
-        for _ in 0..substeps {
-            if !live.contains(&true) {
-                break;
-            }
-            if let Commands::Base { base, residuals } = &mut commands {
-                // The bases' update where due, then the command through the actuators.
-                inputs.due_mut().clear();
-                for k in 0..n {
-                    if !live[k] {
-                        continue;
-                    }
-                    if let Some(target) = loops[k].base_target(&residuals[k]) {
-                        if let Some(b) = loops[k].base() {
-                            inputs.set_due(k, b, &target);
-                        }
-                    }
-                }
-                if inputs.due().any() {
-                    let mut frozen = [zero; 3];
-                    for ch in 0..V::<S>::CHUNKS {
-                        let aw = V::load(simd, &anti_windup, ch);
-                        for i in 0..3 {
-                            (aw * V::load(simd, &st.saturated[i], ch)).store(&mut frozen[i], ch);
-                        }
-                    }
-                    inputs.set_lanes(&st.x, &frozen);
-                    let terms = base.update_in(simd, &inputs);
-                    for ch in 0..V::<S>::CHUNKS {
-                        held.take_where(&terms, V::load(simd, inputs.due().mask(), ch), ch);
-                    }
-                    for k in 0..n {
-                        updated[k] |= inputs.due().is_due(k);
-                    }
-                }
-                for ch in 0..V::<S>::CHUNKS {
-                    actuate(simd, ch, &mut st, &act, &held.total, &force, L::BAND_CHANNELS);
-                }
-                for k in 0..n {
-                    // A non-finite command ends the episode as diverged (`held_command`).
-                    if live[k] && (0..3).any(|i| !st.command[i].0[k].is_finite()) {
-                        live[k] = false;
-                        tallies[k].diverged = true;
-                    }
-                }
-            }
-            let mut live_mask = zero;
-            let mut drawn_dist = [zero; 3];
-            let (mut s0, mut c0) = (st.sin0, st.cos0);
-            for k in 0..n {
-                if !live[k] {
-                    continue;
-                }
-                live_mask.0[k] = 1.0;
-                let p = loops[k].plant_mut();
-                if drawn[k] {
-                    let d = p.sample_disturbance();
-                    for i in 0..3 {
-                        drawn_dist[i].0[k] = d[i];
-                    }
-                } else if sinusoid[k] && samples[k].is_multiple_of(1024) {
-                    // The exact carrier every 1024 samples (as `Disturbance::sample`).
-                    let t = p.time();
-                    (st.carrier.0 .0[k], st.carrier.1 .0[k]) = (sinus.frequency[k] * t).sin_cos();
-                }
-                if p.steps.is_multiple_of(TRIG_REANCHOR_STEPS) {
-                    (s0.0[k], c0.0[k]) = st.x[2].0[k].sin_cos();
-                }
-            }
-            let mut dist = [zero; 3];
-            for chunk in 0..V::<S>::CHUNKS {
-                disturb(
-                    simd,
-                    chunk,
-                    &mut st,
-                    &sinus,
-                    &live_mask,
-                    &drawn_mask,
-                    &drawn_dist,
-                    &mut dist,
-                );
-            }
-            let mut total = [zero; 3];
-            for chunk in 0..V::<S>::CHUNKS {
-                for i in 0..3 {
-                    (V::load(simd, &st.applied[i], chunk) + V::load(simd, &dist[i], chunk)).store(&mut total[i], chunk);
-                }
-            }
-            let (next, (sin1, cos1)) = rk4_lanes(simd, &st.x, &total, s0, c0, c);
-            let bad = diverged(&next, c);
-            let mut ok = zero;
-            for k in 0..n {
-                if !live[k] {
-                    continue;
-                }
-                samples[k] += u64::from(sinusoid[k]);
-                if bad[k] {
-                    live[k] = false;
-                    tallies[k].diverged = true;
-                } else {
-                    ok.0[k] = 1.0;
-                    done[k] += 1;
-                    loops[k].plant_mut().steps += 1;
-                }
-            }
-            for chunk in 0..V::<S>::CHUNKS {
-                commit(
-                    simd,
-                    chunk,
-                    &mut st,
-                    &ok,
-                    &next,
-                    (&sin1, &cos1),
-                    &dist,
-                    L::CHANGE_CHANNELS,
-                    base.then_some(&act),
-                );
             }
         }
+        let (last_command, last_applied) = self.loops[k].baselines();
+        st.set_baselines(k, last_command.as_ref().map(|c| &c[..]), last_applied.as_ref().map(|a| &a[..]));
+        let p = self.loops[k].plant_mut();
+        self.x.gather_lane(k, &p.state);
+        (self.trig.0 .0[k], self.trig.1 .0[k]) = p.pitch_trig;
+        let limits = p.saturation().limits();
+        for i in 0..3 {
+            if let Some(l) = limits {
+                self.limit[i].0[k] = l[i];
+            }
+            self.b_minus[i].0[k] = p.dead_zone().b_minus[i];
+            self.b_plus[i].0[k] = p.dead_zone().b_plus[i];
+        }
+        Ok(match p.disturbance.sinusoid() {
+            Some(d) => {
+                sinus.set(k, &d);
+                Source::Sinusoid
+            }
+            None if p.disturbance.kind() != DisturbanceKind::None => Source::Drawn,
+            None => Source::Quiet,
+        })
+    }
+
+    #[inline(always)]
+    fn command<S: Simd>(&mut self, simd: S, st: &mut StepLanes, live: &[bool; LANES]) -> [bool; LANES] {
+        let mut bad = [false; LANES];
+        let Commands::Base { base, residuals } = &mut self.commands else {
+            return bad;
+        };
+        // The bases' update where due, then the command through the actuators.
+        let n = residuals.len().min(self.loops.len()).min(LANES);
+        self.inputs.due_mut().clear();
         for k in 0..n {
-            if !started[k] {
+            if !live[k] {
                 continue;
             }
-            let p = loops[k].plant_mut();
-            p.state = std::array::from_fn(|i| st.x[i].0[k]);
-            p.pitch_trig = (st.sin0.0[k], st.cos0.0[k]);
-            if sinusoid[k] {
-                p.disturbance
-                    .set_sinusoid_carrier((st.carrier.0 .0[k], st.carrier.1 .0[k]), samples[k]);
-            }
-            if let Commands::Base { base, .. } = &commands {
-                if updated[k] {
-                    let mut terms = ControlTerms::default();
-                    held.scatter_lane(k, &mut terms);
-                    loops[k].hold_terms(terms);
-                }
-                if let Some(b) = loops[k].base_mut() {
-                    base.write_back(k, b);
-                    b.set_saturated(std::array::from_fn(|i| st.saturated[i].0[k] != 0.0));
+            if let Some(target) = self.loops[k].base_target(&residuals[k]) {
+                if let Some(b) = self.loops[k].base() {
+                    self.inputs.set_due(k, b, &target);
                 }
             }
-            let t = &mut tallies[k];
+        }
+        if self.inputs.due().any() {
+            // The base's anti-windup reads the saturation flags of the last step.
+            let mut frozen = [F64x::splat(0.0); 3];
+            for ch in 0..V::<S>::CHUNKS {
+                let aw = V::load(simd, &self.anti_windup, ch);
+                for i in 0..3 {
+                    (aw * V::load(simd, &self.saturated[i], ch)).store(&mut frozen[i], ch);
+                }
+            }
+            self.inputs.set_lanes(&self.x, &frozen);
+            let terms = base.update_in(simd, &self.inputs);
+            for ch in 0..V::<S>::CHUNKS {
+                self.held
+                    .take_where(&terms, V::load(simd, self.inputs.due().mask(), ch), ch);
+            }
+            for k in 0..n {
+                self.updated[k] |= self.inputs.due().is_due(k);
+            }
+        }
+        for ch in 0..V::<S>::CHUNKS {
+            self.actuate(simd, ch, st);
+        }
+        for k in 0..n {
+            // A non-finite command ends the episode as diverged (`held_command`).
+            bad[k] = (0..3).any(|i| !st.command[i].0[k].is_finite());
+        }
+        bad
+    }
+
+    fn draw(&mut self, k: usize, dist: &mut Channels) {
+        set_lane(dist, k, &self.loops[k].plant_mut().sample_disturbance());
+    }
+
+    fn time(&mut self, k: usize) -> f64 {
+        self.loops[k].plant_mut().time()
+    }
+
+    #[inline(always)]
+    fn integrate<S: Simd>(&mut self, simd: S, st: &StepLanes, dist: &Channels, live: &[bool; LANES]) -> [bool; LANES] {
+        let (mut s0, mut c0) = self.trig;
+        for k in 0..self.loops.len().min(LANES) {
+            if live[k] && self.loops[k].plant_mut().steps.is_multiple_of(TRIG_REANCHOR_STEPS) {
+                (s0.0[k], c0.0[k]) = self.x[2].0[k].sin_cos();
+            }
+        }
+        let mut total = [F64x::splat(0.0); 3];
+        for chunk in 0..V::<S>::CHUNKS {
             for i in 0..3 {
-                t.dist_sum[i] = st.dist_sum[i].0[k];
-            }
-            (t.tv, t.applied_tv) = (st.tv.0[k], st.applied_tv.0[k]);
-            t.done = done[k];
-            t.in_band = st.band_sum.0[k] as u32;
-            if done[k] > 0 {
-                let lane = |v: &[F64x; 3]| std::array::from_fn(|i| v[i].0[k]);
-                let (command, applied) = (lane(&st.last_command), lane(&st.last_applied));
-                loops[k].set_baselines(command, applied);
-                t.last = Some(CommandRecord {
-                    command,
-                    tau_applied: applied,
-                    disturbance: lane(&st.last_dist),
-                    command_change: st.last_cc.0[k],
-                    applied_change: st.last_ac.0[k],
-                    channels_in_band: st.last_band.0[k] as u32,
-                });
+                (V::load(simd, &st.applied[i], chunk) + V::load(simd, &dist[i], chunk)).store(&mut total[i], chunk);
             }
         }
+        self.next = rk4_lanes(simd, &self.x, &total, s0, c0, self.c);
+        diverged(&self.next.0, self.c)
     }
-}
 
-/// The command of register `chunk` (held base terms plus the residual force), what
-/// the actuators apply (`Saturation::apply`, then `DeadZone::apply`) and its channels
-/// in the dead band (`DeadZone::in_band`), for finite commands.
-#[inline(always)]
-fn actuate<S: Simd>(
-    simd: S,
-    chunk: usize,
-    st: &mut LaneState,
-    act: &ActuatorLanes,
-    held: &[F64x; 3],
-    force: &[F64x; 3],
-    band_channels: &[usize],
-) {
-    let mut band = V::splat(simd, 0.0);
-    for i in 0..3 {
-        let command = V::load(simd, &held[i], chunk) + V::load(simd, &force[i], chunk);
-        let t = saturate(command, V::load(simd, &act.limit[i], chunk));
-        let (bm, bp) = (
-            V::load(simd, &act.b_minus[i], chunk),
-            V::load(simd, &act.b_plus[i], chunk),
-        );
-        let applied = dead_zone(t, bm, bp);
-        if band_channels.contains(&i) {
-            band = band + in_band(command, bm, bp);
+    #[inline(always)]
+    fn commit<S: Simd>(&mut self, simd: S, chunk: usize, ok: V<S>, st: &StepLanes) {
+        for i in 0..6 {
+            let v = V::load(simd, &self.next.0[i], chunk);
+            pick(simd, chunk, ok, &mut self.x[i], v);
         }
-        command.store(&mut st.command[i], chunk);
-        applied.store(&mut st.applied[i], chunk);
-    }
-    band.store(&mut st.band, chunk);
-}
-
-/// The disturbance of register `chunk` held over this physics step, and the
-/// carrier advanced in the live lanes.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn disturb<S: Simd>(
-    simd: S,
-    chunk: usize,
-    st: &mut LaneState,
-    sinus: &SinusoidLanes,
-    live_mask: &F64x,
-    drawn_mask: &F64x,
-    drawn_dist: &[F64x; 3],
-    dist: &mut [F64x; 3],
-) {
-    let (s, cc) = (V::load(simd, &st.carrier.0, chunk), V::load(simd, &st.carrier.1, chunk));
-    let live_v = V::load(simd, live_mask, chunk);
-    for i in 0..3 {
-        let phase = (
-            V::load(simd, &sinus.phase_sin[i], chunk),
-            V::load(simd, &sinus.phase_cos[i], chunk),
-        );
-        let wave = sinusoid(V::load(simd, &sinus.amplitude[i], chunk), (s, cc), phase);
-        // Drawn lanes take their draw, the others the sinusoid (0 for no disturbance).
-        V::load(simd, drawn_mask, chunk)
-            .select_zero(wave, V::load(simd, &drawn_dist[i], chunk))
-            .store(&mut dist[i], chunk);
-    }
-    let step = (
-        V::load(simd, &sinus.step_sin, chunk),
-        V::load(simd, &sinus.step_cos, chunk),
-    );
-    let (s1, c1) = advance_carrier((s, cc), step);
-    live_v.select_zero(s, s1).store(&mut st.carrier.0, chunk);
-    live_v.select_zero(cc, c1).store(&mut st.carrier.1, chunk);
-}
-
-/// The lanes of register `chunk` where `ok` is set take this physics step: the new
-/// state and trig, and the step's record added to the statistics (as `end` and
-/// `SubstepTally::add` do), and with `saturation` the saturation flags of its command.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn commit<S: Simd>(
-    simd: S,
-    chunk: usize,
-    st: &mut LaneState,
-    ok: &F64x,
-    next: &[F64x; 6],
-    trig: (&F64x, &F64x),
-    dist: &[F64x; 3],
-    change_channels: &[usize],
-    saturation: Option<&ActuatorLanes>,
-) {
-    // No closures here: one that is not inlined would be compiled without the
-    // dispatched instruction set, and every intrinsic in it would become a call.
-    let ok = V::load(simd, ok, chunk);
-    for i in 0..6 {
-        let v = V::load(simd, &next[i], chunk);
-        pick(simd, chunk, ok, &mut st.x[i], v);
-    }
-    let (sin, cos) = (V::load(simd, trig.0, chunk), V::load(simd, trig.1, chunk));
-    pick(simd, chunk, ok, &mut st.sin0, sin);
-    pick(simd, chunk, ok, &mut st.cos0, cos);
-    let has_last = V::load(simd, &st.has_last, chunk);
-    let (zero, one) = (V::splat(simd, 0.0), V::splat(simd, 1.0));
-    let mut cc = V::splat(simd, -0.0);
-    for &i in change_channels {
-        cc = cc + (V::load(simd, &st.command[i], chunk) - V::load(simd, &st.last_command[i], chunk)).abs();
-    }
-    let mut ac = V::splat(simd, -0.0);
-    for i in 0..3 {
-        ac = ac + (V::load(simd, &st.applied[i], chunk) - V::load(simd, &st.last_applied[i], chunk)).abs();
-    }
-    // `map_or(0.0, ..)`: no change at the first step of an episode.
-    let (cc, ac) = (has_last.select_zero(zero, cc), has_last.select_zero(zero, ac));
-    for i in 0..3 {
-        let d = V::load(simd, &dist[i], chunk);
-        let sum = V::load(simd, &st.dist_sum[i], chunk) + d;
-        pick(simd, chunk, ok, &mut st.dist_sum[i], sum);
-        pick(simd, chunk, ok, &mut st.last_dist[i], d);
-        let (command, applied) = (
-            V::load(simd, &st.command[i], chunk),
-            V::load(simd, &st.applied[i], chunk),
-        );
-        pick(simd, chunk, ok, &mut st.last_command[i], command);
-        pick(simd, chunk, ok, &mut st.last_applied[i], applied);
-        if let Some(act) = saturation {
-            // `Saturation::saturated` (never without limits: the limit is infinite).
-            let flag = saturated(command, V::load(simd, &act.limit[i], chunk));
-            pick(simd, chunk, ok, &mut st.saturated[i], flag);
+        let (sin, cos) = (V::load(simd, &self.next.1 .0, chunk), V::load(simd, &self.next.1 .1, chunk));
+        pick(simd, chunk, ok, &mut self.trig.0, sin);
+        pick(simd, chunk, ok, &mut self.trig.1, cos);
+        if matches!(self.commands, Commands::Base { .. }) {
+            for i in 0..3 {
+                // `Saturation::saturated` (never without limits: the limit is infinite).
+                let command = V::load(simd, &st.command[i], chunk);
+                let flag = saturated(command, V::load(simd, &self.limit[i], chunk));
+                pick(simd, chunk, ok, &mut self.saturated[i], flag);
+            }
         }
     }
-    let (tv, applied_tv) = (
-        V::load(simd, &st.tv, chunk) + cc,
-        V::load(simd, &st.applied_tv, chunk) + ac,
-    );
-    pick(simd, chunk, ok, &mut st.tv, tv);
-    pick(simd, chunk, ok, &mut st.applied_tv, applied_tv);
-    pick(simd, chunk, ok, &mut st.last_cc, cc);
-    pick(simd, chunk, ok, &mut st.last_ac, ac);
-    let band = V::load(simd, &st.band, chunk);
-    let band_sum = V::load(simd, &st.band_sum, chunk) + band;
-    pick(simd, chunk, ok, &mut st.band_sum, band_sum);
-    pick(simd, chunk, ok, &mut st.last_band, band);
-    pick(simd, chunk, ok, &mut st.has_last, one);
+
+    fn completed(&mut self, k: usize) {
+        self.loops[k].plant_mut().steps += 1;
+    }
+
+    fn record(&mut self, k: usize, st: &StepLanes) -> CommandRecord<3> {
+        let (command, applied) = (lane_of(&st.last_command, k), lane_of(&st.last_applied, k));
+        self.loops[k].set_baselines(command, applied);
+        CommandRecord {
+            command,
+            tau_applied: applied,
+            disturbance: lane_of(&st.last_dist, k),
+            command_change: st.last_command_change.0[k],
+            applied_change: st.last_applied_change.0[k],
+            channels_in_band: st.last_band.0[k] as u32,
+        }
+    }
+
+    fn scatter(&mut self, k: usize, _st: &StepLanes, carrier: Option<((f64, f64), u64)>) {
+        let lp = &mut self.loops[k];
+        let p = lp.plant_mut();
+        self.x.scatter_lane(k, &mut p.state);
+        p.pitch_trig = (self.trig.0 .0[k], self.trig.1 .0[k]);
+        if let Some((carrier, samples)) = carrier {
+            p.disturbance.set_sinusoid_carrier(carrier, samples);
+        }
+        if let Commands::Base { base, .. } = &self.commands {
+            if self.updated[k] {
+                let mut terms = ControlTerms::default();
+                self.held.scatter_lane(k, &mut terms);
+                lp.hold_terms(terms);
+            }
+            if let Some(b) = lp.base_mut() {
+                base.write_back(k, b);
+                let mut s = [false; 3];
+                for i in 0..3 {
+                    s[i] = self.saturated[i].0[k] != 0.0;
+                }
+                b.set_saturated(s);
+            }
+        }
+    }
 }
 
-/// `keep` takes `new` in the lanes of register `chunk` where `ok` is set.
-#[inline(always)]
-fn pick<S: Simd>(simd: S, chunk: usize, ok: V<S>, keep: &mut F64x, new: V<S>) {
-    ok.select_zero(V::load(simd, keep, chunk), new).store(keep, chunk);
+impl<L: RemusLoop> RemusLanes<'_, '_, L> {
+    /// The command of register `chunk` (held base terms plus the residual force), what
+    /// the actuators apply (`Saturation::apply`, then `DeadZone::apply`) and its
+    /// channels in the dead band (`DeadZone::in_band`), for finite commands.
+    #[inline(always)]
+    fn actuate<S: Simd>(&self, simd: S, chunk: usize, st: &mut StepLanes) {
+        let mut band = V::splat(simd, 0.0);
+        for i in 0..3 {
+            let command = V::load(simd, &self.held.total[i], chunk) + V::load(simd, &self.force[i], chunk);
+            let t = saturate(command, V::load(simd, &self.limit[i], chunk));
+            let (bm, bp) = (
+                V::load(simd, &self.b_minus[i], chunk),
+                V::load(simd, &self.b_plus[i], chunk),
+            );
+            let applied = dead_zone(t, bm, bp);
+            if L::BAND_CHANNELS.contains(&i) {
+                band = band + in_band(command, bm, bp);
+            }
+            command.store(&mut st.command[i], chunk);
+            applied.store(&mut st.applied[i], chunk);
+        }
+        band.store(&mut st.band, chunk);
+    }
 }

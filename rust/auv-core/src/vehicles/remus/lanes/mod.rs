@@ -8,8 +8,7 @@
 //! saturation, the dead zone, a sinusoidal disturbance, the records and the base's
 //! update then stay in lanes, and only the reference (at each update), a drawn
 //! disturbance and the step counters are per episode. A group that mixes bases of
-//! different shapes steps plant by plant around the lane RK4 (`rk4.rs`), each
-//! base updating in lanes with its own group or alone.
+//! different shapes (only a hand-edited state makes one) steps env by env.
 
 // Lane and channel indices address several arrays at once here.
 #![allow(clippy::needless_range_loop)]
@@ -17,20 +16,22 @@
 mod agent_step;
 mod rk4;
 
-use super::control::lanes::{LaneInputs, PaperALanes};
+use super::control::lanes::PaperALanes;
 use super::control::{ControlTerms, DepthTarget, PaperAController};
 use super::plant::{ActuatedPlant, Substep};
 use super::RemusState;
-use crate::sim::lane_group::{gather_bases, update_bases, write_back_bases, BaseLoop, LaneGroup};
+use crate::sim::agent_lanes::AgentLanes;
+use crate::sim::lane_group::{gather_bases, BaseLoop, LaneGroup};
 use crate::sim::simd::{Kernel, LANES};
 use crate::sim::{CommandRecord, Diverged, SubstepTally};
-use agent_step::{AgentStep, Commands};
-use rk4::{advance, Coefficients};
+use agent_step::{Commands, RemusLanes};
+use rk4::Coefficients;
 
 /// A REMUS closed loop as the lane driver runs it: one physics step is `begin`
 /// (the command), the plant's `actuate`, the RK4 step, then `end` (the record). With a
-/// Paper A base, `begin` is split in three so that the bases update in lanes:
-/// `base_target`, then (the lane update) `hold_terms`, then `held_command`.
+/// Paper A base, `begin` is split so that the bases update in lanes: `base_target`,
+/// then (the lane update) `hold_terms`, then the held terms' command plus
+/// `residual_force`, which the lane kernel computes.
 pub trait RemusLoop {
     /// What the agent changes at every physics step.
     type Residual;
@@ -60,9 +61,9 @@ pub trait RemusLoop {
 
     /// The Paper A base under the agent, if any (the lane driver gathers it). A loop
     /// that has one must implement `base_mut`, `base_target`, `hold_terms`,
-    /// `held_command`, `held_terms` and `residual_force` too, with `held_command` the
-    /// held terms' command plus the residual force (the whole-step kernel computes it
-    /// so): the defaults are those of a loop without a base.
+    /// `held_terms` and `residual_force` too, with `begin` the held terms' command
+    /// plus the residual force after the update: the defaults are those of a loop
+    /// without a base.
     fn base(&self) -> Option<&PaperAController> {
         None
     }
@@ -72,22 +73,17 @@ pub trait RemusLoop {
     }
     /// `begin` up to the base's update: applies what the residual changes in the
     /// base, and returns the target when an update is due at this physics step. The
-    /// lane driver then computes it, hands it to [`RemusLoop::hold_terms`] and
-    /// finishes with [`RemusLoop::held_command`].
+    /// lane driver then computes it and hands it to [`RemusLoop::hold_terms`].
     fn base_target(&mut self, _residual: &Self::Residual) -> Option<DepthTarget> {
         None
     }
     /// Holds the base's terms of this physics step's update.
     fn hold_terms(&mut self, _terms: ControlTerms) {}
-    /// `begin` after the base's update: the command from the held terms.
-    fn held_command(&mut self, residual: &Self::Residual) -> Result<[f64; 3], Diverged> {
-        self.begin(residual)
-    }
     /// The base's held terms (zeros without a base or before its first update).
     fn held_terms(&self) -> ControlTerms {
         ControlTerms::default()
     }
-    /// What `held_command` adds to the held terms' command.
+    /// What `begin` adds to the held terms' command.
     fn residual_force(&self, _residual: &Self::Residual) -> [f64; 3] {
         [0.0; 3]
     }
@@ -120,88 +116,40 @@ pub fn substeps_lanes<L: RemusLoop>(
     }
     if commands[..n].iter().all(Option::is_some) {
         let commands = commands.map(|c| c.unwrap_or(Err(Diverged)));
-        kernel.run(AgentStep {
-            loops: &mut loops[..n],
-            commands: Commands::Constant(commands),
+        kernel.run(AgentLanes {
+            plant: RemusLanes::new(&mut loops[..n], Commands::Constant(commands), &coefficients),
             substeps,
             tallies: &mut tallies[..n],
-            c: &coefficients,
         });
         return;
     }
     // The bases of one shape update together in lanes; any other updates alone in `begin`.
-    let mut base: Option<PaperALanes> = gather_bases(&loops[..n]);
-    if let Some(b) = base.as_mut() {
+    let base: Option<PaperALanes> = gather_bases(&loops[..n]);
+    if let Some(mut b) = base {
         if (0..n).all(|k| b.is_member(k)) {
-            kernel.run(AgentStep {
-                loops: &mut loops[..n],
-                commands: Commands::Base {
-                    base: b,
-                    residuals: &residuals[..n],
-                },
+            let commands = Commands::Base {
+                base: &mut b,
+                residuals: &residuals[..n],
+            };
+            kernel.run(AgentLanes {
+                plant: RemusLanes::new(&mut loops[..n], commands, &coefficients),
                 substeps,
                 tallies: &mut tallies[..n],
-                c: &coefficients,
             });
             return;
         }
     }
-    let mut live = [false; LANES];
-    live[..n].fill(true);
-    let mut commands = [[0.0; 3]; LANES];
-    let mut subs = [Substep::default(); LANES];
-    let mut inputs = LaneInputs::default();
-    for _ in 0..substeps {
-        let in_lanes = match base.as_mut() {
-            Some(b) => update_bases(kernel, b, &mut inputs, &mut loops[..n], residuals, &live),
-            None => [false; LANES],
-        };
-        let mut forces = [[0.0; 3]; LANES];
-        for k in 0..n {
-            if !live[k] {
-                continue;
-            }
-            let command = if in_lanes[k] {
-                loops[k].held_command(&residuals[k])
-            } else {
-                loops[k].begin(&residuals[k])
-            };
-            match command {
-                Ok(command) => {
-                    let (sub, force) = loops[k].plant_mut().actuate(&command);
-                    (commands[k], subs[k], forces[k]) = (command, sub, force);
-                }
+    // A group that mixes bases of different shapes (a hand-edited state) steps env by env.
+    for (lp, (r, t)) in loops[..n].iter_mut().zip(residuals.iter().zip(tallies.iter_mut())) {
+        for _ in 0..substeps {
+            match lp.substep(r) {
+                Ok(rec) => t.add(rec),
                 Err(Diverged) => {
-                    live[k] = false;
-                    tallies[k].diverged = true;
+                    t.diverged = true;
+                    break;
                 }
             }
         }
-        let mut plants: [Option<&mut ActuatedPlant>; LANES] = Default::default();
-        for (slot, (lp, &on)) in plants.iter_mut().zip(loops.iter_mut().zip(&live)) {
-            if on {
-                *slot = Some(lp.plant_mut());
-            }
-        }
-        let diverged = advance(kernel, &mut plants, &forces, &coefficients);
-        for k in 0..n {
-            if !live[k] {
-                continue;
-            }
-            if diverged[k] {
-                live[k] = false;
-                tallies[k].diverged = true;
-            } else {
-                let rec = loops[k].end(commands[k], subs[k]);
-                tallies[k].add(rec);
-            }
-        }
-        if !live.contains(&true) {
-            break;
-        }
-    }
-    if let Some(b) = base.as_ref() {
-        write_back_bases(b, &mut loops[..n]);
     }
 }
 

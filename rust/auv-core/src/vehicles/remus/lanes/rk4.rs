@@ -11,7 +11,7 @@ use super::super::model::{rotate_trig, RemusCoefficients, RemusField};
 use super::super::plant::ActuatedPlant;
 use crate::integrate::rk4;
 use crate::sim::real::{gather, LaneStore, RegStore};
-use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
+use crate::sim::simd::{F64x, LANES, V};
 
 /// The model coefficients of each lane's plant, and its step and divergence limit.
 pub(super) struct Coefficients {
@@ -42,69 +42,6 @@ impl Coefficients {
             dt: F64x::from_fn(|l| rows[l].0),
             limit: F64x::from_fn(|l| rows[l].1),
         }
-    }
-}
-
-/// The RK4 step of every present plant under its force; returns which diverged (a
-/// diverged plant keeps its state, as `ActuatedPlant::substep` does).
-pub(super) fn advance(
-    kernel: &Kernel,
-    plants: &mut [Option<&mut ActuatedPlant>; LANES],
-    forces: &[[f64; 3]; LANES],
-    c: &Coefficients,
-) -> [bool; LANES] {
-    let mut x = [F64x::splat(0.0); 6];
-    let (mut sin0, mut cos0) = (F64x::splat(0.0), F64x::splat(1.0));
-    let mut force = [F64x::splat(0.0); 3];
-    for (l, p) in plants.iter().enumerate() {
-        if let Some(p) = p {
-            x.gather_lane(l, &p.state);
-            (sin0.0[l], cos0.0[l]) = p.step_trig();
-            force.gather_lane(l, &forces[l]);
-        }
-    }
-    let (next, trig, bad) = kernel.run(Rk4 {
-        x,
-        force,
-        sin0,
-        cos0,
-        c,
-    });
-    for (l, p) in plants.iter_mut().enumerate() {
-        if let Some(p) = p {
-            if !bad[l] {
-                next.scatter_lane(l, &mut p.state);
-                p.pitch_trig = (trig.0 .0[l], trig.1 .0[l]);
-                p.steps += 1;
-            }
-        }
-    }
-    bad
-}
-
-/// [`rk4_lanes`] and the divergence test, dispatched.
-struct Rk4<'a> {
-    x: [F64x; 6],
-    force: [F64x; 3],
-    sin0: F64x,
-    cos0: F64x,
-    c: &'a Coefficients,
-}
-
-impl LaneOp for Rk4<'_> {
-    type Output = ([F64x; 6], (F64x, F64x), [bool; LANES]);
-
-    #[inline(always)]
-    fn run<S: Simd>(self, simd: S) -> Self::Output {
-        let Rk4 {
-            x,
-            force,
-            sin0,
-            cos0,
-            c,
-        } = self;
-        let (next, trig) = rk4_lanes(simd, &x, &force, sin0, cos0, c);
-        (next, trig, diverged(&next, c))
     }
 }
 
@@ -155,6 +92,7 @@ pub(super) fn diverged(next: &[F64x; 6], c: &Coefficients) -> [bool; LANES] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::simd::{Kernel, LaneOp};
     use crate::vehicles::remus::model::rotate_trig as scalar_rotate;
 
     #[test]
