@@ -10,6 +10,7 @@
 
 use pulp::Simd;
 
+use super::real::{gather, LaneStore};
 use super::simd::{F64x, LaneOp, LANES, V};
 use super::{Diverged, SubstepTally};
 use crate::processes::disturbance::{advance_carrier, sinusoid, SinusoidState};
@@ -365,6 +366,54 @@ impl<P: PlantLanes> LaneOp for AgentLanes<'_, P> {
                 tallies[k].last = Some(plant.record(k, &st));
             }
         }
+    }
+}
+
+/// Each lane's model coefficients `M`, physics step and divergence limit, gathered
+/// once per agent step.
+pub struct PlantCoefficients<M> {
+    /// The model's coefficients.
+    pub model: M,
+    /// The physics step [s].
+    pub dt: F64x,
+    /// The bound on |state| beyond which the plant diverged.
+    pub limit: F64x,
+}
+
+impl<M: LaneStore> PlantCoefficients<M>
+where
+    M::Lane: Default + Copy,
+{
+    /// Lanes past the plants given, (coefficients, step, limit) each, copy the first
+    /// plant (their results are dropped).
+    pub fn gather(plants: impl Iterator<Item = (M::Lane, f64, f64)>) -> Self {
+        let mut models = [M::Lane::default(); LANES];
+        let (mut dt, mut limit) = (F64x::splat(0.0), F64x::splat(0.0));
+        let mut n = 0;
+        for (l, (m, d, lim)) in (0..LANES).zip(plants) {
+            (models[l], dt.0[l], limit.0[l]) = (m, d, lim);
+            n = l + 1;
+        }
+        for l in n.max(1)..LANES {
+            (dt.0[l], limit.0[l]) = (dt.0[0], limit.0[0]);
+        }
+        let model = match gather(&models[..n]) {
+            Some((m, _)) => m,
+            None => M::splat_lane(&M::Lane::default()),
+        };
+        Self { model, dt, limit }
+    }
+
+    /// `sim::plant::diverged` of each lane of `next`.
+    #[inline(always)]
+    pub fn diverged(&self, next: &[F64x]) -> [bool; LANES] {
+        let mut bad = [false; LANES];
+        for v in next {
+            for l in 0..LANES {
+                bad[l] |= v.0[l].is_nan() | (v.0[l].abs() > self.limit.0[l]);
+            }
+        }
+        bad
     }
 }
 

@@ -20,9 +20,11 @@ use super::plant::{PlantStep, RovPlant};
 use super::{RovState, THRUSTERS};
 use crate::integrate::rk4;
 use crate::processes::pose_reference::RovRefPoint;
-use crate::sim::agent_lanes::{lane_of, pick, set_lane, AgentLanes, Channels, PlantLanes, SinusoidLanes, Source, StepLanes};
+use crate::sim::agent_lanes::{
+    lane_of, pick, set_lane, AgentLanes, Channels, PlantCoefficients, PlantLanes, SinusoidLanes, Source, StepLanes,
+};
 use crate::sim::lane_group::{gather_bases, update_bases, write_back_bases, BaseLoop};
-use crate::sim::real::{gather, LaneStore, RegStore};
+use crate::sim::real::{LaneStore, RegStore};
 use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
 use crate::sim::{Diverged, StepRecord, SubstepTally};
 
@@ -92,7 +94,10 @@ pub fn substeps_lanes<L: RovLoop>(
     tallies: &mut [SubstepTally<L::Record>],
 ) {
     let n = loops.len().min(LANES).min(residuals.len()).min(tallies.len());
-    let coefficients = Coefficients::gather(loops[..n].iter_mut().map(|l| &*l.plant_mut()));
+    let coefficients = Coefficients::gather(loops[..n].iter_mut().map(|l| {
+        let p = l.plant_mut();
+        (p.model().coefficients(), p.dt(), p.divergence_limit())
+    }));
     let mut constant = [None; LANES];
     for k in 0..n {
         match loops[k].constant_command(&residuals[k]) {
@@ -199,36 +204,7 @@ impl<L: RovLoop> BaseLoop<RovLanes> for L {
 }
 
 /// Each lane's model coefficients, physics step and divergence limit.
-struct Coefficients {
-    model: RovCoefficients<F64x>,
-    dt: F64x,
-    limit: F64x,
-}
-
-impl Coefficients {
-    /// Lanes past the plants given copy the first plant (their results are dropped).
-    fn gather<'a>(plants: impl Iterator<Item = &'a RovPlant>) -> Self {
-        let mut rows = [(0.0, 0.0); LANES];
-        let mut models = [RovCoefficients::default(); LANES];
-        let mut n = 0;
-        for ((row, m), p) in rows.iter_mut().zip(models.iter_mut()).zip(plants) {
-            (*row, *m) = ((p.dt(), p.divergence_limit()), p.model().coefficients());
-            n += 1;
-        }
-        for l in n.max(1)..LANES {
-            rows[l] = rows[0];
-        }
-        let model = match gather(&models[..n]) {
-            Some((m, _)) => m,
-            None => LaneStore::splat_lane(&RovCoefficients::default()),
-        };
-        Self {
-            model,
-            dt: F64x::from_fn(|l| rows[l].0),
-            limit: F64x::from_fn(|l| rows[l].1),
-        }
-    }
-}
+type Coefficients = PlantCoefficients<RovCoefficients<F64x>>;
 
 /// The generic [`rk4`] of [`RovField`] (the scalar plant's own code), dispatched.
 struct Rk4Op<'a> {
@@ -338,14 +314,7 @@ impl<L: RovLoop> PlantLanes for ConstantLanes<'_, '_, L> {
             }
         }
         self.next = rk4_lanes(simd, &self.x, &force, self.c);
-        // `sim::plant::diverged` of each lane.
-        let mut bad = [false; LANES];
-        for v in &self.next {
-            for l in 0..LANES {
-                bad[l] |= v.0[l].is_nan() | (v.0[l].abs() > self.c.limit.0[l]);
-            }
-        }
-        bad
+        self.c.diverged(&self.next)
     }
 
     #[inline(always)]

@@ -13,7 +13,7 @@ use pulp::Simd;
 use super::super::control::lanes::{LaneInputs, LaneTerms, PaperALanes};
 use super::super::control::ControlTerms;
 use super::super::plant::TRIG_REANCHOR_STEPS;
-use super::rk4::{diverged, rk4_lanes, Coefficients};
+use super::rk4::{rk4_lanes, Coefficients};
 use super::RemusLoop;
 use crate::processes::actuators::{dead_zone, in_band, saturate, saturated};
 use crate::processes::disturbance::DisturbanceKind;
@@ -218,7 +218,7 @@ impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
             }
         }
         self.next = rk4_lanes(simd, &self.x, &total, s0, c0, self.c);
-        diverged(&self.next.0, self.c)
+        self.c.diverged(&self.next.0)
     }
 
     #[inline(always)]

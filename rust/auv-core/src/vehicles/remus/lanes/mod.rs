@@ -19,9 +19,8 @@ mod rk4;
 use super::control::lanes::PaperALanes;
 use super::control::{ControlTerms, DepthTarget, PaperAController};
 use super::plant::{ActuatedPlant, Substep};
-use super::RemusState;
 use crate::sim::agent_lanes::AgentLanes;
-use crate::sim::lane_group::{gather_bases, BaseLoop, LaneGroup};
+use crate::sim::lane_group::LaneGroup;
 use crate::sim::simd::{Kernel, LANES};
 use crate::sim::{CommandRecord, Diverged, SubstepTally};
 use agent_step::{Commands, RemusLanes};
@@ -106,7 +105,10 @@ pub fn substeps_lanes<L: RemusLoop>(
     tallies: &mut [SubstepTally<CommandRecord<3>>],
 ) {
     let n = loops.len().min(LANES).min(residuals.len()).min(tallies.len());
-    let coefficients = Coefficients::gather(loops[..n].iter_mut().map(|l| &*l.plant_mut()));
+    let coefficients = Coefficients::gather(loops[..n].iter_mut().map(|l| {
+        let p = l.plant_mut();
+        (p.model.coefficients(), p.dt, p.divergence_limit)
+    }));
     let mut commands = [None; LANES];
     for k in 0..n {
         match loops[k].constant_command(&residuals[k]) {
@@ -124,7 +126,11 @@ pub fn substeps_lanes<L: RemusLoop>(
         return;
     }
     // The bases of one shape update together in lanes; any other updates alone in `begin`.
-    let base: Option<PaperALanes> = gather_bases(&loops[..n]);
+    let mut bases = [None; LANES];
+    for (slot, l) in bases.iter_mut().zip(loops[..n].iter()) {
+        *slot = l.base();
+    }
+    let base = PaperALanes::gather(&bases);
     if let Some(mut b) = base {
         if (0..n).all(|k| b.is_member(k)) {
             let commands = Commands::Base {
@@ -150,25 +156,5 @@ pub fn substeps_lanes<L: RemusLoop>(
                 }
             }
         }
-    }
-}
-
-impl<L: RemusLoop> BaseLoop<PaperALanes> for L {
-    type Residual = L::Residual;
-
-    fn base(&self) -> Option<&PaperAController> {
-        RemusLoop::base(self)
-    }
-    fn base_mut(&mut self) -> Option<&mut PaperAController> {
-        RemusLoop::base_mut(self)
-    }
-    fn base_target(&mut self, residual: &L::Residual) -> Option<DepthTarget> {
-        RemusLoop::base_target(self, residual)
-    }
-    fn hold_terms(&mut self, terms: ControlTerms) {
-        RemusLoop::hold_terms(self, terms);
-    }
-    fn measured(&mut self) -> RemusState {
-        *self.plant_mut().state()
     }
 }

@@ -8,42 +8,13 @@
 use pulp::Simd;
 
 use super::super::model::{rotate_trig, RemusCoefficients, RemusField};
-use super::super::plant::ActuatedPlant;
 use crate::integrate::rk4;
-use crate::sim::real::{gather, LaneStore, RegStore};
-use crate::sim::simd::{F64x, LANES, V};
+use crate::sim::agent_lanes::PlantCoefficients;
+use crate::sim::real::RegStore;
+use crate::sim::simd::{F64x, V};
 
 /// The model coefficients of each lane's plant, and its step and divergence limit.
-pub(super) struct Coefficients {
-    model: RemusCoefficients<F64x>,
-    dt: F64x,
-    limit: F64x,
-}
-
-impl Coefficients {
-    /// Lanes past the plants given copy the first plant (their results are dropped).
-    pub(super) fn gather<'a>(plants: impl Iterator<Item = &'a ActuatedPlant>) -> Self {
-        let mut rows = [(0.0, 0.0); LANES];
-        let mut models = [RemusCoefficients::default(); LANES];
-        let mut n = 0;
-        for ((row, m), p) in rows.iter_mut().zip(models.iter_mut()).zip(plants) {
-            (*row, *m) = ((p.dt, p.divergence_limit), p.model.coefficients());
-            n += 1;
-        }
-        for l in n.max(1)..LANES {
-            rows[l] = rows[0];
-        }
-        let model = match gather(&models[..n]) {
-            Some((m, _)) => m,
-            None => LaneStore::splat_lane(&RemusCoefficients::default()),
-        };
-        Self {
-            model,
-            dt: F64x::from_fn(|l| rows[l].0),
-            limit: F64x::from_fn(|l| rows[l].1),
-        }
-    }
-}
+pub(super) type Coefficients = PlantCoefficients<RemusCoefficients<F64x>>;
 
 /// The RK4 step of all lanes, register by register, and the next step's trig (as
 /// `ActuatedPlant::advance`).
@@ -77,22 +48,10 @@ pub(super) fn rk4_lanes<S: Simd>(
     (next, (sin, cos))
 }
 
-/// `sim::plant::diverged` of each lane of `next`.
-#[inline(always)]
-pub(super) fn diverged(next: &[F64x; 6], c: &Coefficients) -> [bool; LANES] {
-    let mut bad = [false; LANES];
-    for v in next {
-        for l in 0..LANES {
-            bad[l] |= v.0[l].is_nan() | (v.0[l].abs() > c.limit.0[l]);
-        }
-    }
-    bad
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::simd::{Kernel, LaneOp};
+    use crate::sim::simd::{Kernel, LaneOp, LANES};
     use crate::vehicles::remus::model::rotate_trig as scalar_rotate;
 
     #[test]
