@@ -245,7 +245,10 @@ impl SinusoidLanes {
         draws: &Channels,
         dist: &mut Channels,
     ) {
-        let (s, c) = (V::load(simd, &self.carrier.0, chunk), V::load(simd, &self.carrier.1, chunk));
+        let (s, c) = (
+            V::load(simd, &self.carrier.0, chunk),
+            V::load(simd, &self.carrier.1, chunk),
+        );
         for i in 0..channels {
             let phase = (
                 V::load(simd, &self.phase_sin[i], chunk),

@@ -230,7 +230,6 @@ impl RemusLoop for ClosedLoop {
         ClosedLoop::hold_terms(self, terms);
     }
 
-
     fn held_terms(&self) -> ControlTerms {
         *self.terms()
     }

@@ -280,7 +280,11 @@ impl<L: RovLoop> PlantLanes for ConstantLanes<'_, '_, L> {
     fn gather(&mut self, k: usize, st: &mut StepLanes, _sinus: &mut SinusoidLanes) -> Result<Source, Diverged> {
         let command = self.commands[k]?;
         let (last_command, last_applied) = self.loops[k].baselines();
-        st.set_baselines(k, last_command.as_ref().map(|c| &c[..]), last_applied.as_ref().map(|a| &a[..]));
+        st.set_baselines(
+            k,
+            last_command.as_ref().map(|c| &c[..]),
+            last_applied.as_ref().map(|a| &a[..]),
+        );
         let p = self.loops[k].plant_mut();
         let u = L::thrusts(&command);
         let step = p.actuators(u);
@@ -305,7 +309,13 @@ impl<L: RovLoop> PlantLanes for ConstantLanes<'_, '_, L> {
     }
 
     #[inline(always)]
-    fn integrate<S: Simd>(&mut self, simd: S, _st: &StepLanes, dist: &Channels, _live: &[bool; LANES]) -> [bool; LANES] {
+    fn integrate<S: Simd>(
+        &mut self,
+        simd: S,
+        _st: &StepLanes,
+        dist: &Channels,
+        _live: &[bool; LANES],
+    ) -> [bool; LANES] {
         // M v' + k + h + d = tau: d enters with a minus sign (B.1).
         let mut force = [F64x::splat(0.0); 4];
         for ch in 0..V::<S>::CHUNKS {

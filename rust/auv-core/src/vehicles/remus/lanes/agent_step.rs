@@ -125,7 +125,11 @@ impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
             }
         }
         let (last_command, last_applied) = self.loops[k].baselines();
-        st.set_baselines(k, last_command.as_ref().map(|c| &c[..]), last_applied.as_ref().map(|a| &a[..]));
+        st.set_baselines(
+            k,
+            last_command.as_ref().map(|c| &c[..]),
+            last_applied.as_ref().map(|a| &a[..]),
+        );
         let p = self.loops[k].plant_mut();
         self.x.gather_lane(k, &p.state);
         (self.trig.0 .0[k], self.trig.1 .0[k]) = p.pitch_trig;
@@ -227,7 +231,10 @@ impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
             let v = V::load(simd, &self.next.0[i], chunk);
             pick(simd, chunk, ok, &mut self.x[i], v);
         }
-        let (sin, cos) = (V::load(simd, &self.next.1 .0, chunk), V::load(simd, &self.next.1 .1, chunk));
+        let (sin, cos) = (
+            V::load(simd, &self.next.1 .0, chunk),
+            V::load(simd, &self.next.1 .1, chunk),
+        );
         pick(simd, chunk, ok, &mut self.trig.0, sin);
         pick(simd, chunk, ok, &mut self.trig.1, cos);
         if matches!(self.commands, Commands::Base { .. }) {
