@@ -236,17 +236,23 @@ impl ClosedLoop {
     #[inline(always)]
     pub(super) fn record(&mut self, command: Command, step: PlantStep) -> SubstepRecord {
         let u = command.thrusts;
-        if let Some(c) = self.base.controller_mut() {
-            let sat = self.plant.saturation().saturated(&u);
-            let map = &self.dof_thrusters;
-            c.set_saturated(std::array::from_fn(|i| (0..THRUSTERS).any(|j| sat[j] && map[i][j])));
-        }
+        self.saturation_seen(&u);
         let command_change = self
             .last_command
             .map_or(0.0, |last| (0..THRUSTERS).map(|j| (u[j] - last[j]).abs()).sum());
         self.last_command = Some(u);
         let applied_change = l1_change(&mut self.last_applied, &step.thrust_applied);
         Self::record_of(&command, &step, command_change, applied_change)
+    }
+
+    /// Tells the base which inertial DOFs saturated under thruster commands `u` (its
+    /// anti-windup reads them at the next update).
+    fn saturation_seen(&mut self, u: &[f64; THRUSTERS]) {
+        if let Some(c) = self.base.controller_mut() {
+            let sat = self.plant.saturation().saturated(u);
+            let map = &self.dof_thrusters;
+            c.set_saturated(std::array::from_fn(|i| (0..THRUSTERS).any(|j| sat[j] && map[i][j])));
+        }
     }
 
     /// The record of a physics step under `command` with these changes.
@@ -387,5 +393,9 @@ impl crate::vehicles::rov::lanes::RovLoop for ClosedLoop {
 
     fn held_command(&mut self, residual: &Residual) -> Result<Command, Diverged> {
         ClosedLoop::held_command(self, residual)
+    }
+
+    fn saturation_seen(&mut self, command: &Command) {
+        ClosedLoop::saturation_seen(self, &command.thrusts);
     }
 }

@@ -154,7 +154,15 @@ impl LaneOp for Update<'_> {
 
     #[inline(always)]
     fn run<S: pulp::Simd>(self, simd: S) -> RovControlTerms<F64x> {
-        let (c, x) = (self.c, self.x);
+        self.c.update_in(simd, self.x)
+    }
+}
+
+impl RovLanes {
+    /// One update of every due lane under the dispatched instruction set: the terms
+    /// in lanes (those of other lanes are meaningless), and the TSK parameters advanced.
+    #[inline(always)]
+    pub fn update_in<S: pulp::Simd>(&mut self, simd: S, x: &RovInputs) -> RovControlTerms<F64x> {
         let mut out = RovControlTerms::default();
         for ch in 0..V::<S>::CHUNKS {
             let cx = Chunk(simd, ch);
@@ -162,8 +170,8 @@ impl LaneOp for Update<'_> {
             let mut psi = [cx.splat(0.0); MAX_SETS];
             let terms = update(
                 cx,
-                &c.constants.load(simd, ch),
-                c.tsk.as_mut(),
+                &self.constants.load(simd, ch),
+                self.tsk.as_mut(),
                 &x.x.load(simd, ch),
                 due,
                 &mut psi,

@@ -1,12 +1,13 @@
-//! The ROV physics of up to [`LANES`] episodes at once (structure of arrays): the
-//! one env's generic RK4 step of [`RovField`] on registers of lanes (the yaw's
-//! `sin_cos` is libm's, lane by lane), so every lane is bit for bit the plant stepped
-//! alone. Without a controller, the command is the same at every physics step, so the
-//! thrusters and the allocation act once per agent step and the whole agent step runs
-//! in lanes ([`AgentLanes`]; the disturbance draw stays per episode). With a base,
-//! the Paper B bases of the group update together in lanes ([`RovLanes`]) and the
-//! thrusters, allocation, disturbance draw and records stay per episode:
-//! [`substeps_lanes`] interleaves them.
+//! The ROV physics of up to [`LANES`] episodes at once (structure of arrays): a whole
+//! agent step in lanes ([`AgentLanes`]), the one env's generic RK4 step of
+//! [`RovField`] on registers of lanes (the yaw's `sin_cos` is libm's, lane by lane),
+//! so every lane is bit for bit the plant stepped alone. Without a controller the
+//! command is the same at every physics step, so each env's thrusters, dead zones and
+//! allocation act once per agent step. With a base, the Paper B bases of the group
+//! update together in lanes ([`RovLanes`]) where due, and each env's command,
+//! thrusters and allocation are the scalar code's, at every physics step; the
+//! disturbance is drawn per env. A group that mixes bases of different shapes (only a
+//! hand-edited state makes one) steps env by env.
 
 // Lane and state indices address several arrays at once here.
 #![allow(clippy::needless_range_loop)]
@@ -23,13 +24,15 @@ use crate::processes::pose_reference::RovRefPoint;
 use crate::sim::agent_lanes::{
     lane_of, pick, set_lane, AgentLanes, Channels, PlantCoefficients, PlantLanes, SinusoidLanes, Source, StepLanes,
 };
-use crate::sim::lane_group::{gather_bases, update_bases, write_back_bases, BaseLoop};
+use crate::sim::lane_group::LaneGroup;
 use crate::sim::real::{LaneStore, RegStore};
-use crate::sim::simd::{F64x, Kernel, LaneOp, LANES, V};
+use crate::sim::simd::{F64x, Kernel, LANES, V};
 use crate::sim::{Diverged, StepRecord, SubstepTally};
 
 /// An ROV closed loop as the lane driver runs it: one physics step is `begin` (the
-/// command), the plant's `actuate`, the RK4 step, then `end` (the record).
+/// command), the plant's `actuate`, the RK4 step, then `end_into` (the record). With a
+/// Paper B base, `begin` is split so that the bases update in lanes: `base_target`,
+/// then (the lane update) `hold_terms`, then `held_command`.
 pub trait RovLoop {
     /// What the agent changes at every physics step.
     type Residual;
@@ -63,7 +66,8 @@ pub trait RovLoop {
 
     /// The Paper B base under the agent, if any (the lane driver updates it in
     /// lanes). A loop that has one must implement `base_mut`, `base_target`,
-    /// `hold_terms` and `held_command` too: the defaults are those of a loop without a base.
+    /// `hold_terms`, `held_command` and `saturation_seen` too: the defaults are those
+    /// of a loop without a base.
     fn base(&self) -> Option<&RovController> {
         None
     }
@@ -81,6 +85,21 @@ pub trait RovLoop {
     /// `begin` after the base's update: the command from the held terms.
     fn held_command(&mut self, residual: &Self::Residual) -> Result<Self::Command, Diverged> {
         self.begin(residual)
+    }
+    /// What `end_into` tells the base of a completed step under `command` (the
+    /// saturation flags its anti-windup reads at the next update).
+    fn saturation_seen(&mut self, _command: &Self::Command) {}
+
+    /// The scalar physics step: `begin`, the plant's step, `end_into`.
+    fn substep_into(
+        &mut self,
+        residual: &Self::Residual,
+        tally: &mut SubstepTally<Self::Record>,
+    ) -> Result<(), Diverged> {
+        let command = self.begin(residual)?;
+        let step = self.plant_mut().substep(Self::thrusts(&command))?;
+        self.end_into(&command, &step, tally);
+        Ok(())
     }
 }
 
@@ -105,124 +124,46 @@ pub fn substeps_lanes<L: RovLoop>(
             None => break,
         }
     }
-    if constant[..n].iter().all(Option::is_some) {
-        let commands = constant.map(|c| c.unwrap_or(Err(Diverged)));
-        kernel.run(AgentLanes {
-            plant: ConstantLanes::new(&mut loops[..n], commands, &coefficients),
-            substeps,
-            tallies: &mut tallies[..n],
-        });
-        return;
-    }
-    let mut live = [false; LANES];
-    live[..n].fill(true);
-    let mut commands = [L::Command::default(); LANES];
-    let mut steps = [PlantStep::default(); LANES];
-    // The bases of one shape update together in lanes; any other updates alone in `begin`.
-    let mut base: Option<RovLanes> = gather_bases(&loops[..n]);
-    let mut inputs = RovInputs::default();
-    for _ in 0..substeps {
-        let in_lanes = match base.as_mut() {
-            Some(b) => update_bases(kernel, b, &mut inputs, &mut loops[..n], residuals, &live),
-            None => [false; LANES],
-        };
-        let mut x = [[0.0; LANES]; 8];
-        let mut force = [[0.0; LANES]; 4];
-        for k in 0..n {
-            if !live[k] {
-                continue;
-            }
-            let command = if in_lanes[k] {
-                loops[k].held_command(&residuals[k])
-            } else {
-                loops[k].begin(&residuals[k])
-            };
-            match command {
-                Ok(command) => {
-                    commands[k] = command;
-                    let plant = loops[k].plant_mut();
-                    let (step, f) = plant.actuate(L::thrusts(&commands[k]));
-                    steps[k] = step;
-                    let s = plant.state();
-                    for i in 0..8 {
-                        x[i][k] = s[i];
-                    }
-                    for i in 0..4 {
-                        force[i][k] = f[i];
+    let mut group: Option<RovLanes>;
+    let commands = if constant[..n].iter().all(Option::is_some) {
+        Commands::Constant(constant.map(|c| c.unwrap_or(Err(Diverged))))
+    } else {
+        let mut bases = [None; LANES];
+        for (slot, l) in bases.iter_mut().zip(loops[..n].iter()) {
+            *slot = l.base();
+        }
+        group = RovLanes::gather(&bases);
+        match group.as_mut() {
+            Some(group) if (0..n).all(|k| group.is_member(k)) => Commands::Base {
+                group,
+                residuals: &residuals[..n],
+            },
+            _ => {
+                // Bases of different shapes: env by env, as the scalar path.
+                for (lp, (r, t)) in loops[..n].iter_mut().zip(residuals.iter().zip(tallies.iter_mut())) {
+                    for _ in 0..substeps {
+                        if lp.substep_into(r, t).is_err() {
+                            t.diverged = true;
+                            break;
+                        }
                     }
                 }
-                Err(Diverged) => {
-                    live[k] = false;
-                    tallies[k].diverged = true;
-                }
+                return;
             }
         }
-        let next = kernel.run(Rk4Op {
-            x: x.map(F64x),
-            force: force.map(F64x),
-            c: &coefficients,
-        });
-        for k in 0..n {
-            if !live[k] {
-                continue;
-            }
-            let state: RovState = std::array::from_fn(|i| next[i].0[k]);
-            if loops[k].plant_mut().commit(state).is_err() {
-                live[k] = false;
-                tallies[k].diverged = true;
-            } else {
-                loops[k].end_into(&commands[k], &steps[k], &mut tallies[k]);
-            }
-        }
-        if !live.contains(&true) {
-            break;
-        }
-    }
-    if let Some(b) = base.as_ref() {
-        write_back_bases(b, &mut loops[..n]);
-    }
-}
-
-impl<L: RovLoop> BaseLoop<RovLanes> for L {
-    type Residual = L::Residual;
-
-    fn base(&self) -> Option<&RovController> {
-        RovLoop::base(self)
-    }
-    fn base_mut(&mut self) -> Option<&mut RovController> {
-        RovLoop::base_mut(self)
-    }
-    fn base_target(&mut self, residual: &L::Residual) -> Option<RovRefPoint> {
-        RovLoop::base_target(self, residual)
-    }
-    fn hold_terms(&mut self, terms: RovControlTerms) {
-        RovLoop::hold_terms(self, terms);
-    }
-    fn measured(&mut self) -> RovState {
-        *self.plant_mut().state()
-    }
+    };
+    kernel.run(AgentLanes {
+        plant: RovAgentLanes::new(&mut loops[..n], commands, &coefficients),
+        substeps,
+        tallies: &mut tallies[..n],
+    });
 }
 
 /// Each lane's model coefficients, physics step and divergence limit.
 type Coefficients = PlantCoefficients<RovCoefficients<F64x>>;
 
-/// The generic [`rk4`] of [`RovField`] (the scalar plant's own code), dispatched.
-struct Rk4Op<'a> {
-    x: [F64x; 8],
-    force: [F64x; 4],
-    c: &'a Coefficients,
-}
-
-impl LaneOp for Rk4Op<'_> {
-    type Output = [F64x; 8];
-
-    #[inline(always)]
-    fn run<S: Simd>(self, simd: S) -> [F64x; 8] {
-        rk4_lanes(simd, &self.x, &self.force, self.c)
-    }
-}
-
-/// The RK4 step of every lane under `force`, register by register.
+/// The generic [`rk4`] of [`RovField`] (the scalar plant's own code) of every lane
+/// under `force`, register by register.
 #[inline(always)]
 fn rk4_lanes<S: Simd>(simd: S, x: &[F64x; 8], force: &[F64x; 4], c: &Coefficients) -> [F64x; 8] {
     let mut next = [F64x::splat(0.0); 8];
@@ -237,13 +178,30 @@ fn rk4_lanes<S: Simd>(simd: S, x: &[F64x; 8], force: &[F64x; 4], c: &Coefficient
     next
 }
 
-/// The ROV lanes of an agent step without a controller: each lane's command, and
-/// what its thrusters apply, are the same at every physics step.
-struct ConstantLanes<'a, 'b, L: RovLoop> {
+/// Where the lanes' commands come from (built once per agent step on the stack:
+/// boxing the larger variant would cost an allocation per step).
+#[allow(clippy::large_enum_variant)]
+enum Commands<'a, L: RovLoop> {
+    /// The same command at every physics step (no controller); `Err` for a
+    /// non-finite one, which ends the episode as diverged before its first step.
+    Constant([Result<L::Command, Diverged>; LANES]),
+    /// Every loop's Paper B base, all of them members of `group`, and each residual.
+    Base {
+        group: &'a mut RovLanes,
+        residuals: &'a [L::Residual],
+    },
+}
+
+/// The ROV lanes of one agent step of up to [`LANES`] loops.
+struct RovAgentLanes<'a, 'b, L: RovLoop> {
     loops: &'a mut [&'b mut L],
-    commands: [Result<L::Command, Diverged>; LANES],
-    /// What each lane's thrusters apply ([`RovPlant::actuators`]).
-    steps: [PlantStep; LANES],
+    commands: Commands<'a, L>,
+    inputs: RovInputs,
+    /// Each lane's command at this physics step, what its thrusters apply
+    /// ([`RovPlant::actuators`]), and the same of
+    /// its last completed step (under a base, where the command changes).
+    now: [(L::Command, PlantStep); LANES],
+    last: [(L::Command, PlantStep); LANES],
     tau_applied: [F64x; 4],
     c: &'a Coefficients,
     x: [F64x; 8],
@@ -251,22 +209,33 @@ struct ConstantLanes<'a, 'b, L: RovLoop> {
     next: [F64x; 8],
 }
 
-impl<'a, 'b, L: RovLoop> ConstantLanes<'a, 'b, L> {
-    fn new(loops: &'a mut [&'b mut L], commands: [Result<L::Command, Diverged>; LANES], c: &'a Coefficients) -> Self {
+impl<'a, 'b, L: RovLoop> RovAgentLanes<'a, 'b, L> {
+    fn new(loops: &'a mut [&'b mut L], commands: Commands<'a, L>, c: &'a Coefficients) -> Self {
         let zero = F64x::splat(0.0);
         Self {
             loops,
             commands,
-            steps: [PlantStep::default(); LANES],
+            inputs: RovInputs::default(),
+            now: [(L::Command::default(), PlantStep::default()); LANES],
+            last: [(L::Command::default(), PlantStep::default()); LANES],
             tau_applied: [zero; 4],
             c,
             x: [zero; 8],
             next: [zero; 8],
         }
     }
+
+    /// Lane `k` commands `command`: what its thrusters apply, into `st`.
+    fn actuate(&mut self, k: usize, command: L::Command, st: &mut StepLanes) {
+        let u = L::thrusts(&command);
+        let step = self.loops[k].plant_mut().actuators(u);
+        st.set_command(k, u, &step.thrust_applied, step.in_band);
+        self.tau_applied.gather_lane(k, &step.tau_applied);
+        self.now[k] = (command, step);
+    }
 }
 
-impl<L: RovLoop> PlantLanes for ConstantLanes<'_, '_, L> {
+impl<L: RovLoop> PlantLanes for RovAgentLanes<'_, '_, L> {
     type Record = L::Record;
     const COMMAND: usize = THRUSTERS;
     const APPLIED: usize = THRUSTERS;
@@ -274,30 +243,72 @@ impl<L: RovLoop> PlantLanes for ConstantLanes<'_, '_, L> {
     const CHANGE_CHANNELS: &'static [usize] = &[0, 1, 2, 3, 4, 5, 6, 7];
 
     fn loops(&self) -> usize {
-        self.loops.len()
+        match &self.commands {
+            Commands::Base { residuals, .. } => self.loops.len().min(residuals.len()),
+            Commands::Constant(_) => self.loops.len(),
+        }
     }
 
     fn gather(&mut self, k: usize, st: &mut StepLanes, _sinus: &mut SinusoidLanes) -> Result<Source, Diverged> {
-        let command = self.commands[k]?;
+        if let Commands::Constant(cmds) = &self.commands {
+            let command = cmds[k]?;
+            self.actuate(k, command, st);
+        }
         let (last_command, last_applied) = self.loops[k].baselines();
         st.set_baselines(
             k,
             last_command.as_ref().map(|c| &c[..]),
             last_applied.as_ref().map(|a| &a[..]),
         );
-        let p = self.loops[k].plant_mut();
-        let u = L::thrusts(&command);
-        let step = p.actuators(u);
-        st.set_command(k, u, &step.thrust_applied, step.in_band);
-        self.tau_applied.gather_lane(k, &step.tau_applied);
-        self.steps[k] = step;
-        self.x.gather_lane(k, p.state());
+        self.x.gather_lane(k, self.loops[k].plant_mut().state());
         // The plant's disturbance adds its bias to the random process: drawn per episode.
         Ok(Source::Drawn)
     }
 
-    fn command<S: Simd>(&mut self, _simd: S, _st: &mut StepLanes, _live: &[bool; LANES]) -> [bool; LANES] {
-        [false; LANES]
+    #[inline(always)]
+    fn command<S: Simd>(&mut self, simd: S, st: &mut StepLanes, live: &[bool; LANES]) -> [bool; LANES] {
+        let mut bad = [false; LANES];
+        let Commands::Base { residuals, .. } = &self.commands else {
+            return bad;
+        };
+        let residuals: &[L::Residual] = residuals;
+        let n = residuals.len().min(self.loops.len()).min(LANES);
+        // The bases' update where due (each loop reads the state at the update, which
+        // the lanes hold), then each env's command and thrusters.
+        self.inputs.due_mut().clear();
+        for k in 0..n {
+            if !live[k] {
+                continue;
+            }
+            if let Some(target) = self.loops[k].base_target(&residuals[k]) {
+                let mut state = RovState::default();
+                self.x.scatter_lane(k, &mut state);
+                self.loops[k].plant_mut().set_stepped_state(state);
+                if let Some(b) = self.loops[k].base() {
+                    self.inputs.set(k, b, &state, &target);
+                }
+            }
+        }
+        if let (true, Commands::Base { group, .. }) = (self.inputs.due().any(), &mut self.commands) {
+            let terms = group.update_in(simd, &self.inputs);
+            for k in 0..n {
+                if self.inputs.due().is_due(k) {
+                    let mut t = RovControlTerms::default();
+                    terms.scatter_lane(k, &mut t);
+                    self.loops[k].hold_terms(t);
+                }
+            }
+        }
+        for k in 0..n {
+            if !live[k] {
+                continue;
+            }
+            match self.loops[k].held_command(&residuals[k]) {
+                Ok(command) => self.actuate(k, command, st),
+                Err(Diverged) => bad[k] = true,
+            }
+        }
+        bad
     }
 
     fn draw(&mut self, k: usize, dist: &mut Channels) {
@@ -337,23 +348,34 @@ impl<L: RovLoop> PlantLanes for ConstantLanes<'_, '_, L> {
 
     fn completed(&mut self, k: usize) {
         self.loops[k].plant_mut().count_step();
+        if matches!(self.commands, Commands::Base { .. }) {
+            self.loops[k].saturation_seen(&self.now[k].0);
+            self.last[k] = self.now[k];
+        }
     }
 
     fn record(&mut self, k: usize, st: &StepLanes) -> L::Record {
         let (command, applied) = (lane_of(&st.last_command, k), lane_of(&st.last_applied, k));
         self.loops[k].set_baselines(command, applied);
+        let (cmd, step) = match self.commands {
+            Commands::Constant(_) => self.now[k],
+            Commands::Base { .. } => self.last[k],
+        };
         let step = PlantStep {
             disturbance: lane_of(&st.last_dist, k),
             in_band: st.last_band.0[k] as u32,
-            ..self.steps[k]
+            ..step
         };
-        let cmd = self.commands[k].unwrap_or_default();
         L::record_of(&cmd, &step, st.last_command_change.0[k], st.last_applied_change.0[k])
     }
 
     fn scatter(&mut self, k: usize, _st: &StepLanes, _carrier: Option<((f64, f64), u64)>) {
         let mut state = RovState::default();
         self.x.scatter_lane(k, &mut state);
-        self.loops[k].plant_mut().set_stepped_state(state);
+        let lp = &mut self.loops[k];
+        lp.plant_mut().set_stepped_state(state);
+        if let (Commands::Base { group, .. }, Some(b)) = (&self.commands, lp.base_mut()) {
+            group.write_back(k, b);
+        }
     }
 }
