@@ -100,6 +100,20 @@ def test_compare_writes_the_report(tiny_run, tmp_path):
         assert (tmp_path / png).stat().st_size > 10_000
 
 
+def test_compare_with_only_learned_policies_reports_without_a_claim(tiny_run, tmp_path):
+    from training.evaluation import compare
+
+    # A run against itself, as after an export: nothing classical to pair against.
+    assert compare.main(["--out", str(tmp_path), "--limit", "2", "--policy", f"a={tiny_run}",
+                         "--policy", f"b={tiny_run}"]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "No classical controller is in this comparison" in report and "## The claim" not in report
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert results["best_classical"] is None and results["claim"] == []
+    a, b = (results["policies"][k]["metrics"]["iae"]["mean"] for k in ("a", "b"))
+    assert a == b and np.isfinite(a)
+
+
 def test_common_random_numbers_every_policy_meets_the_same_case():
     from training.evaluation.policies import ClassicalPolicy
     from training.evaluation.rollout import run_case

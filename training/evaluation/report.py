@@ -135,7 +135,10 @@ def markdown(suite: Suite, summary: dict[str, Any], figures: list[str]) -> str:
             f"| {_fmt(m['return'], 1, 1)} | {_fmt(m['objective'])} |"
         )
     best = summary["best_classical"]
-    if best is not None:
+    if best is None:
+        lines += ["", "No classical controller is in this comparison, so there are no paired differences against "
+                  "one and no claim: add one with `--policy` (e.g. the strongest tuned preset) to test a claim.", ""]
+    else:
         lines += [
             "",
             f"## Paired differences against the best classical controller (`{best}`, lowest mean IAE)",

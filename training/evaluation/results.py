@@ -93,8 +93,11 @@ def aggregates(res: dict[str, Any], best: dict[str, Any]) -> dict[str, Any]:
 def claim(summary: dict[str, Any], results: dict[str, Any]) -> list[dict[str, Any]]:
     """For every learned policy: does it lower IAE against the best classical controller
     (95 % interval of the paired difference below 0) without raising the total variation
-    (interval of the TV difference not above 0), pooled and seed by seed?"""
-    out = []
+    (interval of the TV difference not above 0), pooled and seed by seed? Empty when the
+    comparison has no classical controller (a run against its own export, say)."""
+    out: list[dict[str, Any]] = []
+    if summary["best_classical"] is None:
+        return out  # nothing to pair against: the report says so
     for label, entry in summary["policies"].items():
         if results[label]["classical"] or results[label].get("oracle"):
             continue
