@@ -60,7 +60,7 @@ def test_gymnasium_env_checker_passes_without_warnings(env_id, env_scenario, env
     env = gymnasium.make(env_id, scenario=env_scenario, **env_config)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        # Render modes are checked below and in test_render.py: 'human' needs a display.
+        # Render modes are checked below and in test_render.py (check_env's render check headless too).
         check_env(env.unwrapped, skip_render_check=True)
     assert [str(w.message) for w in caught] == []
     env.close()

@@ -102,23 +102,41 @@ def test_an_invalid_render_mode_through_make(env_id):
     assert err.value.field == "render_mode"
 
 
+def _runs_headless_in_human_mode(env_id: str, match: str) -> None:
+    """The env warns, runs, and its render() returns None (no window)."""
+    with pytest.warns(UserWarning, match=match):
+        env = gym.make(env_id, render_mode="human")
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    assert env.render() is None
+    env.close()
+
+
 @pytest.mark.skipif(sys.platform in ("darwin", "win32"), reason="these platforms always have a display")
-def test_human_mode_without_a_display_is_a_config_error(env_id, monkeypatch):
+def test_human_mode_without_a_display_warns_and_shows_no_window(env_id, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    with pytest.raises(ConfigError, match="display") as err:
-        gym.make(env_id, render_mode="human")
-    assert err.value.field == "render_mode"
+    _runs_headless_in_human_mode(env_id, "DISPLAY is not set")
 
 
-def test_human_mode_without_an_interactive_backend_is_a_config_error(env_id, monkeypatch):
+def test_human_mode_without_an_interactive_backend_warns_and_shows_no_window(env_id, monkeypatch):
     import matplotlib
 
     matplotlib.use("agg")
     monkeypatch.setenv("DISPLAY", ":0")
-    with pytest.raises(ConfigError, match="interactive matplotlib backend") as err:
-        gym.make(env_id, render_mode="human")
-    assert err.value.field == "render_mode"
+    _runs_headless_in_human_mode(env_id, "not interactive")
+
+
+@pytest.mark.skipif(sys.platform in ("darwin", "win32"), reason="these platforms always have a display")
+@pytest.mark.filterwarnings("ignore:render_mode='human' shows no window:UserWarning")
+def test_gymnasium_check_env_with_its_render_check_passes_headless(env_id, monkeypatch):
+    from gymnasium.utils.env_checker import check_env
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    env = gym.make(env_id)
+    check_env(env.unwrapped)  # makes the env in each declared render mode, "human" included
+    env.close()
 
 
 @pytest.fixture

@@ -30,7 +30,7 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     """Base of the single envs; see the subclasses for the spec."""
 
     # "human" is listed even headless (make() would otherwise wrap rgb_array frames in
-    # Gymnasium's pygame HumanRendering); without a display it raises a ConfigError that says so.
+    # Gymnasium's pygame HumanRendering); without a display it warns and shows no window.
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 20}
     _core_class: Any = None
     # "module:Class" of the env's renderer, imported only when a render_mode is set,

@@ -4,7 +4,8 @@
 640 x 480 RGB frame (uint8, C-contiguous) of the latest reset or step:
 ``AUVDepth-v0`` a side view (:mod:`auv_gym.render.auv`), ``ROVPositioning-v0`` a top
 view with the thrusters (:mod:`auv_gym.render.rov`). ``render_mode="human"`` shows the
-same frames in a matplotlib window (it needs a display and an interactive backend).
+same frames in a matplotlib window (with a display and an interactive backend; without
+them it warns once and shows no window).
 Without a render_mode nothing here is imported. The frames work with
 ``gymnasium.wrappers.RecordVideo`` (needs moviepy); :func:`write_video` streams an
 episode to a file with imageio instead, at the env's real-time rate.

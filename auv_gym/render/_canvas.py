@@ -13,6 +13,7 @@ are static and only the numbers of a :class:`Readout` are redrawn.
 from __future__ import annotations
 
 import time
+import warnings
 import weakref
 from collections.abc import Sequence
 from typing import Any
@@ -20,7 +21,6 @@ from typing import Any
 import numpy as np
 
 from auv_gym.envs._native import has_display
-from auv_gym.errors import ConfigError
 
 WIDTH, HEIGHT, DPI = 640, 480, 100
 
@@ -75,23 +75,34 @@ def rotate(points: np.ndarray, angle: float) -> np.ndarray:
 class Window:
     """The on-screen window of ``render_mode="human"``: shows each frame, paced to real time."""
 
-    def __init__(self, fps: float) -> None:
+    @classmethod
+    def open(cls, fps: float) -> Window | None:
+        """A window, or ``None`` with a warning where none can open (no display, or a
+        non-interactive matplotlib backend): the env then simulates and renders nothing,
+        as matplotlib's ``show()`` does on such a backend, so code written on a desktop
+        runs on a server. Python's default filter shows the warning once per process."""
+        why = None
         if not has_display():
-            raise ConfigError(
-                "render_mode='human' needs a display, but $DISPLAY is not set; use render_mode='rgb_array' "
-                "(env.render() returns the frame) or gymnasium.wrappers.RecordVideo to write a video",
-                field="render_mode",
+            why = "$DISPLAY is not set"
+        else:
+            import matplotlib
+
+            backend = matplotlib.get_backend().lower()
+            if backend in _NON_INTERACTIVE or "inline" in backend:
+                why = f"the matplotlib backend {backend!r} is not interactive (install tkinter or PyQt, or set MPLBACKEND)"
+        if why is not None:
+            warnings.warn(
+                f"render_mode='human' shows no window: {why}. The env runs and render() returns None; use "
+                "render_mode='rgb_array' (render() returns the frame) or gymnasium.wrappers.RecordVideo to see it",
+                UserWarning,
+                stacklevel=4,
             )
-        import matplotlib
+            return None
+        return cls(fps)
+
+    def __init__(self, fps: float) -> None:
         import matplotlib.pyplot as plt
 
-        backend = matplotlib.get_backend().lower()
-        if backend in _NON_INTERACTIVE or "inline" in backend:
-            raise ConfigError(
-                f"render_mode='human' needs an interactive matplotlib backend, but it is {backend!r}; "
-                "install a GUI toolkit (tkinter, PyQt) or set MPLBACKEND, or use render_mode='rgb_array'",
-                field="render_mode",
-            )
         self._plt = plt
         self._fig = plt.figure(figsize=(WIDTH / DPI, HEIGHT / DPI), dpi=DPI)
         ax = self._fig.add_axes((0.0, 0.0, 1.0, 1.0))
@@ -130,7 +141,7 @@ class Renderer:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
-        self._window = Window(env.metadata["render_fps"]) if env.render_mode == "human" else None
+        self._window = Window.open(env.metadata["render_fps"]) if env.render_mode == "human" else None
         self._env = weakref.ref(env)
         self.figure = Figure(figsize=(WIDTH / DPI, HEIGHT / DPI), dpi=DPI)
         self._agg = FigureCanvasAgg(self.figure)
