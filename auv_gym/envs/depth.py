@@ -131,6 +131,7 @@ class AUVDepthEnv(NativeSingleEnv):
     | ``uncertainty`` | see scenario | ``scale`` multipliers, ``randomize``, ``hydro_range``, ``rigid_range`` |
     | ``dead_zone`` | b- = [-2.5, -2.5, -1.2], b+ = [2, 2, 1] | break points, ``randomize``, ``scale_range`` |
     | ``saturation`` | off | ``enabled``, ``limit`` |
+    | ``actuator_dynamics`` | off | first-order lag ahead of the saturation: ``enabled``, ``time_constant`` [s] per channel (1 s: Fossen's REMUS 100 fins and propeller), ``rate_limited``, ``rate_limit`` [unit/s] |
     | ``disturbance`` | see scenario | ``kind`` (none, sinusoid, uniform, gauss_markov), ``amplitude``, ``frequency``, ``phase``, ``time_constant``, randomization ranges |
     | ``reference`` | see scenario | ``profile`` (constant, steps, sine), ``depth``, step and sine parameters, ``surge_speed`` |
     | ``initial`` | see scenario | initial state and its ranges |

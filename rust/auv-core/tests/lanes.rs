@@ -400,3 +400,62 @@ fn rov_extreme_forces_without_a_base_end_episodes_as_on_the_scalar_path() {
     let ended = compare_on(rov(cfg, "randomized"), 20, AutoresetMode::NextStep, &every_isa());
     assert!(ended > 0);
 }
+
+/// The actuator lag and rate limit of `AUVDepth`/`AUVPitch` (time constants short
+/// enough that the lag and the limit both act within an episode).
+const REMUS_LAG: &str = r#""actuator_dynamics": {"enabled": true, "time_constant": [0.2, 0.05, 0.1],
+    "rate_limited": true, "rate_limit": [40.0, 300.0, 80.0]}"#;
+
+#[test]
+fn depth_with_actuator_dynamics_with_and_without_a_base() {
+    for (scenario, extra) in [
+        ("randomized", r#""disturbance": {"kind": "uniform"}"#),
+        ("benchmark", r#""base_controller": "ct-aftc-dzc""#),
+        (
+            "benchmark",
+            r#""base_controller": "ct", "saturation": {"enabled": true}"#,
+        ),
+        (
+            "randomized",
+            r#""base_controller": "ct-aftc", "disturbance": {"kind": "sinusoid"}"#,
+        ),
+    ] {
+        for lag in [
+            REMUS_LAG,
+            &REMUS_LAG.replace(r#""rate_limited": true"#, r#""rate_limited": false"#),
+        ] {
+            let overrides = format!("{{{lag}, {extra}}}");
+            compare_on(depth(&overrides, scenario), 80, AutoresetMode::NextStep, &every_isa());
+        }
+    }
+}
+
+#[test]
+fn pitch_with_actuator_dynamics() {
+    let overrides = format!("{{{REMUS_LAG}}}");
+    let env = PitchEnv::new(<PitchEnv as Proto>::resolve("randomized", &overrides)).unwrap();
+    compare(env, 60, AutoresetMode::NextStep);
+}
+
+#[test]
+fn rov_with_thruster_dynamics_with_and_without_a_base() {
+    let lag = r#""actuator_dynamics": {"enabled": true, "time_constant": [0.02, 0.05, 0.1, 0.2, 0.02, 0.05, 0.1, 0.2],
+        "rate_limited": true, "rate_limit": [50.0, 100.0, 200.0, 400.0, 50.0, 100.0, 200.0, 400.0]}"#;
+    for (scenario, extra) in [
+        ("randomized", r#""disturbance": {"kind": "gauss_markov"}"#),
+        ("case1", r#""base_controller": "afsmc""#),
+        ("randomized", r#""base_controller": "smc", "action_mode": "thrusters""#),
+        (
+            "benchmark",
+            r#""base_controller": "afsmc", "thrusters": {"saturate": true}"#,
+        ),
+    ] {
+        for lag in [
+            lag.to_string(),
+            lag.replace(r#""rate_limited": true"#, r#""rate_limited": false"#),
+        ] {
+            let overrides = format!("{{{lag}, {extra}}}");
+            compare_on(rov(&overrides, scenario), 60, AutoresetMode::NextStep, &every_isa());
+        }
+    }
+}

@@ -2,6 +2,7 @@
 //! reference trajectories, the disturbance and the actuator nonlinearities (generic
 //! over the channel count).
 
+pub mod actuator_dynamics;
 pub mod actuators;
 pub mod depth_reference;
 pub mod disturbance;

@@ -47,6 +47,7 @@ impl ClosedLoop {
             draw.initial_state,
             cfg.physics_dt,
             cfg.envelope.divergence_limit,
+            cfg.actuator_dynamics.process(cfg.physics_dt),
         );
         Ok(Self {
             plant,

@@ -9,7 +9,9 @@ use crate::processes::depth_reference::{ReferenceConfig, ReferenceProfile};
 use crate::sim::objective::{RewardKind, TrackingRewardConfig};
 use crate::sim::sections::{DEFAULT_CLIP, DEFAULT_DIVERGENCE_LIMIT};
 use crate::sim::{EnvelopeSection, ObservationSection, RewardSection, TaskConfig, Timing};
-use crate::vehicles::remus::actuators::{DeadZone, SaturationConfig};
+use crate::vehicles::remus::actuators::{
+    default_actuator_dynamics, ActuatorDynamicsConfig, DeadZone, SaturationConfig,
+};
 use crate::vehicles::remus::control::{BaseController, PaperAConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::params::is_hydrodynamic;
@@ -353,6 +355,8 @@ pub struct DepthConfig {
     pub dead_zone: DeadZoneConfig,
     /// Actuator saturation (before the dead zone).
     pub saturation: SaturationConfig,
+    /// Actuator lag and rate limit on [X, Z, M] (before the saturation). Default off.
+    pub actuator_dynamics: ActuatorDynamicsConfig<3>,
     /// External disturbance.
     pub disturbance: DisturbanceConfig,
     /// Depth reference.
@@ -449,6 +453,7 @@ impl DepthConfig {
             uncertainty: UncertaintyConfig::default(),
             dead_zone: DeadZoneConfig::default(),
             saturation: SaturationConfig::default(),
+            actuator_dynamics: default_actuator_dynamics(),
             disturbance: DisturbanceConfig::default(),
             reference: ReferenceConfig::default(),
             initial: InitialConfig::default(),
@@ -497,6 +502,7 @@ impl DepthConfig {
         self.validate_uncertainty()?;
         self.nominal_dead_zone_checked()?;
         check_range("dead_zone.scale_range", self.dead_zone.scale_range, 0.0)?;
+        self.actuator_dynamics.validate("actuator_dynamics.")?;
         if self.saturation.enabled {
             self.saturation.validate("saturation.")?;
         }

@@ -57,6 +57,7 @@ impl PitchLoop {
             [0.0, 0.0, pitch, i.surge, 0.0, i.pitch_rate],
             cfg.physics_dt,
             cfg.envelope.divergence_limit,
+            cfg.actuator_dynamics.process(cfg.physics_dt),
         );
         Ok(Self {
             plant,

@@ -7,7 +7,7 @@ use crate::config::{check_non_negative, check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
 use crate::sim::sections::{DEFAULT_CLIP, DEFAULT_DIVERGENCE_LIMIT};
 use crate::sim::{EnvelopeSection, ObservationSection, RewardSection, TaskConfig, Timing};
-use crate::vehicles::remus::actuators::SaturationConfig;
+use crate::vehicles::remus::actuators::{default_actuator_dynamics, ActuatorDynamicsConfig, SaturationConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
 use crate::vehicles::remus::{RemusModel, RemusParams};
@@ -230,6 +230,8 @@ pub struct PitchConfig {
     pub dead_zone: DeadZoneConfig,
     /// Actuator saturation (before the dead zone).
     pub saturation: SaturationConfig,
+    /// Actuator lag and rate limit on [X, Z, M] (before the saturation). Default off.
+    pub actuator_dynamics: ActuatorDynamicsConfig<3>,
     /// External disturbance on [X, Z, M].
     pub disturbance: DisturbanceConfig,
     /// Constant surge force X [N] held over the episode (the action is the pitch moment). Default 0.
@@ -303,6 +305,7 @@ impl PitchConfig {
             uncertainty: UncertaintyConfig::default(),
             dead_zone: DeadZoneConfig::default(),
             saturation: SaturationConfig::default(),
+            actuator_dynamics: default_actuator_dynamics(),
             disturbance: DisturbanceConfig::default(),
             surge_force: 0.0,
             action_scale: 50.0,
@@ -331,6 +334,7 @@ impl PitchConfig {
         self.uncertainty.validate_ranges()?;
         self.dead_zone.nominal().validate("dead_zone.")?;
         check_range("dead_zone.scale_range", self.dead_zone.scale_range, 0.0)?;
+        self.actuator_dynamics.validate("actuator_dynamics.")?;
         if self.saturation.enabled {
             self.saturation.validate("saturation.")?;
         }

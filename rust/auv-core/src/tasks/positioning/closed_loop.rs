@@ -140,6 +140,7 @@ impl ClosedLoop {
             draw.initial_state,
             cfg.physics_dt,
             cfg.envelope.divergence_limit,
+            cfg.actuator_dynamics.process(cfg.physics_dt),
         );
         Ok(Self {
             plant,

@@ -15,8 +15,9 @@ use crate::vehicles::rov::control::{RovBaseController, RovControllerConfig};
 use crate::vehicles::rov::disturbance::RovDisturbanceConfig;
 use crate::vehicles::rov::model::RovModel;
 use crate::vehicles::rov::params::RovParams;
-use crate::vehicles::rov::thrusters::ThrusterConfig;
+use crate::vehicles::rov::thrusters::{default_actuator_dynamics, ActuatorDynamicsConfig, ThrusterConfig};
 use crate::vehicles::rov::uncertainty::UncertaintyConfig;
+use crate::vehicles::rov::THRUSTERS;
 
 /// Named presets of [`RovConfig`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -93,6 +94,9 @@ pub struct RovConfig {
     pub uncertainty: UncertaintyConfig,
     /// Thruster geometry, dead zones and command conversion.
     pub thrusters: ThrusterConfig,
+    /// Thruster lag and rate limit on the commands u (before the limit and the dead
+    /// zones). Default off.
+    pub actuator_dynamics: ActuatorDynamicsConfig<THRUSTERS>,
     /// External disturbance d.
     pub disturbance: RovDisturbanceConfig,
     /// Pose reference.
@@ -184,6 +188,7 @@ impl RovConfig {
             plant: RovParams::default(),
             uncertainty: UncertaintyConfig::default(),
             thrusters: ThrusterConfig::default(),
+            actuator_dynamics: default_actuator_dynamics(),
             disturbance: RovDisturbanceConfig::default(),
             reference: RovReferenceConfig::default(),
             initial: InitialConfig::default(),
@@ -233,6 +238,7 @@ impl RovConfig {
         RovModel::new(&self.plant, "plant.")?;
         self.uncertainty.validate(&self.plant)?;
         self.thrusters.validate("thrusters.")?;
+        self.actuator_dynamics.validate("actuator_dynamics.")?;
         self.disturbance.validate("disturbance.")?;
         self.reference.validate("reference.")?;
         validate_scaling(&self.action, &self.residual)?;

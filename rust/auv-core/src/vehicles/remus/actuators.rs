@@ -6,6 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CoreError, CoreResult};
+pub use crate::processes::actuator_dynamics::{ActuatorDynamicsConfig, ActuatorLag};
 pub use crate::processes::actuators::Saturation;
 
 /// The REMUS dead zone on [X, Z, M] (break points [N, N, N m]).
@@ -25,6 +26,15 @@ pub fn wide_dead_zone() -> DeadZone {
         b_minus: [-6.0, -6.0, -2.5],
         b_plus: [5.0, 5.0, 2.0],
     }
+}
+
+/// The REMUS actuators' lag on [X, Z, M], off by default. Time constants 1 s: Fossen's
+/// `remus100.py` (PythonVehicleSimulator) gives its stern planes and its propeller a
+/// first-order lag of 1 s (T_delta, T_n); the generalized forces follow them, so the
+/// lag is put on the forces ([CHOICE]: linear at a fixed speed). Rate limits, when
+/// switched on: each channel's default saturation limit per second ([CHOICE]).
+pub fn default_actuator_dynamics() -> ActuatorDynamicsConfig<3> {
+    ActuatorDynamicsConfig::off([1.0; 3], SaturationConfig::default().limit)
 }
 
 /// Symmetric actuator limits |tau_i| <= limit_i, applied before the dead zone (`saturation`).

@@ -2,7 +2,7 @@
 //! (+ disturbance) -> RK4 substep. No task logic lives here.
 
 use crate::integrate::rk4;
-use crate::vehicles::remus::actuators::{DeadZone, Saturation};
+use crate::vehicles::remus::actuators::{ActuatorLag, DeadZone, Saturation};
 use crate::vehicles::remus::disturbance::RemusDisturbance;
 use crate::vehicles::remus::model::RemusField;
 use crate::vehicles::remus::{rotate_trig, RemusModel, RemusState};
@@ -31,6 +31,9 @@ pub struct ActuatedPlant {
     pub(super) divergence_limit: f64,
     /// sin and cos of the current pitch, carried from step to step (see [`ActuatedPlant::substep`]).
     pub(super) pitch_trig: (f64, f64),
+    /// The actuators' lag ahead of the saturation, if any (`actuator_dynamics`).
+    #[serde(default)]
+    pub(super) lag: Option<ActuatorLag<3>>,
 }
 
 /// Physics steps between exact re-evaluations of the carried sin/cos of the pitch.
@@ -38,6 +41,7 @@ pub(super) const TRIG_REANCHOR_STEPS: u64 = 1024;
 
 impl ActuatedPlant {
     /// A plant at `state`, t = 0.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         model: RemusModel,
         dead_zone: DeadZone,
@@ -46,6 +50,7 @@ impl ActuatedPlant {
         state: RemusState,
         dt: f64,
         divergence_limit: f64,
+        lag: Option<ActuatorLag<3>>,
     ) -> Self {
         Self {
             model,
@@ -57,6 +62,7 @@ impl ActuatedPlant {
             steps: 0,
             divergence_limit,
             pitch_trig: state[2].sin_cos(),
+            lag,
         }
     }
 
@@ -71,7 +77,13 @@ impl ActuatedPlant {
     /// total force [N, N, N m] held over it (advances the disturbance process).
     #[inline]
     pub fn actuate(&mut self, tau_command: &[f64; 3]) -> (Substep, [f64; 3]) {
-        let tau_applied = self.applied(tau_command);
+        let tau_applied = match self.lag.as_mut() {
+            Some(lag) => {
+                let lagged = lag.step(tau_command);
+                self.applied(&lagged)
+            }
+            None => self.applied(tau_command),
+        };
         let disturbance = self.sample_disturbance();
         let force = std::array::from_fn(|i| tau_applied[i] + disturbance[i]);
         (
@@ -83,7 +95,8 @@ impl ActuatedPlant {
         )
     }
 
-    /// What the actuators apply for `tau_command`: saturation, then the dead zone.
+    /// What the actuators apply for `tau_command` without a lag (or for the lag's
+    /// output): saturation, then the dead zone.
     #[inline]
     pub fn applied(&self, tau_command: &[f64; 3]) -> [f64; 3] {
         self.dead_zone.apply(&self.saturation.apply(tau_command))

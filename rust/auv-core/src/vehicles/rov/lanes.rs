@@ -113,6 +113,14 @@ pub fn substeps_lanes<L: RovLoop>(
     tallies: &mut [SubstepTally<L::Record>],
 ) {
     let n = loops.len().min(LANES).min(residuals.len()).min(tallies.len());
+    let mut lagging = 0;
+    for l in loops[..n].iter_mut() {
+        lagging += usize::from(l.plant_mut().lags());
+    }
+    if lagging != 0 && lagging != n {
+        // Plants with and without a thruster lag (only a hand-edited state mixes them).
+        return each_alone(&mut loops[..n], residuals, substeps, tallies);
+    }
     let coefficients = Coefficients::gather(loops[..n].iter_mut().map(|l| {
         let p = l.plant_mut();
         (p.model().coefficients(), p.dt(), p.divergence_limit())
@@ -138,18 +146,8 @@ pub fn substeps_lanes<L: RovLoop>(
                 group,
                 residuals: &residuals[..n],
             },
-            _ => {
-                // Bases of different shapes: env by env, as the scalar path.
-                for (lp, (r, t)) in loops[..n].iter_mut().zip(residuals.iter().zip(tallies.iter_mut())) {
-                    for _ in 0..substeps {
-                        if lp.substep_into(r, t).is_err() {
-                            t.diverged = true;
-                            break;
-                        }
-                    }
-                }
-                return;
-            }
+            // Bases of different shapes: env by env, as the scalar path.
+            _ => return each_alone(&mut loops[..n], residuals, substeps, tallies),
         }
     };
     kernel.run(AgentLanes {
@@ -157,6 +155,23 @@ pub fn substeps_lanes<L: RovLoop>(
         substeps,
         tallies: &mut tallies[..n],
     });
+}
+
+/// `substeps` physics steps of each loop alone, as the scalar path.
+fn each_alone<L: RovLoop>(
+    loops: &mut [&mut L],
+    residuals: &[L::Residual],
+    substeps: usize,
+    tallies: &mut [SubstepTally<L::Record>],
+) {
+    for (lp, (r, t)) in loops.iter_mut().zip(residuals.iter().zip(tallies.iter_mut())) {
+        for _ in 0..substeps {
+            if lp.substep_into(r, t).is_err() {
+                t.diverged = true;
+                break;
+            }
+        }
+    }
 }
 
 /// Each lane's model coefficients, physics step and divergence limit.
@@ -207,11 +222,15 @@ struct RovAgentLanes<'a, 'b, L: RovLoop> {
     x: [F64x; 8],
     /// The RK4 step's result, until the lanes that did not diverge take it.
     next: [F64x; 8],
+    /// Whether the thrusters lag: then what they apply changes at every physics step
+    /// even under a constant command.
+    lags: bool,
 }
 
 impl<'a, 'b, L: RovLoop> RovAgentLanes<'a, 'b, L> {
     fn new(loops: &'a mut [&'b mut L], commands: Commands<'a, L>, c: &'a Coefficients) -> Self {
         let zero = F64x::splat(0.0);
+        let lags = loops.first_mut().is_some_and(|l| l.plant_mut().lags());
         Self {
             loops,
             commands,
@@ -222,7 +241,14 @@ impl<'a, 'b, L: RovLoop> RovAgentLanes<'a, 'b, L> {
             c,
             x: [zero; 8],
             next: [zero; 8],
+            lags,
         }
+    }
+
+    /// Whether each step's command and thrust must be kept for the record (they change
+    /// from step to step).
+    fn varies(&self) -> bool {
+        self.lags || matches!(self.commands, Commands::Base { .. })
     }
 
     /// Lane `k` commands `command`: what its thrusters apply, into `st`.
@@ -252,7 +278,10 @@ impl<L: RovLoop> PlantLanes for RovAgentLanes<'_, '_, L> {
     fn gather(&mut self, k: usize, st: &mut StepLanes, _sinus: &mut SinusoidLanes) -> Result<Source, Diverged> {
         if let Commands::Constant(cmds) = &self.commands {
             let command = cmds[k]?;
-            self.actuate(k, command, st);
+            // With a lag the thrusters act at every physics step (`command`).
+            if !self.lags {
+                self.actuate(k, command, st);
+            }
         }
         let (last_command, last_applied) = self.loops[k].baselines();
         st.set_baselines(
@@ -268,10 +297,20 @@ impl<L: RovLoop> PlantLanes for RovAgentLanes<'_, '_, L> {
     #[inline(always)]
     fn command<S: Simd>(&mut self, simd: S, st: &mut StepLanes, live: &[bool; LANES]) -> [bool; LANES] {
         let mut bad = [false; LANES];
-        let Commands::Base { residuals, .. } = &self.commands else {
-            return bad;
+        let residuals: &[L::Residual] = match &self.commands {
+            Commands::Base { residuals, .. } => residuals,
+            Commands::Constant(cmds) => {
+                if self.lags {
+                    let cmds = *cmds;
+                    for k in 0..self.loops.len().min(LANES) {
+                        if let (true, Ok(c)) = (live[k], cmds[k]) {
+                            self.actuate(k, c, st);
+                        }
+                    }
+                }
+                return bad;
+            }
         };
-        let residuals: &[L::Residual] = residuals;
         let n = residuals.len().min(self.loops.len()).min(LANES);
         // The bases' update where due (each loop reads the state at the update, which
         // the lanes hold), then each env's command and thrusters.
@@ -350,6 +389,8 @@ impl<L: RovLoop> PlantLanes for RovAgentLanes<'_, '_, L> {
         self.loops[k].plant_mut().count_step();
         if matches!(self.commands, Commands::Base { .. }) {
             self.loops[k].saturation_seen(&self.now[k].0);
+        }
+        if self.varies() {
             self.last[k] = self.now[k];
         }
     }
@@ -357,10 +398,7 @@ impl<L: RovLoop> PlantLanes for RovAgentLanes<'_, '_, L> {
     fn record(&mut self, k: usize, st: &StepLanes) -> L::Record {
         let (command, applied) = (lane_of(&st.last_command, k), lane_of(&st.last_applied, k));
         self.loops[k].set_baselines(command, applied);
-        let (cmd, step) = match self.commands {
-            Commands::Constant(_) => self.now[k],
-            Commands::Base { .. } => self.last[k],
-        };
+        let (cmd, step) = if self.varies() { self.last[k] } else { self.now[k] };
         let step = PlantStep {
             disturbance: lane_of(&st.last_dist, k),
             in_band: st.last_band.0[k] as u32,

@@ -4,7 +4,7 @@
 use super::allocation::{Allocation, THRUSTERS};
 use super::disturbance::RovDisturbance;
 use super::model::{RovField, RovModel, RovState};
-use super::thrusters::{Saturation, ThrusterDeadZone};
+use super::thrusters::{ActuatorLag, Saturation, ThrusterDeadZone};
 use crate::integrate::rk4;
 
 /// One physics step's actuator and disturbance values.
@@ -34,6 +34,9 @@ pub struct RovPlant {
     dt: f64,
     steps: u64,
     divergence_limit: f64,
+    /// The thrusters' lag ahead of the limit, if any (`actuator_dynamics`).
+    #[serde(default)]
+    lag: Option<ActuatorLag<THRUSTERS>>,
 }
 
 impl RovPlant {
@@ -48,6 +51,7 @@ impl RovPlant {
         state: RovState,
         dt: f64,
         divergence_limit: f64,
+        lag: Option<ActuatorLag<THRUSTERS>>,
     ) -> Self {
         Self {
             model,
@@ -59,6 +63,7 @@ impl RovPlant {
             dt,
             steps: 0,
             divergence_limit,
+            lag,
         }
     }
 
@@ -84,10 +89,15 @@ impl RovPlant {
         (step, force)
     }
 
-    /// What the thrusters apply under commands `u` (the step without its disturbance).
+    /// What the thrusters apply under commands `u` (the step without its disturbance;
+    /// advances the lag, if any).
     #[inline(always)]
-    pub fn actuators(&self, u: &[f64; THRUSTERS]) -> PlantStep {
-        let u = self.saturation.apply(u);
+    pub fn actuators(&mut self, u: &[f64; THRUSTERS]) -> PlantStep {
+        let u = match self.lag.as_mut() {
+            Some(lag) => lag.step(u),
+            None => *u,
+        };
+        let u = self.saturation.apply(&u);
         let thrust_applied = self.dead_zone.apply(&u);
         PlantStep {
             thrust_applied,
@@ -112,6 +122,11 @@ impl RovPlant {
     /// The state a lane kernel advanced, already checked for divergence.
     pub(super) fn set_stepped_state(&mut self, state: RovState) {
         self.state = state;
+    }
+
+    /// Whether the thrusters lag (then what they apply changes at every physics step).
+    pub fn lags(&self) -> bool {
+        self.lag.is_some()
     }
 
     /// The bound on |state| beyond which the plant diverged.

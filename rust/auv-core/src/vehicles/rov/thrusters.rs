@@ -7,8 +7,18 @@ use serde::{Deserialize, Serialize};
 use super::allocation::{default_matrix, Allocation, THRUSTERS};
 use crate::config::{check_positive, check_range};
 use crate::error::{CoreError, CoreResult};
+pub use crate::processes::actuator_dynamics::{ActuatorDynamicsConfig, ActuatorLag};
 pub use crate::processes::actuators::Saturation;
 use crate::rng::{self, Stream};
+
+/// The thrusters' lag on their commands u, off by default. Time constant 0.05 s
+/// ([CHOICE], a T200-class thruster: MarineGym's `t200.py` lags the rotor speed with a
+/// 0.01 s time constant behind a throttle filter of gain 0.43 per control step).
+/// Rate limit, when switched on: 200 units per s, four times the default command limit
+/// per second ([CHOICE]).
+pub fn default_actuator_dynamics() -> ActuatorDynamicsConfig<THRUSTERS> {
+    ActuatorDynamicsConfig::off([0.05; THRUSTERS], [200.0; THRUSTERS])
+}
 
 /// Per-thruster dead-zone parameters (normalized units, slope about 1 N per unit).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -15,6 +15,7 @@ use super::super::control::ControlTerms;
 use super::super::plant::TRIG_REANCHOR_STEPS;
 use super::rk4::{rk4_lanes, Coefficients};
 use super::RemusLoop;
+use crate::processes::actuator_dynamics::lag_step;
 use crate::processes::actuators::{dead_zone, in_band, saturate, saturated};
 use crate::processes::disturbance::DisturbanceKind;
 use crate::sim::agent_lanes::{lane_of, pick, set_lane, Channels, PlantLanes, SinusoidLanes, Source, StepLanes};
@@ -61,11 +62,27 @@ pub(super) struct RemusLanes<'a, 'b, L: RemusLoop> {
     saturated: [F64x; 3],
     inputs: LaneInputs,
     updated: [bool; LANES],
+    /// The actuators' lag, when the plants have one: then what they apply changes at
+    /// every physics step even under a constant command.
+    lag: Option<LagLanes>,
+}
+
+/// Each lane's actuator lag ([`ActuatorLag`](crate::processes::actuator_dynamics::ActuatorLag)).
+#[derive(Default)]
+struct LagLanes {
+    gain: [F64x; 3],
+    max_step: [F64x; 3],
+    output: [F64x; 3],
 }
 
 impl<'a, 'b, L: RemusLoop> RemusLanes<'a, 'b, L> {
+    /// The lanes of `loops`, whose plants all have an actuator lag or none do.
     pub(super) fn new(loops: &'a mut [&'b mut L], commands: Commands<'a, L::Residual>, c: &'a Coefficients) -> Self {
         let (zero, one) = (F64x::splat(0.0), F64x::splat(1.0));
+        let lag = loops
+            .first_mut()
+            .is_some_and(|l| l.plant_mut().lag.is_some())
+            .then(LagLanes::default);
         Self {
             loops,
             commands,
@@ -82,6 +99,7 @@ impl<'a, 'b, L: RemusLoop> RemusLanes<'a, 'b, L> {
             saturated: [zero; 3],
             inputs: LaneInputs::default(),
             updated: [false; LANES],
+            lag,
         }
     }
 }
@@ -109,6 +127,7 @@ impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
                     .iter()
                     .filter(|&&i| p.dead_zone().in_band(&cmd, i))
                     .count() as u32;
+                // With a lag, what is applied follows at every physics step (`command`).
                 st.set_command(k, &cmd, &p.applied(&cmd), band);
             }
             Commands::Base { residuals, .. } => {
@@ -133,6 +152,11 @@ impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
         let p = self.loops[k].plant_mut();
         self.x.gather_lane(k, &p.state);
         (self.trig.0 .0[k], self.trig.1 .0[k]) = p.pitch_trig;
+        if let (Some(lanes), Some(l)) = (self.lag.as_mut(), p.lag.as_ref()) {
+            lanes.gain.gather_lane(k, &l.gain);
+            lanes.max_step.gather_lane(k, &l.max_step);
+            lanes.output.gather_lane(k, &l.output);
+        }
         let limits = p.saturation().limits();
         for i in 0..3 {
             if let Some(l) = limits {
@@ -154,7 +178,19 @@ impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
     #[inline(always)]
     fn command<S: Simd>(&mut self, simd: S, st: &mut StepLanes, live: &[bool; LANES]) -> [bool; LANES] {
         let mut bad = [false; LANES];
+        // Only the lag needs the live lanes (it advances in those alone).
+        let mut live_mask = F64x::splat(0.0);
+        if self.lag.is_some() {
+            for k in 0..LANES {
+                live_mask.0[k] = if live[k] { 1.0 } else { 0.0 };
+            }
+        }
         let Commands::Base { base, residuals } = &mut self.commands else {
+            if self.lag.is_some() {
+                for ch in 0..V::<S>::CHUNKS {
+                    self.actuate(simd, ch, st, &live_mask);
+                }
+            }
             return bad;
         };
         // The bases' update where due, then the command through the actuators.
@@ -190,7 +226,7 @@ impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
             }
         }
         for ch in 0..V::<S>::CHUNKS {
-            self.actuate(simd, ch, st);
+            self.actuate(simd, ch, st, &live_mask);
         }
         for k in 0..n {
             // A non-finite command ends the episode as diverged (`held_command`).
@@ -272,6 +308,9 @@ impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
         if let Some((carrier, samples)) = carrier {
             p.disturbance.set_sinusoid_carrier(carrier, samples);
         }
+        if let (Some(lanes), Some(l)) = (self.lag.as_ref(), p.lag.as_mut()) {
+            lanes.output.scatter_lane(k, &mut l.output);
+        }
         if let Commands::Base { base, .. } = &self.commands {
             if self.updated[k] {
                 let mut terms = ControlTerms::default();
@@ -291,26 +330,67 @@ impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
 }
 
 impl<L: RemusLoop> RemusLanes<'_, '_, L> {
-    /// The command of register `chunk` (held base terms plus the residual force), what
-    /// the actuators apply (`Saturation::apply`, then `DeadZone::apply`) and its
-    /// channels in the dead band (`DeadZone::in_band`), for finite commands.
+    /// The command of register `chunk` (held base terms plus the residual force, or
+    /// the constant command), the lag's output where there is one (`ActuatorLag::step`,
+    /// advanced in the live lanes whose command is finite, as the scalar path does
+    /// only for those), what the actuators apply (`Saturation::apply`, then
+    /// `DeadZone::apply`) and the command's channels in the dead band (`DeadZone::in_band`).
     #[inline(always)]
-    fn actuate<S: Simd>(&self, simd: S, chunk: usize, st: &mut StepLanes) {
-        let mut band = V::splat(simd, 0.0);
+    fn actuate<S: Simd>(&mut self, simd: S, chunk: usize, st: &mut StepLanes, live: &F64x) {
+        let zero = V::splat(simd, 0.0);
+        let base = matches!(self.commands, Commands::Base { .. });
+        let mut command = [zero; 3];
         for i in 0..3 {
-            let command = V::load(simd, &self.held.total[i], chunk) + V::load(simd, &self.force[i], chunk);
-            let t = saturate(command, V::load(simd, &self.limit[i], chunk));
+            command[i] = if base {
+                V::load(simd, &self.held.total[i], chunk) + V::load(simd, &self.force[i], chunk)
+            } else {
+                V::load(simd, &st.command[i], chunk)
+            };
+        }
+        let input = match self.lag.as_mut() {
+            Some(lag) => lag.advance(simd, chunk, &command, live),
+            None => command,
+        };
+        let mut band = zero;
+        for i in 0..3 {
+            let t = saturate(input[i], V::load(simd, &self.limit[i], chunk));
             let (bm, bp) = (
                 V::load(simd, &self.b_minus[i], chunk),
                 V::load(simd, &self.b_plus[i], chunk),
             );
             let applied = dead_zone(t, bm, bp);
             if L::BAND_CHANNELS.contains(&i) {
-                band = band + in_band(command, bm, bp);
+                band = band + in_band(command[i], bm, bp);
             }
-            command.store(&mut st.command[i], chunk);
+            command[i].store(&mut st.command[i], chunk);
             applied.store(&mut st.applied[i], chunk);
         }
         band.store(&mut st.band, chunk);
+    }
+}
+
+impl LagLanes {
+    /// The lag's output of register `chunk` after this physics step under `command`,
+    /// advanced in the `live` lanes whose command is finite in every channel (the
+    /// scalar path steps the lag only for those).
+    #[inline(always)]
+    fn advance<S: Simd>(&mut self, simd: S, chunk: usize, command: &[V<S>; 3], live: &F64x) -> [V<S>; 3] {
+        let (zero, one, inf) = (V::splat(simd, 0.0), V::splat(simd, 1.0), V::splat(simd, f64::INFINITY));
+        let mut advance = V::load(simd, live, chunk);
+        for c in command {
+            // |x| < inf: finite (NaN compares false).
+            advance = advance * c.abs().lt(inf).select(one, zero);
+        }
+        let mut out = [zero; 3];
+        for i in 0..3 {
+            let y = V::load(simd, &self.output[i], chunk);
+            let (gain, max_step) = (
+                V::load(simd, &self.gain[i], chunk),
+                V::load(simd, &self.max_step[i], chunk),
+            );
+            out[i] = advance.select_zero(y, lag_step(y, command[i], gain, max_step));
+            out[i].store(&mut self.output[i], chunk);
+        }
+        out
     }
 }

@@ -105,6 +105,14 @@ pub fn substeps_lanes<L: RemusLoop>(
     tallies: &mut [SubstepTally<CommandRecord<3>>],
 ) {
     let n = loops.len().min(LANES).min(residuals.len()).min(tallies.len());
+    let mut lagged = 0;
+    for l in loops[..n].iter_mut() {
+        lagged += usize::from(l.plant_mut().lag.is_some());
+    }
+    if lagged != 0 && lagged != n {
+        // Plants with and without an actuator lag (only a hand-edited state mixes them).
+        return each_alone(&mut loops[..n], residuals, substeps, tallies);
+    }
     let coefficients = Coefficients::gather(loops[..n].iter_mut().map(|l| {
         let p = l.plant_mut();
         (p.model.coefficients(), p.dt, p.divergence_limit)
@@ -146,7 +154,17 @@ pub fn substeps_lanes<L: RemusLoop>(
         }
     }
     // A group that mixes bases of different shapes (a hand-edited state) steps env by env.
-    for (lp, (r, t)) in loops[..n].iter_mut().zip(residuals.iter().zip(tallies.iter_mut())) {
+    each_alone(&mut loops[..n], residuals, substeps, tallies);
+}
+
+/// `substeps` physics steps of each loop alone, as the scalar path.
+fn each_alone<L: RemusLoop>(
+    loops: &mut [&mut L],
+    residuals: &[L::Residual],
+    substeps: usize,
+    tallies: &mut [SubstepTally<CommandRecord<3>>],
+) {
+    for (lp, (r, t)) in loops.iter_mut().zip(residuals.iter().zip(tallies.iter_mut())) {
         for _ in 0..substeps {
             match lp.substep(r) {
                 Ok(rec) => t.add(rec),
