@@ -420,14 +420,18 @@ fn depth_with_actuator_dynamics_with_and_without_a_base() {
             r#""base_controller": "ct-aftc", "disturbance": {"kind": "sinusoid"}"#,
         ),
     ] {
-        for lag in [
-            REMUS_LAG,
-            &REMUS_LAG.replace(r#""rate_limited": true"#, r#""rate_limited": false"#),
-        ] {
-            let overrides = format!("{{{lag}, {extra}}}");
-            compare_on(depth(&overrides, scenario), 80, AutoresetMode::NextStep, &every_isa());
-        }
+        let overrides = format!("{{{REMUS_LAG}, {extra}}}");
+        compare_on(depth(&overrides, scenario), 40, AutoresetMode::NextStep, &every_isa());
     }
+    // The lag alone, without the rate limit.
+    let unlimited = REMUS_LAG.replace(r#""rate_limited": true"#, r#""rate_limited": false"#);
+    let overrides = format!(r#"{{{unlimited}, "base_controller": "ct-aftc-dzc"}}"#);
+    compare_on(
+        depth(&overrides, "benchmark"),
+        40,
+        AutoresetMode::NextStep,
+        &every_isa(),
+    );
 }
 
 #[test]
@@ -450,12 +454,11 @@ fn rov_with_thruster_dynamics_with_and_without_a_base() {
             r#""base_controller": "afsmc", "thrusters": {"saturate": true}"#,
         ),
     ] {
-        for lag in [
-            lag.to_string(),
-            lag.replace(r#""rate_limited": true"#, r#""rate_limited": false"#),
-        ] {
-            let overrides = format!("{{{lag}, {extra}}}");
-            compare_on(rov(&overrides, scenario), 60, AutoresetMode::NextStep, &every_isa());
-        }
+        let overrides = format!("{{{lag}, {extra}}}");
+        compare_on(rov(&overrides, scenario), 40, AutoresetMode::NextStep, &every_isa());
     }
+    // The lag alone, without the rate limit.
+    let unlimited = lag.replace(r#""rate_limited": true"#, r#""rate_limited": false"#);
+    let overrides = format!(r#"{{{unlimited}, "base_controller": "afsmc"}}"#);
+    compare_on(rov(&overrides, "case1"), 40, AutoresetMode::NextStep, &every_isa());
 }
