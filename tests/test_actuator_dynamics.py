@@ -85,19 +85,13 @@ def test_the_lagged_env_passes_the_checkers_and_changes_the_trajectory(env_id):
 
 @pytest.mark.parametrize("kernel", ["auto", "portable", "scalar"])
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_the_native_vector_env_matches_single_envs_with_the_lag_on(env_id, kernel):
+def test_the_native_vector_env_matches_single_envs_with_the_lag_on(env_id, kernel, assert_same_vector_reset,
+                                                                  run_vector_pair):
     cfg = lagged_config(env_id)
     native = gym.make_vec(env_id, num_envs=5, vectorization_mode="vector_entry_point", kernel=kernel, **cfg)
     reference = SyncVectorEnv([lambda: gym.make(env_id, **cfg) for _ in range(5)])
-    a, _ = native.reset(seed=11)
-    b, _ = reference.reset(seed=11)
-    np.testing.assert_array_equal(a, b)
-    rng = np.random.default_rng(0)
-    for _ in range(15):
-        action = rng.uniform(-1, 1, native.action_space.shape).astype(np.float32)
-        out_a, out_b = native.step(action), reference.step(action)
-        for x, y in zip(out_a[:4], out_b[:4]):
-            np.testing.assert_array_equal(x, y)
+    assert_same_vector_reset(native.reset(seed=11), reference.reset(seed=11))
+    run_vector_pair(native, reference, n_steps=15)  # observations, rewards, flags and info
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
