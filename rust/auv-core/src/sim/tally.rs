@@ -3,6 +3,7 @@
 //! record), and the reference substep loop that fills them. The scalar path and every
 //! lane kernel add records through [`SubstepTally::add`], so both sum in one order.
 
+use super::plant::Diverged;
 use super::task::{StepRecord, Task, MAX_ACTION};
 
 /// What the physics steps of one agent step reported so far.
@@ -60,8 +61,29 @@ pub fn run_each<T: Task>(
     substeps: usize,
     tallies: &mut [SubstepTally<T::Record>],
 ) {
+    each_alone(loops, residuals, substeps, tallies, |lp, r, t| {
+        T::substep(lp, r).map(|rec| t.add(rec))
+    });
+}
+
+/// `substeps` physics steps of each loop with its residual, one loop after the other,
+/// each stopped at its divergence: `step` takes one physics step of a loop and adds
+/// its record to the tally. The reference loop, and the lane drivers' fallback for
+/// groups that cannot step in lanes.
+pub fn each_alone<L, R, Rec>(
+    loops: &mut [&mut L],
+    residuals: &[R],
+    substeps: usize,
+    tallies: &mut [SubstepTally<Rec>],
+    mut step: impl FnMut(&mut L, &R, &mut SubstepTally<Rec>) -> Result<(), Diverged>,
+) {
     for ((lp, r), t) in loops.iter_mut().zip(residuals).zip(tallies.iter_mut()) {
-        run_substeps::<T>(lp, r, substeps, t);
+        for _ in 0..substeps {
+            if step(lp, r, t).is_err() {
+                t.diverged = true;
+                break;
+            }
+        }
     }
 }
 

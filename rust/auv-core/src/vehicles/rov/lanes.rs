@@ -27,6 +27,7 @@ use crate::sim::agent_lanes::{
 use crate::sim::lane_group::LaneGroup;
 use crate::sim::real::{LaneStore, RegStore};
 use crate::sim::simd::{F64x, Kernel, LANES, V};
+use crate::sim::tally;
 use crate::sim::{Diverged, StepRecord, SubstepTally};
 
 /// An ROV closed loop as the lane driver runs it: one physics step is `begin` (the
@@ -164,14 +165,7 @@ fn each_alone<L: RovLoop>(
     substeps: usize,
     tallies: &mut [SubstepTally<L::Record>],
 ) {
-    for (lp, (r, t)) in loops.iter_mut().zip(residuals.iter().zip(tallies.iter_mut())) {
-        for _ in 0..substeps {
-            if lp.substep_into(r, t).is_err() {
-                t.diverged = true;
-                break;
-            }
-        }
-    }
+    tally::each_alone(loops, residuals, substeps, tallies, |lp, r, t| lp.substep_into(r, t));
 }
 
 /// Each lane's model coefficients, physics step and divergence limit.

@@ -22,6 +22,7 @@ use super::plant::{ActuatedPlant, Substep};
 use crate::sim::agent_lanes::AgentLanes;
 use crate::sim::lane_group::LaneGroup;
 use crate::sim::simd::{Kernel, LANES};
+use crate::sim::tally;
 use crate::sim::{CommandRecord, Diverged, SubstepTally};
 use agent_step::{Commands, RemusLanes};
 use rk4::Coefficients;
@@ -164,15 +165,7 @@ fn each_alone<L: RemusLoop>(
     substeps: usize,
     tallies: &mut [SubstepTally<CommandRecord<3>>],
 ) {
-    for (lp, (r, t)) in loops.iter_mut().zip(residuals.iter().zip(tallies.iter_mut())) {
-        for _ in 0..substeps {
-            match lp.substep(r) {
-                Ok(rec) => t.add(rec),
-                Err(Diverged) => {
-                    t.diverged = true;
-                    break;
-                }
-            }
-        }
-    }
+    tally::each_alone(loops, residuals, substeps, tallies, |lp, r, t| {
+        lp.substep(r).map(|rec| t.add(rec))
+    });
 }
