@@ -69,7 +69,7 @@ pub trait PlantLanes {
     /// Lane `k`'s last completed step's record from `st`, with its loop's baselines set.
     fn record(&mut self, k: usize, st: &StepLanes) -> Self::Record;
     /// Lane `k`'s state and processes back to its loop (a sinusoid's carrier and samples).
-    fn scatter(&mut self, k: usize, st: &StepLanes, carrier: Option<((f64, f64), u64)>);
+    fn scatter(&mut self, k: usize, carrier: Option<((f64, f64), u64)>);
 }
 
 /// One agent step of up to [`LANES`] loops.
@@ -363,7 +363,7 @@ impl<P: PlantLanes> LaneOp for AgentLanes<'_, P> {
             }
             let carrier = (source[k] == Source::Sinusoid)
                 .then(|| ((sinus.carrier.0 .0[k], sinus.carrier.1 .0[k]), sinus.samples[k]));
-            plant.scatter(k, &st, carrier);
+            plant.scatter(k, carrier);
             st.tally(k, done[k], &mut tallies[k], P::DISTURBANCE);
             if done[k] > 0 {
                 tallies[k].last = Some(plant.record(k, &st));

@@ -401,7 +401,7 @@ impl<L: RovLoop> PlantLanes for RovAgentLanes<'_, '_, L> {
         L::record_of(&cmd, &step, st.last_command_change.0[k], st.last_applied_change.0[k])
     }
 
-    fn scatter(&mut self, k: usize, _st: &StepLanes, _carrier: Option<((f64, f64), u64)>) {
+    fn scatter(&mut self, k: usize, _carrier: Option<((f64, f64), u64)>) {
         let mut state = RovState::default();
         self.x.scatter_lane(k, &mut state);
         let lp = &mut self.loops[k];

@@ -300,7 +300,7 @@ impl<L: RemusLoop> PlantLanes for RemusLanes<'_, '_, L> {
         }
     }
 
-    fn scatter(&mut self, k: usize, _st: &StepLanes, carrier: Option<((f64, f64), u64)>) {
+    fn scatter(&mut self, k: usize, carrier: Option<((f64, f64), u64)>) {
         let lp = &mut self.loops[k];
         let p = lp.plant_mut();
         self.x.scatter_lane(k, &mut p.state);
