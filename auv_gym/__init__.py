@@ -26,6 +26,7 @@ from auv_gym.errors import (
     ConfigError,
     ConfigTypeError,
     ResetNeededError,
+    StateError,
     UnknownConfigKeyError,
 )
 
@@ -81,6 +82,7 @@ __all__ = [
     "ConfigError",
     "ConfigTypeError",
     "ResetNeededError",
+    "StateError",
     "UnknownConfigKeyError",
     "__version__",
     "default_config",

@@ -14,6 +14,7 @@ __all__ = [
     "ConfigError",
     "UnknownConfigKeyError",
     "ConfigTypeError",
+    "StateError",
     "ActionError",
     "ActionTypeError",
     "ResetNeededError",
@@ -50,6 +51,13 @@ class ConfigError(AuvGymError, ValueError):
 
 class UnknownConfigKeyError(ConfigError):
     """A configuration key that no parameter knows (typos included)."""
+
+
+class StateError(ConfigError):
+    """A saved state (a pickle, ``get_state``) that cannot be restored: another format
+    version, or a value that its configuration, its episode seed or its own
+    invariants rule out. ``field`` is the path in the state, e.g.
+    ``"state.episode.lp.plant.state[2]"``."""
 
 
 class ConfigTypeError(AuvGymError, TypeError):

@@ -15,6 +15,10 @@ pub enum CoreError {
     /// A well-typed value that is physically or logically invalid.
     #[error("invalid configuration value for `{field}`: {reason}")]
     Config { field: String, reason: String },
+    /// A saved state that cannot be restored: from another format version, or with a
+    /// value its configuration, its episode seed or its own invariants rule out.
+    #[error("invalid saved state at `{field}`: {reason}")]
+    State { field: String, reason: String },
     /// An action that cannot be applied (wrong length, NaN or inf).
     #[error("invalid action: {reason}")]
     Action { reason: String },

@@ -192,32 +192,34 @@ fn non_finite_base_commands_end_episodes_as_on_the_scalar_path() {
 }
 
 /// Batches of `proto` on the scalar path and the lane kernel, reset alike, then
-/// restored from the scalar one's state as `edit` changes it; stepped `steps` times,
-/// their states compared after each step. Returns the lane batch's final state.
-fn compare_edited<E: EnvCore + serde::Serialize + serde::de::DeserializeOwned>(
+/// restored from the scalar one's state with env `i` replaced by the same-seeded env
+/// of `other` (another configuration: a group the lane kernel must split); stepped
+/// `steps` times, their states compared after each step. Returns the lane batch's
+/// final state.
+fn compare_mixed<E: EnvCore + serde::Serialize + serde::de::DeserializeOwned>(
     proto: E,
-    edit: impl Fn(&mut serde_json::Value),
-    same_config: impl Fn(&E, &E) -> bool + Copy,
+    other: E,
+    i: usize,
     steps: usize,
 ) -> serde_json::Value
 where
     E::Info: serde::Serialize + serde::de::DeserializeOwned,
 {
     let a = proto.action_dim();
-    let mut batches: Vec<Batch<E>> = [None, Some(Kernel::detect())]
-        .into_iter()
-        .map(|kernel| {
-            let mut b = Batch::new(proto.clone(), LANES, AutoresetMode::NextStep, None, 1).unwrap();
-            b.set_kernel(kernel);
-            b.reset(&(0..LANES as u64).map(Some).collect::<Vec<_>>(), None).unwrap();
-            b
-        })
-        .collect();
+    let seeds: Vec<Option<u64>> = (0..LANES as u64).map(Some).collect();
+    let batch_of = |proto: &E, kernel: Option<Kernel>| {
+        let mut b = Batch::new(proto.clone(), LANES, AutoresetMode::NextStep, None, 1).unwrap();
+        b.set_kernel(kernel);
+        b.reset(&seeds, None).unwrap();
+        b
+    };
+    let mut batches = [batch_of(&proto, None), batch_of(&proto, Some(Kernel::detect()))];
     let mut state: serde_json::Value = serde_json::from_str(&batches[0].state_json().unwrap()).unwrap();
-    edit(&mut state);
-    let edited = state.to_string();
+    let others: serde_json::Value = serde_json::from_str(&batch_of(&other, None).state_json().unwrap()).unwrap();
+    state["envs"][i] = others["envs"][i].clone();
+    let mixed = state.to_string();
     for b in batches.iter_mut() {
-        b.set_state_json(&edited, same_config).unwrap();
+        b.set_state_json(&mixed, |_, _| true).unwrap();
     }
     for k in 0..steps {
         let act = actions(k, LANES, a);
@@ -235,80 +237,70 @@ where
 
 #[test]
 fn an_rov_group_with_a_base_of_another_shape_updates_it_alone() {
-    // Env 5's AFSMC, restored from a hand-edited state, has 3 sets per channel: not
-    // a member of the others' lane group, so it updates alone.
+    // Env 5's AFSMC has 3 sets per channel: not a member of the others' lane group,
+    // so it updates alone.
     let proto = rov(r#"{"base_controller": "afsmc"}"#, "case1");
-    let edit = |state: &mut serde_json::Value| {
-        for tsk in state[5][0]["episode"]["lp"]["base"]["controller"]["fuzzy"]
-            .as_array_mut()
-            .unwrap()
-        {
-            tsk["centers"] = serde_json::json!([-1.0, 0.0, 1.0]);
-            tsk["d_hat"] = serde_json::json!([0.0, 0.0, 0.0]);
-            tsk["psi"] = serde_json::json!([0.0, 0.0, 0.0]);
-        }
-    };
-    let after = compare_edited(proto, edit, |x, y| x.config() == y.config(), 30);
-    let centers = &after[5][0]["episode"]["lp"]["base"]["controller"]["fuzzy"][0]["centers"];
-    assert_eq!(centers.as_array().map(Vec::len), Some(3), "the edit took");
-}
-
-#[test]
-fn an_rov_base_with_descending_centres_in_a_hand_edited_state_steps_in_lanes_as_alone() {
-    // The configuration checks ascending centres; a state edited to reverse them runs
-    // the same generic memberships in lanes and alone, so it stays in its lane group.
-    let proto = rov(r#"{"base_controller": "afsmc"}"#, "case1");
-    let edit = |state: &mut serde_json::Value| {
-        for tsk in state[3][0]["episode"]["lp"]["base"]["controller"]["fuzzy"]
-            .as_array_mut()
-            .unwrap()
-        {
-            let mut c: Vec<f64> = tsk["centers"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_f64().unwrap())
-                .collect();
-            c.reverse();
-            tsk["centers"] = serde_json::json!(c);
-        }
-    };
-    compare_edited(proto, edit, |x, y| x.config() == y.config(), 30);
-}
-
-#[test]
-fn a_depth_base_with_descending_centres_in_a_hand_edited_state_steps_in_lanes_as_alone() {
-    // Reversed centres (which the configuration rejects) neither panic nor change the
-    // bits: the generic basis leaves an input unclamped alone and in lanes alike.
-    let proto = depth(r#"{"base_controller": "ct-aftc-dzc"}"#, "randomized");
-    let edit = |state: &mut serde_json::Value| {
-        let centers = &mut state[4][0]["episode"]["lp"]["base"]["controller"]["aftc"]["grid"]["centers"][1];
-        let mut c: Vec<f64> = centers
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
-        c.reverse();
-        *centers = serde_json::json!(c);
-    };
-    compare_edited(proto, edit, |x, y| x.config() == y.config(), 30);
+    let other = rov(
+        r#"{"base_controller": "afsmc", "controller": {"centers": [-1.0, 0.0, 1.0]}}"#,
+        "case1",
+    );
+    let after = compare_mixed(proto, other, 5, 30);
+    let centers = &after["envs"][5][0]["episode"]["lp"]["base"]["controller"]["fuzzy"][0]["centers"];
+    assert_eq!(centers.as_array().map(Vec::len), Some(3), "the mix took");
 }
 
 #[test]
 fn a_group_with_a_base_of_another_shape_steps_plant_by_plant() {
-    // Env 2's controller, restored from a hand-edited state, has a 16 x 5 grid: beyond
-    // the lane buffers, so it updates alone and its group leaves the whole-step kernel.
+    // Env 2's controller has a 3 x 5 grid, the others 5 x 5: a group of mixed shapes
+    // leaves the whole-step kernel and steps env by env.
     let proto = depth(r#"{"base_controller": "ct-aftc-dzc"}"#, "randomized");
-    let edit = |state: &mut serde_json::Value| {
-        let aftc = &mut state[2][0]["episode"]["lp"]["base"]["controller"]["aftc"];
-        aftc["grid"]["centers"][0] = serde_json::json!((0..16).map(|i| f64::from(i) / 4.0 - 2.0).collect::<Vec<_>>());
-        aftc["theta"] = serde_json::json!(vec![0.0; 80]);
-        aftc["xi"] = serde_json::json!(vec![0.0; 80]);
-    };
-    let after = compare_edited(proto, edit, |x, y| x.config() == y.config(), 40);
-    let theta = &after[2][0]["episode"]["lp"]["base"]["controller"]["aftc"]["theta"];
-    assert_eq!(theta.as_array().map(Vec::len), Some(80), "the edit took");
+    let other = depth(
+        r#"{"base_controller": "ct-aftc-dzc", "controller": {"trajectory": {"centers_e": [-1.0, 0.0, 1.0]}}}"#,
+        "randomized",
+    );
+    let after = compare_mixed(proto, other, 2, 40);
+    let theta = &after["envs"][2][0]["episode"]["lp"]["base"]["controller"]["aftc"]["theta"];
+    assert_eq!(theta.as_array().map(Vec::len), Some(15), "the mix took");
+}
+
+#[test]
+fn hand_edited_descending_centres_are_refused_on_restore() {
+    // The configuration requires ascending centres; a state edited to reverse them is
+    // refused, for either vehicle.
+    fn reversed(v: &mut serde_json::Value) {
+        let mut x: Vec<f64> = v.as_array().unwrap().iter().map(|c| c.as_f64().unwrap()).collect();
+        x.reverse();
+        *v = serde_json::json!(x);
+    }
+    fn refused<E: EnvCore + serde::Serialize + serde::de::DeserializeOwned>(
+        proto: E,
+        path: &str,
+        field: &str,
+        same_config: impl Fn(&E, &E) -> bool,
+    ) where
+        E::Info: serde::Serialize + serde::de::DeserializeOwned,
+    {
+        let mut b = Batch::new(proto, 4, AutoresetMode::NextStep, None, 1).unwrap();
+        b.reset(&[Some(1); 4], None).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&b.state_json().unwrap()).unwrap();
+        reversed(v.pointer_mut(path).unwrap());
+        match b.set_state_json(&v.to_string(), same_config) {
+            Err(auv_core::CoreError::State { field: f, .. }) => assert!(f.starts_with(field), "{f}"),
+            other => panic!("{other:?}"),
+        }
+    }
+    refused(
+        rov(r#"{"base_controller": "afsmc"}"#, "case1"),
+        "/envs/3/0/episode/lp/base/controller/fuzzy/0/centers",
+        "state.envs[3].episode.lp.base.controller.fuzzy[0].centers",
+        |x, y| x.config() == y.config(),
+    );
+    refused(
+        depth(r#"{"base_controller": "ct-aftc-dzc"}"#, "randomized"),
+        "/envs/2/0/episode/lp/base/controller/aftc/grid/centers/1",
+        "state.envs[2].episode.lp.base.controller.aftc.grid.centers[1]",
+        |x, y| x.config() == y.config(),
+    );
 }
 
 #[test]

@@ -12,6 +12,7 @@ pub fn to_py_err(err: CoreError) -> PyErr {
         CoreError::ConfigType { field, .. } => ("ConfigTypeError", Some(field.clone())),
         CoreError::Config { field, .. } => ("ConfigError", Some(field.clone())),
         CoreError::Policy { field, .. } => ("ConfigError", Some(field.clone())),
+        CoreError::State { field, .. } => ("StateError", Some(field.clone())),
         CoreError::Action { .. } => ("ActionError", None),
         CoreError::ResetNeeded | CoreError::EpisodeOver | CoreError::BatchEnvOver { .. } => ("ResetNeededError", None),
     };

@@ -1,7 +1,7 @@
 //! What the binding needs from each env kind, and the two macros that generate the
 //! single-env and batch Python classes from it, so every env gets the same surface.
 
-use auv_core::sim::{Env, EnvInfo, InfoFields, Task, TaskConfig, Value, MAX_ACTION};
+use auv_core::sim::{restore, Env, EnvInfo, InfoFields, Task, TaskConfig, Value, MAX_ACTION};
 use auv_core::{CoreError, CoreResult, EnvCore};
 use numpy::{PyArray1, PyReadonlyArray1};
 
@@ -107,27 +107,22 @@ pub(crate) fn default_config_json<T: Task>(scenario: &str) -> CoreResult<String>
     config_to_json(&T::resolve_config(scenario, "{}")?)
 }
 
-/// The whole env, mid-episode state and RNG positions included, as JSON.
+/// The whole env, mid-episode state and RNG positions included, as JSON with its
+/// format version.
 pub(crate) fn env_state<E: NativeEnv>(env: &E) -> CoreResult<String>
 where
     E::Info: serde::Serialize + serde::de::DeserializeOwned,
 {
-    serde_json::to_string(env).map_err(|e| CoreError::config("<state>", e.to_string()))
+    restore::save(env)
 }
 
-/// An env restored from [`env_state`]; it must match `current`'s configuration.
+/// An env restored from [`env_state`]: it must match `current`'s configuration and
+/// pass the core's checks of a restored state ([`restore::load`]).
 pub(crate) fn restore_env<E: NativeEnv>(current: &E, state: &str) -> CoreResult<E>
 where
     E::Info: serde::Serialize + serde::de::DeserializeOwned,
 {
-    let env: E = serde_json::from_str(state).map_err(|e| CoreError::config("<state>", e.to_string()))?;
-    if !env.same_config(current) {
-        return Err(CoreError::config(
-            "<state>",
-            "was saved from an env with another configuration",
-        ));
-    }
-    Ok(env)
+    restore::load(state, |env: &E| env.same_config(current))
 }
 
 /// The action in a 1-D float64 or float32 array, copied into `buf` (any length is

@@ -68,7 +68,8 @@ impl<const N: usize> ActuatorDynamicsConfig<N> {
             max_step: if self.rate_limited {
                 self.rate_limit.map(|r| r * dt)
             } else {
-                [f64::INFINITY; N]
+                // The largest finite value, not infinity: JSON (a saved state) has no infinity.
+                [f64::MAX; N]
             },
             output: [0.0; N],
         })
@@ -81,7 +82,7 @@ pub struct ActuatorLag<const N: usize> {
     /// 1 - exp(-dt / T) per channel.
     #[serde(with = "crate::serde_array")]
     pub gain: [f64; N],
-    /// The largest change per physics step (rate limit times dt; infinite without one).
+    /// The largest change per physics step (rate limit times dt; f64::MAX without one).
     #[serde(with = "crate::serde_array")]
     pub max_step: [f64; N],
     /// The output y, what the saturation and the dead zone receive.

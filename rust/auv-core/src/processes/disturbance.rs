@@ -108,6 +108,21 @@ impl<const N: usize> Disturbance<N> {
         }
     }
 
+    /// The invariant of a restored process (`field` is its path): a sinusoid's carried
+    /// sin and cos agree with its time (`samples` physics steps of `dt`).
+    pub fn check_restored(&self, dt: f64, field: &str) -> crate::error::CoreResult<()> {
+        if self.kind != DisturbanceKind::Sinusoid {
+            return Ok(());
+        }
+        let (s, c) = (self.frequency * self.samples as f64 * dt).sin_cos();
+        crate::sim::restore::check_close(
+            &format!("{field}.carrier"),
+            &[self.carrier.0, self.carrier.1],
+            &[s, c],
+            1e-6,
+        )
+    }
+
     /// The force held over the physics step that starts at time `t` [s]; advances the
     /// process. Samples must come once per physics step, in order (t = k dt).
     #[inline]

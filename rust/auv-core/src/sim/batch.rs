@@ -7,6 +7,7 @@ use rayon::prelude::*;
 use crate::error::{CoreError, CoreResult};
 use crate::sim::env_core::{EnvCore, StepOutcome};
 use crate::sim::outputs::{write_f32, Outputs};
+use crate::sim::restore;
 use crate::sim::simd::{Kernel, LANES};
 
 /// When an ended episode is reset (Gymnasium's `AutoresetMode`).
@@ -164,37 +165,80 @@ impl<E: EnvCore> Batch<E> {
         self.envs.iter().map(|(_, s)| s)
     }
 
-    /// Every env with its latest results, as JSON (for pickling mid-episode).
+    /// Every env with its latest results, as JSON with the format version (for
+    /// pickling mid-episode).
     pub fn state_json(&self) -> CoreResult<String>
     where
         E: serde::Serialize,
         E::Info: serde::Serialize,
     {
-        serde_json::to_string(&self.envs).map_err(|e| CoreError::config("<state>", e.to_string()))
+        let envs = restore::to_tree(&self.envs, "state.envs")?;
+        restore::to_versioned_json(serde_json::json!({ "envs": envs }))
     }
 
     /// Restores a state from [`state_json`](Self::state_json) of a batch with the same
-    /// configuration and size; the batch is unchanged on error.
+    /// configuration and size (format version 0, a bare list of envs, too). Every env is
+    /// checked ([`EnvCore::check_restored`]) and so is its slot; the batch is unchanged
+    /// on error.
     pub fn set_state_json(&mut self, state: &str, same_config: impl Fn(&E, &E) -> bool) -> CoreResult<()>
     where
         E: serde::de::DeserializeOwned,
         E::Info: serde::de::DeserializeOwned,
     {
+        let value = match restore::parse_versioned(state)? {
+            serde_json::Value::Object(mut m) => m
+                .remove("envs")
+                .ok_or_else(|| restore::state_error("state.envs", "is missing"))?,
+            list => list,
+        };
         let envs: Vec<(E, Slot<E::Info>)> =
-            serde_json::from_str(state).map_err(|e| CoreError::config("<state>", e.to_string()))?;
+            serde_json::from_value(value).map_err(|e| restore::state_error("state.envs", e.to_string()))?;
         if envs.len() != self.envs.len() {
-            return Err(CoreError::config(
-                "<state>",
+            return Err(restore::state_error(
+                "state.envs",
                 format!("holds {} envs, this batch {}", envs.len(), self.envs.len()),
             ));
         }
-        if envs.iter().zip(&self.envs).any(|((a, _), (b, _))| !same_config(a, b)) {
-            return Err(CoreError::config(
-                "<state>",
-                "was saved from a batch with another configuration",
-            ));
+        for (i, ((a, slot), (b, _))) in envs.iter().zip(&self.envs).enumerate() {
+            if !same_config(a, b) {
+                return Err(restore::state_error(
+                    format!("state.envs[{i}].cfg"),
+                    "was saved from a batch with another configuration",
+                ));
+            }
+            a.check_restored().map_err(|e| restore::in_env(e, i))?;
+            self.check_slot(slot, a.observation_clip())
+                .map_err(|e| restore::in_env(e, i))?;
         }
         self.envs = envs;
+        Ok(())
+    }
+
+    /// The invariants of a restored slot: observation lengths, values within the clip,
+    /// the step counter within the batch's limit.
+    fn check_slot(&self, slot: &Slot<E::Info>, clip: f64) -> CoreResult<()> {
+        for (name, obs) in [("obs", &slot.obs), ("final_obs", &slot.final_obs)] {
+            if obs.len() != self.obs_dim {
+                return Err(restore::state_error(
+                    format!("state.slot.{name}"),
+                    format!("has {} entries, the observation {}", obs.len(), self.obs_dim),
+                ));
+            }
+            if let Some(j) = obs.iter().position(|x| !restore::within(*x, clip)) {
+                return Err(restore::state_error(
+                    format!("state.slot.{name}[{j}]"),
+                    format!("is {}, outside the observation clip {clip}", obs[j]),
+                ));
+            }
+        }
+        if let Some(limit) = self.max_episode_steps {
+            if slot.steps > limit {
+                return Err(restore::state_error(
+                    "state.slot.steps",
+                    format!("is {}, past the batch's max_episode_steps {limit}", slot.steps),
+                ));
+            }
+        }
         Ok(())
     }
 

@@ -48,6 +48,20 @@ impl<T: Task> std::fmt::Debug for Episode<T> {
     }
 }
 
+/// The info fields a step changes (all but the episode seed and the reward kind,
+/// which the episode fixes).
+const INFO_EVOLVING: &[&str] = &[
+    "time",
+    "task",
+    "last",
+    "disturbance",
+    "command_tv",
+    "applied_tv",
+    "dead_band_fraction",
+    "reward",
+    "termination",
+];
+
 /// One environment of task `T`.
 #[derive(serde::Serialize, serde::Deserialize)]
 #[serde(bound = "")]
@@ -137,17 +151,7 @@ impl<T: Task> Env<T> {
         }
         let episode_seed = self.seeds.next_episode_seed();
         let lp = T::episode(&self.cfg, episode_seed)?;
-        let reward_kind = match T::objective(&self.cfg, &lp) {
-            Some(_) => RewardKind::TrackingV1,
-            None => RewardKind::ShapedV0,
-        };
-        let info = StepInfo {
-            time: T::time(&lp),
-            task: T::info(&self.cfg, &lp),
-            episode_seed,
-            reward_kind,
-            ..StepInfo::default()
-        };
+        let info = Self::first_info(&self.cfg, &lp, episode_seed);
         let ep = self.episode.insert(Episode {
             lp,
             prev_action: [0.0; MAX_ACTION],
@@ -318,6 +322,93 @@ impl<T: Task> Env<T> {
         })
     }
 
+    /// Checks a restored env against what its configuration and episode seed
+    /// determine ([`super::restore`]): the derived sizes, the step counters, the
+    /// previous action, the closed loop against the one its seed draws, the task's own
+    /// invariants and the info's shape. Never panics; the error names the field.
+    pub fn check_restored(&self) -> CoreResult<()> {
+        use super::restore::{check_against_draw, state_error, to_tree};
+        let fresh = Self::new(self.cfg.clone())?;
+        for (name, saved, derived) in [
+            ("substeps", self.substeps as u64, fresh.substeps as u64),
+            ("max_steps", self.max_steps, fresh.max_steps),
+            ("action_dim", self.action_dim as u64, fresh.action_dim as u64),
+        ] {
+            if saved != derived {
+                return Err(state_error(
+                    format!("state.{name}"),
+                    format!("is {saved}, but its configuration gives {derived}"),
+                ));
+            }
+        }
+        let Some(ep) = self.episode.as_ref() else {
+            return Ok(());
+        };
+        if ep.steps > self.max_steps || (!ep.done && ep.steps == self.max_steps) {
+            return Err(state_error(
+                "state.episode.steps",
+                format!(
+                    "is {} with done = {}, outside an episode of {} steps",
+                    ep.steps, ep.done, self.max_steps
+                ),
+            ));
+        }
+        if let Some(i) = ep
+            .prev_action
+            .iter()
+            .enumerate()
+            .position(|(i, a)| !super::restore::within(*a, 1.0) || (i >= self.action_dim && *a != 0.0))
+        {
+            return Err(state_error(
+                format!("state.episode.prev_action[{i}]"),
+                format!(
+                    "is {}: a clipped action lies in [-1, 1], zero past action_dim",
+                    ep.prev_action[i]
+                ),
+            ));
+        }
+        let drawn = T::episode(&self.cfg, ep.info.episode_seed)?;
+        check_against_draw(
+            &to_tree(&ep.lp, "state.episode.lp")?,
+            &to_tree(&drawn, "state.episode.lp")?,
+            T::evolving(&self.cfg),
+            "state.episode.lp",
+        )?;
+        let (done_steps, due) = (T::physics_steps(&ep.lp), ep.steps * self.substeps as u64);
+        if done_steps > due || (!ep.done && done_steps != due) {
+            return Err(state_error(
+                "state.episode.lp",
+                format!(
+                    "has run {done_steps} physics steps, but {} agent steps of {} give {due}",
+                    ep.steps, self.substeps
+                ),
+            ));
+        }
+        T::check_restored(&ep.lp)?;
+        let first = Self::first_info(&self.cfg, &drawn, ep.info.episode_seed);
+        check_against_draw(
+            &to_tree(&ep.info, "state.episode.info")?,
+            &to_tree(&first, "state.episode.info")?,
+            INFO_EVOLVING,
+            "state.episode.info",
+        )
+    }
+
+    /// The info after reset of the episode `lp` drawn with `episode_seed`.
+    fn first_info(cfg: &T::Config, lp: &T::Loop, episode_seed: u64) -> EnvInfo<T> {
+        let reward_kind = match T::objective(cfg, lp) {
+            Some(_) => RewardKind::TrackingV1,
+            None => RewardKind::ShapedV0,
+        };
+        StepInfo {
+            time: T::time(lp),
+            task: T::info(cfg, lp),
+            episode_seed,
+            reward_kind,
+            ..StepInfo::default()
+        }
+    }
+
     /// The closed loop of the current episode, if one has started.
     pub fn closed_loop(&self) -> Option<&T::Loop> {
         self.episode.as_ref().map(|e| &e.lp)
@@ -349,6 +440,14 @@ impl<T: Task> EnvCore for Env<T> {
 
     fn has_base(&self) -> bool {
         T::has_base(&self.cfg)
+    }
+
+    fn observation_clip(&self) -> f64 {
+        T::observation_clip(&self.cfg)
+    }
+
+    fn check_restored(&self) -> CoreResult<()> {
+        Env::check_restored(self)
     }
 
     fn empty_info(like: &EnvInfo<T>) -> EnvInfo<T> {

@@ -42,6 +42,13 @@ pub trait EnvCore: Clone + Send {
     /// The info of the latest reset or step (`None` before the first reset).
     fn info(&self) -> Option<&Self::Info>;
 
+    /// Every observation component lies in [-clip, clip].
+    fn observation_clip(&self) -> f64;
+
+    /// Checks an env restored from a saved state against what its configuration and
+    /// episode seed determine ([`crate::sim::restore`]); the error names the field.
+    fn check_restored(&self) -> CoreResult<()>;
+
     /// The lane kernel [`EnvCore::step_lanes`] uses for this env, if any.
     fn lane_kernel(&self) -> Option<&'static str> {
         None

@@ -17,6 +17,7 @@ pub mod outputs;
 pub mod plant;
 pub mod real;
 pub mod record;
+pub mod restore;
 pub mod reward;
 pub mod sections;
 pub mod simd;

@@ -143,6 +143,17 @@ pub trait Task: Sized + 'static {
     /// The envelope violation of the state reached, if any.
     fn check_envelope(cfg: &Self::Config, lp: &Self::Loop) -> Option<Self::Termination>;
 
+    /// The fields of [`Task::Loop`] that change during an episode, as slash-separated
+    /// paths in its JSON form (`#` for any index); every other field is fixed by the
+    /// configuration and the episode seed, so a restored state must keep it as drawn
+    /// ([`super::restore`]).
+    fn evolving(cfg: &Self::Config) -> &'static [&'static str];
+    /// Physics steps the loop has run this episode.
+    fn physics_steps(lp: &Self::Loop) -> u64;
+    /// The invariants of a restored loop's evolving fields beyond their bounds (state
+    /// within the divergence limit, caches consistent with the state they cache).
+    fn check_restored(lp: &Self::Loop) -> CoreResult<()>;
+
     /// Simulated time of the state reached [s].
     fn time(lp: &Self::Loop) -> f64;
     /// The task's own info fields of the state reached (after reset and after every step).

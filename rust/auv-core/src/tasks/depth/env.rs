@@ -154,6 +154,21 @@ impl Task for DepthTask {
         task::check_envelope(cfg, lp.plant().state(), z_ref)
     }
 
+    fn evolving(cfg: &DepthConfig) -> &'static [&'static str] {
+        match cfg.action_mode {
+            ActionMode::Gains => EVOLVING_SCHEDULED,
+            _ => &EVOLVING_SCHEDULED[2..],
+        }
+    }
+
+    fn physics_steps(lp: &ClosedLoop) -> u64 {
+        lp.plant().steps()
+    }
+
+    fn check_restored(lp: &ClosedLoop) -> CoreResult<()> {
+        lp.plant().check_restored("state.episode.lp.plant")
+    }
+
     fn time(lp: &ClosedLoop) -> f64 {
         lp.plant().time()
     }
@@ -180,6 +195,31 @@ impl Task for DepthTask {
         }
     }
 }
+
+/// What changes in a depth episode's loop ([`Task::evolving`]); the gains modes also
+/// schedule the first two.
+const EVOLVING_SCHEDULED: &[&str] = &[
+    "base/controller/kp",
+    "base/controller/kv",
+    "plant/state",
+    "plant/steps",
+    "plant/pitch_trig",
+    "plant/disturbance/state",
+    "plant/disturbance/carrier",
+    "plant/disturbance/samples",
+    "plant/disturbance/rng/word_pos",
+    "plant/lag/output",
+    "last_command",
+    "last_applied",
+    "base/terms",
+    "base/controller/aftc/theta",
+    "base/controller/aftc/xi",
+    "base/controller/aftc/y",
+    "base/controller/aftc/y_dot",
+    "base/controller/dzc/b_minus",
+    "base/controller/dzc/b_plus",
+    "base/controller/saturated",
+];
 
 impl RemusLoop for ClosedLoop {
     type Residual = DepthResidual;

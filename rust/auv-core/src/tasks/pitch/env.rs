@@ -170,6 +170,29 @@ impl Task for PitchTask {
         }
     }
 
+    fn evolving(_: &PitchConfig) -> &'static [&'static str] {
+        &[
+            "plant/state",
+            "plant/steps",
+            "plant/pitch_trig",
+            "plant/disturbance/state",
+            "plant/disturbance/carrier",
+            "plant/disturbance/samples",
+            "plant/disturbance/rng/word_pos",
+            "plant/lag/output",
+            "last_moment",
+            "last_applied",
+        ]
+    }
+
+    fn physics_steps(lp: &PitchLoop) -> u64 {
+        lp.plant().steps()
+    }
+
+    fn check_restored(lp: &PitchLoop) -> CoreResult<()> {
+        lp.plant().check_restored("state.episode.lp.plant")
+    }
+
     fn time(lp: &PitchLoop) -> f64 {
         lp.plant().time()
     }

@@ -150,6 +150,21 @@ impl Task for RovTask {
         task::check_envelope(cfg, lp.plant().state(), &r)
     }
 
+    fn evolving(cfg: &RovConfig) -> &'static [&'static str] {
+        match cfg.action_mode {
+            ActionMode::Gains => EVOLVING_SCHEDULED,
+            _ => &EVOLVING_SCHEDULED[2..],
+        }
+    }
+
+    fn physics_steps(lp: &ClosedLoop) -> u64 {
+        lp.plant().steps()
+    }
+
+    fn check_restored(lp: &ClosedLoop) -> CoreResult<()> {
+        lp.plant().check_restored("state.episode.lp.plant")
+    }
+
     fn time(lp: &ClosedLoop) -> f64 {
         lp.plant().time()
     }
@@ -175,6 +190,27 @@ impl Task for RovTask {
         }
     }
 }
+
+/// What changes in a positioning episode's loop ([`Task::evolving`]); the gains mode
+/// also schedules the first two.
+const EVOLVING_SCHEDULED: &[&str] = &[
+    "base/controller/lambda",
+    "base/controller/switching_scale",
+    "plant/state",
+    "plant/steps",
+    "plant/disturbance/random/state",
+    "plant/disturbance/random/carrier",
+    "plant/disturbance/random/samples",
+    "plant/disturbance/random/rng/word_pos",
+    "plant/lag/output",
+    "base_force",
+    "last_command",
+    "last_applied",
+    "base/terms",
+    "base/controller/fuzzy/#/d_hat",
+    "base/controller/fuzzy/#/psi",
+    "base/controller/saturated",
+];
 
 /// Observation of the episode's current state; the base output is expressed in
 /// action units (force / action.force_scale or command / action.thruster_scale).

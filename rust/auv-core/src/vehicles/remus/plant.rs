@@ -150,6 +150,23 @@ impl ActuatedPlant {
         &self.state
     }
 
+    /// The invariants of a restored plant's evolving fields (`field` is its path): the
+    /// state within the divergence limit, the carried sin and cos of the pitch and the
+    /// disturbance's carrier consistent with what they cache.
+    pub fn check_restored(&self, field: &str) -> crate::error::CoreResult<()> {
+        use crate::sim::restore::{check_close, check_within};
+        check_within(&format!("{field}.state"), &self.state, self.divergence_limit)?;
+        let (s, c) = self.state[2].sin_cos();
+        check_close(
+            &format!("{field}.pitch_trig"),
+            &[self.pitch_trig.0, self.pitch_trig.1],
+            &[s, c],
+            1e-6,
+        )?;
+        self.disturbance
+            .check_restored(self.dt, &format!("{field}.disturbance"))
+    }
+
     /// Physics steps taken since the episode started.
     pub fn steps(&self) -> u64 {
         self.steps

@@ -115,6 +115,11 @@ pub struct RovDisturbance {
 }
 
 impl RovDisturbance {
+    /// The invariant of a restored disturbance ([`Disturbance::check_restored`]).
+    pub fn check_restored(&self, dt: f64, field: &str) -> crate::error::CoreResult<()> {
+        self.random.check_restored(dt, &format!("{field}.random"))
+    }
+
     /// The disturbance held over the physics step that starts at `t` [s]; advances the process.
     #[inline]
     pub fn sample(&mut self, t: f64) -> [f64; 4] {

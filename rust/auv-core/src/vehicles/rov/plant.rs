@@ -160,6 +160,15 @@ impl RovPlant {
         &self.state
     }
 
+    /// The invariants of a restored plant's evolving fields (`field` is its path): the
+    /// state within the divergence limit and the disturbance's carrier consistent with
+    /// its time.
+    pub fn check_restored(&self, field: &str) -> crate::error::CoreResult<()> {
+        crate::sim::restore::check_within(&format!("{field}.state"), &self.state, self.divergence_limit)?;
+        self.disturbance
+            .check_restored(self.dt, &format!("{field}.disturbance"))
+    }
+
     /// Physics steps taken since the episode started.
     pub fn steps(&self) -> u64 {
         self.steps
