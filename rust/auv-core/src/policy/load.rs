@@ -48,8 +48,26 @@ pub(super) fn load(path: &Path) -> CoreResult<MlpPolicy> {
     })
 }
 
+/// Largest manifest read [bytes]: a real one is a few KiB (the env's whole
+/// configuration included), so anything far larger is not one.
+pub const MAX_MANIFEST_BYTES: u64 = 16 << 20;
+
 fn read_manifest(path: &Path) -> CoreResult<Manifest> {
     let file = path.display().to_string();
+    let size = std::fs::metadata(path)
+        .map_err(|e| CoreError::policy(&file, "<file>", format!("cannot read the manifest: {e}")))?
+        .len();
+    if size > MAX_MANIFEST_BYTES {
+        return Err(CoreError::policy(
+            &file,
+            "<file>",
+            format!(
+                "is {:.1} MiB; a manifest is at most {} MiB (is this the weights file?)",
+                size as f64 / (1 << 20) as f64,
+                MAX_MANIFEST_BYTES >> 20
+            ),
+        ));
+    }
     let text = std::fs::read_to_string(path)
         .map_err(|e| CoreError::policy(&file, "<file>", format!("cannot read the manifest: {e}")))?;
     let mut de = serde_json::Deserializer::from_str(&text);
