@@ -146,7 +146,7 @@ fn depth_controller_options_on_the_lane_controller() {
         r#"{"base_controller": "ct-aftc-dzc", "controller": {"trajectory": {"centers_e": [-1.0, 0.0, 1.0],
             "centers_e_dot": [-2.0, -0.5, 0.5, 2.0], "sigma": [0.7, 0.3]}}}"#,
         r#"{"base_controller": "ct-dzc", "controller": {"dead_zone": {"channelwise": true, "kappa": 0.0}}}"#,
-        r#"{"base_controller": "ct-aftc-dzc", "controller": {"anti_windup": false, "model_coriolis": true}}"#,
+        r#"{"base_controller": "ct-aftc-dzc", "controller": {"anti_windup": false}}"#,
         r#"{"base_controller": "ct-aftc-dzc", "controller": {"period": 0.005, "pitch_ref": 0.05}}"#,
         r#"{"base_controller": "oracle", "residual_mode": "gains", "controller": {"kp": [4.0, 25.0, 9.0]}}"#,
         r#"{"base_controller": "ct-aftc", "controller": {"period": 0.003, "trajectory": {"centers_e": [0.0],

@@ -666,6 +666,16 @@ mod tests {
     }
 
     #[test]
+    fn model_coriolis_true_is_refused_rather_than_ignored() {
+        let err = resolve_config("paper", r#"{"controller": {"model_coriolis": true}}"#).unwrap_err();
+        assert!(
+            matches!(&err, CoreError::Config { field, .. } if field == "controller.model_coriolis"),
+            "{err:?}"
+        );
+        assert!(resolve_config("paper", r#"{"controller": {"model_coriolis": false}}"#).is_ok());
+    }
+
+    #[test]
     fn residual_mode_is_the_former_name_of_action_mode() {
         let new = resolve_config("paper", r#"{"base_controller": "ct", "action_mode": "gains"}"#).unwrap();
         let old = resolve_config("paper", r#"{"base_controller": "ct", "residual_mode": "gains"}"#).unwrap();

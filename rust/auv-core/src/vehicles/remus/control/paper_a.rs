@@ -185,7 +185,8 @@ pub struct PaperAConfig {
     pub period: f64,
     /// Desired pitch theta_d [rad].
     pub pitch_ref: f64,
-    /// Include the plant's Coriolis terms in the controller's model (Paper A drops them).
+    /// Must be false: the controller's model is Paper A's, without Coriolis terms
+    /// (`true` is refused rather than silently ignored; the plant keeps its terms).
     pub model_coriolis: bool,
     /// The trajectory compensator.
     pub trajectory: TrajectoryCompensatorConfig,
@@ -233,6 +234,15 @@ impl PaperAConfig {
         }
         if !self.pitch_ref.is_finite() {
             return Err(CoreError::config(format!("{prefix}pitch_ref"), "must be finite"));
+        }
+        if self.model_coriolis {
+            // The computed-torque law is Paper A's: M and D only. Accepting `true` would
+            // silently change nothing, so it is refused until the law has the terms.
+            return Err(CoreError::config(
+                format!("{prefix}model_coriolis"),
+                "true is not supported: the controller's computed torque uses Paper A's design \
+                 model, which has no Coriolis terms (the plant keeps them: plant.coriolis)",
+            ));
         }
         let t = &self.trajectory;
         check_non_negative(&format!("{prefix}trajectory.gamma"), &[t.gamma])?;
