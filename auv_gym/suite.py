@@ -27,7 +27,10 @@ from auv_gym.registry import SPECS
 
 SUITES_DIR = Path(__file__).parent / "suites"
 CASE_KEYS = {"id", "scenario", "seed", "config", "tags"}
-SUITE_KEYS = {"name", "version", "env_id", "description", "cases", "checksum", "generator"}
+SUITE_KEYS = {"name", "version", "env_id", "description", "cases", "checksum", "generator", "format_version"}
+# The layout of a suite file. A file without the key is version 0, the same layout:
+# every shipped suite, which so loads byte for byte as before.
+SUITE_FORMAT_VERSION = 1
 
 
 @dataclass(frozen=True)
@@ -90,6 +93,12 @@ def parse_suite(data: Any, source: str = "<suite>") -> Suite:
     if not isinstance(data, dict):
         _type_error("<suite>", f"{source}: a suite is a JSON object")
     _check_keys(data, SUITE_KEYS, "", source)
+    version = data.get("format_version", 0)
+    if isinstance(version, bool) or not isinstance(version, int) or not 0 <= version <= SUITE_FORMAT_VERSION:
+        err = ConfigError(
+            f"{source}: suite format version {version!r}, this auv-gym reads versions 0 to {SUITE_FORMAT_VERSION}; "
+            "load it with the release that wrote it, or upgrade auv-gym", field="format_version")
+        raise err
     for key, kind in (("name", str), ("env_id", str), ("cases", list)):
         if not isinstance(data.get(key), kind):
             _type_error(key, f"{source}: `{key}` must be a {kind.__name__}")

@@ -48,6 +48,8 @@ from typing import Any
 
 import numpy as np
 
+from training import atomic
+
 FORMAT = "auv-gym-policy"
 FORMAT_VERSION = 1
 MANIFEST = "policy.json"
@@ -213,10 +215,14 @@ def export(run_dir: Path, out: Path, best: bool = True, onnx: bool = True) -> Pa
         },
     }
     out.mkdir(parents=True, exist_ok=True)
-    save_file(tensors, str(out / WEIGHTS), metadata={"format": FORMAT})
-    (out / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
+    # The weights first and the manifest that names them last, each crash-safe: a kill
+    # leaves the previous export or the new one.
+    with atomic.atomic_path(out / WEIGHTS) as tmp:
+        save_file(tensors, str(tmp), metadata={"format": FORMAT})
     if onnx:
-        export_onnx(layers, post, tensors, observation, low, high, out / ONNX)
+        with atomic.atomic_path(out / ONNX) as tmp:
+            export_onnx(layers, post, tensors, observation, low, high, tmp)
+    atomic.write_text(out / MANIFEST, json.dumps(manifest, indent=2) + "\n")
     return out
 
 

@@ -18,7 +18,8 @@ import numpy as np
 
 import auv_gym
 from auv_gym import registry
-from auv_gym.suite import SUITES_DIR, cases_checksum
+from auv_gym.suite import SUITE_FORMAT_VERSION, SUITES_DIR, cases_checksum
+from training import atomic
 
 RIGID = {"mass", "iy"}
 
@@ -90,6 +91,7 @@ def make_rov_suite(name: str, seed: int, n: int, env_id: str = "ROVPositioning-v
     cases += [{"id": f"{name}-{k:03d}", "scenario": scenario, "seed": seed + 1 + k, "config": {}} for k in range(n)]
     papers = "Paper B's Cases 1 and 2 plus " if with_paper else ""
     return {
+        "format_version": SUITE_FORMAT_VERSION,
         "name": name,
         "version": _version(name),
         "env_id": env_id,
@@ -109,6 +111,7 @@ def make_suite(name: str, seed: int, n: int, with_paper: bool, env_id: str = "AU
         cases.append({"id": "paper-a", "scenario": "paper", "seed": seed, "config": {}, "tags": ["paper"]})
     cases += [dict(draw_case(rng, cfg, f"{name}-{k:03d}", seed + 1 + k), scenario=scenario) for k in range(n)]
     return {
+        "format_version": SUITE_FORMAT_VERSION,
         "name": name,
         "version": _version(name),
         "env_id": env_id,
@@ -135,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         suite = make_suite(args.name, args.seed, args.cases, not args.no_paper, args.env)
     out = args.out or SUITES_DIR / f"{args.name}.json"
-    out.write_text(json.dumps(suite, indent=1) + "\n")
+    atomic.write_text(out, json.dumps(suite, indent=1) + "\n")
     print(f"wrote {out} ({len(suite['cases'])} cases, checksum {suite['checksum'][:12]})")
     return 0
 

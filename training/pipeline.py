@@ -22,13 +22,14 @@ that finished are kept, interrupted ones resume from their last checkpoint).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+
+from training.agents.resume import read_run, resumable
 
 PRETRAINED = Path(__file__).parent / "pretrained"
 
@@ -76,10 +77,10 @@ def _train(task: tuple[str, Variant, int, int, int, int]) -> str:
     out, v, seed, timesteps, eval_cases, eval_freq = task
     path = Path(out)
     if (path / "run.json").exists():
-        record = json.loads((path / "run.json").read_text())
+        record = read_run(path)
         if record.get("completed_timesteps", 0) >= record["timesteps"]:
             return out  # finished before an interruption
-        if (path / "model.zip").exists():
+        if resumable(path):
             train(path, resume=True, eval_cases=eval_cases, eval_freq=eval_freq)
             return out
     train(path, env_id=v.env_id, base=v.base, residual_mode=v.mode, algo=v.algo, seed=seed, timesteps=timesteps,

@@ -53,7 +53,9 @@ def model_files(run_dir: Path, best: bool = True) -> tuple[Path, Path | None]:
 
 def load_model(run_dir: Path, best: bool = True) -> tuple[Any, dict[str, Any], Path | None]:
     """(SB3 model on the CPU, run record, statistics file or None) of a run folder."""
-    run = json.loads((Path(run_dir) / "run.json").read_text())
+    from training.agents.resume import read_run
+
+    run = read_run(Path(run_dir))
     model_file, stats = model_files(run_dir, best)
     return algo_class(run_algo(run)).load(str(model_file), device="cpu"), run, stats
 

@@ -13,9 +13,12 @@ a ~zero initial mean action, and for SAC/TQC a warm-up of ``learning_starts`` st
 acting around the base (``warmup_noise``) instead of uniformly at random.
 
 The run folder holds ``run.json`` (resolved hyperparameters, env kwargs, seeds,
-versions), ``model.zip`` with ``vecnormalize.pkl`` beside it, ``best/`` (the
-EvalCallback's best model on the validation suite, with its statistics),
-``checkpoints/``, ``evaluations.npz``, ``monitor.csv`` and TensorBoard logs in ``tb/``.
+versions, ``format_version``), ``model.zip`` with ``vecnormalize.pkl`` beside it,
+``best/`` (the EvalCallback's best model on the validation suite, with its
+statistics), ``checkpoints/``, ``evaluations.npz``, ``monitor.csv``, TensorBoard logs
+in ``tb/``, and the resume points ``resume/`` named by ``resume.json``
+(:mod:`training.agents.resume`: a kill at any moment loses at most one checkpoint
+interval).
 """
 
 from __future__ import annotations
@@ -43,10 +46,22 @@ from training.agents.algorithms import (
     with_base_warmup,
     zero_mean_init,
 )
-from training.agents.resume import continue_evaluations, save_for_resume, save_state
+from training.agents.resume import (
+    clean_partials,
+    continue_evaluations,
+    load_point,
+    read_run,
+    resume_points,
+    restore_point,
+    save_for_resume,
+    save_progress,
+    save_state,
+    write_run,
+)
 
 # Training episodes are drawn from Rust streams seeded here; suite cases use seeds >= 1e6.
 TRAIN_SEED_STRIDE = 1000
+DEFAULT_EVAL_FREQ, DEFAULT_CHECKPOINT_FREQ = 20_000, 100_000
 
 
 class FixedCase(gym.Wrapper):
@@ -85,8 +100,8 @@ def train(
     overrides: dict[str, Any] | None = None,
     eval_suite: str | None = None,
     eval_cases: int | None = None,
-    eval_freq: int = 20_000,
-    checkpoint_freq: int = 100_000,
+    eval_freq: int | None = None,
+    checkpoint_freq: int | None = None,
     progress_bar: bool = False,
     env_kwargs: dict[str, Any] | None = None,
     resume: bool = False,
@@ -110,12 +125,16 @@ def train(
     out = Path(out)
     previous: dict[str, Any] = {}
     if resume:
-        run = previous = json.loads((out / "run.json").read_text())
+        run = previous = read_run(out)
         env_id, base, residual_mode, seed = run["env_id"], run["base"], run["residual_mode"], run["seed"]
         algo = run_algo(run)
         env_kwargs = auv_gym.migrate_config(env_id, run["env_kwargs"])  # recorded before a key was renamed
         params = run["hyperparams"]
         eval_suite = eval_suite or run["eval_suite"]
+        # A resumed run keeps its schedule unless told otherwise (format-0 runs did not record it).
+        eval_freq = eval_freq or run.get("eval_freq")
+        checkpoint_freq = checkpoint_freq or run.get("checkpoint_freq")
+        eval_cases = eval_cases or run.get("eval_cases")
     else:
         if algo not in ALGOS:
             raise SystemExit(f"unknown algorithm {algo!r}; choose one of {list(ALGOS)}")
@@ -131,24 +150,43 @@ def train(
         if "val" not in suites:
             raise SystemExit(f"{env_id} has no validation suite; pass --eval-suite")
         eval_suite = suites["val"]
+    eval_freq = int(eval_freq or DEFAULT_EVAL_FREQ)
+    checkpoint_freq = int(checkpoint_freq or DEFAULT_CHECKPOINT_FREQ)
     n_envs = int(params["n_envs"])
     out.mkdir(parents=True, exist_ok=True)
-    venv = VecMonitor(make_sb3_vec_env(env_id, n_envs, seed=seed * TRAIN_SEED_STRIDE, **env_kwargs), str(out / "monitor.csv"))
+    monitored = VecMonitor(make_sb3_vec_env(env_id, n_envs, seed=seed * TRAIN_SEED_STRIDE, **env_kwargs),
+                           None if resume else str(out / "monitor.csv"))
+    if resume:
+        monitored.results_writer = _appending_monitor(out / "monitor.csv", env_id)
     eval_env, n_eval = make_eval_env(env_id, eval_suite, env_kwargs, eval_cases)
+
+    def normalized(point: Path | None):
+        """The training env, with the statistics of resume point ``point`` if it has them."""
+        if not params.get("normalize", False):
+            return monitored
+        if point is not None and (point / "vecnormalize.pkl").exists():
+            return VecNormalize.load(str(point / "vecnormalize.pkl"), monitored)
+        return VecNormalize(monitored, gamma=params.get("gamma", 0.99))
+
     if params.get("normalize", False):
-        if resume and (out / "vecnormalize.pkl").exists():
-            venv = VecNormalize.load(str(out / "vecnormalize.pkl"), venv)
-        else:
-            venv = VecNormalize(venv, gamma=params.get("gamma", 0.99))
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     cls = algo_class(algo)
     if algo in OFF_POLICY and base is not None:
         cls = with_base_warmup(cls, float(params.get("warmup_noise", 0.1)), seed)
     if resume:
-        model = cls.load(str(out / "model.zip"), env=venv, device="cpu")
-        if algo in OFF_POLICY and (out / "replay_buffer.pkl").exists():
-            model.load_replay_buffer(str(out / "replay_buffer.pkl"))
+        clean_partials(out)
+    if resume and not resume_points(out):
+        # Stopped before its first checkpoint: nothing to continue, so it starts again
+        # with its recorded settings (and none of the aborted attempt's evaluations).
+        restore_point(None, out, 0)
+    if resume and resume_points(out):
+        model, point = load_point(cls, out, normalized)
+        venv = model.get_env()
+        if algo in OFF_POLICY and (point / "replay_buffer.pkl").exists():
+            model.load_replay_buffer(str(point / "replay_buffer.pkl"))
+        restore_point(point, out, int(model.num_timesteps))
     else:
+        venv = normalized(None)
         model = cls(
             params["policy"], venv, seed=seed, device="cpu", verbose=verbose,
             tensorboard_log=str(out / "tb"), **hyperparameters.algo_kwargs(params),
@@ -173,19 +211,27 @@ def train(
         "timesteps": target,
         "eval_suite": eval_suite,
         "eval_cases": n_eval,
+        "eval_freq": eval_freq,
+        "checkpoint_freq": checkpoint_freq,
         "versions": _versions(),
     }
-    (out / "run.json").write_text(json.dumps(record, indent=2))
+    write_run(out, record)
     per_env = max(1, eval_freq // n_envs)
     evaluation = EvalCallback(eval_env, n_eval_episodes=n_eval, eval_freq=per_env, deterministic=True,
                               best_model_save_path=str(out / "best"), log_path=str(out), verbose=0,
                               callback_on_new_best=_save_best_normalization(out))
+    checkpoints = CheckpointCallback(max(1, checkpoint_freq // n_envs), str(out / "checkpoints"), save_vecnormalize=True)
+    saver = save_for_resume(out, max(1, checkpoint_freq // n_envs))
     if resume:
         continue_evaluations(evaluation, out / "evaluations.npz")
+        # The schedules are absolute: a resumed run evaluates and saves at the same
+        # steps as one that was never stopped.
+        for scheduled in (evaluation, checkpoints, saver, *([callback] if callback is not None else [])):
+            scheduled.n_calls = int(model.num_timesteps) // n_envs
     callbacks = CallbackList([
         evaluation,
-        CheckpointCallback(max(1, checkpoint_freq // n_envs), str(out / "checkpoints"), save_vecnormalize=True),
-        save_for_resume(out, max(1, checkpoint_freq // n_envs)),
+        checkpoints,
+        saver,
         *([callback] if callback is not None else []),
         *([_TimeBudget(time_budget_s)] if time_budget_s is not None else []),
     ])
@@ -193,16 +239,30 @@ def train(
     try:
         model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=progress_bar,
                     reset_num_timesteps=not resume, tb_log_name=algo)
+        save_progress(model, out)  # the final state is the point a later --resume continues
         save_state(model, out)
         record["wall_time_s"] = time.perf_counter() - start + float(previous.get("wall_time_s", 0.0))
         record["completed_timesteps"] = int(model.num_timesteps)
         if time_budget_s is not None:
             record["time_budget_s"] = time_budget_s
-        (out / "run.json").write_text(json.dumps(record, indent=2))
+        write_run(out, record)
     finally:  # also when a callback stops the run (a pruned tuning trial)
         venv.close()  # flushes and closes monitor.csv
         eval_env.close()
     return out
+
+
+def _appending_monitor(path: Path, env_id: str):
+    """A resumed run's episode log: ``monitor.csv`` continued (a line a kill cut short
+    removed first), or started if there is none."""
+    from stable_baselines3.common.monitor import ResultsWriter
+
+    if not path.exists():
+        return ResultsWriter(str(path), header={"t_start": time.time(), "env_id": env_id})
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        path.write_bytes(data[: data.rfind(b"\n") + 1])
+    return ResultsWriter(str(path), override_existing=False)
 
 
 def _merge(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
@@ -273,8 +333,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="override hyperparameters of the YAML entry, values in YAML (e.g. learning_starts=1000)")
     p.add_argument("--eval-suite", default=None, help="default: the env's validation suite (registry)")
     p.add_argument("--eval-cases", type=int, default=None, help="use only the first N validation cases")
-    p.add_argument("--eval-freq", type=int, default=20_000, help="timesteps between evaluations")
-    p.add_argument("--checkpoint-freq", type=int, default=100_000)
+    p.add_argument("--eval-freq", type=int, default=None,
+                   help=f"timesteps between evaluations (default {DEFAULT_EVAL_FREQ}, or the resumed run's)")
+    p.add_argument("--checkpoint-freq", type=int, default=None,
+                   help=f"timesteps between checkpoints and resume points (default {DEFAULT_CHECKPOINT_FREQ}, "
+                        "or the resumed run's)")
     p.add_argument("--untuned", action="store_true", help="ignore the tuned <env>-residual-<mode> entry of the YAML")
     p.add_argument("--time-budget", type=float, default=None, metavar="SECONDS",
                    help="stop after this much training wall time (equal wall-clock comparisons)")

@@ -19,12 +19,13 @@ from typing import Any
 
 from auv_gym.suite import load_suite
 from training.agents.algorithms import run_algo
+from training.agents.resume import read_run
 from training.evaluation.policies import ClassicalPolicy, LearnedPolicy
 from training.tuning.objective import score, suite_means
 
 
 def row(run_dir: Path, best: bool, cache: dict[tuple[str, str], dict[str, float]]) -> dict[str, Any]:
-    run = json.loads((run_dir / "run.json").read_text())
+    run = read_run(run_dir)
     suite_name = run["eval_suite"]
     if "-val-" not in suite_name:
         raise SystemExit(f"{run_dir}: trained against {suite_name!r}, not a validation suite")

@@ -52,8 +52,10 @@ import numpy as np
 import yaml
 
 from auv_gym import registry
+from training import atomic
 from training.agents import hyperparameters
 from training.agents.algorithms import ALGOS
+from training.agents.resume import read_run, resumable
 
 VARIANT_KEYS = {
     "env_id": "AUVDepth-v1",
@@ -149,7 +151,7 @@ def trainable(config: dict[str, Any]) -> None:
         run = Path(scratch) / run_name(v["name"], seed)
         if checkpoint is not None:
             checkpoint.to_directory(str(run))
-        resume = (run / "model.zip").exists() and (run / "run.json").exists()
+        resume = resumable(run)
         n_envs = int(_params(v)["n_envs"])
         report = _ReportCallback(run, max(1, v["report_freq"] // n_envs))
         common = {"eval_cases": v["eval_cases"], "eval_freq": v["eval_freq"],
@@ -172,7 +174,7 @@ def _params(v: dict[str, Any]) -> dict[str, Any]:
 def run_metrics(run: Path) -> dict[str, Any]:
     """What a trial reports: timesteps so far, the latest and the best validation mean
     reward (NaN before the first evaluation) and the wall time of a finished run."""
-    record = json.loads((run / "run.json").read_text())
+    record = read_run(run)
     out: dict[str, Any] = {"timesteps": int(record.get("completed_timesteps", 0)),
                            "eval_mean_reward": float("nan"), "best_eval_mean_reward": float("nan"),
                            "wall_time_s": float(record.get("wall_time_s", float("nan")))}
@@ -274,11 +276,11 @@ def collect(results: Any, out: Path) -> list[dict[str, Any]]:
             row["run_dir"] = str(target)
         rows.append(row)
     rows.sort(key=lambda r: (str(r["variant"]), int(r["seed"])))
-    with (out / "sweep.csv").open("w", newline="") as fh:
+    with atomic.atomic_path(out / "sweep.csv") as tmp, tmp.open("w", newline="") as fh:
         writer = csv.DictWriter(fh, ROW_KEYS)
         writer.writeheader()
         writer.writerows(rows)
-    (out / "sweep.json").write_text(json.dumps(rows, indent=2, default=str))
+    atomic.write_text(out / "sweep.json", json.dumps(rows, indent=2, default=str))
     return rows
 
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from auv_gym import registry
 from auv_gym.suite import Suite, load_suite, validate_cases
+from training import atomic
 from training.evaluation.policies import parse_policy, policies_of
 from training.evaluation.results import METRICS, policy_result, summarize
 from training.evaluation.rollout import Trace, case_metrics, run_case
@@ -54,15 +55,15 @@ def write_outputs(out: Path, suite: Suite, results: dict[str, Any], summary: dic
     from training.evaluation import report
 
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(summary, indent=2))
-    with (out / "per_case.csv").open("w", newline="") as fh:
+    atomic.write_text(out / "results.json", json.dumps(summary, indent=2))
+    with atomic.atomic_path(out / "per_case.csv") as tmp, tmp.open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(["policy", "case", *METRICS])
         for label, res in results.items():
             for i, case in enumerate(suite.cases):
                 writer.writerow([label, case.id, *(f"{res['per_case'][m][i]:.9g}" for m in METRICS)])
     figures = report.plots(out, suite, results, summary, curves)
-    (out / "report.md").write_text(report.markdown(suite, summary, figures))
+    atomic.write_text(out / "report.md", report.markdown(suite, summary, figures))
 
 
 def main(argv: list[str] | None = None) -> int:

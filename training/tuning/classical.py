@@ -28,6 +28,7 @@ import numpy as np
 
 from auv_gym import registry
 from auv_gym.suite import Suite, load_suite
+from training import atomic
 from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
 from training.tuning.spaces import SPACES
@@ -142,7 +143,7 @@ def write_preset(env_id: str, controller: str, trial: Any, reference: dict[str, 
     family = registry.spec(env_id).core
     data.setdefault(family, {})[f"{controller}-tuned"] = entry
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+    atomic.write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
     return entry
 
 
@@ -161,7 +162,7 @@ def write_oracle_preset(env_id: str, source: str, path: Path = PRESETS_FILE) -> 
         "provenance": {"gains_of": source, "env_id": env_id, "date": datetime.date.today().isoformat(),
                        "command": f"python -m training.tune_classical --env {env_id} --oracle-from {source}"},
     }
-    path.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+    atomic.write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
     return family["oracle-tuned"]
 
 

@@ -31,6 +31,7 @@ from typing import Any
 
 from auv_gym import registry
 from auv_gym.suite import Suite, load_suite
+from training import atomic
 from training.agents import hyperparameters
 from training.agents.algorithms import ALGOS
 from training.evaluation.policies import ClassicalPolicy, LearnedPolicy
@@ -124,7 +125,7 @@ def write_best(args: argparse.Namespace, study: Any) -> dict[str, Any]:
         head, rest = text.split(begin, 1)
         text = head + rest.split(end, 1)[1]
     block = yaml.safe_dump({key: entry}, sort_keys=False, default_flow_style=None, width=120)
-    path.write_text(text.rstrip("\n") + "\n\n" + begin + block + end)
+    atomic.write_text(path, text.rstrip("\n") + "\n\n" + begin + block + end)
     return entry
 
 

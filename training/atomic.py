@@ -1,0 +1,49 @@
+"""Crash-safe writes: a file is written under a temporary name in its folder, flushed
+to disk and renamed over the target, so a reader (or a run resumed after a kill)
+sees the old file or the new one, never half of one."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+
+def fsync_dir(folder: Path) -> None:
+    # The rename is durable only once the folder's entry is on disk.
+    with contextlib.suppress(OSError):
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path | str) -> Iterator[Path]:
+    """A temporary sibling of ``path`` with the same suffix (SB3 and matplotlib add or
+    read the suffix), renamed over ``path`` once the block succeeds; removed if it fails."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.partial{path.suffix}")
+    try:
+        yield tmp
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+        fsync_dir(path.parent)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+
+
+def write_text(path: Path | str, text: str) -> None:
+    """``Path.write_text``, crash-safe."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
+def write_bytes(path: Path | str, data: bytes) -> None:
+    """``Path.write_bytes``, crash-safe."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
