@@ -147,3 +147,22 @@ def test_a_suite_of_a_newer_format_is_refused_and_shipped_ones_are_format_zero()
         parse_suite({**shipped, "format_version": 2})
     assert err.value.field == "format_version"
     assert parse_suite({**shipped, "format_version": 1}).cases == load_suite("depth-val-v1").cases
+
+
+def test_a_journal_cut_mid_record_resumes_with_a_warning(tmp_path):
+    optuna = pytest.importorskip("optuna")
+    from training.tuning.study import open_storage
+
+    path = tmp_path / "study.journal"
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(study_name="s", storage=open_storage(path))
+    study.optimize(lambda t: t.suggest_float("a", 0, 1), n_trials=4)
+    data = path.read_bytes()
+    path.write_bytes(data[:-9])  # a kill in the middle of the last record
+    with pytest.warns(UserWarning, match="study.journal: dropped an incomplete last record"):
+        storage = open_storage(path)
+    resumed = optuna.load_study(study_name="s", storage=storage)
+    resumed.optimize(lambda t: t.suggest_float("a", 0, 1), n_trials=2)
+    states = [t.state.name for t in resumed.trials]
+    assert states.count("COMPLETE") == 5 and len(states) == 6, states
+    assert path.read_bytes().endswith(b"\n")

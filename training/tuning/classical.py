@@ -92,10 +92,9 @@ def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | 
     backend = None
     if storage is not None:
         storage.parent.mkdir(parents=True, exist_ok=True)
-        from optuna.storages import JournalStorage
-        from optuna.storages.journal import JournalFileBackend
+        from training.tuning.study import open_storage
 
-        backend = JournalStorage(JournalFileBackend(str(storage)))
+        backend = open_storage(storage)
     study = optuna.create_study(
         study_name=f"{suite.name}/{controller}" + (f"/tv{tv_budget:g}" if tv_budget != 1.0 else ""),
         storage=backend,

@@ -24,7 +24,36 @@ def open_storage(path: str | Path | None) -> Any:
     from optuna.storages.journal import JournalFileBackend
 
     Path(path).parent.mkdir(parents=True, exist_ok=True)
+    repair_journal(Path(path))
     return JournalStorage(JournalFileBackend(str(path)))
+
+
+def repair_journal(path: Path) -> int:
+    """Drops a last line that a kill cut short from the Optuna journal ``path`` (with a
+    warning naming the file); returns the bytes dropped. Optuna reads such a file but
+    then fails obscurely, and would append new records to the broken line. The trial
+    whose record was cut stays RUNNING, as any trial of a killed search does."""
+    import warnings
+
+    from optuna.storages.journal import JournalFileSymlinkLock
+
+    if not path.exists():
+        return 0
+    # Under Optuna's own write lock: a worker sharing the journal may be mid-record.
+    lock = JournalFileSymlinkLock(str(path))
+    lock.acquire()
+    try:
+        data = path.read_bytes()
+        if not data or data.endswith(b"\n"):
+            return 0
+        keep = data.rfind(b"\n") + 1
+        with open(path, "r+b") as fh:
+            fh.truncate(keep)
+    finally:
+        lock.release()
+    warnings.warn(f"{path}: dropped an incomplete last record ({len(data) - keep} bytes) left by an "
+                  "interrupted write; the search resumes from the records before it", stacklevel=2)
+    return len(data) - keep
 
 
 def study_name(args: argparse.Namespace) -> str:
