@@ -91,6 +91,9 @@ pub struct ActuatorLag<const N: usize> {
 }
 
 impl<const N: usize> ActuatorLag<N> {
+    /// The fields that change as the lag runs (paths in its JSON form).
+    pub const EVOLVING: &'static [&'static str] = &["output"];
+
     /// Advances one physics step under command `u` and returns the new output.
     #[inline]
     pub fn step(&mut self, u: &[f64; N]) -> [f64; N] {

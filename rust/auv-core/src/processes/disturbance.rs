@@ -108,6 +108,9 @@ impl<const N: usize> Disturbance<N> {
         }
     }
 
+    /// The fields that change as the process runs (paths in its JSON form).
+    pub const EVOLVING: &'static [&'static str] = &["state", "carrier", "samples", "rng/word_pos"];
+
     /// The invariant of a restored process (`field` is its path): a sinusoid's carried
     /// sin and cos agree with its time (`samples` physics steps of `dt`).
     pub fn check_restored(&self, dt: f64, field: &str) -> crate::error::CoreResult<()> {

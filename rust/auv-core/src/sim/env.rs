@@ -371,7 +371,7 @@ impl<T: Task> Env<T> {
         check_against_draw(
             &to_tree(&ep.lp, "state.episode.lp")?,
             &to_tree(&drawn, "state.episode.lp")?,
-            T::evolving(&self.cfg),
+            &T::evolving(&self.cfg),
             "state.episode.lp",
         )?;
         let (done_steps, due) = (T::physics_steps(&ep.lp), ep.steps * self.substeps as u64);

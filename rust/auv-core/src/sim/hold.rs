@@ -33,6 +33,14 @@ pub struct ZeroOrderHold<C: Controller> {
 }
 
 impl<C: Controller> ZeroOrderHold<C> {
+    /// The fields that change during an episode (paths in its JSON form), given the
+    /// controller's own.
+    pub fn evolving(controller: &[String]) -> Vec<String> {
+        let mut paths = vec!["terms".to_string()];
+        paths.extend(crate::sim::restore::under("controller", controller));
+        paths
+    }
+
     /// Holds `controller` (reset here), updating it every `period` of the controller
     /// in whole physics steps of `timing`.
     pub fn new(controller: Option<C>, timing: &Timing) -> Self {

@@ -113,8 +113,13 @@ pub fn to_tree<S: serde::Serialize>(x: &S, field: &str) -> CoreResult<Value> {
 /// pattern (slash-separated keys, `#` for any index; a pattern covers everything
 /// below it) need `drawn`'s shape and values within [`EVOLVING_BOUND`], every other
 /// field must equal `drawn`'s.
-pub fn check_against_draw(restored: &Value, drawn: &Value, evolving: &[&str], field: &str) -> CoreResult<()> {
-    let patterns: Vec<Vec<&str>> = evolving.iter().map(|p| p.split('/').collect()).collect();
+pub fn check_against_draw<S: AsRef<str>>(
+    restored: &Value,
+    drawn: &Value,
+    evolving: &[S],
+    field: &str,
+) -> CoreResult<()> {
+    let patterns: Vec<Vec<&str>> = evolving.iter().map(|p| p.as_ref().split('/').collect()).collect();
     let mut path = Vec::new();
     walk(restored, drawn, &patterns, &mut path, field)
 }
@@ -186,6 +191,11 @@ fn walk(restored: &Value, drawn: &Value, patterns: &[Vec<&str>], path: &mut Vec<
             format!("is {restored}, of another type than {drawn}"),
         )),
     }
+}
+
+/// The evolving paths of a part stored under `prefix`: `prefix/path` for each.
+pub fn under<S: AsRef<str>>(prefix: &str, paths: &[S]) -> Vec<String> {
+    paths.iter().map(|p| format!("{prefix}/{}", p.as_ref())).collect()
 }
 
 /// `root.a.b[2].c` for the path `a/b/2/c`.

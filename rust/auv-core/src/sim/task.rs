@@ -147,7 +147,7 @@ pub trait Task: Sized + 'static {
     /// paths in its JSON form (`#` for any index); every other field is fixed by the
     /// configuration and the episode seed, so a restored state must keep it as drawn
     /// ([`super::restore`]).
-    fn evolving(cfg: &Self::Config) -> &'static [&'static str];
+    fn evolving(cfg: &Self::Config) -> Vec<String>;
     /// Physics steps the loop has run this episode.
     fn physics_steps(lp: &Self::Loop) -> u64;
     /// The invariants of a restored loop's evolving fields beyond their bounds (state

@@ -9,8 +9,10 @@ use super::task::{self, Termination};
 use crate::error::CoreResult;
 use crate::sim::info::{InfoFields, TaskInfo, Value};
 use crate::sim::objective::RewardKind;
+use crate::sim::restore::under;
 use crate::sim::task::ObjectiveInputs;
 use crate::sim::SubstepTally;
+use crate::sim::ZeroOrderHold;
 use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig, MAX_ACTION};
 use crate::vehicles::remus::control::{ControlTerms, DepthTarget, PaperAController};
 use crate::vehicles::remus::lanes::{self, RemusLoop};
@@ -154,11 +156,13 @@ impl Task for DepthTask {
         task::check_envelope(cfg, lp.plant().state(), z_ref)
     }
 
-    fn evolving(cfg: &DepthConfig) -> &'static [&'static str] {
-        match cfg.action_mode {
-            ActionMode::Gains => EVOLVING_SCHEDULED,
-            _ => &EVOLVING_SCHEDULED[2..],
-        }
+    fn evolving(cfg: &DepthConfig) -> Vec<String> {
+        let scheduled = matches!(cfg.action_mode, ActionMode::Gains);
+        let base = ZeroOrderHold::<PaperAController>::evolving(&PaperAController::evolving(scheduled));
+        let mut paths = under("plant", &ActuatedPlant::evolving());
+        paths.extend(under("base", &base));
+        paths.extend(["last_command", "last_applied"].map(String::from));
+        paths
     }
 
     fn physics_steps(lp: &ClosedLoop) -> u64 {
@@ -195,31 +199,6 @@ impl Task for DepthTask {
         }
     }
 }
-
-/// What changes in a depth episode's loop ([`Task::evolving`]); the gains modes also
-/// schedule the first two.
-const EVOLVING_SCHEDULED: &[&str] = &[
-    "base/controller/kp",
-    "base/controller/kv",
-    "plant/state",
-    "plant/steps",
-    "plant/pitch_trig",
-    "plant/disturbance/state",
-    "plant/disturbance/carrier",
-    "plant/disturbance/samples",
-    "plant/disturbance/rng/word_pos",
-    "plant/lag/output",
-    "last_command",
-    "last_applied",
-    "base/terms",
-    "base/controller/aftc/theta",
-    "base/controller/aftc/xi",
-    "base/controller/aftc/y",
-    "base/controller/aftc/y_dot",
-    "base/controller/dzc/b_minus",
-    "base/controller/dzc/b_plus",
-    "base/controller/saturated",
-];
 
 impl RemusLoop for ClosedLoop {
     type Residual = DepthResidual;

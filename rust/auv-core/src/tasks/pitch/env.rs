@@ -7,6 +7,7 @@ use crate::error::CoreResult;
 use crate::sim::info::{InfoFields, TaskInfo, Value};
 use crate::sim::reward::{effort_and_rate, unit};
 use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, SubstepTally, Task};
+use crate::vehicles::remus::plant::ActuatedPlant;
 
 /// Why an episode terminated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -170,19 +171,10 @@ impl Task for PitchTask {
         }
     }
 
-    fn evolving(_: &PitchConfig) -> &'static [&'static str] {
-        &[
-            "plant/state",
-            "plant/steps",
-            "plant/pitch_trig",
-            "plant/disturbance/state",
-            "plant/disturbance/carrier",
-            "plant/disturbance/samples",
-            "plant/disturbance/rng/word_pos",
-            "plant/lag/output",
-            "last_moment",
-            "last_applied",
-        ]
+    fn evolving(_: &PitchConfig) -> Vec<String> {
+        let mut paths = crate::sim::restore::under("plant", &ActuatedPlant::evolving());
+        paths.extend(["last_moment", "last_applied"].map(String::from));
+        paths
     }
 
     fn physics_steps(lp: &PitchLoop) -> u64 {

@@ -10,11 +10,15 @@ use super::task_config::ActionMode;
 use crate::error::CoreResult;
 use crate::sim::info::{InfoFields, TaskInfo, Value};
 use crate::sim::objective::RewardKind;
+use crate::sim::restore::under;
 use crate::sim::task::ObjectiveInputs;
+use crate::sim::ZeroOrderHold;
 use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig, MAX_ACTION};
 use crate::vehicles::rov::allocation::THRUSTERS;
 use crate::vehicles::rov::control::RovControlTerms;
+use crate::vehicles::rov::control::RovController;
 use crate::vehicles::rov::model::{pose, wrap_angle};
+use crate::vehicles::rov::plant::RovPlant;
 
 /// The positioning task's own info fields; [`crate::sim::StepInfo`] adds the common
 /// ones (its command fields: `tau_command`, `thrust_command`, `thrust_applied`).
@@ -150,11 +154,13 @@ impl Task for RovTask {
         task::check_envelope(cfg, lp.plant().state(), &r)
     }
 
-    fn evolving(cfg: &RovConfig) -> &'static [&'static str] {
-        match cfg.action_mode {
-            ActionMode::Gains => EVOLVING_SCHEDULED,
-            _ => &EVOLVING_SCHEDULED[2..],
-        }
+    fn evolving(cfg: &RovConfig) -> Vec<String> {
+        let scheduled = matches!(cfg.action_mode, ActionMode::Gains);
+        let base = ZeroOrderHold::<RovController>::evolving(&RovController::evolving(scheduled));
+        let mut paths = under("plant", &RovPlant::evolving());
+        paths.extend(under("base", &base));
+        paths.extend(["base_force", "last_command", "last_applied"].map(String::from));
+        paths
     }
 
     fn physics_steps(lp: &ClosedLoop) -> u64 {
@@ -190,27 +196,6 @@ impl Task for RovTask {
         }
     }
 }
-
-/// What changes in a positioning episode's loop ([`Task::evolving`]); the gains mode
-/// also schedules the first two.
-const EVOLVING_SCHEDULED: &[&str] = &[
-    "base/controller/lambda",
-    "base/controller/switching_scale",
-    "plant/state",
-    "plant/steps",
-    "plant/disturbance/random/state",
-    "plant/disturbance/random/carrier",
-    "plant/disturbance/random/samples",
-    "plant/disturbance/random/rng/word_pos",
-    "plant/lag/output",
-    "base_force",
-    "last_command",
-    "last_applied",
-    "base/terms",
-    "base/controller/fuzzy/#/d_hat",
-    "base/controller/fuzzy/#/psi",
-    "base/controller/saturated",
-];
 
 /// Observation of the episode's current state; the base output is expressed in
 /// action units (force / action.force_scale or command / action.thruster_scale).

@@ -150,6 +150,15 @@ impl ActuatedPlant {
         &self.state
     }
 
+    /// The fields that change during an episode (paths in its JSON form).
+    pub fn evolving() -> Vec<String> {
+        use crate::sim::restore::under;
+        let mut paths: Vec<String> = ["state", "steps", "pitch_trig"].map(String::from).into();
+        paths.extend(under("disturbance", RemusDisturbance::EVOLVING));
+        paths.extend(under("lag", ActuatorLag::<3>::EVOLVING));
+        paths
+    }
+
     /// The invariants of a restored plant's evolving fields (`field` is its path): the
     /// state within the divergence limit, the carried sin and cos of the pitch and the
     /// disturbance's carrier consistent with what they cache.

@@ -176,6 +176,18 @@ pub struct RovController {
 }
 
 impl RovController {
+    /// The fields that change during an episode (paths in its JSON form); with
+    /// `scheduled` (the gains mode) the scheduled slopes and switching factors too.
+    pub fn evolving(scheduled: bool) -> Vec<String> {
+        let adaptive = ["fuzzy/#/d_hat", "fuzzy/#/psi", "saturated"];
+        let gains = if scheduled {
+            &["lambda", "switching_scale"][..]
+        } else {
+            &[]
+        };
+        adaptive.iter().chain(gains).map(|p| p.to_string()).collect()
+    }
+
     /// Builds `kind` around the nominal parameters. `kind` must not be `None`.
     pub fn new(kind: RovBaseController, cfg: &RovControllerConfig, nominal: &RovParams) -> CoreResult<Self> {
         if kind == RovBaseController::None {

@@ -160,6 +160,18 @@ impl RovPlant {
         &self.state
     }
 
+    /// The fields that change during an episode (paths in its JSON form).
+    pub fn evolving() -> Vec<String> {
+        use crate::sim::restore::under;
+        let mut paths: Vec<String> = ["state", "steps"].map(String::from).into();
+        paths.extend(under(
+            "disturbance/random",
+            crate::processes::disturbance::Disturbance::<4>::EVOLVING,
+        ));
+        paths.extend(under("lag", ActuatorLag::<THRUSTERS>::EVOLVING));
+        paths
+    }
+
     /// The invariants of a restored plant's evolving fields (`field` is its path): the
     /// state within the divergence limit and the disturbance's carrier consistent with
     /// its time.

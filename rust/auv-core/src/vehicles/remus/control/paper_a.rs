@@ -387,6 +387,22 @@ impl PaperAController {
         self.kv = self.nominal_gains.1.component_mul(&Vector3::from(kv));
     }
 
+    /// The fields that change during an episode (paths in its JSON form); with
+    /// `scheduled` (a gains mode) the gains too.
+    pub fn evolving(scheduled: bool) -> Vec<String> {
+        let adaptive = [
+            "aftc/theta",
+            "aftc/xi",
+            "aftc/y",
+            "aftc/y_dot",
+            "dzc/b_minus",
+            "dzc/b_plus",
+            "saturated",
+        ];
+        let gains = if scheduled { &["kp", "kv"][..] } else { &[] };
+        adaptive.iter().chain(gains).map(|p| p.to_string()).collect()
+    }
+
     /// Which channels saturated at the latest physics step (from the actuators);
     /// with `anti_windup` the adaptive laws hold still on them at the next update.
     pub fn set_saturated(&mut self, saturated: [bool; 3]) {
