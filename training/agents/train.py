@@ -175,11 +175,12 @@ def train(
         cls = with_base_warmup(cls, float(params.get("warmup_noise", 0.1)), seed)
     if resume:
         clean_partials(out)
-    if resume and not resume_points(out):
+    continuing = resume and bool(resume_points(out))
+    if resume and not continuing:
         # Stopped before its first checkpoint: nothing to continue, so it starts again
         # with its recorded settings (and none of the aborted attempt's evaluations).
         restore_point(None, out, 0)
-    if resume and resume_points(out):
+    if continuing:
         model, point = load_point(cls, out, normalized)
         venv = model.get_env()
         if algo in OFF_POLICY and (point / "replay_buffer.pkl").exists():
