@@ -37,11 +37,14 @@ def test_a_saved_state_carries_its_format_version_and_restores(env_id):
     env = _mid_episode(env_id)
     core = env.unwrapped._core
     state = json.loads(core.get_state())
-    assert state["format_version"] == 1
+    assert state["format_version"] == 2
     copy = pickle.loads(pickle.dumps(env))
     action = np.full(env.action_space.shape, -0.3, np.float32)
     np.testing.assert_array_equal(env.step(action)[0], copy.step(action)[0])
-    # Format 0 (no key, as builds before the version saved it) loads as it is.
+    # Format 1 (before the sensors) and 0 (no key) have the layout without them and load.
+    state["format_version"] = 1
+    del state["cfg"]["sensing"], state["episode"]["lp"]["sensors"]
+    core.set_state(json.dumps(state))
     del state["format_version"]
     core.set_state(json.dumps(state))
 
@@ -51,7 +54,7 @@ def test_a_newer_format_is_refused_naming_both_versions(env_id):
     core = _mid_episode(env_id).unwrapped._core
     state = json.loads(core.get_state())
     state["format_version"] = 99
-    with pytest.raises(StateError, match=r"version 99.*0 to 1") as err:
+    with pytest.raises(StateError, match=r"version 99.*0 to 2") as err:
         core.set_state(json.dumps(state))
     assert err.value.field == "format_version"
 
@@ -137,7 +140,7 @@ def test_vector_env_states_are_checked_too(env_id):
     envs.step(np.zeros(envs.action_space.shape, np.float32))
     core = envs.unwrapped._batch.core if hasattr(envs.unwrapped, "_batch") else envs._batch.core
     state = json.loads(core.get_state())
-    assert state["format_version"] == 1
+    assert state["format_version"] == 2
     state["envs"][2][0]["episode"]["steps"] = 10**6
     with pytest.raises(StateError) as err:
         core.set_state(json.dumps(state))

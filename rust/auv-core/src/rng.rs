@@ -19,6 +19,8 @@ pub enum Stream {
     Initial = 4,
     /// Reference profile.
     Reference = 5,
+    /// Sensor biases and noise.
+    Sensing = 6,
 }
 
 /// The ChaCha8 stream `stream` of episode `seed`.

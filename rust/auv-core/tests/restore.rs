@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
 /// The configurations a restore must handle: every env, base controller kind, action
-/// mode, disturbance kind and the actuator lag.
+/// mode, disturbance kind, the actuator lag and the sensors.
 fn depth_configs() -> Vec<String> {
     let lag = r#""actuator_dynamics": {"enabled": true, "time_constant": [0.5, 0.5, 0.5], "rate_limited": false, "rate_limit": [50.0, 500.0, 100.0]}"#;
     [
@@ -27,6 +27,7 @@ fn depth_configs() -> Vec<String> {
         r#"{"base_controller": "oracle", "action_mode": "reference", "disturbance": {"kind": "sinusoid"}}"#.to_string(),
         format!(r#"{{"base_controller": "ct-dzc", {lag}}}"#),
         r#"{"disturbance": {"kind": "uniform"}, "action": {"scale": [1e4, 1e5, 1e4]}}"#.to_string(),
+        r#"{"base_controller": "ct-aftc-dzc", "sensing": {"enabled": true}}"#.to_string(),
     ]
     .into()
 }
@@ -35,6 +36,7 @@ fn rov_configs() -> Vec<String> {
     [
         r#"{}"#,
         r#"{"base_controller": "afsmc"}"#,
+        r#"{"base_controller": "afsmc", "sensing": {"enabled": true}}"#,
         r#"{"base_controller": "smc", "action_mode": "gains", "disturbance": {"kind": "gauss_markov"}}"#,
         r#"{"action_mode": "thrusters", "actuator_dynamics": {"enabled": true, "time_constant": [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05], "rate_limited": true, "rate_limit": [200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0]}}"#,
     ]
@@ -43,9 +45,13 @@ fn rov_configs() -> Vec<String> {
 }
 
 fn pitch_configs() -> Vec<String> {
-    [r#"{}"#, r#"{"disturbance": {"kind": "sinusoid"}}"#]
-        .map(String::from)
-        .into()
+    [
+        r#"{}"#,
+        r#"{"disturbance": {"kind": "sinusoid"}}"#,
+        r#"{"sensing": {"enabled": true}}"#,
+    ]
+    .map(String::from)
+    .into()
 }
 
 fn env<T: Task>(scenario: &str, overrides: &str) -> Env<T> {
@@ -209,6 +215,32 @@ fn edits_are_named_by_their_path() {
     assert!(matches!(load(&v.to_string(), &e), Err(CoreError::State { field, .. }) if field == "format_version"));
     v.as_object_mut().unwrap().remove("format_version");
     assert!(load(&v.to_string(), &e).is_ok(), "format 0 loads");
+}
+
+#[test]
+fn a_state_saved_before_sensing_existed_loads_and_continues() {
+    // Format 1 is today's layout without the config's `sensing` and the loop's `sensors`.
+    for overrides in [r#"{"base_controller": "ct-aftc-dzc"}"#, r#"{}"#] {
+        let mut e = env::<auv_core::depth::DepthTask>("benchmark", overrides);
+        let mut obs = vec![0.0; e.observation_dim()];
+        e.reset(Some(9), &mut obs).unwrap();
+        for _ in 0..5 {
+            e.step(&[0.2, -0.1, 0.3], &mut obs).unwrap();
+        }
+        let mut v: Value = serde_json::from_str(&restore::save(&e).unwrap()).unwrap();
+        v["format_version"] = Value::from(1);
+        assert!(v["cfg"].as_object_mut().unwrap().remove("sensing").is_some());
+        assert!(v["episode"]["lp"].as_object_mut().unwrap().remove("sensors").is_some());
+        let mut old = load(&v.to_string(), &e).unwrap();
+        let mut obs2 = obs.clone();
+        for _ in 0..5 {
+            assert_eq!(
+                e.step(&[0.1; 3], &mut obs).unwrap().0,
+                old.step(&[0.1; 3], &mut obs2).unwrap().0
+            );
+            assert_eq!(obs, obs2);
+        }
+    }
 }
 
 /// Mutates one node of `v`: a leaf's value or type, an array's length, an object's keys.

@@ -1,6 +1,6 @@
 //! Time processes an episode draws from its seed, written once for any vehicle:
-//! reference trajectories, the disturbance and the actuator nonlinearities (generic
-//! over the channel count).
+//! reference trajectories, the disturbance, the actuator nonlinearities and the
+//! sensors (generic over the channel count).
 
 pub mod actuator_dynamics;
 pub mod actuators;
@@ -8,3 +8,4 @@ pub mod depth_reference;
 pub mod disturbance;
 pub mod pitch_reference;
 pub mod pose_reference;
+pub mod sensing;

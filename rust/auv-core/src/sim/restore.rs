@@ -15,9 +15,10 @@ use serde_json::Value;
 use crate::error::{CoreError, CoreResult};
 use crate::sim::env_core::EnvCore;
 
-/// The format of a saved env or batch state. A state without the key is version 0,
-/// which has the same layout: it loads as it is.
-pub const STATE_FORMAT_VERSION: u64 = 1;
+/// The format of a saved env or batch state. Version 2 adds the sensors (the config's
+/// `sensing` and the loop's `sensors`); versions 0 (no key) and 1 have the same layout
+/// without them and load as states without sensors.
+pub const STATE_FORMAT_VERSION: u64 = 2;
 
 /// The key of the format version in a saved state.
 pub const FORMAT_KEY: &str = "format_version";

@@ -11,6 +11,8 @@ use crate::sim::TaskConfig;
 use crate::sim::{CommandRecord, ZeroOrderHold};
 use crate::vehicles::remus::control::{BaseController, ControlTerms, DepthTarget, PaperAController};
 use crate::vehicles::remus::plant::{ActuatedPlant, Diverged, Substep};
+use crate::vehicles::remus::sensors::Sensors;
+use crate::vehicles::remus::RemusState;
 
 /// What one physics step commanded and applied on [X, Z, M] [N, N, N m]; the command
 /// change is |command - previous|_1 and up to 3 channels count in the band.
@@ -24,6 +26,10 @@ pub struct ClosedLoop {
     base: ZeroOrderHold<PaperAController>,
     last_command: Option<[f64; 3]>,
     last_applied: Option<[f64; 3]>,
+    /// What the base and the agent see instead of the state (`sensing`); a state saved
+    /// before sensing existed has none.
+    #[serde(default)]
+    sensors: Option<Sensors<6>>,
 }
 
 impl ClosedLoop {
@@ -55,6 +61,7 @@ impl ClosedLoop {
             base: ZeroOrderHold::new(controller, &cfg.timing()),
             last_command: None,
             last_applied: None,
+            sensors: draw.sensors,
         })
     }
 
@@ -71,9 +78,9 @@ impl ClosedLoop {
     pub(super) fn command(&mut self, extra_force: &[f64; 3], ref_shift: f64) -> Result<[f64; 3], Diverged> {
         let reference = &self.reference;
         let t = self.plant.time();
-        self.base.update(self.plant.steps(), self.plant.state(), || {
-            target(reference, t, ref_shift)
-        });
+        let seen = self.sensors.as_ref().map_or(self.plant.state(), Sensors::estimate);
+        self.base
+            .update(self.plant.steps(), seen, || target(reference, t, ref_shift));
         self.held_command(extra_force)
     }
 
@@ -119,6 +126,9 @@ impl ClosedLoop {
     /// saturation flags for its next update).
     #[inline(always)]
     pub(super) fn record(&mut self, command: [f64; 3], sub: Substep) -> SubstepRecord {
+        if let Some(s) = self.sensors.as_mut() {
+            s.sample(self.plant.state());
+        }
         if let Some(c) = self.base.controller_mut() {
             c.set_saturated(self.plant.saturation().saturated(&command));
         }
@@ -168,6 +178,17 @@ impl ClosedLoop {
     /// The plant.
     pub fn plant(&self) -> &ActuatedPlant {
         &self.plant
+    }
+
+    /// What the base controller and the agent see: the sensors' estimate of the state,
+    /// or the state itself without sensors.
+    pub fn seen_state(&self) -> &RemusState {
+        self.sensors.as_ref().map_or(self.plant.state(), Sensors::estimate)
+    }
+
+    /// The sensors, if any.
+    pub fn sensors(&self) -> Option<&Sensors<6>> {
+        self.sensors.as_ref()
     }
 
     /// The reference.

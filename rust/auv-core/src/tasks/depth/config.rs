@@ -15,6 +15,7 @@ use crate::vehicles::remus::actuators::{
 use crate::vehicles::remus::control::{BaseController, PaperAConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::params::is_hydrodynamic;
+use crate::vehicles::remus::sensors::{default_sensing, SensingConfig};
 use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
 use crate::vehicles::remus::{RemusModel, RemusParams};
 
@@ -357,6 +358,9 @@ pub struct DepthConfig {
     pub saturation: SaturationConfig,
     /// Actuator lag and rate limit on [X, Z, M] (before the saturation). Default off.
     pub actuator_dynamics: ActuatorDynamicsConfig<3>,
+    /// Sensors on [x, z, theta, u, w, q]: what the base controller and the agent see.
+    /// Default off.
+    pub sensing: SensingConfig<6>,
     /// External disturbance.
     pub disturbance: DisturbanceConfig,
     /// Depth reference.
@@ -454,6 +458,7 @@ impl DepthConfig {
             dead_zone: DeadZoneConfig::default(),
             saturation: SaturationConfig::default(),
             actuator_dynamics: default_actuator_dynamics(),
+            sensing: default_sensing(),
             disturbance: DisturbanceConfig::default(),
             reference: ReferenceConfig::default(),
             initial: InitialConfig::default(),
@@ -503,6 +508,7 @@ impl DepthConfig {
         self.nominal_dead_zone_checked()?;
         check_range("dead_zone.scale_range", self.dead_zone.scale_range, 0.0)?;
         self.actuator_dynamics.validate("actuator_dynamics.")?;
+        self.sensing.validate("sensing.")?;
         if self.saturation.enabled {
             self.saturation.validate("saturation.")?;
         }

@@ -17,6 +17,7 @@ use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig, 
 use crate::vehicles::remus::control::{ControlTerms, DepthTarget, PaperAController};
 use crate::vehicles::remus::lanes::{self, RemusLoop};
 use crate::vehicles::remus::plant::{ActuatedPlant, Substep};
+use crate::vehicles::remus::sensors::Sensors;
 
 /// The depth task's own info fields; [`crate::sim::StepInfo`] adds the common ones.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -101,8 +102,9 @@ impl Task for DepthTask {
         RemusLoop::substep(lp, residual)
     }
 
-    fn lane_kernel(_: &DepthConfig) -> Option<&'static str> {
-        Some("remus")
+    fn lane_kernel(cfg: &DepthConfig) -> Option<&'static str> {
+        // The lanes step the base on the true state; sensed loops run the scalar path.
+        (!cfg.sensing.enabled).then_some("remus")
     }
 
     fn substeps_lanes(
@@ -117,7 +119,7 @@ impl Task for DepthTask {
 
     fn observe(cfg: &DepthConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
         let base = cfg.has_base().then_some(&lp.terms().total);
-        let (state, t) = (lp.plant().state(), lp.plant().time());
+        let (state, t) = (lp.seen_state(), lp.plant().time());
         task::observe(cfg, state, lp.reference(), t, prev_action, base, obs);
     }
 
@@ -162,6 +164,7 @@ impl Task for DepthTask {
         let mut paths = under("plant", &ActuatedPlant::evolving());
         paths.extend(under("base", &base));
         paths.extend(["last_command", "last_applied"].map(String::from));
+        paths.extend(under("sensors", Sensors::<6>::EVOLVING));
         paths
     }
 
@@ -170,7 +173,11 @@ impl Task for DepthTask {
     }
 
     fn check_restored(lp: &ClosedLoop) -> CoreResult<()> {
-        lp.plant().check_restored("state.episode.lp.plant")
+        lp.plant().check_restored("state.episode.lp.plant")?;
+        match lp.sensors() {
+            Some(s) => s.check_restored(lp.plant().steps(), "state.episode.lp.sensors"),
+            None => Ok(()),
+        }
     }
 
     fn time(lp: &ClosedLoop) -> f64 {

@@ -1,5 +1,5 @@
 //! What one episode draws from its seed: the plant, the dead zone, the disturbance
-//! process, the reference and the initial state.
+//! process, the reference, the initial state and the sensors.
 
 use super::config::DepthConfig;
 use crate::error::CoreResult;
@@ -7,6 +7,7 @@ use crate::processes::depth_reference::DepthReference;
 use crate::rng::{self, Stream};
 use crate::vehicles::remus::actuators::DeadZone;
 use crate::vehicles::remus::disturbance::RemusDisturbance;
+use crate::vehicles::remus::sensors::Sensors;
 use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
 use crate::vehicles::remus::{RemusModel, RemusState};
 
@@ -23,6 +24,8 @@ pub struct EpisodeDraw {
     pub reference: DepthReference,
     /// [x, z, theta, u, w, q] at t = 0.
     pub initial_state: RemusState,
+    /// The sensors (`sensing`), having sampled the initial state; `None` when off.
+    pub sensors: Option<Sensors<6>>,
 }
 
 impl EpisodeDraw {
@@ -34,8 +37,15 @@ impl EpisodeDraw {
             disturbance: cfg.disturbance.process(seed, cfg.physics_dt),
             reference: DepthReference::new(&cfg.reference, seed, cfg.episode_time + 60.0),
             initial_state: [0.0; 6],
+            sensors: None,
         }
-        .with_initial_state(cfg, seed))
+        .with_initial_state(cfg, seed)
+        .with_sensors(cfg, seed))
+    }
+
+    fn with_sensors(mut self, cfg: &DepthConfig, seed: u64) -> Self {
+        self.sensors = cfg.sensing.process(seed, cfg.physics_dt, &self.initial_state);
+        self
     }
 
     fn with_initial_state(mut self, cfg: &DepthConfig, seed: u64) -> Self {

@@ -9,6 +9,7 @@ use crate::sim::record::l1_change;
 use crate::sim::{CommandRecord, Diverged};
 use crate::vehicles::remus::lanes::RemusLoop;
 use crate::vehicles::remus::plant::{ActuatedPlant, Substep};
+use crate::vehicles::remus::sensors::Sensors;
 use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
 use crate::vehicles::remus::RemusState;
 
@@ -37,10 +38,15 @@ pub struct PitchLoop {
     surge_force: f64,
     last_moment: Option<f64>,
     last_applied: Option<[f64; 3]>,
+    /// What the agent sees instead of the state (`sensing`); a state saved before
+    /// sensing existed has none.
+    #[serde(default)]
+    sensors: Option<Sensors<6>>,
 }
 
 impl PitchLoop {
-    /// Everything episode seed `seed` draws: plant, dead zone, disturbance, reference, initial pitch.
+    /// Everything episode seed `seed` draws: plant, dead zone, disturbance, reference,
+    /// initial pitch and sensors.
     pub fn new(cfg: &PitchConfig, seed: u64) -> CoreResult<Self> {
         let r = &cfg.reference;
         let i = &cfg.initial;
@@ -49,12 +55,13 @@ impl PitchLoop {
         } else {
             i.pitch
         };
+        let initial = [0.0, 0.0, pitch, i.surge, 0.0, i.pitch_rate];
         let plant = ActuatedPlant::new(
             draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
             draw_dead_zone(&cfg.dead_zone, seed),
             cfg.saturation.process(),
             cfg.disturbance.process(seed, cfg.physics_dt),
-            [0.0, 0.0, pitch, i.surge, 0.0, i.pitch_rate],
+            initial,
             cfg.physics_dt,
             cfg.envelope.divergence_limit,
             cfg.actuator_dynamics.process(cfg.physics_dt),
@@ -65,6 +72,7 @@ impl PitchLoop {
             surge_force: cfg.surge_force,
             last_moment: None,
             last_applied: None,
+            sensors: cfg.sensing.process(seed, cfg.physics_dt, &initial),
         })
     }
 
@@ -76,6 +84,17 @@ impl PitchLoop {
     /// The plant.
     pub fn plant(&self) -> &ActuatedPlant {
         &self.plant
+    }
+
+    /// What the agent sees: the sensors' estimate of the state, or the state itself
+    /// without sensors.
+    pub fn seen_state(&self) -> &RemusState {
+        self.sensors.as_ref().map_or(self.plant.state(), Sensors::estimate)
+    }
+
+    /// The sensors, if any.
+    pub fn sensors(&self) -> Option<&Sensors<6>> {
+        self.sensors.as_ref()
     }
 
     /// The reference.
@@ -100,6 +119,9 @@ impl RemusLoop for PitchLoop {
     }
 
     fn end(&mut self, command: [f64; 3], sub: Substep) -> PitchRecord {
+        if let Some(s) = self.sensors.as_mut() {
+            s.sample(self.plant.state());
+        }
         let moment = command[2];
         let command_change = self.last_moment.map_or(0.0, |m| (moment - m).abs());
         self.last_moment = Some(moment);

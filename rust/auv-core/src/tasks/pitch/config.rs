@@ -9,6 +9,7 @@ use crate::sim::sections::{DEFAULT_CLIP, DEFAULT_DIVERGENCE_LIMIT};
 use crate::sim::{EnvelopeSection, ObservationSection, RewardSection, TaskConfig, Timing};
 use crate::vehicles::remus::actuators::{default_actuator_dynamics, ActuatorDynamicsConfig, SaturationConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
+use crate::vehicles::remus::sensors::{default_sensing, SensingConfig};
 use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
 use crate::vehicles::remus::{RemusModel, RemusParams};
 
@@ -232,6 +233,8 @@ pub struct PitchConfig {
     pub saturation: SaturationConfig,
     /// Actuator lag and rate limit on [X, Z, M] (before the saturation). Default off.
     pub actuator_dynamics: ActuatorDynamicsConfig<3>,
+    /// Sensors on [x, z, theta, u, w, q]: what the agent sees. Default off.
+    pub sensing: SensingConfig<6>,
     /// External disturbance on [X, Z, M].
     pub disturbance: DisturbanceConfig,
     /// Constant surge force X [N] held over the episode (the action is the pitch moment). Default 0.
@@ -306,6 +309,7 @@ impl PitchConfig {
             dead_zone: DeadZoneConfig::default(),
             saturation: SaturationConfig::default(),
             actuator_dynamics: default_actuator_dynamics(),
+            sensing: default_sensing(),
             disturbance: DisturbanceConfig::default(),
             surge_force: 0.0,
             action_scale: 50.0,
@@ -335,6 +339,7 @@ impl PitchConfig {
         self.dead_zone.nominal().validate("dead_zone.")?;
         check_range("dead_zone.scale_range", self.dead_zone.scale_range, 0.0)?;
         self.actuator_dynamics.validate("actuator_dynamics.")?;
+        self.sensing.validate("sensing.")?;
         if self.saturation.enabled {
             self.saturation.validate("saturation.")?;
         }

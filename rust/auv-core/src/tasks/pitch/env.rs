@@ -8,6 +8,7 @@ use crate::sim::info::{InfoFields, TaskInfo, Value};
 use crate::sim::reward::{effort_and_rate, unit};
 use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, SubstepTally, Task};
 use crate::vehicles::remus::plant::ActuatedPlant;
+use crate::vehicles::remus::sensors::Sensors;
 
 /// Why an episode terminated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -107,8 +108,9 @@ impl Task for PitchTask {
         lp.substep(*moment)
     }
 
-    fn lane_kernel(_: &PitchConfig) -> Option<&'static str> {
-        Some("remus")
+    fn lane_kernel(cfg: &PitchConfig) -> Option<&'static str> {
+        // The lanes do not run the sensors; sensed loops run the scalar path.
+        (!cfg.sensing.enabled).then_some("remus")
     }
 
     fn substeps_lanes(
@@ -123,7 +125,7 @@ impl Task for PitchTask {
 
     fn observe(cfg: &PitchConfig, lp: &PitchLoop, prev_action: &[f64], obs: &mut [f64]) {
         let o = &cfg.observation;
-        let s = lp.plant().state();
+        let s = lp.seen_state();
         let (theta_d, q_d) = lp.reference().at(lp.plant().time());
         let values = [
             (theta_d - s[2]) / o.pitch_scale,
@@ -174,6 +176,7 @@ impl Task for PitchTask {
     fn evolving(_: &PitchConfig) -> Vec<String> {
         let mut paths = crate::sim::restore::under("plant", &ActuatedPlant::evolving());
         paths.extend(["last_moment", "last_applied"].map(String::from));
+        paths.extend(crate::sim::restore::under("sensors", Sensors::<6>::EVOLVING));
         paths
     }
 
@@ -182,7 +185,11 @@ impl Task for PitchTask {
     }
 
     fn check_restored(lp: &PitchLoop) -> CoreResult<()> {
-        lp.plant().check_restored("state.episode.lp.plant")
+        lp.plant().check_restored("state.episode.lp.plant")?;
+        match lp.sensors() {
+            Some(s) => s.check_restored(lp.plant().steps(), "state.episode.lp.sensors"),
+            None => Ok(()),
+        }
     }
 
     fn time(lp: &PitchLoop) -> f64 {

@@ -14,6 +14,7 @@ use crate::vehicles::rov::allocation::{Allocation, THRUSTERS};
 use crate::vehicles::rov::control::{RovControlTerms, RovController};
 use crate::vehicles::rov::model::{inertial_to_body, RovState};
 use crate::vehicles::rov::plant::{Diverged, PlantStep, RovPlant};
+use crate::vehicles::rov::sensors::Sensors;
 use crate::vehicles::rov::thrusters::CommandConversion;
 
 /// What the agent adds at every physics step (the whole command without a base).
@@ -120,6 +121,10 @@ pub struct ClosedLoop {
     last_applied: Option<[f64; THRUSTERS]>,
     /// Per inertial DOF, the thrusters acting on it (for the base's anti-windup).
     dof_thrusters: [[bool; THRUSTERS]; 4],
+    /// What the base and the agent see instead of the state (`sensing`); a state saved
+    /// before sensing existed has none.
+    #[serde(default)]
+    sensors: Option<Sensors<8>>,
 }
 
 impl ClosedLoop {
@@ -152,6 +157,7 @@ impl ClosedLoop {
             last_command: None,
             last_applied: None,
             dof_thrusters: dof_thrusters(&cfg.thrusters.allocation),
+            sensors: draw.sensors,
         })
     }
 
@@ -168,7 +174,8 @@ impl ClosedLoop {
     #[inline(always)]
     pub(super) fn command(&mut self, residual: &Residual) -> Result<Command, Diverged> {
         self.schedule_gains(residual);
-        let (reference, t, state) = (&self.reference, self.plant.time(), self.plant.state());
+        let (reference, t) = (&self.reference, self.plant.time());
+        let state = self.sensors.as_ref().map_or(self.plant.state(), Sensors::estimate);
         if self.base.update(self.plant.steps(), state, || reference.at(t)) {
             // tau = J^T tau_bar (Eq. 17), held with the controller's zero-order hold.
             self.base_force = inertial_to_body(state[3], &self.base.terms().total);
@@ -199,7 +206,7 @@ impl ClosedLoop {
     pub(super) fn hold_terms(&mut self, terms: RovControlTerms) {
         if self.base.is_active() {
             self.base.hold(terms);
-            self.base_force = inertial_to_body(self.plant.state()[3], &self.base.terms().total);
+            self.base_force = inertial_to_body(self.seen_state()[3], &self.base.terms().total);
         }
     }
 
@@ -236,6 +243,9 @@ impl ClosedLoop {
     /// saturation flags for its next update).
     #[inline(always)]
     pub(super) fn record(&mut self, command: Command, step: PlantStep) -> SubstepRecord {
+        if let Some(s) = self.sensors.as_mut() {
+            s.sample(self.plant.state());
+        }
         let u = command.thrusts;
         self.saturation_seen(&u);
         let command_change = self
@@ -273,6 +283,17 @@ impl ClosedLoop {
     /// The plant.
     pub fn plant(&self) -> &RovPlant {
         &self.plant
+    }
+
+    /// What the base controller and the agent see: the sensors' estimate of the state,
+    /// or the state itself without sensors.
+    pub fn seen_state(&self) -> &RovState {
+        self.sensors.as_ref().map_or(self.plant.state(), Sensors::estimate)
+    }
+
+    /// The sensors, if any.
+    pub fn sensors(&self) -> Option<&Sensors<8>> {
+        self.sensors.as_ref()
     }
 
     /// The reference.

@@ -15,6 +15,7 @@ use crate::vehicles::rov::control::{RovBaseController, RovControllerConfig};
 use crate::vehicles::rov::disturbance::RovDisturbanceConfig;
 use crate::vehicles::rov::model::RovModel;
 use crate::vehicles::rov::params::RovParams;
+use crate::vehicles::rov::sensors::{default_sensing, SensingConfig};
 use crate::vehicles::rov::thrusters::{default_actuator_dynamics, ActuatorDynamicsConfig, ThrusterConfig};
 use crate::vehicles::rov::uncertainty::UncertaintyConfig;
 use crate::vehicles::rov::THRUSTERS;
@@ -97,6 +98,9 @@ pub struct RovConfig {
     /// Thruster lag and rate limit on the commands u (before the limit and the dead
     /// zones). Default off.
     pub actuator_dynamics: ActuatorDynamicsConfig<THRUSTERS>,
+    /// Sensors on [x, y, z, psi, v_x, v_y, v_z, w_z]: what the base controller and the
+    /// agent see. Default off.
+    pub sensing: SensingConfig<8>,
     /// External disturbance d.
     pub disturbance: RovDisturbanceConfig,
     /// Pose reference.
@@ -189,6 +193,7 @@ impl RovConfig {
             uncertainty: UncertaintyConfig::default(),
             thrusters: ThrusterConfig::default(),
             actuator_dynamics: default_actuator_dynamics(),
+            sensing: default_sensing(),
             disturbance: RovDisturbanceConfig::default(),
             reference: RovReferenceConfig::default(),
             initial: InitialConfig::default(),
@@ -239,6 +244,7 @@ impl RovConfig {
         self.uncertainty.validate(&self.plant)?;
         self.thrusters.validate("thrusters.")?;
         self.actuator_dynamics.validate("actuator_dynamics.")?;
+        self.sensing.validate("sensing.")?;
         self.disturbance.validate("disturbance.")?;
         self.reference.validate("reference.")?;
         validate_scaling(&self.action, &self.residual)?;

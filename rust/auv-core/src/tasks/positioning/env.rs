@@ -19,6 +19,7 @@ use crate::vehicles::rov::control::RovControlTerms;
 use crate::vehicles::rov::control::RovController;
 use crate::vehicles::rov::model::{pose, wrap_angle};
 use crate::vehicles::rov::plant::RovPlant;
+use crate::vehicles::rov::sensors::Sensors;
 
 /// The positioning task's own info fields; [`crate::sim::StepInfo`] adds the common
 /// ones (its command fields: `tau_command`, `thrust_command`, `thrust_applied`).
@@ -101,8 +102,9 @@ impl Task for RovTask {
         lp.substep(residual)
     }
 
-    fn lane_kernel(_: &RovConfig) -> Option<&'static str> {
-        Some("rov")
+    fn lane_kernel(cfg: &RovConfig) -> Option<&'static str> {
+        // The lanes step the base on the true state; sensed loops run the scalar path.
+        (!cfg.sensing.enabled).then_some("rov")
     }
 
     fn substeps_lanes(
@@ -160,6 +162,7 @@ impl Task for RovTask {
         let mut paths = under("plant", &RovPlant::evolving());
         paths.extend(under("base", &base));
         paths.extend(["base_force", "last_command", "last_applied"].map(String::from));
+        paths.extend(under("sensors", Sensors::<8>::EVOLVING));
         paths
     }
 
@@ -168,7 +171,11 @@ impl Task for RovTask {
     }
 
     fn check_restored(lp: &ClosedLoop) -> CoreResult<()> {
-        lp.plant().check_restored("state.episode.lp.plant")
+        lp.plant().check_restored("state.episode.lp.plant")?;
+        match lp.sensors() {
+            Some(s) => s.check_restored(lp.plant().steps(), "state.episode.lp.sensors"),
+            None => Ok(()),
+        }
     }
 
     fn time(lp: &ClosedLoop) -> f64 {
@@ -217,7 +224,7 @@ fn write_observation(cfg: &RovConfig, lp: &ClosedLoop, prev_action: &[f64], obs:
     let base = cfg.has_base().then_some(&buf[..n]);
     task::observe(
         cfg,
-        lp.plant().state(),
+        lp.seen_state(),
         lp.reference(),
         lp.plant().time(),
         prev_action,

@@ -1,5 +1,6 @@
 //! What one episode draws from its seed: the plant, the thruster dead zones, the
-//! disturbance process, the reference and the initial state, each from its own stream.
+//! disturbance process, the reference, the initial state and the sensors, each from its
+//! own stream.
 
 use super::config::RovConfig;
 use crate::error::CoreResult;
@@ -7,6 +8,7 @@ use crate::processes::pose_reference::RovReference;
 use crate::rng::{self, Stream};
 use crate::vehicles::rov::disturbance::RovDisturbance;
 use crate::vehicles::rov::model::{RovModel, RovState};
+use crate::vehicles::rov::sensors::Sensors;
 use crate::vehicles::rov::thrusters::ThrusterDeadZone;
 use crate::vehicles::rov::uncertainty::draw_plant;
 
@@ -23,17 +25,21 @@ pub struct EpisodeDraw {
     pub reference: RovReference,
     /// [x, y, z, psi, v_x, v_y, v_z, w_z] at t = 0.
     pub initial_state: RovState,
+    /// The sensors (`sensing`), having sampled the initial state; `None` when off.
+    pub sensors: Option<Sensors<8>>,
 }
 
 impl EpisodeDraw {
     /// Draws everything for episode seed `seed` (a validated config).
     pub fn new(cfg: &RovConfig, seed: u64) -> CoreResult<Self> {
+        let initial_state = draw_initial(cfg, seed);
         Ok(Self {
             plant: draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
             dead_zone: cfg.thrusters.draw_dead_zone(seed),
             disturbance: cfg.disturbance.process(seed, cfg.physics_dt),
             reference: RovReference::new(&cfg.reference, seed),
-            initial_state: draw_initial(cfg, seed),
+            initial_state,
+            sensors: cfg.sensing.process(seed, cfg.physics_dt, &initial_state),
         })
     }
 }

@@ -8,6 +8,7 @@ pub mod lanes;
 pub mod model;
 pub mod params;
 pub mod plant;
+pub mod sensors;
 pub mod uncertainty;
 
 pub use model::{kinematics, kinematics_inverse, kinematics_rate, rotate_trig, RemusModel, RemusState};

@@ -1,5 +1,5 @@
 //! Paper B's 4-DOF ROV (Bessa, Dutra, Kreuzer et al.): parameters, model, thruster
-//! allocation and dead zones, the disturbance, the actuated plant and the SMC/AFSMC.
+//! allocation and dead zones, the disturbance, the sensors, the actuated plant and the SMC/AFSMC.
 
 pub mod allocation;
 pub mod control;
@@ -10,6 +10,7 @@ pub mod lanes;
 pub mod model;
 pub mod params;
 pub mod plant;
+pub mod sensors;
 pub mod sliding;
 pub mod thrusters;
 pub mod uncertainty;
