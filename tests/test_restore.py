@@ -41,9 +41,10 @@ def test_a_saved_state_carries_its_format_version_and_restores(env_id):
     copy = pickle.loads(pickle.dumps(env))
     action = np.full(env.action_space.shape, -0.3, np.float32)
     np.testing.assert_array_equal(env.step(action)[0], copy.step(action)[0])
-    # Format 1 (before the sensors) and 0 (no key) have the layout without them and load.
+    # Format 1 (before the sensors and events) and 0 (no key) have the layout without them.
     state["format_version"] = 1
     del state["cfg"]["sensing"], state["episode"]["lp"]["sensors"]
+    del state["cfg"]["events"], state["episode"]["lp"]["plant"]["events"]
     core.set_state(json.dumps(state))
     del state["format_version"]
     core.set_state(json.dumps(state))

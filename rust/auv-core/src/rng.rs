@@ -21,6 +21,10 @@ pub enum Stream {
     Reference = 5,
     /// Sensor biases and noise.
     Sensing = 6,
+    /// A payload change: its time and size.
+    Payload = 7,
+    /// An actuator fault: its time, channel, kind and effectiveness.
+    Fault = 8,
 }
 
 /// The ChaCha8 stream `stream` of episode `seed`.

@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
 /// The configurations a restore must handle: every env, base controller kind, action
-/// mode, disturbance kind, the actuator lag and the sensors.
+/// mode, disturbance kind, the actuator lag, the sensors and the events.
 fn depth_configs() -> Vec<String> {
     let lag = r#""actuator_dynamics": {"enabled": true, "time_constant": [0.5, 0.5, 0.5], "rate_limited": false, "rate_limit": [50.0, 500.0, 100.0]}"#;
     [
@@ -28,6 +28,8 @@ fn depth_configs() -> Vec<String> {
         format!(r#"{{"base_controller": "ct-dzc", {lag}}}"#),
         r#"{"disturbance": {"kind": "uniform"}, "action": {"scale": [1e4, 1e5, 1e4]}}"#.to_string(),
         r#"{"base_controller": "ct-aftc-dzc", "sensing": {"enabled": true}}"#.to_string(),
+        r#"{"base_controller": "ct-aftc", "events": {"payload": {"enabled": true, "time_range": [0.5, 2.0]}}}"#
+            .to_string(),
     ]
     .into()
 }
@@ -37,6 +39,7 @@ fn rov_configs() -> Vec<String> {
         r#"{}"#,
         r#"{"base_controller": "afsmc"}"#,
         r#"{"base_controller": "afsmc", "sensing": {"enabled": true}}"#,
+        r#"{"base_controller": "afsmc", "events": {"payload": {"enabled": true, "time_range": [0.5, 2.0]}, "thruster_fault": {"enabled": true, "time_range": [0.5, 2.0], "kind": "stuck"}}}"#,
         r#"{"base_controller": "smc", "action_mode": "gains", "disturbance": {"kind": "gauss_markov"}}"#,
         r#"{"action_mode": "thrusters", "actuator_dynamics": {"enabled": true, "time_constant": [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05], "rate_limited": true, "rate_limit": [200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0]}}"#,
     ]
@@ -219,7 +222,7 @@ fn edits_are_named_by_their_path() {
 
 #[test]
 fn a_state_saved_before_sensing_existed_loads_and_continues() {
-    // Format 1 is today's layout without the config's `sensing` and the loop's `sensors`.
+    // Format 1 is today's layout without the sensors and the events.
     for overrides in [r#"{"base_controller": "ct-aftc-dzc"}"#, r#"{}"#] {
         let mut e = env::<auv_core::depth::DepthTask>("benchmark", overrides);
         let mut obs = vec![0.0; e.observation_dim()];
@@ -231,6 +234,12 @@ fn a_state_saved_before_sensing_existed_loads_and_continues() {
         v["format_version"] = Value::from(1);
         assert!(v["cfg"].as_object_mut().unwrap().remove("sensing").is_some());
         assert!(v["episode"]["lp"].as_object_mut().unwrap().remove("sensors").is_some());
+        assert!(v["cfg"].as_object_mut().unwrap().remove("events").is_some());
+        assert!(v["episode"]["lp"]["plant"]
+            .as_object_mut()
+            .unwrap()
+            .remove("events")
+            .is_some());
         let mut old = load(&v.to_string(), &e).unwrap();
         let mut obs2 = obs.clone();
         for _ in 0..5 {

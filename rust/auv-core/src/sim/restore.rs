@@ -16,8 +16,9 @@ use crate::error::{CoreError, CoreResult};
 use crate::sim::env_core::EnvCore;
 
 /// The format of a saved env or batch state. Version 2 adds the sensors (the config's
-/// `sensing` and the loop's `sensors`); versions 0 (no key) and 1 have the same layout
-/// without them and load as states without sensors.
+/// `sensing`, the loop's `sensors`) and the events (the config's and the plant's
+/// `events`); versions 0 (no key) and 1 have the same layout without them and load as
+/// states without sensors or events.
 pub const STATE_FORMAT_VERSION: u64 = 2;
 
 /// The key of the format version in a saved state.
@@ -304,7 +305,7 @@ mod tests {
         match parse_versioned(r#"{"format_version": 7}"#) {
             Err(CoreError::State { field, reason }) => {
                 assert_eq!(field, FORMAT_KEY);
-                assert!(reason.contains("version 7") && reason.contains("0 to 1"), "{reason}");
+                assert!(reason.contains("version 7") && reason.contains("0 to 2"), "{reason}");
             }
             other => panic!("{other:?}"),
         }

@@ -54,6 +54,7 @@ impl ClosedLoop {
             cfg.physics_dt,
             cfg.envelope.divergence_limit,
             cfg.actuator_dynamics.process(cfg.physics_dt),
+            draw.events,
         );
         Ok(Self {
             plant,

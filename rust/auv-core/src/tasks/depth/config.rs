@@ -14,6 +14,7 @@ use crate::vehicles::remus::actuators::{
 };
 use crate::vehicles::remus::control::{BaseController, PaperAConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
+use crate::vehicles::remus::events::RemusEventsConfig;
 use crate::vehicles::remus::params::is_hydrodynamic;
 use crate::vehicles::remus::sensors::{default_sensing, SensingConfig};
 use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
@@ -361,6 +362,8 @@ pub struct DepthConfig {
     /// Sensors on [x, z, theta, u, w, q]: what the base controller and the agent see.
     /// Default off.
     pub sensing: SensingConfig<6>,
+    /// Unannounced events: a change of net buoyancy. Default none.
+    pub events: RemusEventsConfig,
     /// External disturbance.
     pub disturbance: DisturbanceConfig,
     /// Depth reference.
@@ -459,6 +462,7 @@ impl DepthConfig {
             saturation: SaturationConfig::default(),
             actuator_dynamics: default_actuator_dynamics(),
             sensing: default_sensing(),
+            events: RemusEventsConfig::default(),
             disturbance: DisturbanceConfig::default(),
             reference: ReferenceConfig::default(),
             initial: InitialConfig::default(),
@@ -509,6 +513,7 @@ impl DepthConfig {
         check_range("dead_zone.scale_range", self.dead_zone.scale_range, 0.0)?;
         self.actuator_dynamics.validate("actuator_dynamics.")?;
         self.sensing.validate("sensing.")?;
+        self.events.validate("events.")?;
         if self.saturation.enabled {
             self.saturation.validate("saturation.")?;
         }

@@ -1,5 +1,5 @@
 //! What one episode draws from its seed: the plant, the dead zone, the disturbance
-//! process, the reference, the initial state and the sensors.
+//! process, the reference, the initial state, the sensors and the events.
 
 use super::config::DepthConfig;
 use crate::error::CoreResult;
@@ -7,6 +7,7 @@ use crate::processes::depth_reference::DepthReference;
 use crate::rng::{self, Stream};
 use crate::vehicles::remus::actuators::DeadZone;
 use crate::vehicles::remus::disturbance::RemusDisturbance;
+use crate::vehicles::remus::events::RemusEvents;
 use crate::vehicles::remus::sensors::Sensors;
 use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
 use crate::vehicles::remus::{RemusModel, RemusState};
@@ -26,6 +27,8 @@ pub struct EpisodeDraw {
     pub initial_state: RemusState,
     /// The sensors (`sensing`), having sampled the initial state; `None` when off.
     pub sensors: Option<Sensors<6>>,
+    /// The unannounced events (`events`).
+    pub events: RemusEvents,
 }
 
 impl EpisodeDraw {
@@ -38,6 +41,7 @@ impl EpisodeDraw {
             reference: DepthReference::new(&cfg.reference, seed, cfg.episode_time + 60.0),
             initial_state: [0.0; 6],
             sensors: None,
+            events: cfg.events.process(seed, cfg.physics_dt),
         }
         .with_initial_state(cfg, seed)
         .with_sensors(cfg, seed))

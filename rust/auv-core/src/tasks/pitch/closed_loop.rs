@@ -65,6 +65,7 @@ impl PitchLoop {
             cfg.physics_dt,
             cfg.envelope.divergence_limit,
             cfg.actuator_dynamics.process(cfg.physics_dt),
+            cfg.events.process(seed, cfg.physics_dt),
         );
         Ok(Self {
             plant,

@@ -9,6 +9,7 @@ use crate::sim::sections::{DEFAULT_CLIP, DEFAULT_DIVERGENCE_LIMIT};
 use crate::sim::{EnvelopeSection, ObservationSection, RewardSection, TaskConfig, Timing};
 use crate::vehicles::remus::actuators::{default_actuator_dynamics, ActuatorDynamicsConfig, SaturationConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
+use crate::vehicles::remus::events::RemusEventsConfig;
 use crate::vehicles::remus::sensors::{default_sensing, SensingConfig};
 use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
 use crate::vehicles::remus::{RemusModel, RemusParams};
@@ -235,6 +236,8 @@ pub struct PitchConfig {
     pub actuator_dynamics: ActuatorDynamicsConfig<3>,
     /// Sensors on [x, z, theta, u, w, q]: what the agent sees. Default off.
     pub sensing: SensingConfig<6>,
+    /// Unannounced events: a change of net buoyancy. Default none.
+    pub events: RemusEventsConfig,
     /// External disturbance on [X, Z, M].
     pub disturbance: DisturbanceConfig,
     /// Constant surge force X [N] held over the episode (the action is the pitch moment). Default 0.
@@ -310,6 +313,7 @@ impl PitchConfig {
             saturation: SaturationConfig::default(),
             actuator_dynamics: default_actuator_dynamics(),
             sensing: default_sensing(),
+            events: RemusEventsConfig::default(),
             disturbance: DisturbanceConfig::default(),
             surge_force: 0.0,
             action_scale: 50.0,
@@ -340,6 +344,7 @@ impl PitchConfig {
         check_range("dead_zone.scale_range", self.dead_zone.scale_range, 0.0)?;
         self.actuator_dynamics.validate("actuator_dynamics.")?;
         self.sensing.validate("sensing.")?;
+        self.events.validate("events.")?;
         if self.saturation.enabled {
             self.saturation.validate("saturation.")?;
         }

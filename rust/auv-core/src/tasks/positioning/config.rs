@@ -13,6 +13,7 @@ use crate::sim::objective::RewardKind;
 use crate::sim::{TaskConfig, Timing};
 use crate::vehicles::rov::control::{RovBaseController, RovControllerConfig};
 use crate::vehicles::rov::disturbance::RovDisturbanceConfig;
+use crate::vehicles::rov::events::RovEventsConfig;
 use crate::vehicles::rov::model::RovModel;
 use crate::vehicles::rov::params::RovParams;
 use crate::vehicles::rov::sensors::{default_sensing, SensingConfig};
@@ -101,6 +102,8 @@ pub struct RovConfig {
     /// Sensors on [x, y, z, psi, v_x, v_y, v_z, w_z]: what the base controller and the
     /// agent see. Default off.
     pub sensing: SensingConfig<8>,
+    /// Unannounced events: a payload change and a thruster fault. Default none.
+    pub events: RovEventsConfig,
     /// External disturbance d.
     pub disturbance: RovDisturbanceConfig,
     /// Pose reference.
@@ -194,6 +197,7 @@ impl RovConfig {
             thrusters: ThrusterConfig::default(),
             actuator_dynamics: default_actuator_dynamics(),
             sensing: default_sensing(),
+            events: RovEventsConfig::default(),
             disturbance: RovDisturbanceConfig::default(),
             reference: RovReferenceConfig::default(),
             initial: InitialConfig::default(),
@@ -245,6 +249,7 @@ impl RovConfig {
         self.thrusters.validate("thrusters.")?;
         self.actuator_dynamics.validate("actuator_dynamics.")?;
         self.sensing.validate("sensing.")?;
+        self.events.validate("events.")?;
         self.disturbance.validate("disturbance.")?;
         self.reference.validate("reference.")?;
         validate_scaling(&self.action, &self.residual)?;

@@ -1,12 +1,13 @@
 //! What one episode draws from its seed: the plant, the thruster dead zones, the
-//! disturbance process, the reference, the initial state and the sensors, each from its
-//! own stream.
+//! disturbance process, the reference, the initial state, the sensors and the events, each
+//! from its own stream.
 
 use super::config::RovConfig;
 use crate::error::CoreResult;
 use crate::processes::pose_reference::RovReference;
 use crate::rng::{self, Stream};
 use crate::vehicles::rov::disturbance::RovDisturbance;
+use crate::vehicles::rov::events::RovEvents;
 use crate::vehicles::rov::model::{RovModel, RovState};
 use crate::vehicles::rov::sensors::Sensors;
 use crate::vehicles::rov::thrusters::ThrusterDeadZone;
@@ -27,19 +28,24 @@ pub struct EpisodeDraw {
     pub initial_state: RovState,
     /// The sensors (`sensing`), having sampled the initial state; `None` when off.
     pub sensors: Option<Sensors<8>>,
+    /// The unannounced events (`events`).
+    pub events: RovEvents,
 }
 
 impl EpisodeDraw {
     /// Draws everything for episode seed `seed` (a validated config).
     pub fn new(cfg: &RovConfig, seed: u64) -> CoreResult<Self> {
         let initial_state = draw_initial(cfg, seed);
+        let plant = draw_plant(&cfg.uncertainty, &cfg.plant, seed)?;
+        let events = cfg.events.process(seed, cfg.physics_dt, &plant.params().mass);
         Ok(Self {
-            plant: draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
+            plant,
             dead_zone: cfg.thrusters.draw_dead_zone(seed),
             disturbance: cfg.disturbance.process(seed, cfg.physics_dt),
             reference: RovReference::new(&cfg.reference, seed),
             initial_state,
             sensors: cfg.sensing.process(seed, cfg.physics_dt, &initial_state),
+            events,
         })
     }
 }

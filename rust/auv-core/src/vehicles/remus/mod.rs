@@ -4,6 +4,7 @@
 pub mod actuators;
 pub mod control;
 pub mod disturbance;
+pub mod events;
 pub mod lanes;
 pub mod model;
 pub mod params;

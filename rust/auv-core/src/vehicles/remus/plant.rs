@@ -4,6 +4,7 @@
 use crate::integrate::rk4;
 use crate::vehicles::remus::actuators::{ActuatorLag, DeadZone, Saturation};
 use crate::vehicles::remus::disturbance::RemusDisturbance;
+use crate::vehicles::remus::events::RemusEvents;
 use crate::vehicles::remus::model::RemusField;
 use crate::vehicles::remus::{rotate_trig, RemusModel, RemusState};
 
@@ -12,7 +13,8 @@ use crate::vehicles::remus::{rotate_trig, RemusModel, RemusState};
 pub struct Substep {
     /// Force after saturation and the dead zone [N, N, N m].
     pub tau_applied: [f64; 3],
-    /// Disturbance force held over the step [N, N, N m].
+    /// External force held over the step [N, N, N m]: the disturbance, plus a payload
+    /// change once it acts (`events`).
     pub disturbance: [f64; 3],
 }
 
@@ -34,6 +36,9 @@ pub struct ActuatedPlant {
     /// The actuators' lag ahead of the saturation, if any (`actuator_dynamics`).
     #[serde(default)]
     pub(super) lag: Option<ActuatorLag<3>>,
+    /// Unannounced events (`events`); a state saved before they existed has none.
+    #[serde(default)]
+    pub(super) events: RemusEvents,
 }
 
 /// Physics steps between exact re-evaluations of the carried sin/cos of the pitch.
@@ -51,6 +56,7 @@ impl ActuatedPlant {
         dt: f64,
         divergence_limit: f64,
         lag: Option<ActuatorLag<3>>,
+        events: RemusEvents,
     ) -> Self {
         Self {
             model,
@@ -63,6 +69,7 @@ impl ActuatedPlant {
             divergence_limit,
             pitch_trig: state[2].sin_cos(),
             lag,
+            events,
         }
     }
 
@@ -84,7 +91,10 @@ impl ActuatedPlant {
             }
             None => self.applied(tau_command),
         };
-        let disturbance = self.sample_disturbance();
+        let mut disturbance = self.sample_disturbance();
+        if let Some(event) = self.events.force(self.steps, self.step_trig()) {
+            disturbance = std::array::from_fn(|i| disturbance[i] + event[i]);
+        }
         let force = std::array::from_fn(|i| tau_applied[i] + disturbance[i]);
         (
             Substep {
@@ -148,6 +158,11 @@ impl ActuatedPlant {
     /// [x, z, theta, u, w, q].
     pub fn state(&self) -> &RemusState {
         &self.state
+    }
+
+    /// The episode's events.
+    pub fn events(&self) -> &RemusEvents {
+        &self.events
     }
 
     /// The fields that change during an episode (paths in its JSON form).

@@ -1,10 +1,11 @@
 //! Paper B's 4-DOF ROV (Bessa, Dutra, Kreuzer et al.): parameters, model, thruster
-//! allocation and dead zones, the disturbance, the sensors, the actuated plant and the SMC/AFSMC.
+//! allocation and dead zones, the disturbance, the sensors, the events, the actuated plant and the SMC/AFSMC.
 
 pub mod allocation;
 pub mod control;
 pub mod control_lanes;
 pub mod disturbance;
+pub mod events;
 pub mod fuzzy;
 pub mod lanes;
 pub mod model;

@@ -3,6 +3,7 @@
 
 use super::allocation::{Allocation, THRUSTERS};
 use super::disturbance::RovDisturbance;
+use super::events::RovEvents;
 use super::model::{RovField, RovModel, RovState};
 use super::thrusters::{ActuatorLag, Saturation, ThrusterDeadZone};
 use crate::integrate::rk4;
@@ -37,6 +38,9 @@ pub struct RovPlant {
     /// The thrusters' lag ahead of the limit, if any (`actuator_dynamics`).
     #[serde(default)]
     lag: Option<ActuatorLag<THRUSTERS>>,
+    /// Unannounced events (`events`); a state saved before they existed has none.
+    #[serde(default)]
+    events: RovEvents,
 }
 
 impl RovPlant {
@@ -52,6 +56,7 @@ impl RovPlant {
         dt: f64,
         divergence_limit: f64,
         lag: Option<ActuatorLag<THRUSTERS>>,
+        events: RovEvents,
     ) -> Self {
         Self {
             model,
@@ -64,6 +69,7 @@ impl RovPlant {
             steps: 0,
             divergence_limit,
             lag,
+            events,
         }
     }
 
@@ -71,7 +77,8 @@ impl RovPlant {
     #[inline]
     pub fn substep(&mut self, u: &[f64; THRUSTERS]) -> Result<PlantStep, Diverged> {
         let (step, force) = self.actuate(u);
-        let c = self.model.coefficients();
+        let mut c = self.model.coefficients();
+        self.events.add_mass(self.steps, &mut c);
         let next = rk4(&RovField { c: &c, force }, &self.state, self.dt);
         self.commit(next)?;
         Ok(step)
@@ -98,7 +105,8 @@ impl RovPlant {
             None => *u,
         };
         let u = self.saturation.apply(&u);
-        let thrust_applied = self.dead_zone.apply(&u);
+        let mut thrust_applied = self.dead_zone.apply(&u);
+        self.events.thrust(self.steps, &mut thrust_applied);
         PlantStep {
             thrust_applied,
             tau_applied: self.allocation.force(&thrust_applied),
@@ -110,7 +118,9 @@ impl RovPlant {
     /// The disturbance held over the physics step that starts now (advances its process).
     #[inline]
     pub fn sample_disturbance(&mut self) -> [f64; 4] {
-        self.disturbance.sample(self.time())
+        let mut d = self.disturbance.sample(self.time());
+        self.events.add_weight(self.steps, &mut d);
+        d
     }
 
     /// A physics step that a lane kernel completed (its state is written at the end
@@ -169,6 +179,7 @@ impl RovPlant {
             crate::processes::disturbance::Disturbance::<4>::EVOLVING,
         ));
         paths.extend(under("lag", ActuatorLag::<THRUSTERS>::EVOLVING));
+        paths.extend(under("events", &RovEvents::evolving()));
         paths
     }
 
@@ -189,6 +200,11 @@ impl RovPlant {
     /// Simulated time [s], counted in whole physics steps so it never drifts.
     pub fn time(&self) -> f64 {
         self.steps as f64 * self.dt
+    }
+
+    /// The episode's events.
+    pub fn events(&self) -> &RovEvents {
+        &self.events
     }
 
     /// The simulated (true) model.

@@ -1,7 +1,8 @@
-//! Sensing in the envs: sensors that measure exactly change nothing, bit for bit; the
-//! default sensors change what the controllers and the agents see but not the info's
-//! true state; a sensed batch (the scalar path) is its single envs; the observation is
-//! built from the estimate.
+//! Sensing and events in the envs: sensors that measure exactly, and events after the
+//! episode's end, change nothing, bit for bit; the default sensors change what the
+//! controllers and the agents see but not the info's true state; the observation is
+//! built from the estimate; events change the trajectory from their step on; a batch
+//! with either (the scalar path) is its single envs.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -110,7 +111,10 @@ fn the_depth_observation_is_built_from_the_estimate_and_the_info_keeps_the_truth
 
 fn batch_is_its_envs<E: EnvCore + serde::Serialize>(proto: E) {
     let n = 10;
-    assert!(proto.lane_kernel().is_none(), "a sensed env must not run on the lanes");
+    assert!(
+        proto.lane_kernel().is_none(),
+        "sensors and events must not run on the lanes"
+    );
     let mut batch = Batch::new(proto.clone(), n, AutoresetMode::NextStep, Some(60), 2).unwrap();
     let seeds: Vec<Option<u64>> = (0..n as u64).map(|i| Some(100 + i)).collect();
     batch.reset(&seeds, None).unwrap();
@@ -132,7 +136,34 @@ fn batch_is_its_envs<E: EnvCore + serde::Serialize>(proto: E) {
 }
 
 #[test]
-fn a_sensed_batch_steps_as_its_single_envs() {
+fn events_act_from_their_step_on_and_not_before() {
+    let late = r#""events": {"payload": {"enabled": true, "time_range": [1e5, 1e5]}}"#;
+    let early = r#""events": {"payload": {"enabled": true, "time_range": [1.0, 1.0], "weight_range": [20.0, 20.0]}}"#;
+    let base = r#""base_controller": "ct-aftc-dzc""#;
+    let off = run::<auv_core::depth::DepthTask>(&format!("{{{base}}}"), 120);
+    assert_eq!(
+        off,
+        run::<auv_core::depth::DepthTask>(&format!("{{{base}, {late}}}"), 120)
+    );
+    let on = run::<auv_core::depth::DepthTask>(&format!("{{{base}, {early}}}"), 120);
+    // 1 s is agent step 20: the first 20 steps are the same, the 21st differs.
+    assert_eq!(off[..20], on[..20]);
+    assert_ne!(off[20].1, on[20].1);
+    let rov_late = r#""events": {"payload": {"enabled": true, "time_range": [1e5, 1e5]}, "thruster_fault": {"enabled": true, "time_range": [1e5, 1e5]}}"#;
+    let rov_early = r#""events": {"thruster_fault": {"enabled": true, "time_range": [2.0, 2.0], "kind": "loss", "effectiveness_range": [0.0, 0.0]}}"#;
+    let base = r#""base_controller": "afsmc""#;
+    let off = run::<auv_core::rov::RovTask>(&format!("{{{base}}}"), 120);
+    assert_eq!(
+        off,
+        run::<auv_core::rov::RovTask>(&format!("{{{base}, {rov_late}}}"), 120)
+    );
+    let on = run::<auv_core::rov::RovTask>(&format!("{{{base}, {rov_early}}}"), 120);
+    assert_eq!(off[..40], on[..40]);
+    assert_ne!(off[40].1, on[40].1);
+}
+
+#[test]
+fn a_batch_with_sensors_or_events_steps_as_its_single_envs() {
     batch_is_its_envs(env::<auv_core::depth::DepthTask>(
         r#"{"base_controller": "ct-aftc-dzc", "sensing": {"enabled": true}}"#,
     ));
@@ -140,4 +171,10 @@ fn a_sensed_batch_steps_as_its_single_envs() {
         r#"{"base_controller": "afsmc", "sensing": {"enabled": true}}"#,
     ));
     batch_is_its_envs(env::<auv_core::pitch::PitchTask>(r#"{"sensing": {"enabled": true}}"#));
+    batch_is_its_envs(env::<auv_core::depth::DepthTask>(
+        r#"{"base_controller": "ct-aftc", "events": {"payload": {"enabled": true, "time_range": [0.5, 1.5]}}}"#,
+    ));
+    batch_is_its_envs(env::<auv_core::rov::RovTask>(
+        r#"{"base_controller": "smc", "events": {"payload": {"enabled": true, "time_range": [0.5, 1.0]}, "thruster_fault": {"enabled": true, "time_range": [0.5, 2.0]}}}"#,
+    ));
 }
