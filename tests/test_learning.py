@@ -211,3 +211,20 @@ def test_variants_table_and_frontier_plot_on_tiny_inputs(tmp_path):
                           "--variants", str(table.with_suffix(".json")), "--points", "x=-0.01,0.02",
                           "--out", str(png)]) == 0
     assert png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("suite", ["depth-val-v2", "rov-val-v2"])
+def test_conditions_table_on_one_case(tmp_path, suite):
+    from training.analysis import conditions
+
+    out = tmp_path / "conditions.md"
+    controller = "ct-aftc-dzc-tuned" if suite.startswith("depth") else "afsmc-tuned"
+    assert conditions.main(["--suite", suite, "--controllers", controller, "--cases", "1", "--out", str(out)]) == 0
+    rows = json.loads(out.with_suffix(".json").read_text())
+    names = [r["condition"] for r in rows]
+    assert names[0] == "nominal" and names[-1] == "all" and "sensing" in names and "payload" in names
+    assert ("thruster fault" in names) == suite.startswith("rov")
+    assert rows[0]["j_change"] == 0.0  # nominal against itself
+    assert all(np.isfinite(r["objective"]) for r in rows)
+    assert any(r["objective"] != rows[0]["objective"] for r in rows[1:])  # the conditions act
+    assert f"| {controller} | all |" in out.read_text()

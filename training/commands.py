@@ -42,6 +42,8 @@ COMMANDS: tuple[Command, ...] = (
             "the IAE-TV plot of tuned classical gains against learned runs"),
     Command("variants", "training.analysis.variants",
             "the table of learned runs scored against their base on the validation suite"),
+    Command("conditions", "training.analysis.conditions",
+            "classical controllers under each realistic condition (lag, sensing, events) and all together"),
     Command("sweep", "training.distributed.sweep",
             "a grid of seeds x variants of train as Ray Tune trials, here or on a cluster"),
     Command("export", "training.export",

@@ -1,0 +1,104 @@
+"""Classical controllers under each realistic condition, alone and all together, on the
+same cases of a suite: the robustness table of the conditions the core simulates
+(actuator lag, sensing, each event), every one at its defaults.
+
+    python -m training.conditions --suite depth-val-v2 --controllers ct-aftc-tuned,ct-aftc-dzc-tuned \\
+        --out runs/conditions/depth.md
+
+Each row is a controller under one condition: the suite means of J (the benchmark's
+objective), IAE, TV and success, and J's paired change against the same controller
+without any condition (mean over cases, with its 95 % bootstrap interval). The presets
+were tuned without these conditions, so this measures how the tuned designs degrade,
+not how well a design for them can do.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import auv_gym
+from auv_gym.suite import load_suite
+from training.atomic import write_text
+from training.evaluation.policies import ClassicalPolicy
+from training.evaluation.rollout import case_metrics, run_case
+from training.evaluation.stats import paired_difference
+
+METRICS = ("objective", "iae", "total_variation", "success")
+
+
+def conditions_of(env_id: str) -> dict[str, dict[str, Any]]:
+    """Each condition the env's config offers, as ``gym.make`` keywords (its defaults,
+    switched on), then all of them together; ``nominal`` is none."""
+    cfg = auv_gym.default_config(env_id)
+    each: dict[str, dict[str, Any]] = {}
+    if "actuator_dynamics" in cfg:
+        each["actuator lag"] = {"actuator_dynamics": {"enabled": True}}
+    if "sensing" in cfg:
+        each["sensing"] = {"sensing": {"enabled": True}}
+    for name in cfg.get("events", {}):
+        each[name.replace("_", " ")] = {"events": {name: {"enabled": True}}}
+    everything: dict[str, Any] = {}
+    for kwargs in each.values():
+        for key, section in kwargs.items():
+            everything[key] = {**everything.get(key, {}), **section}
+    return {"nominal": {}, **each, "all": everything}
+
+
+def evaluate(suite_name: str, controllers: list[str], cases: int | None) -> list[dict[str, Any]]:
+    """One row per controller and condition (see the module docstring)."""
+    suite = load_suite(suite_name)
+    chosen = suite.cases[:cases]
+    rows = []
+    for name in controllers:
+        nominal_j: np.ndarray | None = None
+        for condition, kwargs in conditions_of(suite.env_id).items():
+            per_case = [case_metrics(run_case(ClassicalPolicy(name, **kwargs), c, suite.env_id)) for c in chosen]
+            values = {k: np.array([m[k] for m in per_case], float) for k in METRICS}
+            if nominal_j is None:
+                nominal_j = values["objective"]
+            change, lo, hi = paired_difference(values["objective"], nominal_j)
+            rows.append({"controller": name, "condition": condition, "cases": len(chosen),
+                         **{k: float(v.mean()) for k, v in values.items()},
+                         "j_change": change, "j_change_ci": [lo, hi]})
+    return rows
+
+
+def markdown(suite_name: str, rows: list[dict[str, Any]]) -> str:
+    lines = [f"Classical controllers under each condition at its defaults, `{suite_name}` "
+             f"({rows[0]['cases']} cases; presets tuned without the conditions).", "",
+             "| controller | condition | J | ΔJ vs nominal [95 % CI] | IAE | TV | success |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lo, hi = r["j_change_ci"]
+        lines.append(f"| {r['controller']} | {r['condition']} | {r['objective']:.3f} | "
+                     f"{r['j_change']:+.3f} [{lo:+.3f}, {hi:+.3f}] | {r['iae']:.3f} | "
+                     f"{r['total_variation']:.0f} | {r['success']:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m training.conditions", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--suite", required=True, help="a validation suite (name or path)")
+    p.add_argument("--controllers", required=True, help="comma-separated classical controllers")
+    p.add_argument("--cases", type=int, default=None, help="only the suite's first N cases")
+    p.add_argument("--out", type=Path, default=None, help="write the table here (and the rows as .json beside it)")
+    args = p.parse_args(argv)
+    rows = evaluate(args.suite, [c for c in args.controllers.split(",") if c], args.cases)
+    table = markdown(args.suite, rows)
+    sys.stdout.write(table)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        write_text(args.out.with_suffix(".json"), json.dumps(rows, indent=1))
+        write_text(args.out, table)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
