@@ -219,12 +219,18 @@ def test_conditions_table_on_one_case(tmp_path, suite):
 
     out = tmp_path / "conditions.md"
     controller = "ct-aftc-dzc-tuned" if suite.startswith("depth") else "afsmc-tuned"
-    assert conditions.main(["--suite", suite, "--controllers", controller, "--cases", "1", "--out", str(out)]) == 0
+    assert conditions.main(["--suite", suite, "--controllers", controller, "--cases", "1", "--out", str(out),
+                            "--sensing-channels"]) == 0
     rows = json.loads(out.with_suffix(".json").read_text())
     names = [r["condition"] for r in rows]
-    assert names[0] == "nominal" and names[-1] == "all" and "sensing" in names and "payload" in names
+    assert names[0] == "nominal" and "all" in names and "sensing" in names and "payload" in names
     assert ("thruster fault" in names) == suite.startswith("rov")
     assert rows[0]["j_change"] == 0.0  # nominal against itself
     assert all(np.isfinite(r["objective"]) for r in rows)
     assert any(r["objective"] != rows[0]["objective"] for r in rows[1:])  # the conditions act
     assert f"| {controller} | all |" in out.read_text()
+    from auv_gym import default_config
+
+    env_id = "AUVDepth-v1" if suite.startswith("depth") else "ROVPositioning-v1"
+    channels = len(default_config(env_id)["sensing"]["noise_std"])
+    assert sum(name.startswith("sensing, channel") for name in names) == channels

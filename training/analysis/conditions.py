@@ -5,6 +5,7 @@ same cases of a suite: the robustness table of the conditions the core simulates
     python -m training.conditions --suite depth-val-v2 --controllers ct-aftc-tuned,ct-aftc-dzc-tuned \\
         --out runs/conditions/depth.md
 
+``--sensing-channels`` adds each state channel's default sensor alone, the others exact.
 Each row is a controller under one condition: the suite means of J (the benchmark's
 objective), IAE, TV and success, and J's paired change against the same controller
 without any condition (mean over cases, with its 95 % bootstrap interval). The presets
@@ -50,14 +51,34 @@ def conditions_of(env_id: str) -> dict[str, dict[str, Any]]:
     return {"nominal": {}, **each, "all": everything}
 
 
-def evaluate(suite_name: str, controllers: list[str], cases: int | None) -> list[dict[str, Any]]:
-    """One row per controller and condition (see the module docstring)."""
+SENSING_KEYS = ("noise_std", "bias_std", "bias_drift", "delay", "sample_period", "filter_time_constant")
+
+
+def sensing_channels(env_id: str) -> dict[str, dict[str, Any]]:
+    """Each state channel's default sensor alone, every other channel measured exactly
+    (no noise, bias, delay, hold or filter): which sensor costs what."""
+    default = auv_gym.default_config(env_id)["sensing"]
+    n = len(default["noise_std"])
+    out = {}
+    for i in range(n):
+        section = {k: [default[k][j] if j == i else 0.0 for j in range(n)] for k in SENSING_KEYS}
+        out[f"sensing, channel {i} alone"] = {"sensing": {"enabled": True, **section}}
+    return out
+
+
+def evaluate(suite_name: str, controllers: list[str], cases: int | None,
+             channels: bool = False) -> list[dict[str, Any]]:
+    """One row per controller and condition (see the module docstring); ``channels``
+    adds a row per sensing channel alone."""
     suite = load_suite(suite_name)
     chosen = suite.cases[:cases]
+    conditions = conditions_of(suite.env_id)
+    if channels:
+        conditions = {**conditions, **sensing_channels(suite.env_id)}
     rows = []
     for name in controllers:
         nominal_j: np.ndarray | None = None
-        for condition, kwargs in conditions_of(suite.env_id).items():
+        for condition, kwargs in conditions.items():
             per_case = [case_metrics(run_case(ClassicalPolicy(name, **kwargs), c, suite.env_id)) for c in chosen]
             values = {k: np.array([m[k] for m in per_case], float) for k in METRICS}
             if nominal_j is None:
@@ -89,8 +110,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--controllers", required=True, help="comma-separated classical controllers")
     p.add_argument("--cases", type=int, default=None, help="only the suite's first N cases")
     p.add_argument("--out", type=Path, default=None, help="write the table here (and the rows as .json beside it)")
+    p.add_argument("--sensing-channels", action="store_true",
+                   help="also each state channel's default sensor alone (the channel order of the config's sensing)")
     args = p.parse_args(argv)
-    rows = evaluate(args.suite, [c for c in args.controllers.split(",") if c], args.cases)
+    rows = evaluate(args.suite, [c for c in args.controllers.split(",") if c], args.cases, args.sensing_channels)
     table = markdown(args.suite, rows)
     sys.stdout.write(table)
     if args.out is not None:
