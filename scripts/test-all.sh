@@ -8,4 +8,6 @@ install_project test,train,sweep
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 cargo test --quiet
-"$PY" -m pytest
+# One pytest worker per core, at most 4 (each imports torch): 2321 tests took 229 s on
+# 2 cores against 368 s in one process.
+"$PY" -m pytest -n auto --maxprocesses 4
