@@ -159,7 +159,7 @@ def test_tune_runs_its_optuna_search_on_ray(cluster, tmp_path):
 
     from training.agents import hyperparameters
     from training.tuning import rl
-    from training.tuning.study import open_study
+    from training.tuning.study import open_study, trial_attrs
 
     yml = tmp_path / "ppo.yml"
     shutil.copy(hyperparameters.default_file("ppo"), yml)
@@ -173,7 +173,9 @@ def test_tune_runs_its_optuna_search_on_ray(cluster, tmp_path):
     assert len(trials) == 2 and all(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
     assert {t.params["n_steps"] for t in trials} <= {128, 256, 512} and "tv_weight" in trials[0].params
     for t in trials:
-        assert (Path(t.user_attrs["run_dir"]) / "run.json").exists()
-        run = json.loads((Path(t.user_attrs["run_dir"]) / "run.json").read_text())
+        attrs = trial_attrs(t, tmp_path)  # from the run folder Tune brought back
+        assert attrs["scores"]["tracking"] > 0 and isinstance(attrs["env_kwargs"], dict)
+        assert (Path(attrs["run_dir"]) / "run.json").exists()
+        run = json.loads((Path(attrs["run_dir"]) / "run.json").read_text())
         assert run["seed"] == t.number and run["hyperparams"]["learning_rate"] == t.params["learning_rate"]
     assert "# --- tuned: AUVDepth-v1-residual-gains" in yml.read_text()

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from auv_gym import registry
+from training.tuning.study import TRIAL_ATTRS
 from training.tuning.spaces import agent_space, env_space
 
 
@@ -53,17 +54,15 @@ def _searcher_class():
     from ray.tune.search.optuna import OptunaSearch
 
     class StudySearch(OptunaSearch):
-        """``OptunaSearch`` that stores a finished trial's run folder, env keywords and
-        scores as the Optuna trial's user attributes (as the serial path does, for
-        ``--write``), and records a trial the scheduler stopped as pruned."""
+        """``OptunaSearch`` that records a trial the scheduler stopped as pruned (its
+        last result is not final). A finished trial's run folder, env keywords and
+        scores travel in its run folder's ``tuning.json`` (``training.tuning.study.trial_attrs``
+        reads them), not as Optuna user attributes: the searcher would have to reach
+        into OptunaSearch's private trial table to set those."""
 
         def on_trial_complete(self, trial_id: str, result: dict[str, Any] | None = None,
                               error: bool = False) -> None:
             final = bool(result and result.get("final"))
-            ot_trial = self._ot_trials.get(trial_id)
-            if final and ot_trial is not None:  # one JSON field: Tune flattens nested results
-                for key, value in json.loads(result["user_attrs"]).items():
-                    ot_trial.set_user_attr(key, value)
             super().on_trial_complete(trial_id, result if final else None, error)
 
     return StudySearch
@@ -100,8 +99,9 @@ def trial(config: dict[str, Any], settings: dict[str, Any]) -> None:
         final = suite_means(LearnedPolicy("trial", run, best=False), suite, s["cases"])
         attrs = {"run_dir": str(Path(s["out"]) / run.name), "env_kwargs": env_kwargs, "scores": final,
                  "base_scores": base}
+        (run / TRIAL_ATTRS).write_text(json.dumps(attrs, indent=1))  # comes back with the run folder
         tune.report({"score": score(final, base), "timesteps": report.timesteps(), "final": True,
-                     "run_dir": attrs["run_dir"], "user_attrs": json.dumps(attrs)},
+                     "run_dir": attrs["run_dir"]},
                     checkpoint=tune.Checkpoint.from_directory(str(run)))
 
 

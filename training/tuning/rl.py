@@ -37,7 +37,7 @@ from training.agents.algorithms import ALGOS
 from training.evaluation.policies import ClassicalPolicy, LearnedPolicy
 from training.tuning.objective import ModelPolicy, score, suite_means
 from training.tuning.spaces import agent_space, env_space
-from training.tuning.study import open_study, trial_n_envs
+from training.tuning.study import TRIAL_ATTRS, open_study, trial_attrs, trial_n_envs
 
 STRONGEST_BASE = {"AUVDepth-v1": "ct-aftc-tuned", "ROVPositioning-v1": "afsmc-tuned"}
 """The strongest classical baseline on each env's v2 test suite (RESULTS.md)."""
@@ -88,6 +88,7 @@ def _worker(args: argparse.Namespace, worker: int) -> None:
         final = suite_means(LearnedPolicy("trial", run_dir, best=False), suite, args.cases)
         trial.set_user_attr("scores", final)
         trial.set_user_attr("base_scores", base)
+        atomic.write_text(run_dir / TRIAL_ATTRS, json.dumps(trial.user_attrs, indent=1))
         return score(final, base)
 
     done = lambda: len([t for t in study.trials if t.state.is_finished()])  # noqa: E731
@@ -107,7 +108,7 @@ def write_best(args: argparse.Namespace, study: Any) -> dict[str, Any]:
         values["policy_kwargs"] = "dict(" + ", ".join(f"{k}={v!r}" for k, v in kw.items()) + ")"
     entry = {
         **values,
-        "env_kwargs": best.user_attrs["env_kwargs"],
+        "env_kwargs": trial_attrs(best, args.out)["env_kwargs"],
         "provenance": {
             "study": study.study_name, "suite": args.suite, "base": args.base, "trial": best.number,
             "score": round(best.value, 4), "trials": len(study.trials), "timesteps_per_trial": args.timesteps,
@@ -174,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     study = open_study(args)
     done = [t for t in study.trials if t.value is not None]
     print(f"{len(study.trials)} trials ({len(done)} complete); best #{study.best_trial.number}: "
-          f"score {study.best_value:.4f} {json.dumps(study.best_trial.user_attrs.get('scores', {}))}")
+          f"score {study.best_value:.4f} {json.dumps(trial_attrs(study.best_trial, args.out).get('scores', {}))}")
     if args.write:
         entry = write_best(args, study)
         print(f"wrote {args.env}-residual-{args.residual_mode} to {args.hyperparams}: {entry}")

@@ -5,6 +5,7 @@ tuner, share it."""
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 from typing import Any
 
@@ -80,3 +81,16 @@ def trial_n_envs(args: argparse.Namespace) -> int:
     """The number of training envs of the study's trials (their YAML entry's ``n_envs``)."""
     params = hyperparameters.load(args.env, True, hyperparameters.default_file(args.algo), args.residual_mode)
     return int(params["n_envs"])
+
+
+TRIAL_ATTRS = "tuning.json"
+"""A trial's run folder keeps its attributes here (run folder, env keywords, scores): the
+Ray path's only record of them, the serial path's copy of its Optuna user attributes."""
+
+
+def trial_attrs(trial: Any, out: Path | str) -> dict[str, Any]:
+    """A finished trial's attributes: its Optuna user attributes, over what its run
+    folder ``OUT/trial-<number>`` keeps in ``tuning.json`` (all a Ray trial has)."""
+    path = Path(out) / f"trial-{trial.number}" / TRIAL_ATTRS
+    stored = json.loads(path.read_text()) if path.is_file() else {}
+    return {**stored, **trial.user_attrs}
