@@ -372,3 +372,24 @@ def assert_same_vector_step() -> Callable[..., None]:
 @pytest.fixture
 def run_vector_pair() -> Callable[..., tuple[np.ndarray, np.ndarray]]:
     return _run_vector_pair
+
+
+def _condition_on(env_id: str, condition: str) -> dict[str, Any]:
+    """``gym.make`` keywords with ``condition`` on at its defaults (events early in the
+    episode), under the env's last paper controller where it has one."""
+    if condition == "actuator_dynamics":
+        kwargs: dict[str, Any] = {"actuator_dynamics": {"enabled": True, "rate_limited": True}}
+    elif condition == "sensing":
+        kwargs = {"sensing": {"enabled": True}}
+    else:
+        events = auv_gym.default_config(env_id)["events"]
+        kwargs = {"events": {name: {"enabled": True, "time_range": [0.1, 0.6]} for name in events}}
+    bases = [c for c in SPECS[env_id].controllers if not c.endswith("-tuned")]
+    return {**kwargs, "base_controller": bases[-1]} if bases else kwargs
+
+
+@pytest.fixture
+def condition_on() -> Callable[[str, str], dict[str, Any]]:
+    """``gym.make`` keywords with a realistic condition on (``actuator_dynamics``,
+    ``sensing`` or ``events``), under the env's last paper controller."""
+    return _condition_on

@@ -1,28 +1,17 @@
 """The actuator lag and rate limit (``actuator_dynamics``): against independent
-computations (the continuous first-order step response, a ramp at the rate limit), and
-the env contract with it on (the checkers, the native vector env against single envs on
-every kernel, a mid-episode pickle)."""
+computations (the continuous first-order step response, a ramp at the rate limit), (the checkers, the vector env and
+pickle contract with it on: test_conditions.py)."""
 
 from __future__ import annotations
-
-import pickle
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.vector import SyncVectorEnv
 
 import auv_gym
 from auv_gym.errors import ConfigError
-from auv_gym.registry import ENV_IDS, SPECS
+from auv_gym.registry import ENV_IDS
 
-LAGGED = {"actuator_dynamics": {"enabled": True, "rate_limited": True}}
-
-
-def lagged_config(env_id: str) -> dict:
-    """The lag and rate limit on, under the env's last paper controller where it has one."""
-    bases = [c for c in SPECS[env_id].controllers if not c.endswith("-tuned")]
-    return {**LAGGED, "base_controller": bases[-1]} if bases else dict(LAGGED)
 
 
 def test_the_applied_moment_follows_the_continuous_step_response():
@@ -67,40 +56,12 @@ def test_off_by_default_and_bad_constants_name_their_key(env_id):
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_the_lagged_env_passes_the_checkers_and_changes_the_trajectory(env_id):
-    from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-    cfg = lagged_config(env_id)
+def test_the_lag_changes_the_trajectory(env_id, condition_on):
+    cfg = condition_on(env_id, "actuator_dynamics")
     env = gym.make(env_id, **cfg)
-    check_env(env.unwrapped, skip_render_check=True)
-    sb3_check_env(env.unwrapped)
     plain = gym.make(env_id, **{k: v for k, v in cfg.items() if k != "actuator_dynamics"})
     a, _ = env.reset(seed=3)
     b, _ = plain.reset(seed=3)
     np.testing.assert_array_equal(a, b)
     action = np.full(env.action_space.shape, 0.5, np.float32)
     assert not np.array_equal(env.step(action)[0], plain.step(action)[0])
-
-
-@pytest.mark.parametrize("kernel", ["auto", "portable", "scalar"])
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_the_native_vector_env_matches_single_envs_with_the_lag_on(env_id, kernel, assert_same_vector_reset,
-                                                                  run_vector_pair):
-    cfg = lagged_config(env_id)
-    native = gym.make_vec(env_id, num_envs=5, vectorization_mode="vector_entry_point", kernel=kernel, **cfg)
-    reference = SyncVectorEnv([lambda: gym.make(env_id, **cfg) for _ in range(5)])
-    assert_same_vector_reset(native.reset(seed=11), reference.reset(seed=11))
-    run_vector_pair(native, reference, n_steps=15)  # observations, rewards, flags and info
-
-
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_a_mid_episode_pickle_continues_the_lag_bit_for_bit(env_id):
-    env = gym.make(env_id, **lagged_config(env_id))
-    env.reset(seed=4)
-    action = np.full(env.action_space.shape, -0.7, np.float32)
-    for _ in range(3):
-        env.step(action)
-    copy = pickle.loads(pickle.dumps(env))
-    for _ in range(3):
-        np.testing.assert_array_equal(env.step(action)[0], copy.step(action)[0])

@@ -1,33 +1,22 @@
 """Unannounced events (``events``): a thruster fault's effect on the allocation's
 achieved force, the payload's weight on each vehicle against an independent
-computation, and the env contract with events on (the checkers, the native vector
-env against single envs, a mid-episode pickle)."""
+computation (the checkers, the vector env and pickle contract with events on:
+test_conditions.py)."""
 
 from __future__ import annotations
-
-import pickle
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.vector import SyncVectorEnv
 
 import auv_gym
 from auv_gym.errors import ConfigError
-from auv_gym.registry import ENV_IDS, SPECS
+from auv_gym.registry import ENV_IDS
 
 NO_DEAD_ZONE = {"dead_zone": {"enabled": False, "randomize": False}}
 NO_DISTURBANCE = {"kind": "none", "randomize": False, "bias_range": [0.0, 0.0, 0.0, 0.0]}
 LIMIT = 30.0  # ROVPositioning-v1's thrusters.command_limit
 G = 9.81
-
-
-def events_config(env_id: str) -> dict:
-    """Every event on, early in the episode, under the env's last paper controller where it has one."""
-    events = auv_gym.default_config(env_id)["events"]
-    on = {name: {"enabled": True, "time_range": [0.1, 0.6]} for name in events}
-    bases = [c for c in SPECS[env_id].controllers if not c.endswith("-tuned")]
-    return {"events": on, **({"base_controller": bases[-1]} if bases else {})}
 
 
 def rov_fault_run(kind: str, steps: int = 30) -> list[dict]:
@@ -117,14 +106,9 @@ def test_off_by_default_and_bad_values_name_their_key(env_id):
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_the_env_with_events_passes_the_checkers_and_changes_the_trajectory(env_id):
-    from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-    cfg = events_config(env_id)
+def test_events_change_the_trajectory_after_their_time(env_id, condition_on):
+    cfg = condition_on(env_id, "events")
     env = gym.make(env_id, **cfg)
-    check_env(env.unwrapped, skip_render_check=True)
-    sb3_check_env(env.unwrapped)
     plain = gym.make(env_id, **{k: v for k, v in cfg.items() if k != "events"})
     a, _ = env.reset(seed=3)
     b, _ = plain.reset(seed=3)
@@ -133,26 +117,3 @@ def test_the_env_with_events_passes_the_checkers_and_changes_the_trajectory(env_
     for _ in range(20):
         a, b = env.step(action)[0], plain.step(action)[0]
     assert not np.array_equal(a, b)
-
-
-@pytest.mark.parametrize("kernel", ["auto", "scalar"])
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_the_native_vector_env_matches_single_envs_with_events(env_id, kernel, assert_same_vector_reset,
-                                                                run_vector_pair):
-    cfg = events_config(env_id)
-    native = gym.make_vec(env_id, num_envs=5, vectorization_mode="vector_entry_point", kernel=kernel, **cfg)
-    reference = SyncVectorEnv([lambda: gym.make(env_id, **cfg) for _ in range(5)])
-    assert_same_vector_reset(native.reset(seed=11), reference.reset(seed=11))
-    run_vector_pair(native, reference, n_steps=15)
-
-
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_a_mid_episode_pickle_continues_the_events_bit_for_bit(env_id):
-    env = gym.make(env_id, **events_config(env_id))
-    env.reset(seed=4)
-    action = np.full(env.action_space.shape, -0.7, np.float32)
-    for _ in range(8):
-        env.step(action)
-    copy = pickle.loads(pickle.dumps(env))
-    for _ in range(8):
-        np.testing.assert_array_equal(env.step(action)[0], copy.step(action)[0])

@@ -1,29 +1,19 @@
 """The sensors (``sensing``): against independent computations through the Python
 surface (the delay's exact shift, the noise's mean and variance, a constant bias), and
-the env contract with them on (the checkers, the native vector env against single
-envs, a mid-episode pickle, the info keeping the true state)."""
+the info keeping the true state (the checkers, the vector env and pickle contract with
+them on: test_conditions.py)."""
 
 from __future__ import annotations
-
-import pickle
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.vector import SyncVectorEnv
 
 import auv_gym
 from auv_gym.errors import ConfigError
-from auv_gym.registry import ENV_IDS, SPECS
+from auv_gym.registry import ENV_IDS
 
-SENSED = {"sensing": {"enabled": True}}
 PITCH_SCALE = 0.5  # AUVPitch-v0's observation.pitch_scale: obs[2] = seen pitch / 0.5
-
-
-def sensed_config(env_id: str) -> dict:
-    """The default sensors on, under the env's last paper controller where it has one."""
-    bases = [c for c in SPECS[env_id].controllers if not c.endswith("-tuned")]
-    return {**SENSED, "base_controller": bases[-1]} if bases else dict(SENSED)
 
 
 def pitch_only(**channel) -> dict:
@@ -87,39 +77,11 @@ def test_off_by_default_and_bad_values_name_their_key(env_id):
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_the_sensed_env_passes_the_checkers_and_keeps_the_true_state_in_its_info(env_id):
-    from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-    cfg = sensed_config(env_id)
+def test_the_sensors_change_what_is_seen_and_the_info_keeps_the_true_state(env_id, condition_on):
+    cfg = condition_on(env_id, "sensing")
     env = gym.make(env_id, **cfg)
-    check_env(env.unwrapped, skip_render_check=True)
-    sb3_check_env(env.unwrapped)
     plain = gym.make(env_id, **{k: v for k, v in cfg.items() if k != "sensing"})
     a, info_a = env.reset(seed=3)
     b, info_b = plain.reset(seed=3)
     assert not np.array_equal(a, b)  # the agent sees the measurements
     np.testing.assert_array_equal(info_a["state"], info_b["state"])  # the info, the true state
-
-
-@pytest.mark.parametrize("kernel", ["auto", "scalar"])
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_the_native_vector_env_matches_single_envs_with_sensors(env_id, kernel, assert_same_vector_reset,
-                                                                 run_vector_pair):
-    cfg = sensed_config(env_id)
-    native = gym.make_vec(env_id, num_envs=5, vectorization_mode="vector_entry_point", kernel=kernel, **cfg)
-    reference = SyncVectorEnv([lambda: gym.make(env_id, **cfg) for _ in range(5)])
-    assert_same_vector_reset(native.reset(seed=11), reference.reset(seed=11))
-    run_vector_pair(native, reference, n_steps=15)  # observations, rewards, flags and info
-
-
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_a_mid_episode_pickle_continues_the_sensors_bit_for_bit(env_id):
-    env = gym.make(env_id, **sensed_config(env_id))
-    env.reset(seed=4)
-    action = np.full(env.action_space.shape, -0.7, np.float32)
-    for _ in range(3):
-        env.step(action)
-    copy = pickle.loads(pickle.dumps(env))
-    for _ in range(3):
-        np.testing.assert_array_equal(env.step(action)[0], copy.step(action)[0])
