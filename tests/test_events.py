@@ -19,10 +19,10 @@ LIMIT = 30.0  # ROVPositioning-v1's thrusters.command_limit
 G = 9.81
 
 
-def rov_fault_run(kind: str, steps: int = 30) -> list[dict]:
+def rov_fault_run(kind: str, steps: int = 30, stuck_range: list[float] | None = None) -> list[dict]:
     env = gym.make("ROVPositioning-v1", thrusters=NO_DEAD_ZONE, disturbance=NO_DISTURBANCE, events={
         "thruster_fault": {"enabled": True, "time_range": [0.5, 0.5], "channels": [False, False, True] + [False] * 5,
-                           "kind": kind, "effectiveness_range": [0.25, 0.25]}})
+                           "kind": kind, "effectiveness_range": [0.25, 0.25], "stuck_range": stuck_range}})
     env.reset(seed=1)
     infos = []
     for k in range(steps):
@@ -48,11 +48,19 @@ def test_a_lost_thruster_scales_its_thrust_and_the_allocation_sums_what_is_left(
             assert abs(healthy[2]) > 1e-3  # the failing thruster was in use: the test sees the loss
 
 
-def test_a_stuck_thruster_keeps_its_thrust_while_the_command_moves():
-    infos = rov_fault_run("stuck")
+@pytest.mark.parametrize("stuck_range", [[-15.0, 15.0], [4.0, 4.0], None])
+def test_a_stuck_thruster_keeps_its_thrust_while_the_command_moves(stuck_range):
+    infos = rov_fault_run("stuck", stuck_range=stuck_range)
+    before = [i for i in infos if i["time"] <= 0.5]
     after = [i for i in infos if i["time"] > 0.5]
     stuck = {float(i["thrust_applied"][2]) for i in after}
     assert len(stuck) == 1 and stuck != {0.0}
+    (value,) = stuck
+    if stuck_range is None:  # at the thrust of the physics step before the fault
+        u = np.clip(before[-1]["thrust_command"][2], -LIMIT, LIMIT)
+        assert value == (1.0 if u > 0 else 0.8) * u
+    else:
+        assert stuck_range[0] <= value <= stuck_range[1]
     assert len({float(i["thrust_command"][2]) for i in after}) > 1  # the controller asks for other thrust
 
 

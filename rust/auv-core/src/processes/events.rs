@@ -1,6 +1,7 @@
 //! Unannounced events, written once for any vehicle: when one happens (a physics step
 //! drawn per episode), and a fault on one of `N` actuator channels (a loss of
-//! effectiveness, or the channel stuck at what it produced when it failed). The
+//! effectiveness, or the channel stuck at a drawn output or at what it produced when
+//! it failed). The
 //! controllers are not told: they keep their nominal model and allocation.
 
 use rand_chacha::ChaCha8Rng;
@@ -11,6 +12,8 @@ use crate::rng::{self, Stream};
 
 /// The latest event time [s] a config may ask for (far past any episode).
 pub const MAX_EVENT_TIME: f64 = 1e6;
+/// The largest stuck output a config may ask for (in the channel's unit).
+pub const MAX_STUCK_OUTPUT: f64 = 1e6;
 
 /// Rejects a time range [s] that is not finite, ordered and within [0, 1e6].
 pub fn validate_time_range(field: &str, range: [f64; 2]) -> CoreResult<()> {
@@ -49,7 +52,8 @@ pub fn draw_step(rng: &mut ChaCha8Rng, time_range: [f64; 2], dt: f64) -> u64 {
 pub enum FaultKind {
     /// Its output is multiplied by an effectiveness drawn in `effectiveness_range`.
     Loss,
-    /// Its output stays at what it produced at the physics step before the fault.
+    /// Its output stays at a value drawn in `stuck_range`, or (`stuck_range` null) at
+    /// what it produced at the physics step before the fault.
     Stuck,
     /// Either, with probability 1/2 each.
     Either,
@@ -73,18 +77,23 @@ pub struct FaultConfig<const N: usize> {
     pub kind: FaultKind,
     /// A loss's effectiveness, uniform in this range within [0, 1] (0: dead, 1: intact).
     pub effectiveness_range: [f64; 2],
+    /// Where a stuck channel's output stays, uniform in this range [the output's unit,
+    /// within +-1e6]; null: at its output just before the fault.
+    pub stuck_range: Option<[f64; 2]>,
 }
 
 impl<const N: usize> FaultConfig<N> {
-    /// Off, failing any channel with a loss of effectiveness in `effectiveness_range`
-    /// at a time in `time_range`, when enabled.
-    pub fn off(time_range: [f64; 2], effectiveness_range: [f64; 2]) -> Self {
+    /// Off; when enabled, any channel fails at a time in `time_range`, losing
+    /// effectiveness (in `effectiveness_range`) or stuck (in `stuck_range`), either
+    /// with probability 1/2.
+    pub fn off(time_range: [f64; 2], effectiveness_range: [f64; 2], stuck_range: Option<[f64; 2]>) -> Self {
         Self {
             enabled: false,
             time_range,
             channels: [true; N],
             kind: FaultKind::Either,
             effectiveness_range,
+            stuck_range,
         }
     }
 
@@ -97,6 +106,14 @@ impl<const N: usize> FaultConfig<N> {
             0.0,
             1.0,
         )?;
+        if let Some(range) = self.stuck_range {
+            validate_range(
+                &format!("{prefix}stuck_range"),
+                range,
+                -MAX_STUCK_OUTPUT,
+                MAX_STUCK_OUTPUT,
+            )?;
+        }
         if !self.channels.iter().any(|&c| c) {
             return Err(CoreError::config(
                 format!("{prefix}channels"),
@@ -108,7 +125,7 @@ impl<const N: usize> FaultConfig<N> {
 
     /// The fault of episode `seed` (its own stream) with physics step `dt` [s]; `None`
     /// when disabled. The draws, in order: the time, the channel, the kind (for
-    /// `either`), the effectiveness; all are drawn whatever the kind.
+    /// `either`), the effectiveness, the stuck output; all are drawn whatever the kind.
     pub fn process(&self, seed: u64, dt: f64) -> Option<ChannelFault<N>> {
         if !self.enabled {
             return None;
@@ -119,6 +136,8 @@ impl<const N: usize> FaultConfig<N> {
         let pick = (rng::uniform(&mut r, 0.0, allowed.len() as f64) as usize).min(allowed.len() - 1);
         let stuck_draw = rng::uniform(&mut r, 0.0, 1.0) < 0.5;
         let effectiveness = rng::uniform(&mut r, self.effectiveness_range[0], self.effectiveness_range[1]);
+        let [lo, hi] = self.stuck_range.unwrap_or([0.0, 0.0]);
+        let stuck_output = rng::uniform(&mut r, lo, hi);
         let stuck = match self.kind {
             FaultKind::Loss => false,
             FaultKind::Stuck => true,
@@ -129,6 +148,7 @@ impl<const N: usize> FaultConfig<N> {
             channel: allowed[pick],
             stuck,
             effectiveness,
+            stuck_output: self.stuck_range.map(|_| stuck_output),
             last: 0.0,
         })
     }
@@ -145,6 +165,8 @@ pub struct ChannelFault<const N: usize> {
     pub stuck: bool,
     /// A loss's effectiveness in [0, 1].
     pub effectiveness: f64,
+    /// Where a stuck channel's output stays; `None`: at `last`.
+    pub stuck_output: Option<f64>,
     /// The channel's output at the latest physics step before the fault (what a stuck
     /// channel keeps producing).
     pub last: f64,
@@ -165,7 +187,7 @@ impl<const N: usize> ChannelFault<N> {
         if step < self.at_step {
             self.last = *y;
         } else if self.stuck {
-            *y = self.last;
+            *y = self.stuck_output.unwrap_or(self.last);
         } else {
             *y *= self.effectiveness;
         }
@@ -188,6 +210,7 @@ mod tests {
             channels: [false, false, true, false],
             kind,
             effectiveness_range: [0.25, 0.25],
+            stuck_range: None,
         }
     }
 
@@ -211,6 +234,32 @@ mod tests {
             f.apply(step, &mut y);
             assert_eq!(y[2], step.min(49) as f64, "step {step}");
         }
+    }
+
+    #[test]
+    fn a_channel_stuck_at_a_drawn_output_keeps_it() {
+        let mut cfg = config(FaultKind::Stuck);
+        cfg.stuck_range = Some([-3.0, 3.0]);
+        let faults: Vec<_> = (0..50).map(|s| cfg.process(s, 0.01).unwrap()).collect();
+        assert!(faults.iter().all(|f| f.stuck_output.is_some_and(|v| v.abs() <= 3.0)));
+        assert!(faults.iter().any(|f| f.stuck_output.is_some_and(|v| v > 1.0)));
+        let mut f = faults[0];
+        for step in 0..100 {
+            let mut y = [0.0, 0.0, step as f64, 0.0];
+            f.apply(step, &mut y);
+            let expected = if step < 50 {
+                step as f64
+            } else {
+                f.stuck_output.unwrap_or(f64::NAN)
+            };
+            assert_eq!(y[2], expected, "step {step}");
+        }
+        // The other draws do not depend on the stuck range.
+        let plain = config(FaultKind::Stuck).process(0, 0.01).unwrap();
+        assert_eq!(
+            (plain.at_step, plain.channel, plain.effectiveness),
+            (f.at_step, f.channel, f.effectiveness)
+        );
     }
 
     #[test]
@@ -242,6 +291,11 @@ mod tests {
         let mut bad = config(FaultKind::Loss);
         bad.channels = [false; 4];
         assert!(bad.validate("f.").unwrap_err().to_string().contains("f.channels"));
-        assert!(FaultConfig::<4>::off([1.0, 2.0], [0.0, 0.5]).process(0, 0.01).is_none());
+        let mut bad = config(FaultKind::Stuck);
+        bad.stuck_range = Some([1.0, f64::INFINITY]);
+        assert!(bad.validate("f.").unwrap_err().to_string().contains("f.stuck_range"));
+        assert!(FaultConfig::<4>::off([1.0, 2.0], [0.0, 0.5], None)
+            .process(0, 0.01)
+            .is_none());
     }
 }

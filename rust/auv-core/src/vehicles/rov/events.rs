@@ -30,8 +30,10 @@ pub const MAX_MASS_CHANGE: f64 = 1e3;
 pub struct RovEventsConfig {
     /// A payload picked up (or dropped).
     pub payload: RovPayloadConfig,
-    /// A thruster fault. Default when enabled: any thruster, loss or stuck with
-    /// probability 1/2 each, at a time in [20, 40] s, a loss's effectiveness in [0, 0.5].
+    /// A thruster fault. Default when enabled: any thruster, at a time in [20, 40] s,
+    /// losing effectiveness (to [0, 0.5]) or stuck at a thrust in [-15, 15] N (half the
+    /// command limit's thrust either way [CHOICE]: a thruster stuck near its hover
+    /// output would be no different from a lost one), with probability 1/2 each.
     pub thruster_fault: FaultConfig<THRUSTERS>,
 }
 
@@ -39,7 +41,7 @@ impl Default for RovEventsConfig {
     fn default() -> Self {
         Self {
             payload: RovPayloadConfig::default(),
-            thruster_fault: FaultConfig::off([20.0, 40.0], [0.0, 0.5]),
+            thruster_fault: FaultConfig::off([20.0, 40.0], [0.0, 0.5], Some([-15.0, 15.0])),
         }
     }
 }
