@@ -192,11 +192,6 @@ impl<const N: usize> ChannelFault<N> {
             *y *= self.effectiveness;
         }
     }
-
-    /// Whether the fault acts at physics step `step`.
-    pub fn active(&self, step: u64) -> bool {
-        step >= self.at_step
-    }
 }
 
 #[cfg(test)]

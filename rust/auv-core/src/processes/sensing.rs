@@ -212,6 +212,18 @@ impl<const N: usize> Sensors<N> {
     }
 }
 
+/// What a controller or an agent sees of `state`: the estimate of `sensors`, or the
+/// state itself without sensors.
+#[inline]
+pub fn seen<'a, const N: usize>(sensors: Option<&'a Sensors<N>>, state: &'a [f64; N]) -> &'a [f64; N] {
+    sensors.map_or(state, Sensors::estimate)
+}
+
+/// [`Sensors::check_restored`] of a loop's sensors, if it has any.
+pub fn check_restored<const N: usize>(sensors: Option<&Sensors<N>>, physics_steps: u64, field: &str) -> CoreResult<()> {
+    sensors.map_or(Ok(()), |s| s.check_restored(physics_steps, field))
+}
+
 fn normal(rng: &mut ChaCha8Rng) -> f64 {
     StandardNormal.sample(rng)
 }

@@ -11,7 +11,7 @@ use crate::sim::TaskConfig;
 use crate::sim::{CommandRecord, ZeroOrderHold};
 use crate::vehicles::remus::control::{BaseController, ControlTerms, DepthTarget, PaperAController};
 use crate::vehicles::remus::plant::{ActuatedPlant, Diverged, Substep};
-use crate::vehicles::remus::sensors::Sensors;
+use crate::vehicles::remus::sensors::{sensing, Sensors};
 use crate::vehicles::remus::RemusState;
 
 /// What one physics step commanded and applied on [X, Z, M] [N, N, N m]; the command
@@ -79,7 +79,7 @@ impl ClosedLoop {
     pub(super) fn command(&mut self, extra_force: &[f64; 3], ref_shift: f64) -> Result<[f64; 3], Diverged> {
         let reference = &self.reference;
         let t = self.plant.time();
-        let seen = self.sensors.as_ref().map_or(self.plant.state(), Sensors::estimate);
+        let seen = sensing::seen(self.sensors.as_ref(), self.plant.state());
         self.base
             .update(self.plant.steps(), seen, || target(reference, t, ref_shift));
         self.held_command(extra_force)
@@ -184,7 +184,7 @@ impl ClosedLoop {
     /// What the base controller and the agent see: the sensors' estimate of the state,
     /// or the state itself without sensors.
     pub fn seen_state(&self) -> &RemusState {
-        self.sensors.as_ref().map_or(self.plant.state(), Sensors::estimate)
+        sensing::seen(self.sensors.as_ref(), self.plant.state())
     }
 
     /// The sensors, if any.

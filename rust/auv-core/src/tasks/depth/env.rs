@@ -17,7 +17,7 @@ use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, Task, TaskConfig, 
 use crate::vehicles::remus::control::{ControlTerms, DepthTarget, PaperAController};
 use crate::vehicles::remus::lanes::{self, RemusLoop};
 use crate::vehicles::remus::plant::{ActuatedPlant, Substep};
-use crate::vehicles::remus::sensors::Sensors;
+use crate::vehicles::remus::sensors::{sensing, Sensors};
 
 /// The depth task's own info fields; [`crate::sim::StepInfo`] adds the common ones.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -174,10 +174,7 @@ impl Task for DepthTask {
 
     fn check_restored(lp: &ClosedLoop) -> CoreResult<()> {
         lp.plant().check_restored("state.episode.lp.plant")?;
-        match lp.sensors() {
-            Some(s) => s.check_restored(lp.plant().steps(), "state.episode.lp.sensors"),
-            None => Ok(()),
-        }
+        sensing::check_restored(lp.sensors(), lp.plant().steps(), "state.episode.lp.sensors")
     }
 
     fn time(lp: &ClosedLoop) -> f64 {

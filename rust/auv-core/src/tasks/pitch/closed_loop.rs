@@ -9,7 +9,7 @@ use crate::sim::record::l1_change;
 use crate::sim::{CommandRecord, Diverged};
 use crate::vehicles::remus::lanes::RemusLoop;
 use crate::vehicles::remus::plant::{ActuatedPlant, Substep};
-use crate::vehicles::remus::sensors::Sensors;
+use crate::vehicles::remus::sensors::{sensing, Sensors};
 use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
 use crate::vehicles::remus::RemusState;
 
@@ -90,7 +90,7 @@ impl PitchLoop {
     /// What the agent sees: the sensors' estimate of the state, or the state itself
     /// without sensors.
     pub fn seen_state(&self) -> &RemusState {
-        self.sensors.as_ref().map_or(self.plant.state(), Sensors::estimate)
+        sensing::seen(self.sensors.as_ref(), self.plant.state())
     }
 
     /// The sensors, if any.

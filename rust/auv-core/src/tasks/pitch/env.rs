@@ -8,7 +8,7 @@ use crate::sim::info::{InfoFields, TaskInfo, Value};
 use crate::sim::reward::{effort_and_rate, unit};
 use crate::sim::{Action, Diverged, Env, EnvInfo, RewardTerms, SubstepTally, Task};
 use crate::vehicles::remus::plant::ActuatedPlant;
-use crate::vehicles::remus::sensors::Sensors;
+use crate::vehicles::remus::sensors::{sensing, Sensors};
 
 /// Why an episode terminated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -186,10 +186,7 @@ impl Task for PitchTask {
 
     fn check_restored(lp: &PitchLoop) -> CoreResult<()> {
         lp.plant().check_restored("state.episode.lp.plant")?;
-        match lp.sensors() {
-            Some(s) => s.check_restored(lp.plant().steps(), "state.episode.lp.sensors"),
-            None => Ok(()),
-        }
+        sensing::check_restored(lp.sensors(), lp.plant().steps(), "state.episode.lp.sensors")
     }
 
     fn time(lp: &PitchLoop) -> f64 {

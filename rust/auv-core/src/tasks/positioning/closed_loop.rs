@@ -14,7 +14,7 @@ use crate::vehicles::rov::allocation::{Allocation, THRUSTERS};
 use crate::vehicles::rov::control::{RovControlTerms, RovController};
 use crate::vehicles::rov::model::{inertial_to_body, RovState};
 use crate::vehicles::rov::plant::{Diverged, PlantStep, RovPlant};
-use crate::vehicles::rov::sensors::Sensors;
+use crate::vehicles::rov::sensors::{sensing, Sensors};
 use crate::vehicles::rov::thrusters::CommandConversion;
 
 /// What the agent adds at every physics step (the whole command without a base).
@@ -176,7 +176,7 @@ impl ClosedLoop {
     pub(super) fn command(&mut self, residual: &Residual) -> Result<Command, Diverged> {
         self.schedule_gains(residual);
         let (reference, t) = (&self.reference, self.plant.time());
-        let state = self.sensors.as_ref().map_or(self.plant.state(), Sensors::estimate);
+        let state = sensing::seen(self.sensors.as_ref(), self.plant.state());
         if self.base.update(self.plant.steps(), state, || reference.at(t)) {
             // tau = J^T tau_bar (Eq. 17), held with the controller's zero-order hold.
             self.base_force = inertial_to_body(state[3], &self.base.terms().total);
@@ -289,7 +289,7 @@ impl ClosedLoop {
     /// What the base controller and the agent see: the sensors' estimate of the state,
     /// or the state itself without sensors.
     pub fn seen_state(&self) -> &RovState {
-        self.sensors.as_ref().map_or(self.plant.state(), Sensors::estimate)
+        sensing::seen(self.sensors.as_ref(), self.plant.state())
     }
 
     /// The sensors, if any.

@@ -19,7 +19,7 @@ use crate::vehicles::rov::control::RovControlTerms;
 use crate::vehicles::rov::control::RovController;
 use crate::vehicles::rov::model::{pose, wrap_angle};
 use crate::vehicles::rov::plant::RovPlant;
-use crate::vehicles::rov::sensors::Sensors;
+use crate::vehicles::rov::sensors::{sensing, Sensors};
 
 /// The positioning task's own info fields; [`crate::sim::StepInfo`] adds the common
 /// ones (its command fields: `tau_command`, `thrust_command`, `thrust_applied`).
@@ -172,10 +172,7 @@ impl Task for RovTask {
 
     fn check_restored(lp: &ClosedLoop) -> CoreResult<()> {
         lp.plant().check_restored("state.episode.lp.plant")?;
-        match lp.sensors() {
-            Some(s) => s.check_restored(lp.plant().steps(), "state.episode.lp.sensors"),
-            None => Ok(()),
-        }
+        sensing::check_restored(lp.sensors(), lp.plant().steps(), "state.episode.lp.sensors")
     }
 
     fn time(lp: &ClosedLoop) -> f64 {

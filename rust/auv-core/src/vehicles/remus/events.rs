@@ -113,11 +113,12 @@ pub struct RemusEvents {
 }
 
 impl RemusEvents {
-    /// The force [X, Z, M] the events add over physics step `step`, with `trig` the sin
-    /// and cos of the pitch at its start; `None` while none acts.
+    /// The force [X, Z, M] the events add over physics step `step`, with `trig()` the
+    /// sin and cos of the pitch at its start (asked only while an event acts); `None`
+    /// while none acts.
     #[inline]
-    pub fn force(&self, step: u64, trig: (f64, f64)) -> Option<[f64; 3]> {
-        self.payload.filter(|p| step >= p.at_step).map(|p| p.force(trig))
+    pub fn force(&self, step: u64, trig: impl FnOnce() -> (f64, f64)) -> Option<[f64; 3]> {
+        self.payload.filter(|p| step >= p.at_step).map(|p| p.force(trig()))
     }
 }
 
@@ -163,8 +164,8 @@ mod tests {
         let (fx_n, fz_n) = (c * x + s * z, -s * x + c * z);
         assert!(fx_n.abs() < 1e-12 && (fz_n - 20.0).abs() < 1e-12);
         let events = RemusEvents { payload: Some(p) };
-        assert_eq!(events.force(9, theta.sin_cos()), None);
-        assert_eq!(events.force(10, theta.sin_cos()), Some([x, z, m]));
+        assert_eq!(events.force(9, || theta.sin_cos()), None);
+        assert_eq!(events.force(10, || theta.sin_cos()), Some([x, z, m]));
     }
 
     #[test]

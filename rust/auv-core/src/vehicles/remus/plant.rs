@@ -92,7 +92,7 @@ impl ActuatedPlant {
             None => self.applied(tau_command),
         };
         let mut disturbance = self.sample_disturbance();
-        if let Some(event) = self.events.force(self.steps, self.step_trig()) {
+        if let Some(event) = self.events.force(self.steps, || self.step_trig()) {
             disturbance = std::array::from_fn(|i| disturbance[i] + event[i]);
         }
         let force = std::array::from_fn(|i| tau_applied[i] + disturbance[i]);

@@ -1,7 +1,7 @@
 //! The REMUS's sensors on its state [x, z, theta, u, w, q]: the generic
 //! [`crate::processes::sensing`] process with this vehicle's defaults.
 
-pub use crate::processes::sensing::{SensingConfig, Sensors};
+pub use crate::processes::sensing::{self, SensingConfig, Sensors};
 
 /// The REMUS's sensors, off by default. The values are typical of the sensors such a
 /// vehicle carries ([CHOICE], each a round figure of its class, not a datasheet):

@@ -1,7 +1,7 @@
 //! The ROV's sensors on its state [x, y, z, psi, v_x, v_y, v_z, w_z]: the generic
 //! [`crate::processes::sensing`] process with this vehicle's defaults.
 
-pub use crate::processes::sensing::{SensingConfig, Sensors};
+pub use crate::processes::sensing::{self, SensingConfig, Sensors};
 
 /// The ROV's sensors, off by default. The values are typical of the sensors such a
 /// vehicle carries ([CHOICE], each a round figure of its class, not a datasheet):
