@@ -381,6 +381,11 @@ def _condition_on(env_id: str, condition: str) -> dict[str, Any]:
         kwargs: dict[str, Any] = {"actuator_dynamics": {"enabled": True, "rate_limited": True}}
     elif condition == "sensing":
         kwargs = {"sensing": {"enabled": True}}
+    elif condition == "sea":
+        # Every part of the env's sea on, the current changing early in the episode.
+        sea = auv_gym.default_config(env_id)["sea"]
+        kwargs = {"sea": {name: {"enabled": True} for name, part in sea.items() if isinstance(part, dict)}}
+        kwargs["sea"]["current"].update(change_time_range=[0.1, 0.6], ramp_duration_range=[0.0, 0.2])
     else:
         events = auv_gym.default_config(env_id)["events"]
         kwargs = {"events": {name: {"enabled": True, "time_range": [0.1, 0.6]} for name in events}}
@@ -391,5 +396,5 @@ def _condition_on(env_id: str, condition: str) -> dict[str, Any]:
 @pytest.fixture
 def condition_on() -> Callable[[str, str], dict[str, Any]]:
     """``gym.make`` keywords with a realistic condition on (``actuator_dynamics``,
-    ``sensing`` or ``events``), under the env's last paper controller."""
+    ``sensing``, ``events`` or ``sea``), under the env's last paper controller."""
     return _condition_on

@@ -1,8 +1,8 @@
 """The env contract under each realistic condition (the actuator lag, the sensors, the
-events), written once: Gymnasium's and SB3's checkers, the native vector env against
+events, the sea), written once: Gymnasium's and SB3's checkers, the native vector env against
 single envs on every kernel, and a mid-episode pickle, for every registered env. Each condition's own checks against
 independent computations live in its file (test_actuator_dynamics.py, test_sensing.py,
-test_events.py)."""
+test_events.py; the sea's in rust/auv-core/tests/sea.rs)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from gymnasium.vector import SyncVectorEnv
 from auv_gym.registry import ENV_IDS
 
 
-CONDITIONS = ("actuator_dynamics", "sensing", "events")
+CONDITIONS = ("actuator_dynamics", "sensing", "events", "sea")
 
 
 @pytest.mark.parametrize("condition", CONDITIONS)

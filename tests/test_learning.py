@@ -225,6 +225,7 @@ def test_conditions_table_on_one_case(tmp_path, suite):
     names = [r["condition"] for r in rows]
     assert names[0] == "nominal" and "all" in names and "sensing" in names and "payload" in names
     assert ("thruster fault" in names) == suite.startswith("rov")
+    assert "current" in names and ("waves" in names) == suite.startswith("depth")
     assert rows[0]["j_change"] == 0.0  # nominal against itself
     assert all(np.isfinite(r["objective"]) for r in rows)
     assert any(r["objective"] != rows[0]["objective"] for r in rows[1:])  # the conditions act
@@ -234,3 +235,18 @@ def test_conditions_table_on_one_case(tmp_path, suite):
     env_id = "AUVDepth-v1" if suite.startswith("depth") else "ROVPositioning-v1"
     channels = len(default_config(env_id)["sensing"]["noise_std"])
     assert sum(name.startswith("sensing, channel") for name in names) == channels
+
+
+def test_conditions_table_takes_conditions_of_its_own(tmp_path, capsys):
+    from training.analysis import conditions
+
+    out = tmp_path / "probe.md"
+    strong = '{"sea": {"current": {"enabled": true, "initial_range": [[0.6, 0.6], [0, 0], [0, 0]]}}}'
+    assert conditions.main(["--suite", "rov-val-v2", "--controllers", "smc", "--cases", "1", "--only-given",
+                            "--condition", f"strong current={strong}", "--out", str(out)]) == 0
+    rows = json.loads(out.with_suffix(".json").read_text())
+    assert [r["condition"] for r in rows] == ["nominal", "strong current"]
+    assert rows[1]["objective"] > rows[0]["objective"]  # a 0.6 m/s current from the start costs J
+    with pytest.raises(SystemExit):
+        conditions.main(["--suite", "rov-val-v2", "--controllers", "smc", "--condition", "no json={"])
+    assert "not JSON" in capsys.readouterr().err

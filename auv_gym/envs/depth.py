@@ -132,6 +132,9 @@ class AUVDepthEnv(NativeSingleEnv):
     | ``dead_zone`` | b- = [-2.5, -2.5, -1.2], b+ = [2, 2, 1] | break points, ``randomize``, ``scale_range`` |
     | ``saturation`` | off | ``enabled``, ``limit`` |
     | ``actuator_dynamics`` | off | first-order lag ahead of the saturation: ``enabled``, ``time_constant`` [s] per channel (1 s: Fossen's REMUS 100 fins and propeller), ``rate_limited``, ``rate_limit`` [unit/s] |
+    | ``sensing`` | off | per-channel noise, drifting bias, delay, sample-and-hold and a low-pass estimate: the base and the agent see the estimate |
+    | ``events`` | off | ``payload``: a net-buoyancy change at a random time |
+    | ``sea`` | off | ``waves`` (Pierson-Moskowitz or JONSWAP, H_s, T_p, direction), ``origin_depth``, ``hull_length``, ``current`` (ramps or steps) |
     | ``disturbance`` | see scenario | ``kind`` (none, sinusoid, uniform, gauss_markov), ``amplitude``, ``frequency``, ``phase``, ``time_constant``, randomization ranges |
     | ``reference`` | see scenario | ``profile`` (constant, steps, sine), ``depth``, step and sine parameters, ``surge_speed`` |
     | ``initial`` | see scenario | initial state and its ranges |

@@ -70,7 +70,8 @@ class AUVPitchEnv(NativeSingleEnv):
 
     ``gymnasium.make("AUVPitch-v0", scenario="randomized", **config)``: every key of
     ``auv_gym.default_config("AUVPitch-v0")`` (``plant``, ``uncertainty``,
-    ``dead_zone``, ``saturation``, ``actuator_dynamics`` (off; as in ``AUVDepth-v0``),
+    ``dead_zone``, ``saturation``, ``actuator_dynamics``, ``sensing``, ``events`` and
+    ``sea`` (all off; as in ``AUVDepth-v0``),
     ``disturbance``, ``surge_force``, ``action_scale``,
     ``reference``, ``initial``, ``observation``, ``reward``, ``envelope`` and the
     timing keys), with unknown keys rejected by key path as in ``AUVDepth-v0``.

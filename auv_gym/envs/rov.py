@@ -90,7 +90,8 @@ class ROVPositioningEnv(NativeSingleEnv):
     Every key of ``auv_gym.default_config("ROVPositioning-v0", scenario)``, nested
     dicts merged key by key (``plant``, ``uncertainty``, ``thrusters``,
     ``actuator_dynamics`` (off: a first-order lag of each thruster command, 0.05 s, and
-    an optional rate limit, ahead of the limit and the dead zones), ``disturbance``, ``reference``, ``initial``, ``action``, ``residual``,
+    an optional rate limit, ahead of the limit and the dead zones), ``sensing`` (off),
+    ``events`` (off: ``payload``, ``thruster_fault``), ``sea`` (off: ``current``), ``disturbance``, ``reference``, ``initial``, ``action``, ``residual``,
     ``observation``, ``reward``, ``envelope``, ``controller``, ``physics_dt``,
     ``control_dt``, ``episode_time``, ``action_mode`` (also the AUV's key),
     ``base_controller``). Unknown keys, wrong types and invalid values raise the errors

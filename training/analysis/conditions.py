@@ -1,11 +1,18 @@
 """Classical controllers under each realistic condition, alone and all together, on the
 same cases of a suite: the robustness table of the conditions the core simulates
-(actuator lag, sensing, each event), every one at its defaults.
+(actuator lag, sensing, each event, the waves and the current), every one at its defaults.
 
     python -m training.conditions --suite depth-val-v2 --controllers ct-aftc-tuned,ct-aftc-dzc-tuned \\
         --out runs/conditions/depth.md
 
 ``--sensing-channels`` adds each state channel's default sensor alone, the others exact.
+``--condition NAME=JSON`` (repeatable) adds a row of your own, the JSON being
+``gym.make`` keywords; with ``--only-given`` the defaults' rows are left out (nominal
+stays), e.g. a severity probe:
+
+    python -m training.conditions --suite rov-val-v2 --controllers afsmc-tuned --only-given \
+        --condition 'current 0.6={"sea": {"current": {"enabled": true, "final_range": [[0.6, 0.6], [0, 0], [0, 0]]}}}'
+
 Each row is a controller under one condition: the suite means of J (the benchmark's
 objective), IAE, TV and success, and J's paired change against the same controller
 without any condition (mean over cases, with its 95 % bootstrap interval). The presets
@@ -44,6 +51,9 @@ def conditions_of(env_id: str) -> dict[str, dict[str, Any]]:
         each["sensing"] = {"sensing": {"enabled": True}}
     for name in cfg.get("events", {}):
         each[name.replace("_", " ")] = {"events": {name: {"enabled": True}}}
+    for name, part in cfg.get("sea", {}).items():
+        if isinstance(part, dict) and "enabled" in part:
+            each[name] = {"sea": {name: {"enabled": True}}}
     everything: dict[str, Any] = {}
     for kwargs in each.values():
         for key, section in kwargs.items():
@@ -67,14 +77,17 @@ def sensing_channels(env_id: str) -> dict[str, dict[str, Any]]:
 
 
 def evaluate(suite_name: str, controllers: list[str], cases: int | None,
-             channels: bool = False) -> list[dict[str, Any]]:
+             channels: bool = False, given: dict[str, dict[str, Any]] | None = None,
+             only_given: bool = False) -> list[dict[str, Any]]:
     """One row per controller and condition (see the module docstring); ``channels``
-    adds a row per sensing channel alone."""
+    adds a row per sensing channel alone, ``given`` rows of its own (name: ``gym.make``
+    keywords); ``only_given`` keeps of the defaults only ``nominal``."""
     suite = load_suite(suite_name)
     chosen = suite.cases[:cases]
-    conditions = conditions_of(suite.env_id)
+    conditions = {"nominal": {}} if only_given else conditions_of(suite.env_id)
     if channels:
         conditions = {**conditions, **sensing_channels(suite.env_id)}
+    conditions = {**conditions, **(given or {})}
     rows = []
     for name in controllers:
         nominal_j: np.ndarray | None = None
@@ -112,8 +125,23 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=None, help="write the table here (and the rows as .json beside it)")
     p.add_argument("--sensing-channels", action="store_true",
                    help="also each state channel's default sensor alone (the channel order of the config's sensing)")
+    p.add_argument("--condition", action="append", default=[], metavar="NAME=JSON",
+                   help="a row of your own: NAME, then gym.make keywords as a JSON object (repeatable)")
+    p.add_argument("--only-given", action="store_true",
+                   help="leave out the default conditions' rows (nominal stays)")
     args = p.parse_args(argv)
-    rows = evaluate(args.suite, [c for c in args.controllers.split(",") if c], args.cases, args.sensing_channels)
+    given = {}
+    for item in args.condition:
+        name, sep, text = item.partition("=")
+        try:
+            kwargs = json.loads(text)
+        except json.JSONDecodeError as e:
+            p.error(f"--condition {name!r}: not JSON ({e})")
+        if not sep or not name or not isinstance(kwargs, dict):
+            p.error(f"--condition must be NAME=JSON-object, got {item!r}")
+        given[name] = kwargs
+    rows = evaluate(args.suite, [c for c in args.controllers.split(",") if c], args.cases, args.sensing_channels,
+                    given, args.only_given)
     table = markdown(args.suite, rows)
     sys.stdout.write(table)
     if args.out is not None:

@@ -25,6 +25,10 @@ pub enum Stream {
     Payload = 7,
     /// An actuator fault: its time, channel, kind and effectiveness.
     Fault = 8,
+    /// The sea state and its waves' phases.
+    Waves = 9,
+    /// The current: its velocities, when it changes and how fast.
+    Current = 10,
 }
 
 /// The ChaCha8 stream `stream` of episode `seed`.

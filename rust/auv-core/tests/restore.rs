@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
 /// The configurations a restore must handle: every env, base controller kind, action
-/// mode, disturbance kind, the actuator lag, the sensors and the events.
+/// mode, disturbance kind, the actuator lag, the sensors, the events and the sea.
 fn depth_configs() -> Vec<String> {
     let lag = r#""actuator_dynamics": {"enabled": true, "time_constant": [0.5, 0.5, 0.5], "rate_limited": false, "rate_limit": [50.0, 500.0, 100.0]}"#;
     [
@@ -30,6 +30,8 @@ fn depth_configs() -> Vec<String> {
         r#"{"base_controller": "ct-aftc-dzc", "sensing": {"enabled": true}}"#.to_string(),
         r#"{"base_controller": "ct-aftc", "events": {"payload": {"enabled": true, "time_range": [0.5, 2.0]}}}"#
             .to_string(),
+        r#"{"base_controller": "ct-aftc-dzc", "sea": {"waves": {"enabled": true, "components": 16}, "current": {"enabled": true, "change_time_range": [0.5, 1.0]}}}"#
+            .to_string(),
     ]
     .into()
 }
@@ -41,6 +43,7 @@ fn rov_configs() -> Vec<String> {
         r#"{"base_controller": "afsmc", "sensing": {"enabled": true}}"#,
         r#"{"base_controller": "afsmc", "events": {"payload": {"enabled": true, "time_range": [0.5, 2.0]}, "thruster_fault": {"enabled": true, "time_range": [0.5, 2.0], "kind": "stuck"}}}"#,
         r#"{"base_controller": "smc", "action_mode": "gains", "disturbance": {"kind": "gauss_markov"}}"#,
+        r#"{"base_controller": "afsmc", "sea": {"current": {"enabled": true, "change_time_range": [0.5, 1.0]}}}"#,
         r#"{"action_mode": "thrusters", "actuator_dynamics": {"enabled": true, "time_constant": [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05], "rate_limited": true, "rate_limit": [200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0]}}"#,
     ]
     .map(String::from)
@@ -52,6 +55,7 @@ fn pitch_configs() -> Vec<String> {
         r#"{}"#,
         r#"{"disturbance": {"kind": "sinusoid"}}"#,
         r#"{"sensing": {"enabled": true}}"#,
+        r#"{"sea": {"waves": {"enabled": true, "components": 8}}}"#,
     ]
     .map(String::from)
     .into()
@@ -221,9 +225,14 @@ fn edits_are_named_by_their_path() {
 }
 
 #[test]
-fn a_state_saved_before_sensing_existed_loads_and_continues() {
-    // Format 1 is today's layout without the sensors and the events.
-    for overrides in [r#"{"base_controller": "ct-aftc-dzc"}"#, r#"{}"#] {
+fn a_state_saved_before_sensing_or_the_sea_existed_loads_and_continues() {
+    // Format 2 is today's layout without the sea; format 1 also lacks the sensors and
+    // the events.
+    for (version, overrides) in [
+        (1, r#"{"base_controller": "ct-aftc-dzc"}"#),
+        (1, r#"{}"#),
+        (2, r#"{"base_controller": "ct-aftc-dzc", "sensing": {"enabled": true}}"#),
+    ] {
         let mut e = env::<auv_core::depth::DepthTask>("benchmark", overrides);
         let mut obs = vec![0.0; e.observation_dim()];
         e.reset(Some(9), &mut obs).unwrap();
@@ -231,15 +240,23 @@ fn a_state_saved_before_sensing_existed_loads_and_continues() {
             e.step(&[0.2, -0.1, 0.3], &mut obs).unwrap();
         }
         let mut v: Value = serde_json::from_str(&restore::save(&e).unwrap()).unwrap();
-        v["format_version"] = Value::from(1);
-        assert!(v["cfg"].as_object_mut().unwrap().remove("sensing").is_some());
-        assert!(v["episode"]["lp"].as_object_mut().unwrap().remove("sensors").is_some());
-        assert!(v["cfg"].as_object_mut().unwrap().remove("events").is_some());
+        v["format_version"] = Value::from(version);
+        assert!(v["cfg"].as_object_mut().unwrap().remove("sea").is_some());
         assert!(v["episode"]["lp"]["plant"]
             .as_object_mut()
             .unwrap()
-            .remove("events")
+            .remove("sea")
             .is_some());
+        if version == 1 {
+            assert!(v["cfg"].as_object_mut().unwrap().remove("sensing").is_some());
+            assert!(v["episode"]["lp"].as_object_mut().unwrap().remove("sensors").is_some());
+            assert!(v["cfg"].as_object_mut().unwrap().remove("events").is_some());
+            assert!(v["episode"]["lp"]["plant"]
+                .as_object_mut()
+                .unwrap()
+                .remove("events")
+                .is_some());
+        }
         let mut old = load(&v.to_string(), &e).unwrap();
         let mut obs2 = obs.clone();
         for _ in 0..5 {

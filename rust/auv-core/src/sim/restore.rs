@@ -15,11 +15,13 @@ use serde_json::Value;
 use crate::error::{CoreError, CoreResult};
 use crate::sim::env_core::EnvCore;
 
-/// The format of a saved env or batch state. Version 2 adds the sensors (the config's
-/// `sensing`, the loop's `sensors`) and the events (the config's and the plant's
-/// `events`); versions 0 (no key) and 1 have the same layout without them and load as
-/// states without sensors or events.
-pub const STATE_FORMAT_VERSION: u64 = 2;
+/// The format of a saved env or batch state. Version 3 adds the sea (the config's and
+/// the plant's `sea`); version 2 has the same layout without it and loads as a state
+/// in calm water. Version 2 added the sensors (the config's `sensing`, the loop's
+/// `sensors`) and the events (the config's and the plant's `events`); versions 0 (no
+/// key) and 1 have the same layout without them and load as states without sensors,
+/// events or sea.
+pub const STATE_FORMAT_VERSION: u64 = 3;
 
 /// The key of the format version in a saved state.
 pub const FORMAT_KEY: &str = "format_version";
@@ -305,7 +307,7 @@ mod tests {
         match parse_versioned(r#"{"format_version": 7}"#) {
             Err(CoreError::State { field, reason }) => {
                 assert_eq!(field, FORMAT_KEY);
-                assert!(reason.contains("version 7") && reason.contains("0 to 2"), "{reason}");
+                assert!(reason.contains("version 7") && reason.contains("0 to 3"), "{reason}");
             }
             other => panic!("{other:?}"),
         }

@@ -16,6 +16,7 @@ use crate::vehicles::remus::control::{BaseController, PaperAConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::events::RemusEventsConfig;
 use crate::vehicles::remus::params::is_hydrodynamic;
+use crate::vehicles::remus::sea::RemusSeaConfig;
 use crate::vehicles::remus::sensors::{default_sensing, SensingConfig};
 use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
 use crate::vehicles::remus::{RemusModel, RemusParams};
@@ -364,6 +365,8 @@ pub struct DepthConfig {
     pub sensing: SensingConfig<6>,
     /// Unannounced events: a change of net buoyancy. Default none.
     pub events: RemusEventsConfig,
+    /// Waves and a current. Default calm water.
+    pub sea: RemusSeaConfig,
     /// External disturbance.
     pub disturbance: DisturbanceConfig,
     /// Depth reference.
@@ -463,6 +466,7 @@ impl DepthConfig {
             actuator_dynamics: default_actuator_dynamics(),
             sensing: default_sensing(),
             events: RemusEventsConfig::default(),
+            sea: RemusSeaConfig::default(),
             disturbance: DisturbanceConfig::default(),
             reference: ReferenceConfig::default(),
             initial: InitialConfig::default(),
@@ -514,6 +518,7 @@ impl DepthConfig {
         self.actuator_dynamics.validate("actuator_dynamics.")?;
         self.sensing.validate("sensing.")?;
         self.events.validate("events.")?;
+        self.sea.validate("sea.")?;
         if self.saturation.enabled {
             self.saturation.validate("saturation.")?;
         }

@@ -1,5 +1,5 @@
 //! What one episode draws from its seed: the plant, the dead zone, the disturbance
-//! process, the reference, the initial state, the sensors and the events.
+//! process, the reference, the initial state, the sensors, the events and the sea.
 
 use super::config::DepthConfig;
 use crate::error::CoreResult;
@@ -8,6 +8,7 @@ use crate::rng::{self, Stream};
 use crate::vehicles::remus::actuators::DeadZone;
 use crate::vehicles::remus::disturbance::RemusDisturbance;
 use crate::vehicles::remus::events::RemusEvents;
+use crate::vehicles::remus::sea::RemusSea;
 use crate::vehicles::remus::sensors::Sensors;
 use crate::vehicles::remus::uncertainty::{draw_dead_zone, draw_plant};
 use crate::vehicles::remus::{RemusModel, RemusState};
@@ -29,13 +30,17 @@ pub struct EpisodeDraw {
     pub sensors: Option<Sensors<6>>,
     /// The unannounced events (`events`).
     pub events: RemusEvents,
+    /// The waves and the current (`sea`).
+    pub sea: RemusSea,
 }
 
 impl EpisodeDraw {
     /// Draws everything for episode seed `seed`; each part uses its own stream.
     pub fn new(cfg: &DepthConfig, seed: u64) -> CoreResult<Self> {
+        let plant = draw_plant(&cfg.uncertainty, &cfg.plant, seed)?;
         Ok(Self {
-            plant: draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
+            sea: cfg.sea.process(seed, cfg.physics_dt, &plant),
+            plant,
             dead_zone: draw_dead_zone(&cfg.dead_zone, seed),
             disturbance: cfg.disturbance.process(seed, cfg.physics_dt),
             reference: DepthReference::new(&cfg.reference, seed, cfg.episode_time + 60.0),

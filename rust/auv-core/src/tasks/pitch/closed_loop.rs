@@ -56,8 +56,10 @@ impl PitchLoop {
             i.pitch
         };
         let initial = [0.0, 0.0, pitch, i.surge, 0.0, i.pitch_rate];
+        let model = draw_plant(&cfg.uncertainty, &cfg.plant, seed)?;
+        let sea = cfg.sea.process(seed, cfg.physics_dt, &model);
         let plant = ActuatedPlant::new(
-            draw_plant(&cfg.uncertainty, &cfg.plant, seed)?,
+            model,
             draw_dead_zone(&cfg.dead_zone, seed),
             cfg.saturation.process(),
             cfg.disturbance.process(seed, cfg.physics_dt),
@@ -66,6 +68,7 @@ impl PitchLoop {
             cfg.envelope.divergence_limit,
             cfg.actuator_dynamics.process(cfg.physics_dt),
             cfg.events.process(seed, cfg.physics_dt),
+            sea,
         );
         Ok(Self {
             plant,

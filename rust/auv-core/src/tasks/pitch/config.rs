@@ -10,6 +10,7 @@ use crate::sim::{EnvelopeSection, ObservationSection, RewardSection, TaskConfig,
 use crate::vehicles::remus::actuators::{default_actuator_dynamics, ActuatorDynamicsConfig, SaturationConfig};
 use crate::vehicles::remus::disturbance::{DisturbanceConfig, DisturbanceKind};
 use crate::vehicles::remus::events::RemusEventsConfig;
+use crate::vehicles::remus::sea::RemusSeaConfig;
 use crate::vehicles::remus::sensors::{default_sensing, SensingConfig};
 use crate::vehicles::remus::uncertainty::{DeadZoneConfig, UncertaintyConfig};
 use crate::vehicles::remus::{RemusModel, RemusParams};
@@ -238,6 +239,8 @@ pub struct PitchConfig {
     pub sensing: SensingConfig<6>,
     /// Unannounced events: a change of net buoyancy. Default none.
     pub events: RemusEventsConfig,
+    /// Waves and a current. Default calm water.
+    pub sea: RemusSeaConfig,
     /// External disturbance on [X, Z, M].
     pub disturbance: DisturbanceConfig,
     /// Constant surge force X [N] held over the episode (the action is the pitch moment). Default 0.
@@ -314,6 +317,7 @@ impl PitchConfig {
             actuator_dynamics: default_actuator_dynamics(),
             sensing: default_sensing(),
             events: RemusEventsConfig::default(),
+            sea: RemusSeaConfig::default(),
             disturbance: DisturbanceConfig::default(),
             surge_force: 0.0,
             action_scale: 50.0,
@@ -345,6 +349,7 @@ impl PitchConfig {
         self.actuator_dynamics.validate("actuator_dynamics.")?;
         self.sensing.validate("sensing.")?;
         self.events.validate("events.")?;
+        self.sea.validate("sea.")?;
         if self.saturation.enabled {
             self.saturation.validate("saturation.")?;
         }

@@ -109,8 +109,8 @@ impl Task for PitchTask {
     }
 
     fn lane_kernel(cfg: &PitchConfig) -> Option<&'static str> {
-        // The lanes run neither sensors nor events; such loops run the scalar path.
-        (!(cfg.sensing.enabled || cfg.events.any())).then_some("remus")
+        // The lanes run neither sensors, events nor the sea; such loops run the scalar path.
+        (!(cfg.sensing.enabled || cfg.events.any() || cfg.sea.any())).then_some("remus")
     }
 
     fn substeps_lanes(

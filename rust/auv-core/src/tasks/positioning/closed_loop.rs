@@ -147,6 +147,7 @@ impl ClosedLoop {
             cfg.envelope.divergence_limit,
             cfg.actuator_dynamics.process(cfg.physics_dt),
             draw.events,
+            draw.sea,
         );
         Ok(Self {
             plant,

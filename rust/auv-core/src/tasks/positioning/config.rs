@@ -16,6 +16,7 @@ use crate::vehicles::rov::disturbance::RovDisturbanceConfig;
 use crate::vehicles::rov::events::RovEventsConfig;
 use crate::vehicles::rov::model::RovModel;
 use crate::vehicles::rov::params::RovParams;
+use crate::vehicles::rov::sea::RovSeaConfig;
 use crate::vehicles::rov::sensors::{default_sensing, SensingConfig};
 use crate::vehicles::rov::thrusters::{default_actuator_dynamics, ActuatorDynamicsConfig, ThrusterConfig};
 use crate::vehicles::rov::uncertainty::UncertaintyConfig;
@@ -104,6 +105,8 @@ pub struct RovConfig {
     pub sensing: SensingConfig<8>,
     /// Unannounced events: a payload change and a thruster fault. Default none.
     pub events: RovEventsConfig,
+    /// A current. Default none.
+    pub sea: RovSeaConfig,
     /// External disturbance d.
     pub disturbance: RovDisturbanceConfig,
     /// Pose reference.
@@ -198,6 +201,7 @@ impl RovConfig {
             actuator_dynamics: default_actuator_dynamics(),
             sensing: default_sensing(),
             events: RovEventsConfig::default(),
+            sea: RovSeaConfig::default(),
             disturbance: RovDisturbanceConfig::default(),
             reference: RovReferenceConfig::default(),
             initial: InitialConfig::default(),
@@ -250,6 +254,7 @@ impl RovConfig {
         self.actuator_dynamics.validate("actuator_dynamics.")?;
         self.sensing.validate("sensing.")?;
         self.events.validate("events.")?;
+        self.sea.validate("sea.")?;
         self.disturbance.validate("disturbance.")?;
         self.reference.validate("reference.")?;
         validate_scaling(&self.action, &self.residual)?;

@@ -103,8 +103,8 @@ impl Task for RovTask {
     }
 
     fn lane_kernel(cfg: &RovConfig) -> Option<&'static str> {
-        // The lanes run neither sensors nor events; such loops run the scalar path.
-        (!(cfg.sensing.enabled || cfg.events.any())).then_some("rov")
+        // The lanes run neither sensors, events nor the sea; such loops run the scalar path.
+        (!(cfg.sensing.enabled || cfg.events.any() || cfg.sea.any())).then_some("rov")
     }
 
     fn substeps_lanes(

@@ -1,5 +1,5 @@
 //! What one episode draws from its seed: the plant, the thruster dead zones, the
-//! disturbance process, the reference, the initial state, the sensors and the events, each
+//! disturbance process, the reference, the initial state, the sensors, the events and the sea, each
 //! from its own stream.
 
 use super::config::RovConfig;
@@ -9,6 +9,7 @@ use crate::rng::{self, Stream};
 use crate::vehicles::rov::disturbance::RovDisturbance;
 use crate::vehicles::rov::events::RovEvents;
 use crate::vehicles::rov::model::{RovModel, RovState};
+use crate::vehicles::rov::sea::RovSea;
 use crate::vehicles::rov::sensors::Sensors;
 use crate::vehicles::rov::thrusters::ThrusterDeadZone;
 use crate::vehicles::rov::uncertainty::draw_plant;
@@ -30,6 +31,8 @@ pub struct EpisodeDraw {
     pub sensors: Option<Sensors<8>>,
     /// The unannounced events (`events`).
     pub events: RovEvents,
+    /// The current (`sea`).
+    pub sea: RovSea,
 }
 
 impl EpisodeDraw {
@@ -46,6 +49,7 @@ impl EpisodeDraw {
             initial_state,
             sensors: cfg.sensing.process(seed, cfg.physics_dt, &initial_state),
             events,
+            sea: cfg.sea.process(seed, cfg.physics_dt),
         })
     }
 }

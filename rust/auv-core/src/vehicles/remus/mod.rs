@@ -9,6 +9,7 @@ pub mod lanes;
 pub mod model;
 pub mod params;
 pub mod plant;
+pub mod sea;
 pub mod sensors;
 pub mod uncertainty;
 

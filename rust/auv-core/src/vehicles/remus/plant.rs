@@ -6,6 +6,7 @@ use crate::vehicles::remus::actuators::{ActuatorLag, DeadZone, Saturation};
 use crate::vehicles::remus::disturbance::RemusDisturbance;
 use crate::vehicles::remus::events::RemusEvents;
 use crate::vehicles::remus::model::RemusField;
+use crate::vehicles::remus::sea::RemusSea;
 use crate::vehicles::remus::{rotate_trig, RemusModel, RemusState};
 
 /// One physics step's actuator and disturbance values.
@@ -14,7 +15,7 @@ pub struct Substep {
     /// Force after saturation and the dead zone [N, N, N m].
     pub tau_applied: [f64; 3],
     /// External force held over the step [N, N, N m]: the disturbance, plus a payload
-    /// change once it acts (`events`).
+    /// change once it acts (`events`), plus the waves' and the current's (`sea`).
     pub disturbance: [f64; 3],
 }
 
@@ -39,6 +40,9 @@ pub struct ActuatedPlant {
     /// Unannounced events (`events`); a state saved before they existed has none.
     #[serde(default)]
     pub(super) events: RemusEvents,
+    /// Waves and a current (`sea`); a state saved before they existed has none.
+    #[serde(default)]
+    pub(super) sea: RemusSea,
 }
 
 /// Physics steps between exact re-evaluations of the carried sin/cos of the pitch.
@@ -57,6 +61,7 @@ impl ActuatedPlant {
         divergence_limit: f64,
         lag: Option<ActuatorLag<3>>,
         events: RemusEvents,
+        sea: RemusSea,
     ) -> Self {
         Self {
             model,
@@ -70,6 +75,7 @@ impl ActuatedPlant {
             pitch_trig: state[2].sin_cos(),
             lag,
             events,
+            sea,
         }
     }
 
@@ -94,6 +100,10 @@ impl ActuatedPlant {
         let mut disturbance = self.sample_disturbance();
         if let Some(event) = self.events.force(self.steps, || self.step_trig()) {
             disturbance = std::array::from_fn(|i| disturbance[i] + event[i]);
+        }
+        if self.sea.any() {
+            let sea = self.sea.force(self.steps, &self.state, self.step_trig(), &self.model);
+            disturbance = std::array::from_fn(|i| disturbance[i] + sea[i]);
         }
         let force = std::array::from_fn(|i| tau_applied[i] + disturbance[i]);
         (
@@ -165,18 +175,24 @@ impl ActuatedPlant {
         &self.events
     }
 
+    /// The episode's sea.
+    pub fn sea(&self) -> &RemusSea {
+        &self.sea
+    }
+
     /// The fields that change during an episode (paths in its JSON form).
     pub fn evolving() -> Vec<String> {
         use crate::sim::restore::under;
         let mut paths: Vec<String> = ["state", "steps", "pitch_trig"].map(String::from).into();
         paths.extend(under("disturbance", RemusDisturbance::EVOLVING));
         paths.extend(under("lag", ActuatorLag::<3>::EVOLVING));
+        paths.extend(under("sea", RemusSea::EVOLVING));
         paths
     }
 
     /// The invariants of a restored plant's evolving fields (`field` is its path): the
-    /// state within the divergence limit, the carried sin and cos of the pitch and the
-    /// disturbance's carrier consistent with what they cache.
+    /// state within the divergence limit, the carried sin and cos of the pitch, the
+    /// disturbance's carrier and the waves' consistent with what they cache.
     pub fn check_restored(&self, field: &str) -> crate::error::CoreResult<()> {
         use crate::sim::restore::{check_close, check_within};
         check_within(&format!("{field}.state"), &self.state, self.divergence_limit)?;
@@ -187,6 +203,7 @@ impl ActuatedPlant {
             &[s, c],
             1e-6,
         )?;
+        self.sea.check_restored(&format!("{field}.sea"), self.steps)?;
         self.disturbance
             .check_restored(self.dt, &format!("{field}.disturbance"))
     }

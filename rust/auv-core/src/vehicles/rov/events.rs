@@ -30,7 +30,7 @@ pub const MAX_MASS_CHANGE: f64 = 1e3;
 pub struct RovEventsConfig {
     /// A payload picked up (or dropped).
     pub payload: RovPayloadConfig,
-    /// A thruster fault. Default when enabled: any thruster, at a time in [20, 40] s,
+    /// A thruster fault. Default when enabled: any thruster, at a time in [10, 25] s,
     /// losing effectiveness (to [0, 0.5]) or stuck at a thrust in [-15, 15] N (half the
     /// command limit's thrust either way [CHOICE]: a thruster stuck near its hover
     /// output would be no different from a lost one), with probability 1/2 each.
@@ -41,7 +41,7 @@ impl Default for RovEventsConfig {
     fn default() -> Self {
         Self {
             payload: RovPayloadConfig::default(),
-            thruster_fault: FaultConfig::off([20.0, 40.0], [0.0, 0.5], Some([-15.0, 15.0])),
+            thruster_fault: FaultConfig::off([10.0, 25.0], [0.0, 0.5], Some([-15.0, 15.0])),
         }
     }
 }
@@ -75,7 +75,8 @@ impl RovEventsConfig {
 pub struct RovPayloadConfig {
     /// Whether it happens in each episode. Default false.
     pub enabled: bool,
-    /// When [s], uniform in this range. Default [20, 40] (within `ROVPositioning`'s 60 s).
+    /// When [s], uniform in this range. Default [10, 25] (within the `benchmark`
+    /// scenario's 30 s, and so within the default 60 s).
     pub time_range: [f64; 2],
     /// dm [kg], uniform in this range within +-1e3. Default [0, 20] ([CHOICE]: up to a
     /// quarter of the vehicle's 80 kg, a sample basket or a tool).
@@ -89,7 +90,7 @@ impl Default for RovPayloadConfig {
     fn default() -> Self {
         Self {
             enabled: false,
-            time_range: [20.0, 40.0],
+            time_range: [10.0, 25.0],
             mass_range: [0.0, 20.0],
             wet_weight_fraction: 0.3,
         }

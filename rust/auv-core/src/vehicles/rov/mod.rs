@@ -11,6 +11,7 @@ pub mod lanes;
 pub mod model;
 pub mod params;
 pub mod plant;
+pub mod sea;
 pub mod sensors;
 pub mod sliding;
 pub mod thrusters;

@@ -5,6 +5,7 @@ use super::allocation::{Allocation, THRUSTERS};
 use super::disturbance::RovDisturbance;
 use super::events::RovEvents;
 use super::model::{RovField, RovModel, RovState};
+use super::sea::RovSea;
 use super::thrusters::{ActuatorLag, Saturation, ThrusterDeadZone};
 use crate::integrate::rk4;
 
@@ -41,6 +42,9 @@ pub struct RovPlant {
     /// Unannounced events (`events`); a state saved before they existed has none.
     #[serde(default)]
     events: RovEvents,
+    /// A current (`sea`); a state saved before it existed has none.
+    #[serde(default)]
+    sea: RovSea,
 }
 
 impl RovPlant {
@@ -57,6 +61,7 @@ impl RovPlant {
         divergence_limit: f64,
         lag: Option<ActuatorLag<THRUSTERS>>,
         events: RovEvents,
+        sea: RovSea,
     ) -> Self {
         Self {
             model,
@@ -70,6 +75,7 @@ impl RovPlant {
             divergence_limit,
             lag,
             events,
+            sea,
         }
     }
 
@@ -120,6 +126,10 @@ impl RovPlant {
     pub fn sample_disturbance(&mut self) -> [f64; 4] {
         let mut d = self.disturbance.sample(self.time());
         self.events.add_weight(self.steps, &mut d);
+        if self.sea.current.is_some() {
+            let c = self.model.coefficients();
+            self.sea.add_to(self.steps, &self.state, &c, &mut d);
+        }
         d
     }
 
@@ -205,6 +215,11 @@ impl RovPlant {
     /// The episode's events.
     pub fn events(&self) -> &RovEvents {
         &self.events
+    }
+
+    /// The episode's sea.
+    pub fn sea(&self) -> &RovSea {
+        &self.sea
     }
 
     /// The simulated (true) model.
