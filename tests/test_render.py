@@ -238,3 +238,30 @@ def test_the_dead_band_follows_a_reset_option_config():
     # The gauges (bottom quarter) show the wider band; the scene is the same episode start.
     assert (narrow[360:] != wide[360:]).any(axis=2).sum() > 2000
     env.close()
+
+
+@pytest.mark.parametrize("env_id", ["AUVDepth-v1", "ROVPositioning-v1"])
+def test_the_external_force_and_the_conditions_on_are_drawn(env_id):
+    # A strong constant current from the start: the external-force arrow must point with the
+    # water (the drag on a vehicle at rest pushes it along the current), and the header names it.
+    zeros = [[0.0, 0.0]] * (2 if env_id.startswith("AUV") else 3)
+    current = {"enabled": True, "initial_range": [[0.5, 0.5], *zeros[1:]], "final_range": [[0.5, 0.5], *zeros[1:]]}
+    env = make(env_id, sea={"current": current})
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape, np.float32))
+    renderer = env.unwrapped._frames
+    frame = env.render()
+    assert_frame(frame)
+    assert renderer._conditions.get_text() == "conditions: current"
+    arrow = renderer._external
+    u, v = float(arrow.U[0]), float(arrow.V[0])
+    if env_id.startswith("AUV"):
+        assert u > 0 and abs(v) < u  # plot x is along track: the current pushes the hull forward
+    else:
+        assert v > 0 and abs(u) < v  # plot y is north: a northward current
+    calm = make(env_id)
+    calm.reset(seed=0)
+    calm.render()
+    assert calm.unwrapped._frames._conditions.get_text() == ""
+    env.close()
+    calm.close()

@@ -30,6 +30,7 @@ BAND = "#fdd0a2"  # dead band [b-, b+]: light orange
 ALERT = "#d62728"  # inside the dead band (command nonzero, nothing applied)
 REFERENCE = "#2ca02c"
 VEHICLE = "#505050"
+EXTERNAL = "#7b3294"  # the external force: disturbance, sea and payload
 SMALL = 7
 
 _NON_INTERACTIVE = {"agg", "cairo", "pdf", "pgf", "ps", "svg", "template"}
@@ -39,6 +40,21 @@ def in_dead_band(command: Any, applied: Any) -> np.ndarray:
     """Channels whose command is nonzero but whose applied value is exactly zero."""
     command, applied = np.asarray(command, float), np.asarray(applied, float)
     return (command != 0.0) & (applied == 0.0)
+
+
+def active_conditions(config: dict[str, Any]) -> str:
+    """The realistic conditions ``config`` switches on, for a frame's header line
+    ("" when none): the actuator lag, sensing, each event and each part of the sea."""
+    on = []
+    if config.get("actuator_dynamics", {}).get("enabled"):
+        on.append("actuator lag")
+    if config.get("sensing", {}).get("enabled"):
+        on.append("sensing (controllers see estimates)")
+    for section in ("events", "sea"):
+        for name, part in config.get(section, {}).items():
+            if isinstance(part, dict) and part.get("enabled"):
+                on.append(name.replace("_", " "))
+    return "conditions: " + ", ".join(on) if on else ""
 
 
 def log_length(value: Any, full: Any, length: float, knee: float = 1.0) -> np.ndarray:
@@ -151,6 +167,8 @@ class Renderer:
         self._background: Any = None
         self._title = self._heading(env, title)
         self._title_text = self.figure.text(0.01, 0.985, self._title, fontsize=8.5, va="top", weight="bold")
+        self._conditions = self.figure.text(0.99, 0.958, active_conditions(env.config), fontsize=SMALL,
+                                            va="top", ha="right", color=EXTERNAL)
         self._caption = ""
 
     @staticmethod
@@ -188,6 +206,7 @@ class Renderer:
         env = self._env()
         if env is not None:
             self.restart(env.config)
+            self._conditions.set_text(active_conditions(env.config))
             self._title = self._heading(env, "")
             self.caption = self._caption
         self.invalidate()

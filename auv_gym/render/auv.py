@@ -7,8 +7,10 @@ depth reference (green dashed) from the renderer's own history; ahead the refere
 preview of the observation, :math:`z_d(t + h_k)` at ``observation.preview`` placed at
 the distance the vehicle covers in :math:`h_k` at its current speed. Arrows at the
 hull: the commanded (light) and applied (dark) surge and heave forces along the body
-axes, length logarithmic in the force (1 N and 200 N both visible); the pitch moment
-tau3 is shown in the gauges only.
+axes, length logarithmic in the force (1 N and 200 N both visible), and the external
+force (purple: the disturbance, plus the waves, the current's drag and a payload change
+when they are on); the pitch moment tau3 is shown in the gauges only. The header's
+second line lists the realistic conditions that are on.
 
 Bottom: the three channels tau1..tau3 on a symlog axis, commanded (outline) vs applied
 after saturation and dead zone (fill), over the dead band [b-, b+] of ``dead_zone``
@@ -28,6 +30,7 @@ import numpy as np
 from auv_gym.render._canvas import (
     APPLIED,
     COMMAND,
+    EXTERNAL,
     REFERENCE,
     SMALL,
     VEHICLE,
@@ -90,14 +93,16 @@ class AUVRenderer(Renderer):
                                                        edgecolor="k", lw=0.8, zorder=3, visible=False)))
         self._commanded = self.arrows(ax, 2, COMMAND, 5.0)
         self._applied = self.arrows(ax, 2, APPLIED, 2.0)
+        self._external = self.arrows(ax, 1, EXTERNAL, 2.0)
         handles = [
             Line2D([], [], color=VEHICLE, lw=1.0, label="path"),
             Line2D([], [], color=REFERENCE, lw=1.2, ls="--", marker="o", ms=3,
                    label="reference (preview ahead)"),
             Patch(color=COMMAND, label="commanded force"),
             Patch(color=APPLIED, label="applied force"),
+            Patch(color=EXTERNAL, label="external force"),
         ]
-        ax.legend(handles=handles, loc="lower left", fontsize=SMALL - 1, ncol=4, framealpha=0.8,
+        ax.legend(handles=handles, loc="lower left", fontsize=SMALL - 1, ncol=5, framealpha=0.8,
                   handlelength=1.5, columnspacing=1.0)
         self._readout = Readout(self, 0.925, [("t", "{:.2f}", 6, "s"), ("depth", "{:+.3f}", 7, "m"),
                                               ("ref", "{:+.3f}", 7, "m"), ("error", "{:+.1f}", 7, "mm"),
@@ -139,6 +144,12 @@ class AUVRenderer(Renderer):
             length = log_length(tau[:2], self._scale[:2], ARROW)
             arrows.set_offsets(np.array([[0.0, z], [0.0, z]]))
             arrows.set_UVC(*(axes * length[:, None]).T)
+        # The external force as one arrow: its direction in the plot, its length logarithmic in its size.
+        force = axes.T @ np.asarray(info["disturbance"][:2], float)
+        size = float(np.hypot(*force))
+        arrow = force / size * log_length(size, max(self._scale[:2]), ARROW) if size > 0 else force
+        self._external.set_offsets(np.array([[0.0, z]]))
+        self._external.set_UVC([arrow[0]], [arrow[1]])
         center = follow(self._center, self._half, [z, z_ref, *ahead_z], margin=0.6)
         if center is not None:
             self._center = center

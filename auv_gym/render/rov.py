@@ -2,8 +2,10 @@
 
 640 x 480 RGB. Left, the top view (north up, east right, equal scale, following the
 vehicle): a schematic 0.8 m x 0.6 m hull at its pose, its path over the last 60 s,
-the reference pose (green outline), the reference path behind and the observation's
-preview points ahead (``observation.preview``). Middle, the hull in its own frame, bow up, with the eight
+the reference pose (green outline), the reference path behind, the observation's
+preview points ahead (``observation.preview``) and the external horizontal force -d
+(purple: the disturbance, plus a current's drag and a payload when on; length
+logarithmic). The header's second line lists the realistic conditions that are on. Middle, the hull in its own frame, bow up, with the eight
 thrusters: the four horizontal ones as arrows of the force each puts on the hull
 along its line of action from ``thrusters.allocation`` (light: commanded u, dark:
 applied thrust T; length logarithmic), the four vertical ones as circles (size: the
@@ -29,6 +31,7 @@ from auv_gym.render._canvas import (
     ALERT,
     APPLIED,
     COMMAND,
+    EXTERNAL,
     REFERENCE,
     SMALL,
     VEHICLE,
@@ -103,6 +106,7 @@ class ROVRenderer(Renderer):
                                                        lw=1.2, ls="--", visible=False)))
         self._body = self.animate(m.add_patch(Polygon(HULL, closed=True, facecolor="#f2c500", edgecolor="k",
                                                       lw=0.8, zorder=3, visible=False)))
+        self._external = self.arrows(m, 1, EXTERNAL, 2.0)
 
         c = fig.add_axes((0.52, 0.44, 0.29, 0.387))
         c.set_aspect("equal")
@@ -174,6 +178,13 @@ class ROVRenderer(Renderer):
         ahead = world(errors[:, :2], pose)
         self._ahead.set_data(np.r_[ref[1], ahead[:, 0]], np.r_[ref[0], ahead[:, 1]])
         self._body.set_xy(world(HULL, pose))
+        # The external force -d (B.1: d enters as a load) in the horizontal plane, from the hull's centre.
+        force = -np.asarray(info["disturbance"][:2], float)
+        size = float(np.hypot(*force))
+        arrow = force / size * log_length(size, self._limit, 4 * ARROW) if size > 0 else force
+        tip = world(arrow[None, :], pose) - (pose[1], pose[0])
+        self._external.set_offsets([[pose[1], pose[0]]])
+        self._external.set_UVC(tip[:, 0], tip[:, 1])
         self._ghost.set_xy(world(HULL, ref))
         self._body.set_visible(True)
         self._ghost.set_visible(True)
