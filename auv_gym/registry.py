@@ -23,16 +23,18 @@ def _wrap(angle: float) -> float:
 @dataclass(frozen=True)
 class Tracking:
     """What one agent step tracked: the value, its reference, the error the benchmark
-    integrates (IAE), and a secondary angle error (0 where there is none)."""
+    integrates (IAE), a secondary angle error (0 where there is none) and the attitude
+    the tracking-v2 objective charges and bounds (the AUV's pitch; 0 where none)."""
 
     value: float
     reference: float
     error: float
     angle_error: float = 0.0
+    attitude: float = 0.0
 
 
 def depth_tracking(info: dict[str, Any]) -> Tracking:
-    return Tracking(info["depth"], info["depth_ref"], info["depth_ref"] - info["depth"])
+    return Tracking(info["depth"], info["depth_ref"], info["depth_ref"] - info["depth"], attitude=info["pitch"])
 
 
 def pose_tracking(info: dict[str, Any]) -> Tracking:

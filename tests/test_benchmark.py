@@ -230,3 +230,31 @@ def test_gain_range_is_validated():
     with pytest.raises(ConfigError) as err:
         gym.make("AUVDepth-v1", base_controller="ct", action_mode="gains", residual={"gain_range": 1.0})
     assert err.value.field == "residual.gain_range"
+
+
+@pytest.mark.parametrize("suite_name", ["depth-val-v2", "rov-val-v2"])
+def test_tracking_v2_pays_minus_the_objective_with_the_attitude(suite_name):
+    # The same cases under tracking-v2: the return is still minus the objective the report
+    # computes from the trace, which adds attitude_weight x the pitch's IAE (the AUV) and
+    # nothing (the ROV, whose 4 DOF have no attitude beyond the yaw); success also asks
+    # |pitch| <= attitude_limit throughout.
+    import dataclasses
+
+    suite = load_suite(suite_name)
+    name = "ct-aftc-tuned" if suite_name.startswith("depth") else "afsmc-tuned"
+    w = auv_gym.default_config(suite.env_id, "benchmark")["reward"]["tracking"]
+    for case in suite.cases[:6]:
+        v2 = dataclasses.replace(case, config={**case.config, "reward": {"kind": "tracking-v2"}})
+        r1 = case_metrics(run_case(ClassicalPolicy(name), case, suite.env_id))
+        r2 = case_metrics(run_case(ClassicalPolicy(name), v2, suite.env_id))
+        assert r2["return"] == pytest.approx(-r2["objective"], rel=1e-9, abs=1e-9)
+        assert r2["iae"] == r1["iae"] and r2["iae_attitude"] == r1["iae_attitude"]  # the same episode
+        assert r2["objective"] == pytest.approx(r1["objective"] + w["attitude_weight"] * r1["iae_attitude"], rel=1e-12)
+        assert r2["success"] == float(r1["success"] and r1["max_attitude"] <= w["attitude_limit"])
+        if suite_name.startswith("rov"):
+            assert r1["iae_attitude"] == 0.0 and r2["objective"] == r1["objective"]
+        else:
+            assert r1["iae_attitude"] > 0.0
+    _, info_v2 = gym.make(suite.env_id, reward={"kind": "tracking-v2"}).reset(seed=0)
+    _, info_v1 = gym.make(suite.env_id).reset(seed=0)
+    assert "reward_attitude" in info_v2 and "reward_attitude" not in info_v1

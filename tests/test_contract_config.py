@@ -233,7 +233,7 @@ def section_rule(path: tuple[str, ...], value: Any) -> list[tuple[Any, str]] | N
         return [([1.0, -0.5], f"{field}[1]"), ([0.0] * 17, field)]
     if key.endswith("_weight"):
         return [(-1.0, field)]
-    if key.endswith("_scale") or key.startswith("max_") or key in ("clip", "divergence_limit"):
+    if key.endswith(("_scale", "_limit")) or key.startswith("max_") or key == "clip":
         return [(0.0, field), (-1.0, field)]
     return []  # a number without a known rule: reported below
 
@@ -241,7 +241,7 @@ def section_rule(path: tuple[str, ...], value: Any) -> list[tuple[Any, str]] | N
 @EVERY_ENV
 def test_every_key_of_the_shared_sections_follows_the_shared_rules(env_id, env_class):
     """Every key of the env's default observation, reward and envelope sections, walked:
-    weights reject negatives, scales, clips and limits reject 0 and negatives, a preview
+    weights reject negatives, scales, clips and limits (`max_*`, `*_limit`) reject 0 and negatives, a preview
     rejects a negative time and more than 16, each naming the key; a number with none of
     these names has no shared rule and fails here."""
     default = auv_gym.default_config(env_id)

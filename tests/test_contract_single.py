@@ -190,9 +190,9 @@ def test_info_is_consistent_between_reset_and_step(env_id, env_scenario, env_con
 def test_reward_is_the_sum_of_its_named_terms(env_id, env_config, make_bare, terminating):
     """Every env reports its weighted reward terms as ``reward_<term>`` in info (as
     Gymnasium's MuJoCo envs do), and the reward is their sum plus 1 (``shaped-v0``) or
-    0 (``tracking-v1``: minus the objective), diverged and terminal steps included."""
+    0 (``tracking-v1`` and ``-v2``: minus the objective), diverged and terminal steps included."""
     env = make_bare(env_id, **env_config, **terminating(env_id, env_config))
-    base = 0.0 if env.config["reward"].get("kind") == "tracking-v1" else 1.0
+    base = 0.0 if str(env.config["reward"].get("kind")).startswith("tracking-") else 1.0
     _, info = env.reset(seed=1)
     terms = sorted(k for k in info if k.startswith("reward_"))
     assert len(terms) >= 2, f"{env_id} reports no reward terms"

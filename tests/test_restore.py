@@ -37,11 +37,15 @@ def test_a_saved_state_carries_its_format_version_and_restores(env_id):
     env = _mid_episode(env_id)
     core = env.unwrapped._core
     state = json.loads(core.get_state())
-    assert state["format_version"] == 2
+    assert state["format_version"] == 3
     copy = pickle.loads(pickle.dumps(env))
     action = np.full(env.action_space.shape, -0.3, np.float32)
     np.testing.assert_array_equal(env.step(action)[0], copy.step(action)[0])
-    # Format 1 (before the sensors and events) and 0 (no key) have the layout without them.
+    # Format 2 (before the sea) has the layout without it; 1 (before the sensors and
+    # events) and 0 (no key) also lack those.
+    state["format_version"] = 2
+    del state["cfg"]["sea"], state["episode"]["lp"]["plant"]["sea"]
+    core.set_state(json.dumps(state))
     state["format_version"] = 1
     del state["cfg"]["sensing"], state["episode"]["lp"]["sensors"]
     del state["cfg"]["events"], state["episode"]["lp"]["plant"]["events"]
@@ -55,7 +59,7 @@ def test_a_newer_format_is_refused_naming_both_versions(env_id):
     core = _mid_episode(env_id).unwrapped._core
     state = json.loads(core.get_state())
     state["format_version"] = 99
-    with pytest.raises(StateError, match=r"version 99.*0 to 2") as err:
+    with pytest.raises(StateError, match=r"version 99.*0 to 3") as err:
         core.set_state(json.dumps(state))
     assert err.value.field == "format_version"
 
@@ -141,7 +145,7 @@ def test_vector_env_states_are_checked_too(env_id):
     envs.step(np.zeros(envs.action_space.shape, np.float32))
     core = envs.unwrapped._batch.core if hasattr(envs.unwrapped, "_batch") else envs._batch.core
     state = json.loads(core.get_state())
-    assert state["format_version"] == 2
+    assert state["format_version"] == 3
     state["envs"][2][0]["episode"]["steps"] = 10**6
     with pytest.raises(StateError) as err:
         core.set_state(json.dumps(state))

@@ -74,6 +74,12 @@ class AUVDepthEnv(NativeSingleEnv):
     ``envelope.max_depth_error``, so ending early never pays. Info terms:
     ``reward_tracking``, ``reward_tv``, ``reward_effort``, ``reward_termination``.
 
+    ``reward.kind="tracking-v2"`` (for the ``-v2`` envs to come): J plus the pitch's IAE
+    at ``reward.tracking.attitude_weight`` (0.8 m per rad, half the hull length), info
+    term ``reward_attitude``; a termination is charged the time left at
+    ``max_depth_error + attitude_weight * attitude_limit``, and the benchmark's success
+    also asks :math:`|\theta|` <= ``reward.tracking.attitude_limit`` (0.5 rad) throughout.
+
     ``reward.kind="shaped-v0"`` (the default of ``AUVDepth-v0``, kept to reproduce its
     results): :math:`r = 1 - \sum_i w_i c_i`, each cost in [0, 1], so with the default weights
     (summing to 1) every reward lies in [0, 1] and ending early never pays:

@@ -13,8 +13,10 @@ stays), e.g. a severity probe:
     python -m training.conditions --suite rov-val-v2 --controllers afsmc-tuned --only-given \
         --condition 'current 0.6={"sea": {"current": {"enabled": true, "final_range": [[0.6, 0.6], [0, 0], [0, 0]]}}}'
 
-Each row is a controller under one condition: the suite means of J (the benchmark's
-objective), IAE, TV and success, and J's paired change against the same controller
+``--reward-kind tracking-v2`` scores every case on the objective with the attitude (and
+its success criterion with the attitude limit). Each row is a controller under one
+condition: the suite means of J (the benchmark's objective), IAE, TV and success, the
+worst case's largest |attitude| (the AUV's pitch), and J's paired change against the same controller
 without any condition (mean over cases, with its 95 % bootstrap interval). The presets
 were tuned without these conditions, so this measures how the tuned designs degrade,
 not how well a design for them can do.
@@ -23,6 +25,7 @@ not how well a design for them can do.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -37,7 +40,7 @@ from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
 from training.evaluation.stats import paired_difference
 
-METRICS = ("objective", "iae", "total_variation", "success")
+METRICS = ("objective", "iae", "total_variation", "success", "max_attitude")
 
 
 def conditions_of(env_id: str) -> dict[str, dict[str, Any]]:
@@ -78,12 +81,16 @@ def sensing_channels(env_id: str) -> dict[str, dict[str, Any]]:
 
 def evaluate(suite_name: str, controllers: list[str], cases: int | None,
              channels: bool = False, given: dict[str, dict[str, Any]] | None = None,
-             only_given: bool = False) -> list[dict[str, Any]]:
+             only_given: bool = False, reward_kind: str | None = None) -> list[dict[str, Any]]:
     """One row per controller and condition (see the module docstring); ``channels``
     adds a row per sensing channel alone, ``given`` rows of its own (name: ``gym.make``
-    keywords); ``only_given`` keeps of the defaults only ``nominal``."""
+    keywords); ``only_given`` keeps of the defaults only ``nominal``; ``reward_kind``
+    scores (and pays) every case under that objective instead of its own."""
     suite = load_suite(suite_name)
     chosen = suite.cases[:cases]
+    if reward_kind is not None:
+        chosen = [dataclasses.replace(c, config={**c.config, "reward": {**c.config.get("reward", {}), "kind": reward_kind}})
+                  for c in chosen]
     conditions = {"nominal": {}} if only_given else conditions_of(suite.env_id)
     if channels:
         conditions = {**conditions, **sensing_channels(suite.env_id)}
@@ -99,20 +106,22 @@ def evaluate(suite_name: str, controllers: list[str], cases: int | None,
             change, lo, hi = paired_difference(values["objective"], nominal_j)
             rows.append({"controller": name, "condition": condition, "cases": len(chosen),
                          **{k: float(v.mean()) for k, v in values.items()},
+                         "max_attitude_worst": float(values["max_attitude"].max()),
                          "j_change": change, "j_change_ci": [lo, hi]})
     return rows
 
 
-def markdown(suite_name: str, rows: list[dict[str, Any]]) -> str:
+def markdown(suite_name: str, rows: list[dict[str, Any]], reward_kind: str | None = None) -> str:
+    scored = f", scored under {reward_kind}" if reward_kind else ""
     lines = [f"Classical controllers under each condition at its defaults, `{suite_name}` "
-             f"({rows[0]['cases']} cases; presets tuned without the conditions).", "",
-             "| controller | condition | J | ΔJ vs nominal [95 % CI] | IAE | TV | success |",
-             "|---|---|---|---|---|---|---|"]
+             f"({rows[0]['cases']} cases; presets tuned without the conditions{scored}).", "",
+             "| controller | condition | J | ΔJ vs nominal [95 % CI] | IAE | TV | success | max abs attitude [rad] |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lo, hi = r["j_change_ci"]
         lines.append(f"| {r['controller']} | {r['condition']} | {r['objective']:.3f} | "
                      f"{r['j_change']:+.3f} [{lo:+.3f}, {hi:+.3f}] | {r['iae']:.3f} | "
-                     f"{r['total_variation']:.0f} | {r['success']:.2f} |")
+                     f"{r['total_variation']:.0f} | {r['success']:.2f} | {r['max_attitude_worst']:.3f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -129,6 +138,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="a row of your own: NAME, then gym.make keywords as a JSON object (repeatable)")
     p.add_argument("--only-given", action="store_true",
                    help="leave out the default conditions' rows (nominal stays)")
+    p.add_argument("--reward-kind", choices=("tracking-v1", "tracking-v2"), default=None,
+                   help="score every case under this objective (tracking-v2: with the attitude) instead of the suite's")
     args = p.parse_args(argv)
     given = {}
     for item in args.condition:
@@ -141,8 +152,8 @@ def main(argv: list[str] | None = None) -> int:
             p.error(f"--condition must be NAME=JSON-object, got {item!r}")
         given[name] = kwargs
     rows = evaluate(args.suite, [c for c in args.controllers.split(",") if c], args.cases, args.sensing_channels,
-                    given, args.only_given)
-    table = markdown(args.suite, rows)
+                    given, args.only_given, args.reward_kind)
+    table = markdown(args.suite, rows, args.reward_kind)
     sys.stdout.write(table)
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)

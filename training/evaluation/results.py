@@ -26,7 +26,8 @@ controller's, in every seed."""
 
 METRICS = (
     "objective", "iae", "ise", "itae", "rmse", "max_steady_error", "settling_time", "overshoot", "effort",
-    "total_variation", "dead_band_fraction", "saturation_fraction", "success", "return", "iae_yaw",
+    "total_variation", "dead_band_fraction", "saturation_fraction", "success", "return", "iae_yaw", "iae_attitude",
+    "max_attitude",
 )
 """The per-case metrics a comparison keeps (keys of ``rollout.case_metrics``), in its files' column order."""
 

@@ -18,7 +18,22 @@ from training.evaluation.policies import Policy
 STEADY_HOLD_S = 4.0
 """Samples this long after the latest reference change count as steady state."""
 SUCCESS_ERROR_M = 0.1
-"""Success: no termination and |e| <= this over the last 2 s."""
+"""Success: no termination and |e| <= this over the last 2 s (and, under tracking-v2,
+|attitude| within the objective's ``attitude_limit`` throughout)."""
+
+
+@dataclass(frozen=True)
+class Objective:
+    """The benchmark objective an env pays (its ``reward`` section, tracking-v1 or -v2)."""
+
+    kind: str
+    tv_weight: float
+    effort_weight: float
+    effort_scale: np.ndarray
+    attitude_weight: float = 0.0
+    """tracking-v2: the attitude IAE's weight [m/rad] (0 under tracking-v1)."""
+    attitude_limit: float = np.inf
+    """tracking-v2: the success bound on |attitude| [rad] (none under tracking-v1)."""
 
 
 @dataclass
@@ -27,7 +42,8 @@ class Trace:
 
     ``value``/``reference`` are the tracked quantity: depth for the AUV, the
     distance from the origin for the ROV (the tracking error is then the position
-    error norm, ``error``); ``yaw_error`` is zero for the AUV.
+    error norm, ``error``); ``yaw_error`` is zero for the AUV, ``attitude`` (the pitch)
+    zero for the ROV.
     """
 
     time: np.ndarray
@@ -44,11 +60,13 @@ class Trace:
     rewards: np.ndarray
     termination: str | None
     dt: float
-    objective: tuple[float, float, np.ndarray] | None = None
-    """(tv_weight, effort_weight, effort_scale) of the env's tracking-v1 objective, if it pays one."""
+    objective: Objective | None = None
+    """The env's benchmark objective, if it pays one."""
     saturated: np.ndarray | None = None
     """Per agent step, the share of actuator channels whose command was at or beyond its
     limit at the step's last physics step (None without limits)."""
+    attitude: np.ndarray | None = None
+    """Per agent step, the attitude (the AUV's pitch [rad]; zeros for the ROV)."""
 
 
 def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
@@ -56,7 +74,8 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
     env = case.make_env(env_id, **policy.env_kwargs)
     obs, info = env.reset(seed=case.seed)
     policy.start()
-    rows: dict[str, list[Any]] = {k: [] for k in ("time", "value", "ref", "err", "yaw", "tau", "tv", "band", "reward")}
+    rows: dict[str, list[Any]] = {k: [] for k in ("time", "value", "ref", "err", "yaw", "att", "tau", "tv", "band",
+                                                  "reward")}
     termination = None
     dt = env.unwrapped.control_dt
     env_spec = spec(env_id)
@@ -74,6 +93,7 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
         rows["ref"].append(tracked.reference)
         rows["err"].append(tracked.error)
         rows["yaw"].append(tracked.angle_error)
+        rows["att"].append(tracked.attitude)
         rows["tau"].append(info[env_spec.effort_key])
         rows["tv"].append(info[env_spec.tv_key])
         rows["band"].append(info["dead_band_fraction"])
@@ -89,7 +109,7 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
         time=np.array(rows["time"]), value=np.array(rows["value"]), reference=np.array(rows["ref"]),
         error=np.array(rows["err"]), yaw_error=np.array(rows["yaw"]), tau=np.array(rows["tau"]), command_tv=np.array(rows["tv"]), dead_band=np.array(rows["band"]),
         rewards=np.array(rows["reward"]), termination=termination, dt=dt, objective=objective,
-        saturated=np.array(saturated) if limits is not None else None,
+        saturated=np.array(saturated) if limits is not None else None, attitude=np.array(rows["att"]),
     )
 
 
@@ -103,7 +123,7 @@ def _command_limits(cfg: dict[str, Any]) -> tuple[str, np.ndarray] | None:
     return None
 
 
-def _benchmark_weights(case: Case, env_id: str) -> tuple[float, float, np.ndarray] | None:
+def _benchmark_weights(case: Case, env_id: str) -> Objective | None:
     key = (env_id, json.dumps([case.scenario, case.config], sort_keys=True, default=str))
     if key not in _WEIGHTS:
         env = case.make_env(env_id)
@@ -112,21 +132,25 @@ def _benchmark_weights(case: Case, env_id: str) -> tuple[float, float, np.ndarra
     return _WEIGHTS[key]
 
 
-_WEIGHTS: dict[tuple[str, str], tuple[float, float, np.ndarray] | None] = {}
+_WEIGHTS: dict[tuple[str, str], Objective | None] = {}
 
 
-def _objective_weights(cfg: dict[str, Any]) -> tuple[float, float, np.ndarray] | None:
-    """The tracking-v1 objective's weights and effort scale of a resolved env config
-    (the actuator limits where they apply), as the core uses them."""
+def _objective_weights(cfg: dict[str, Any]) -> Objective | None:
+    """The benchmark objective of a resolved env config: its kind, weights and effort
+    scale (the actuator limits where they apply), as the core uses them."""
     reward = cfg.get("reward", {})
-    if reward.get("kind") != "tracking-v1":
+    kind = reward.get("kind")
+    if kind not in ("tracking-v1", "tracking-v2"):
         return None
     if "saturation" in cfg:
         scale = cfg["saturation"]["limit"] if cfg["saturation"]["enabled"] else cfg["action"]["scale"]
     else:
         t = cfg["thrusters"]
         scale = [t["command_limit"] if t["saturate"] else cfg["action"]["thruster_scale"]] * 8
-    return reward["tracking"]["tv_weight"], reward["tracking"]["effort_weight"], np.asarray(scale, float)
+    w = reward["tracking"]
+    v2 = kind == "tracking-v2"
+    return Objective(kind, w["tv_weight"], w["effort_weight"], np.asarray(scale, float),
+                     w["attitude_weight"] if v2 else 0.0, w["attitude_limit"] if v2 else np.inf)
 
 
 def case_metrics(trace: Trace) -> dict[str, float]:
@@ -147,11 +171,16 @@ def case_metrics(trace: Trace) -> dict[str, float]:
     terminated = trace.termination is not None
     saturated = float(trace.saturated.mean()) if trace.saturated is not None and trace.saturated.size else 0.0
     iae_yaw = float(np.abs(trace.yaw_error).sum() * trace.dt)
+    attitude = np.abs(trace.attitude) if trace.attitude is not None else np.zeros_like(t)
+    iae_attitude = float(attitude.sum() * trace.dt)
+    max_attitude = float(attitude.max()) if attitude.size else 0.0
     objective = float("nan")
-    if trace.objective is not None:
-        tv_weight, effort_weight, scale = trace.objective
-        normalized = float(((trace.tau / scale) ** 2).sum() * trace.dt)
-        objective = full.iae + iae_yaw + tv_weight * float(trace.command_tv.sum()) + effort_weight * normalized
+    attitude_ok = True
+    if (o := trace.objective) is not None:
+        normalized = float(((trace.tau / o.effort_scale) ** 2).sum() * trace.dt)
+        objective = (full.iae + iae_yaw + o.attitude_weight * iae_attitude + o.tv_weight * float(trace.command_tv.sum())
+                     + o.effort_weight * normalized)
+        attitude_ok = max_attitude <= o.attitude_limit
     return {
         "objective": objective,
         "iae": full.iae,
@@ -165,9 +194,11 @@ def case_metrics(trace: Trace) -> dict[str, float]:
         "total_variation": float(trace.command_tv.sum()),
         "dead_band_fraction": float(trace.dead_band.mean()),
         "saturation_fraction": saturated,
-        "success": float((not terminated) and np.abs(e[tail]).max() <= SUCCESS_ERROR_M),
+        "success": float((not terminated) and np.abs(e[tail]).max() <= SUCCESS_ERROR_M and attitude_ok),
         "return": float(trace.rewards.sum()),
         "iae_yaw": iae_yaw,
+        "iae_attitude": iae_attitude,
+        "max_attitude": max_attitude,
         "terminated": float(terminated),
     }
 

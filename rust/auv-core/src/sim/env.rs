@@ -284,13 +284,13 @@ impl<T: Task> Env<T> {
                 } else {
                     0.0
                 };
-                let costs = o.costs(&StepMeasures {
+                let (costs, n) = o.costs(&StepMeasures {
                     dt: timing.control_dt,
                     applied_tv,
                     applied: last.applied(),
                     remaining,
                 });
-                (RewardTerms::objective(&costs), RewardKind::TrackingV1)
+                (RewardTerms::objective(&costs[..n]), o.kind)
             }
             None if diverged => (T::diverged_reward(cfg), RewardKind::ShapedV0),
             None => (
@@ -396,10 +396,7 @@ impl<T: Task> Env<T> {
 
     /// The info after reset of the episode `lp` drawn with `episode_seed`.
     fn first_info(cfg: &T::Config, lp: &T::Loop, episode_seed: u64) -> EnvInfo<T> {
-        let reward_kind = match T::objective(cfg, lp) {
-            Some(_) => RewardKind::TrackingV1,
-            None => RewardKind::ShapedV0,
-        };
+        let reward_kind = T::objective(cfg, lp).map_or(RewardKind::ShapedV0, |o| o.kind);
         StepInfo {
             time: T::time(lp),
             task: T::info(cfg, lp),

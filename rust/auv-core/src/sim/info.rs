@@ -10,7 +10,7 @@
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use super::objective::{RewardKind, TRACKING_REWARD_TERMS};
+use super::objective::{RewardKind, TRACKING_REWARD_TERMS, TRACKING_V2_REWARD_TERMS};
 use super::reward::RewardTerms;
 use super::task::{StepRecord, Termination, MAX_ACTION};
 
@@ -122,6 +122,7 @@ impl<I: TaskInfo, R: StepRecord, X: Termination> InfoFields for StepInfo<I, R, X
         let names = match self.reward_kind {
             RewardKind::ShapedV0 => I::REWARD_TERMS,
             RewardKind::TrackingV1 => &TRACKING_REWARD_TERMS,
+            RewardKind::TrackingV2 => &TRACKING_V2_REWARD_TERMS,
         };
         for (k, name) in names.iter().enumerate() {
             f(name, Value::Float(self.reward.contribution(k)));

@@ -170,11 +170,12 @@ impl ObservationSection for ObservationConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RewardConfig {
-    /// `"shaped-v0"` (the terms below) or `"tracking-v1"` (minus the benchmark
-    /// objective, weights in `tracking`; see `sim::objective`). Default: shaped-v0,
+    /// `"shaped-v0"` (the terms below), `"tracking-v1"` (minus the benchmark
+    /// objective, weights in `tracking`; see `sim::objective`) or `"tracking-v2"` (the
+    /// same plus the pitch's IAE at `tracking.attitude_weight`). Default: shaped-v0,
     /// tracking-v1 in the `benchmark` scenario.
     pub kind: RewardKind,
-    /// Weights of the tracking-v1 objective.
+    /// Weights of the tracking-v1 and -v2 objectives.
     pub tracking: TrackingRewardConfig,
     /// Weight of c_depth = min(|z_d - z| / depth_scale, 1): a gradient from anywhere in the envelope.
     pub depth_weight: f64,

@@ -8,7 +8,6 @@ use super::episode::EpisodeDraw;
 use super::task::{self, Termination};
 use crate::error::CoreResult;
 use crate::sim::info::{InfoFields, TaskInfo, Value};
-use crate::sim::objective::RewardKind;
 use crate::sim::restore::under;
 use crate::sim::task::ObjectiveInputs;
 use crate::sim::SubstepTally;
@@ -135,7 +134,7 @@ impl Task for DepthTask {
     }
 
     fn objective<'a>(cfg: &'a DepthConfig, lp: &ClosedLoop) -> Option<ObjectiveInputs<'a>> {
-        (cfg.reward.kind == RewardKind::TrackingV1).then(|| {
+        cfg.reward.kind.is_objective().then(|| {
             let z_ref = lp.reference().at(lp.plant().time()).z;
             let scale = if cfg.saturation.enabled {
                 cfg.saturation.limit
@@ -145,8 +144,10 @@ impl Task for DepthTask {
             let mut effort_scale = [1.0; MAX_ACTION];
             effort_scale[..3].copy_from_slice(&scale);
             ObjectiveInputs {
+                kind: cfg.reward.kind,
                 weights: &cfg.reward.tracking,
                 error: z_ref - lp.plant().state()[1],
+                attitude: lp.plant().state()[2],
                 error_bound: cfg.envelope.max_depth_error,
                 effort_scale,
             }

@@ -9,7 +9,6 @@ use super::task::{self, Termination};
 use super::task_config::ActionMode;
 use crate::error::CoreResult;
 use crate::sim::info::{InfoFields, TaskInfo, Value};
-use crate::sim::objective::RewardKind;
 use crate::sim::restore::under;
 use crate::sim::task::ObjectiveInputs;
 use crate::sim::ZeroOrderHold;
@@ -131,7 +130,7 @@ impl Task for RovTask {
     }
 
     fn objective<'a>(cfg: &'a RovConfig, lp: &ClosedLoop) -> Option<ObjectiveInputs<'a>> {
-        (cfg.reward.kind == RewardKind::TrackingV1).then(|| {
+        cfg.reward.kind.is_objective().then(|| {
             let p = pose(lp.plant().state());
             let r = lp.reference().at(lp.plant().time()).pose;
             let position: f64 = (0..3).map(|i| (r[i] - p[i]) * (r[i] - p[i])).sum::<f64>().sqrt();
@@ -142,7 +141,10 @@ impl Task for RovTask {
                 cfg.action.thruster_scale
             };
             ObjectiveInputs {
+                kind: cfg.reward.kind,
                 weights: &cfg.reward.tracking,
+                // The 4 DOF have no attitude beyond the yaw, which is in the error.
+                attitude: 0.0,
                 // 1 m per rad of yaw error: the benchmark's position plus yaw IAE.
                 error: position + wrap_angle(r[3] - p[3]).abs(),
                 error_bound: cfg.envelope.max_position_error + std::f64::consts::PI,

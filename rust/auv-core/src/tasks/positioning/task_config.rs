@@ -122,9 +122,11 @@ impl ObservationSection for ObservationConfig {
 pub struct RewardConfig {
     /// `"shaped-v0"` (the terms below) or `"tracking-v1"` (minus the benchmark objective
     /// with e = |p_d - p| + |wrap(psi_d - psi)| (1 m per rad), weights in `tracking`; see
-    /// `sim::objective`). Default shaped-v0; tracking-v1 in the `benchmark` scenario.
+    /// `sim::objective`), or `"tracking-v2"` (the same objective here: the 4 DOF have no
+    /// attitude beyond the yaw; it adds a zero `reward_attitude` term). Default
+    /// shaped-v0; tracking-v1 in the `benchmark` scenario.
     pub kind: RewardKind,
-    /// Weights of the tracking-v1 objective.
+    /// Weights of the tracking-v1 and -v2 objectives.
     pub tracking: TrackingRewardConfig,
     /// Weight of c_pos = min(|p_d - p| / position_scale, 1) (3-D distance). Default 0.6.
     pub position_weight: f64,
