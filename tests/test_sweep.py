@@ -1,5 +1,6 @@
 """Training and evaluation sweeps on Ray (the ``sweep`` extra, which CI installs):
-a 2 x 2 grid into run folders the comparison takes, a retried trial, an interrupted
+a 2 x 2 grid into run folders the comparison takes, a retried trial, a trial whose
+worker process dies retried from its checkpoint, an interrupted
 sweep resumed with ``Tuner.restore``, the Optuna search through ``OptunaSearch``, and
 the parallel comparison against the serial one, all with tiny budgets on 2 CPUs."""
 
@@ -52,6 +53,31 @@ def _fails_once(marker: Path, trial: str):
     return flaky
 
 
+def _worker_dies_once(marker: Path, trial: str):
+    """``sweep.trainable``, except that the worker process running trial ``trial`` exits
+    (``os._exit``: no exception, no cleanup, as a killed or crashed worker) at its second
+    report, once: the first report's checkpoint has reached Tune by then (a function
+    trainable's report returns only after the driver took the result)."""
+
+    def dying(config):
+        from ray import tune
+
+        if sweep.run_name(config["variant"], config["seed"]) == trial and not marker.exists():
+            report, calls = tune.report, []
+
+            def report_then_die(*args, **kwargs):
+                calls.append(1)
+                if len(calls) == 2:
+                    marker.write_text(str(os.getpid()))
+                    os._exit(1)
+                report(*args, **kwargs)
+
+            tune.report = report_then_die  # the process dies with the patch
+        sweep.trainable(config)
+
+    return dying
+
+
 @pytest.fixture(scope="module")
 def grid(cluster, tmp_path_factory):
     """A 2 x 2 sweep (variants gains and force x seeds 0 and 1), one trial failing once."""
@@ -96,6 +122,23 @@ def test_a_trial_that_fails_once_is_retried(grid):
     out, rows, marker = grid
     assert marker.exists()  # gains-s1 raised once ...
     assert next(r for r in rows if r["trial"] == "gains-s1")["status"] == "done"  # ... and was run again
+
+
+def test_a_trial_whose_worker_dies_is_retried_from_its_last_checkpoint(cluster, tmp_path):
+    spec = {"name": "dies", "seeds": [0], "defaults": {**TINY, "timesteps": 2048, "eval_freq": 2048, "report_freq": 512},
+            "variants": {"gains": {"residual_mode": "gains"}}}
+    marker = tmp_path / "died"
+    rows = sweep.run_sweep(spec, tmp_path, verbose=0, max_failures=1, trainable_fn=_worker_dies_once(marker, "gains-s0"))
+    assert marker.exists()  # the worker exited at its second report ...
+    with pytest.raises(ProcessLookupError):
+        os.kill(int(marker.read_text()), 0)  # ... and is gone
+    assert [(r["trial"], r["status"]) for r in rows] == [("gains-s0", "done")]  # retried, listed once
+    with (tmp_path / "ray" / "dies" / "gains-s0" / "progress.csv").open() as fh:
+        steps = [int(row["timesteps"]) for row in csv.DictReader(fh)]
+    # 512 reached Tune before the death and is not trained again: the retry continued from it.
+    assert steps.count(512) == 1 and steps[-1] >= 2048, steps
+    run = json.loads((tmp_path / "gains-s0" / "run.json").read_text())
+    assert run["completed_timesteps"] >= 2048
 
 
 def test_compare_takes_the_sweep_run_folders_and_ray_gives_the_serial_output(grid, tmp_path):

@@ -3,7 +3,8 @@
 //! `valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/examples/fixed_work CASE STEPS`
 //! at STEPS and 2 STEPS, differenced (BENCHMARKS.md, "Written once"). CASE: depth-none,
 //! depth-ct, v1-ct, rov-none, rov-afsmc, batch-depth-none, batch-depth-ct, batch-v1-none,
-//! batch-v1-ct, batch-rov-none, batch-rov-afsmc, scalar-rov-none.
+//! batch-v1-ct, batch-rov-none, batch-rov-afsmc, scalar-rov-none; and with the sea
+//! (the scalar path): v1-ct-waves, v1-ct-current, rov-afsmc-current.
 
 // An example is never reached from Python: failing loudly on a broken setup is right here.
 #![allow(clippy::unwrap_used, clippy::print_stdout)]
@@ -21,21 +22,30 @@ fn depth(base: BaseController) -> DepthEnv {
     DepthEnv::new(cfg).unwrap()
 }
 fn depth_v1(base: &str) -> DepthEnv {
+    depth_v1_with(base, "")
+}
+/// `AUVDepth-v1` under `base` with the extra config keys `extra` (", key: value...").
+fn depth_v1_with(base: &str, extra: &str) -> DepthEnv {
     let cfg = auv_core::depth::resolve_config(
         "benchmark",
-        &format!(r#"{{"base_controller": "{base}", "episode_time": 1e6}}"#),
+        &format!(r#"{{"base_controller": "{base}", "episode_time": 1e6{extra}}}"#),
     )
     .unwrap();
     DepthEnv::new(cfg).unwrap()
 }
 fn rov_env(name: &str) -> RovEnv {
+    rov_env_with(name, "")
+}
+fn rov_env_with(name: &str, extra: &str) -> RovEnv {
     let cfg = rov::resolve_config(
         "case1",
-        &format!(r#"{{"base_controller": "{name}", "episode_time": 1e6}}"#),
+        &format!(r#"{{"base_controller": "{name}", "episode_time": 1e6{extra}}}"#),
     )
     .unwrap();
     RovEnv::new(cfg).unwrap()
 }
+const WAVES: &str = r#", "sea": {"waves": {"enabled": true}}"#;
+const CURRENT: &str = r#", "sea": {"current": {"enabled": true}}"#;
 fn single<E: EnvCore>(mut env: E, steps: usize, a: &[f64]) -> f64 {
     let mut obs = vec![0.0; env.observation_dim()];
     env.reset(Some(0), &mut obs).unwrap();
@@ -72,6 +82,9 @@ fn main() {
         "depth-ct" => single(depth(BaseController::CtAftcDzc), steps, &[0.0; 3]),
         "rov-none" => single(rov_env("none"), steps, &[0.0; 4]),
         "v1-ct" => single(depth_v1("ct-aftc-dzc"), steps, &[0.0; 3]),
+        "v1-ct-waves" => single(depth_v1_with("ct-aftc-dzc", WAVES), steps, &[0.0; 3]),
+        "v1-ct-current" => single(depth_v1_with("ct-aftc-dzc", CURRENT), steps, &[0.0; 3]),
+        "rov-afsmc-current" => single(rov_env_with("afsmc", CURRENT), steps, &[0.0; 4]),
         "batch-v1-ct" => batch(depth_v1("ct-aftc-dzc"), steps, 3, true),
         "batch-v1-none" => batch(depth_v1("none"), steps, 3, true),
         "rov-afsmc" => single(rov_env("afsmc"), steps, &[0.0; 4]),
