@@ -250,3 +250,24 @@ def test_conditions_table_takes_conditions_of_its_own(tmp_path, capsys):
     with pytest.raises(SystemExit):
         conditions.main(["--suite", "rov-val-v2", "--controllers", "smc", "--condition", "no json={"])
     assert "not JSON" in capsys.readouterr().err
+
+
+def test_severity_curves_on_one_case(tmp_path):
+    from training.analysis import severity
+
+    out = tmp_path / "sev"
+    assert severity.main(["--suite", "rov-val-v2", "--controllers", "afsmc", "--cases", "1", "--strengths", "0.5,2",
+                          "--conditions", "current,thruster fault", "--out", str(out)]) == 0
+    rows = json.loads(out.with_suffix(".json").read_text())
+    assert [(r["condition"], r["strength"]) for r in rows] == [
+        ("nominal", 0.0), ("thruster fault", 0.5), ("thruster fault", 2.0), ("current", 0.5), ("current", 2.0)]
+    current = {r["strength"]: r["objective"] for r in rows if r["condition"] == "current"}
+    assert current[2.0] > current[0.5]  # a stronger current costs more
+    assert out.with_suffix(".png").stat().st_size > 10_000 and "| current | afsmc |" in out.with_suffix(".md").read_text()
+    # The scaling: 2 x the default current's ranges, and a thruster loss doubled up to a dead one.
+    kw = severity.condition_at("ROVPositioning-v1", "current", 2.0)["sea"]["current"]
+    assert kw["enabled"] and kw["final_range"] == [[-0.6, 0.6], [-0.6, 0.6], [0.0, 0.0]]
+    fault = severity.condition_at("ROVPositioning-v1", "thruster fault", 2.0)["events"]["thruster_fault"]
+    assert fault["effectiveness_range"] == [0.0, 0.0] and fault["stuck_range"] == [-30.0, 30.0]
+    with pytest.raises(SystemExit):
+        severity.main(["--suite", "rov-val-v2", "--controllers", "afsmc", "--conditions", "tides", "--out", str(out)])
