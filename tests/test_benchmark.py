@@ -255,6 +255,13 @@ def test_tracking_v2_pays_minus_the_objective_with_the_attitude(suite_name):
             assert r1["iae_attitude"] == 0.0 and r2["objective"] == r1["objective"]
         else:
             assert r1["iae_attitude"] > 0.0
+    # The classical tuner's objective on the suite scored under tracking-v2 carries the attitude too.
+    v2_suite = dataclasses.replace(suite, cases=tuple(
+        dataclasses.replace(c, config={**c.config, "reward": {"kind": "tracking-v2"}}) for c in suite.cases))
+    s1, s2 = (classical.suite_scores(s, name, {}, cases=2) for s in (suite, v2_suite))
+    rows = [case_metrics(run_case(ClassicalPolicy(name), c, suite.env_id)) for c in suite.cases[:2]]
+    assert s2["objective"] == pytest.approx(
+        s1["objective"] + w["attitude_weight"] * np.mean([r["iae_attitude"] for r in rows]), rel=1e-12)
     _, info_v2 = gym.make(suite.env_id, reward={"kind": "tracking-v2"}).reset(seed=0)
     _, info_v1 = gym.make(suite.env_id).reset(seed=0)
     assert "reward_attitude" in info_v2 and "reward_attitude" not in info_v1

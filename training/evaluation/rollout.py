@@ -176,9 +176,11 @@ def case_metrics(trace: Trace) -> dict[str, float]:
     max_attitude = float(attitude.max()) if attitude.size else 0.0
     objective = float("nan")
     attitude_ok = True
+    attitude_cost = 0.0  # tracking-v2's weighted attitude IAE (0 under tracking-v1)
     if (o := trace.objective) is not None:
+        attitude_cost = o.attitude_weight * iae_attitude
         normalized = float(((trace.tau / o.effort_scale) ** 2).sum() * trace.dt)
-        objective = (full.iae + iae_yaw + o.attitude_weight * iae_attitude + o.tv_weight * float(trace.command_tv.sum())
+        objective = (full.iae + iae_yaw + attitude_cost + o.tv_weight * float(trace.command_tv.sum())
                      + o.effort_weight * normalized)
         attitude_ok = max_attitude <= o.attitude_limit
     return {
@@ -199,6 +201,7 @@ def case_metrics(trace: Trace) -> dict[str, float]:
         "iae_yaw": iae_yaw,
         "iae_attitude": iae_attitude,
         "max_attitude": max_attitude,
+        "attitude_cost": attitude_cost,
         "terminated": float(terminated),
     }
 

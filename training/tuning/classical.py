@@ -3,8 +3,9 @@
     python -m training.tune_classical --env AUVDepth-v1 --controller ct --suite depth-val-v2 \\
         --trials 200 --seed 0 --storage runs/tune_classical/ct.journal --write
 
-minimizes the mean IAE over the suite's cases (position plus yaw IAE for the ROV)
-subject to a mean total variation no higher, and terminations and success no worse,
+minimizes the mean IAE over the suite's cases (position plus yaw IAE for the ROV; a
+suite scored on tracking-v2 adds the weighted attitude IAE, and its success asks the
+attitude limit) subject to a mean total variation no higher, and terminations and success no worse,
 than the same controller's with the paper's gains, under the env's own actuator limits. Only validation suites are
 accepted (a name with ``-val-``): test suites are for final numbers. The search
 resumes from ``--storage`` (an Optuna journal file). ``--write`` stores the best
@@ -39,17 +40,18 @@ PRESETS_FILE = Path(__file__).resolve().parents[2] / "rust" / "auv-core" / "pres
 
 def suite_scores(suite: Suite, controller: str, overrides: dict[str, Any], cases: int | None = None,
                  report: Callable[[int, float], None] | None = None) -> dict[str, float]:
-    """Mean objective (IAE, plus yaw IAE where the env has one), IAE, TV and success of
+    """Mean objective (the objective's tracking part: IAE, plus yaw IAE where the env has
+    one, plus the weighted attitude IAE under tracking-v2), IAE, TV and success of
     ``controller`` with ``controller=overrides`` over the first ``cases`` cases."""
     policy = ClassicalPolicy(controller, controller=overrides) if overrides else ClassicalPolicy(controller)
     rows = []
     for k, case in enumerate(suite.cases[:cases]):
         rows.append(case_metrics(run_case(policy, case, suite.env_id)))
         if report is not None:
-            report(k, float(np.mean([r["iae"] + r["iae_yaw"] for r in rows])))
-    metrics = ("iae", "iae_yaw", "total_variation", "success", "terminated")
+            report(k, float(np.mean([r["iae"] + r["iae_yaw"] + r["attitude_cost"] for r in rows])))
+    metrics = ("iae", "iae_yaw", "total_variation", "success", "terminated", "attitude_cost")
     mean = {m: float(np.mean([r[m] for r in rows])) for m in metrics}
-    mean["objective"] = mean["iae"] + mean["iae_yaw"]
+    mean["objective"] = mean["iae"] + mean["iae_yaw"] + mean.pop("attitude_cost")
     return mean
 
 

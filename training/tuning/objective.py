@@ -37,11 +37,11 @@ class ModelPolicy(Policy):
 
 def suite_means(policy: Policy, suite: Suite, cases: int | None) -> dict[str, float]:
     """The mean metrics the score reads, over the suite's first ``cases`` cases
-    (``tracking``: IAE plus yaw IAE)."""
+    (``tracking``: IAE plus yaw IAE, plus the weighted attitude IAE under tracking-v2)."""
     rows = [case_metrics(run_case(policy, case, suite.env_id)) for case in suite.cases[:cases]]
-    keys = ("iae", "iae_yaw", "total_variation", "success", "terminated", "objective")
+    keys = ("iae", "iae_yaw", "total_variation", "success", "terminated", "objective", "attitude_cost")
     out = {k: float(np.mean([r[k] for r in rows])) for k in keys}
-    out["tracking"] = out["iae"] + out["iae_yaw"]
+    out["tracking"] = out["iae"] + out["iae_yaw"] + out.pop("attitude_cost")
     return out
 
 
