@@ -162,6 +162,11 @@ fn the_elevation_and_the_heave_force_have_the_spectrum_s_variance_in_each_band()
             &band_variance(&heave, dt, &bands),
             &expected_heave,
         );
+        // Under a crest (cos psi = 1) the water accelerates down, so the heave force (NED:
+        // + down) moves with the elevation: a sign error would anti-correlate them.
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let corr = dot(&eta, &heave) / (dot(&eta, &eta) * dot(&heave, &heave)).sqrt();
+        assert!(corr > 0.8, "{spectrum:?}: elevation-heave correlation {corr}");
         // The record's variance is H_s^2 / 16 within the discretized band's share.
         let var = eta.iter().map(|x| x * x).sum::<f64>() / n as f64;
         assert!(
