@@ -271,3 +271,11 @@ def test_severity_curves_on_one_case(tmp_path):
     assert fault["effectiveness_range"] == [0.0, 0.0] and fault["stuck_range"] == [-30.0, 30.0]
     with pytest.raises(SystemExit):
         severity.main(["--suite", "rov-val-v2", "--controllers", "afsmc", "--conditions", "tides", "--out", str(out)])
+    # Scored under tracking-v2 the AUV's J carries its pitch: higher than tracking-v1's on the same episodes.
+    args = ["--suite", "depth-val-v2", "--controllers", "ct-aftc-tuned", "--cases", "1", "--strengths", "1",
+            "--conditions", "waves"]
+    assert severity.main(args + ["--out", str(tmp_path / "v1")]) == 0
+    assert severity.main(args + ["--reward-kind", "tracking-v2", "--out", str(tmp_path / "v2")]) == 0
+    v1, v2 = (json.loads((tmp_path / f"{k}.json").read_text()) for k in ("v1", "v2"))
+    assert all(b["objective"] > a["objective"] and b["iae"] == a["iae"] for a, b in zip(v1, v2))
+    assert "scored under tracking-v2" in (tmp_path / "v2.md").read_text()

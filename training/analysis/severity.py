@@ -12,7 +12,7 @@ thrust and its loss of effectiveness (1 - effectiveness, at most 1); the waves'
 significant height; the current's velocities. Times, rates and filters stay at their
 defaults. Writes ``OUT.md`` (J and success per strength), ``OUT.json`` (every row, with
 J's paired change against the controller without any condition and its 95 % interval)
-and ``OUT.png`` (one panel per condition, J against s on a log axis (J too where it
+and ``OUT.png`` (one panel per condition; ``--reward-kind tracking-v2`` scores with the attitude, J against s on a log axis (J too where it
 spans more than a factor of 4), a line per controller; hollow markers where fewer than
 half the cases succeed).
 """
@@ -91,13 +91,14 @@ def conditions_of(env_id: str) -> list[str]:
 
 
 def severity(suite_name: str, controllers: list[str], strengths: tuple[float, ...], cases: int | None,
-             only: list[str] | None = None) -> list[dict[str, Any]]:
+             only: list[str] | None = None, reward_kind: str | None = None) -> list[dict[str, Any]]:
     """Rows of :func:`training.analysis.conditions.evaluate` (nominal first per controller),
-    each with its ``condition`` and ``strength`` (0 for nominal)."""
+    each with its ``condition`` and ``strength`` (0 for nominal); ``reward_kind`` scores
+    every case under that objective instead of the suite's."""
     env_id = load_suite(suite_name).env_id
     names = [c for c in conditions_of(env_id) if only is None or c in only]
     given = {f"{c} x{s:g}": condition_at(env_id, c, s) for c in names for s in strengths}
-    rows = evaluate(suite_name, controllers, cases, given=given, only_given=True)
+    rows = evaluate(suite_name, controllers, cases, given=given, only_given=True, reward_kind=reward_kind)
     for r in rows:
         label = r["condition"]
         if label == "nominal":
@@ -108,10 +109,12 @@ def severity(suite_name: str, controllers: list[str], strengths: tuple[float, ..
     return rows
 
 
-def markdown(suite_name: str, rows: list[dict[str, Any]], strengths: tuple[float, ...]) -> str:
+def markdown(suite_name: str, rows: list[dict[str, Any]], strengths: tuple[float, ...],
+             reward_kind: str | None = None) -> str:
     head = " | ".join(f"x{s:g}" for s in strengths)
+    scored = f", scored under {reward_kind}" if reward_kind else ""
     lines = [f"J (success) of each controller under each condition at strength x its defaults, `{suite_name}` "
-             f"({rows[0]['cases']} cases; nominal: no condition).", "",
+             f"({rows[0]['cases']} cases; nominal: no condition{scored}).", "",
              f"| condition | controller | nominal | {head} |", "|---|---|---|" + "---|" * len(strengths)]
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
     conditions = list(dict.fromkeys(r["condition"] for r in rows if r["strength"] > 0))
@@ -179,6 +182,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="comma-separated multiples of the defaults (default: %(default)s)")
     p.add_argument("--conditions", default=None, help="comma-separated subset (default: every one the env has)")
     p.add_argument("--cases", type=int, default=None, help="only the suite's first N cases")
+    p.add_argument("--reward-kind", choices=("tracking-v1", "tracking-v2"), default=None,
+                   help="score every case under this objective (tracking-v2: with the attitude) instead of the suite's")
     p.add_argument("--out", type=Path, required=True, help="OUT.md, OUT.json and OUT.png")
     args = p.parse_args(argv)
     try:
@@ -191,14 +196,16 @@ def main(argv: list[str] | None = None) -> int:
     unknown = sorted(set(only or ()) - set(SCALED))
     if unknown:
         p.error(f"unknown condition {unknown[0]!r}; known: {sorted(SCALED)}")
-    rows = severity(args.suite, [c for c in args.controllers.split(",") if c], strengths, args.cases, only)
-    table = markdown(args.suite, rows, strengths)
+    rows = severity(args.suite, [c for c in args.controllers.split(",") if c], strengths, args.cases, only,
+                    args.reward_kind)
+    table = markdown(args.suite, rows, strengths, args.reward_kind)
     sys.stdout.write(table)
     out = args.out.with_suffix("")
     out.parent.mkdir(parents=True, exist_ok=True)
     write_text(out.with_suffix(".md"), table)
     write_text(out.with_suffix(".json"), json.dumps(rows, indent=1))
-    plot(rows, out.with_suffix(".png"), f"{args.suite}: J against the strength of each condition")
+    scored = f" ({args.reward_kind})" if args.reward_kind else ""
+    plot(rows, out.with_suffix(".png"), f"{args.suite}{scored}: J against the strength of each condition")
     return 0
 
 
