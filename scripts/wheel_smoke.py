@@ -18,7 +18,7 @@ from auv_gym.suite import load_suite
 assert shutil.which("cargo") is None, "cargo is on PATH: this would not test an install without Rust"
 site = Path(auv_gym.__file__).resolve()
 assert "site-packages" in site.parts, f"auv_gym imported from {site}, not from the installed wheel"
-print(f"auv_gym {auv_gym.__version__ if hasattr(auv_gym, '__version__') else ''} from {site.parent}")
+print(f"auv_gym from {site.parent}")
 
 for env_id in auv_gym.ENV_IDS:
     env = gym.make(env_id)

@@ -182,9 +182,9 @@ class ROVRenderer(Renderer):
         force = -np.asarray(info["disturbance"][:2], float)
         size = float(np.hypot(*force))
         arrow = force / size * log_length(size, self._limit, 4 * ARROW) if size > 0 else force
-        tip = world(arrow[None, :], pose) - (pose[1], pose[0])
+        east, north = rotate(arrow[None, :], pose[3])[0, ::-1]  # body (fwd, stbd) to the plot's (east, north)
         self._external.set_offsets([[pose[1], pose[0]]])
-        self._external.set_UVC(tip[:, 0], tip[:, 1])
+        self._external.set_UVC([east], [north])
         self._ghost.set_xy(world(HULL, ref))
         self._body.set_visible(True)
         self._ghost.set_visible(True)

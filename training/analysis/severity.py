@@ -36,21 +36,21 @@ from training.atomic import write_text
 STRENGTHS = (0.25, 0.5, 1.0, 2.0, 4.0)
 
 
-def _times(s: float) -> Callable[[Any], Any]:
-    return lambda v: np.multiply(v, s).tolist()
+def _times(v: Any, s: float) -> Any:
+    return np.multiply(v, s).tolist()
 
 
-def _loss(s: float) -> Callable[[Any], Any]:
+def _loss(e: Any, s: float) -> Any:
     # An effectiveness e loses 1 - e; the loss scales, at most to a dead thruster.
-    return lambda e: (1.0 - np.minimum(1.0, s * (1.0 - np.asarray(e, float)))).tolist()
+    return (1.0 - np.minimum(1.0, s * (1.0 - np.asarray(e, float)))).tolist()
 
 
-def _delay(s: float) -> Callable[[Any], Any]:
-    return lambda v: np.minimum(1.0, np.multiply(v, s)).tolist()
+def _delay(v: Any, s: float) -> Any:
+    return np.minimum(1.0, np.multiply(v, s)).tolist()
 
 
-# condition name (as training.conditions names it) -> its section and the keys a strength scales
-SCALED: dict[str, tuple[str, dict[str, Callable[[float], Callable[[Any], Any]]]]] = {
+# condition name (as training.conditions names it) -> its section and how a strength scales each key
+SCALED: dict[str, tuple[str, dict[str, Callable[[Any, float], Any]]]] = {
     "actuator lag": ("actuator_dynamics", {"time_constant": _times}),
     "sensing": ("sensing", {"noise_std": _times, "bias_std": _times, "bias_drift": _times, "delay": _delay}),
     "payload": ("events.payload", {"weight_range": _times, "mass_range": _times}),
@@ -69,7 +69,7 @@ def condition_at(env_id: str, condition: str, strength: float) -> dict[str, Any]
     section = copy.deepcopy(section)
     for key, scale in keys.items():
         if key in section and section[key] is not None:
-            section[key] = scale(strength)(section[key])
+            section[key] = scale(section[key], strength)
     section["enabled"] = True
     kwargs: dict[str, Any] = section
     for part in reversed(path.split(".")):

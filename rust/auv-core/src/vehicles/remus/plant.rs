@@ -175,11 +175,6 @@ impl ActuatedPlant {
         &self.events
     }
 
-    /// The episode's sea.
-    pub fn sea(&self) -> &RemusSea {
-        &self.sea
-    }
-
     /// The fields that change during an episode (paths in its JSON form).
     pub fn evolving() -> Vec<String> {
         use crate::sim::restore::under;

@@ -217,11 +217,6 @@ impl RovPlant {
         &self.events
     }
 
-    /// The episode's sea.
-    pub fn sea(&self) -> &RovSea {
-        &self.sea
-    }
-
     /// The simulated (true) model.
     pub fn model(&self) -> &RovModel {
         &self.model
