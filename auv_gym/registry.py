@@ -101,6 +101,9 @@ class EnvSpec:
     """The info key whose sum is the benchmark's total variation."""
     effort_key: str = "tau_command"
     """The info key whose squared norm, integrated, is the benchmark's effort."""
+    preset_suffix: str = "-tuned"
+    """What ``training.tune_classical --write`` appends to a controller's name for the
+    preset tuned on this env's validation suite."""
 
     def is_oracle(self, name: str) -> bool:
         """Whether ``name`` is this env's oracle (its tuned preset included)."""
@@ -116,6 +119,11 @@ class EnvSpec:
             raise ConfigError(
                 f"{self.id} has no residual mode {mode!r}; modes: {list(self.residual_variants)}", field="residual_mode"
             ) from None
+
+    @property
+    def realistic(self) -> bool:
+        """Whether the env's default scenario switches every realistic process on (-v2)."""
+        return self.default_scenario == "realistic"
 
     @property
     def core_id(self) -> str:
@@ -142,9 +150,17 @@ PAPER_A_CONTROLLERS = ("ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc")
 PAPER_B_CONTROLLERS = ("smc", "afsmc")
 """Paper B's boundary-layer sliding-mode controller and its adaptive fuzzy version."""
 
-def tuned_presets(core: str) -> tuple[str, ...]:
-    """The tuned controller presets compiled into the core for task family ``core``."""
-    return tuple(sorted(json.loads(_core.tuned_presets()).get(core, {})))
+REALISTIC_SUFFIX = "-realistic-tuned"
+"""The presets tuned under the realistic conditions (the -v2 envs, on their pooled v3
+validation suite)."""
+
+
+def tuned_presets(core: str, realistic: bool = False) -> tuple[str, ...]:
+    """The tuned controller presets compiled into the core for task family ``core``:
+    those tuned on the v2 suites (for the -v1 envs), or with ``realistic`` those tuned
+    under the realistic conditions."""
+    names = sorted(json.loads(_core.tuned_presets()).get(core, {}))
+    return tuple(n for n in names if n.endswith(REALISTIC_SUFFIX) == realistic)
 
 
 _AUV_V0 = EnvSpec(
@@ -185,6 +201,19 @@ SPECS: dict[str, EnvSpec] = {
         replace(_ROV_V0, id="ROVPositioning-v1", rust_id=_ROV_V0.id,
                 controllers=PAPER_B_CONTROLLERS + tuned_presets("Rov"),
                 suites={"val": "rov-val-v2", "test": "rov-test-v2"}, **{**_V1, "effort_key": "thrust_applied"}),
+    )
+}
+# v2: realistic conditions. The v1 benchmark with every process on (actuator lag, sensing,
+# events, the sea), the tracking-v2 objective and small initial offsets; scored on the v3
+# condition suites (one file per role, a tag per condition, the transient apart).
+_V2 = {"default_scenario": "realistic", "preset_suffix": REALISTIC_SUFFIX}
+SPECS |= {
+    spec.id: spec
+    for spec in (
+        replace(SPECS["AUVDepth-v1"], id="AUVDepth-v2", suites={"val": "depth-val-v3", "test": "depth-test-v3"},
+                controllers=SPECS["AUVDepth-v1"].controllers + tuned_presets("Depth", realistic=True), **_V2),
+        replace(SPECS["ROVPositioning-v1"], id="ROVPositioning-v2", suites={"val": "rov-val-v3", "test": "rov-test-v3"},
+                controllers=SPECS["ROVPositioning-v1"].controllers + tuned_presets("Rov", realistic=True), **_V2),
     )
 }
 

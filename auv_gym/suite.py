@@ -9,10 +9,15 @@ their own JSON file of the same form::
 
     {"name": "...", "version": 1, "env_id": "AUVDepth-v0",
      "cases": [{"id": "c0", "scenario": "randomized", "seed": 7, "config": {...}}]}
+
+``load_suite("depth-test-v3:sea")`` is the part of a suite whose cases carry the tag
+``sea``: the condition suites of v3 are the tagged parts of one pinned file per role,
+so the whole file is the pooled suite.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from dataclasses import dataclass, field
@@ -72,7 +77,12 @@ def cases_checksum(cases: list[dict[str, Any]]) -> str:
 
 
 def load_suite(name_or_path: str | Path) -> Suite:
-    """A shipped suite by name (``"depth-test-v1"``) or a JSON file of the documented form."""
+    """A shipped suite by name (``"depth-test-v1"``) or a JSON file of the documented form;
+    ``NAME:TAG`` keeps only the cases tagged ``TAG`` (a ConfigError lists the tags)."""
+    text = str(name_or_path)
+    if ":" in Path(text).name:
+        whole, tag = text.rsplit(":", 1)
+        return select_tag(load_suite(whole), tag)
     path = Path(name_or_path)
     if not path.suffix:
         path = SUITES_DIR / f"{name_or_path}.json"
@@ -130,6 +140,22 @@ def parse_suite(data: Any, source: str = "<suite>") -> Suite:
     return Suite(
         data["name"], int(data.get("version", 1)), data["env_id"], tuple(cases), data.get("description", ""), data
     )
+
+
+def select_tag(suite: Suite, tag: str) -> Suite:
+    """The cases of ``suite`` tagged ``tag``, as the suite ``{name}:{tag}``."""
+    cases = tuple(c for c in suite.cases if tag in c.tags)
+    if not cases:
+        tags = sorted({t for c in suite.cases for t in c.tags})
+        err = ConfigError(f"suite {suite.name!r} has no case tagged {tag!r}; its tags: {tags}", field="tags")
+        raise err
+    raw = {**suite.raw, "cases": [c for c in suite.raw.get("cases", []) if tag in c.get("tags", ())]}
+    return dataclasses.replace(suite, name=f"{suite.name}:{tag}", cases=cases, raw=raw)
+
+
+def tags_of(suite: Suite) -> list[str]:
+    """The suite's tags in the order their first case appears."""
+    return list(dict.fromkeys(t for c in suite.cases for t in c.tags))
 
 
 def validate_cases(suite: Suite) -> None:

@@ -17,6 +17,7 @@ import pytest
 
 import auv_gym
 from auv_gym.envs.depth import AUVDepthEnv
+from auv_gym.conditions import pinned, processes
 from auv_gym.registry import ENV_IDS, SPECS
 
 SCENARIOS = ("paper", "randomized")
@@ -241,13 +242,16 @@ def make_bare() -> Iterator[Callable[..., Any]]:
 
 # Factors of the default envelope's ``max_*`` limits, loosest first.
 _TIGHTENING = (0.5, 0.35, 0.25, 0.18, 0.12, 0.08, 0.05, 0.035, 0.025, 0.018, 0.012)
+# Tried, loosest first, only where no factor above qualifies (the -v2 envs, whose small
+# initial offsets make the step from none to every env terminating steep).
+_FINER = (0.24, 0.23, 0.22, 0.2, 0.16, 0.14, 0.1, 0.07, 0.06)
 _TERMINATING: dict[str, dict[str, Any]] = {}
 
 
 def _terminating(env_id: str, config: dict[str, Any] | None = None) -> dict[str, Any]:
     """Keywords under which random actions end some short episodes early and let others
     run to truncation: 0.5 s episodes and every ``max_*`` limit of the env's default
-    envelope times the loosest factor of ``_TIGHTENING`` for which a probe (4 envs seeded
+    envelope times the loosest factor of ``_TIGHTENING`` (then ``_FINER``) for which a probe (4 envs seeded
     11, 45 steps of uniform random actions, seed 1) sees at least 4 of each. Derived
     from the env's own defaults, so it needs nothing per env; cached per configuration."""
     config = dict(config or {})
@@ -259,7 +263,7 @@ def _terminating(env_id: str, config: dict[str, Any] | None = None) -> dict[str,
             if name.startswith("max_")
         }
         assert limits, f"{env_id}: the default envelope has no max_* limits to tighten"
-        for factor in _TIGHTENING:
+        for factor in (*_TIGHTENING, *_FINER):
             envelope = {name: value * factor for name, value in limits.items()}
             kwargs = {"episode_time": 0.5, "envelope": envelope}
             env = gymnasium.make_vec(
@@ -376,21 +380,28 @@ def run_vector_pair() -> Callable[..., tuple[np.ndarray, np.ndarray]]:
 
 def _condition_on(env_id: str, condition: str) -> dict[str, Any]:
     """``gym.make`` keywords with ``condition`` on at its defaults (events early in the
-    episode), under the env's last paper controller where it has one."""
+    episode) and every other process pinned off (so the -v2 envs, everything on by
+    default, test it alone), under the env's last paper controller where it has one."""
+    prefix = {"events": "events.", "sea": "sea."}.get(condition, condition)
+    kwargs = pinned(env_id, {p for p in processes(env_id) if p.startswith(prefix)})
     if condition == "actuator_dynamics":
-        kwargs: dict[str, Any] = {"actuator_dynamics": {"enabled": True, "rate_limited": True}}
-    elif condition == "sensing":
-        kwargs = {"sensing": {"enabled": True}}
+        kwargs["actuator_dynamics"]["rate_limited"] = True
     elif condition == "sea":
-        # Every part of the env's sea on, the current changing early in the episode.
-        sea = auv_gym.default_config(env_id)["sea"]
-        kwargs = {"sea": {name: {"enabled": True} for name, part in sea.items() if isinstance(part, dict)}}
+        # The current changing early in the episode.
         kwargs["sea"]["current"].update(change_time_range=[0.1, 0.6], ramp_duration_range=[0.0, 0.2])
-    else:
-        events = auv_gym.default_config(env_id)["events"]
-        kwargs = {"events": {name: {"enabled": True, "time_range": [0.1, 0.6]} for name in events}}
+    elif condition == "events":
+        for section in kwargs["events"].values():
+            section["time_range"] = [0.1, 0.6]
     bases = [c for c in SPECS[env_id].controllers if not c.endswith("-tuned")]
     return {**kwargs, "base_controller": bases[-1]} if bases else kwargs
+
+
+@pytest.fixture
+def condition_off() -> Callable[[str, str], dict[str, Any]]:
+    """``gym.make`` keywords that switch off config section ``key``'s processes
+    (``actuator_dynamics``, ``sensing``, ``events`` or ``sea``): merged over
+    :func:`condition_on`'s, they give the same env without the condition."""
+    return lambda env_id, key: {key: pinned(env_id, ())[key]}
 
 
 @pytest.fixture

@@ -10,7 +10,7 @@ import pytest
 
 import auv_gym
 from auv_gym.errors import ConfigError
-from auv_gym.registry import ENV_IDS
+from auv_gym.registry import ENV_IDS, SPECS
 
 
 
@@ -47,7 +47,8 @@ def test_the_rate_limit_makes_a_ramp_of_that_slope():
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_off_by_default_and_bad_constants_name_their_key(env_id):
     section = auv_gym.default_config(env_id)["actuator_dynamics"]
-    assert section["enabled"] is False and section["rate_limited"] is False
+    # On by default exactly in the realistic scenario (the -v2 envs); never rate limited.
+    assert section["enabled"] is SPECS[env_id].realistic and section["rate_limited"] is False
     n = len(section["time_constant"])
     for key in ("time_constant", "rate_limit"):
         with pytest.raises(ConfigError) as err:
@@ -56,12 +57,13 @@ def test_off_by_default_and_bad_constants_name_their_key(env_id):
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_the_lag_changes_the_trajectory(env_id, condition_on):
+def test_the_lag_changes_the_trajectory(env_id, condition_on, condition_off):
     cfg = condition_on(env_id, "actuator_dynamics")
     env = gym.make(env_id, **cfg)
-    plain = gym.make(env_id, **{k: v for k, v in cfg.items() if k != "actuator_dynamics"})
+    plain = gym.make(env_id, **{**cfg, **condition_off(env_id, "actuator_dynamics")})
     a, _ = env.reset(seed=3)
     b, _ = plain.reset(seed=3)
     np.testing.assert_array_equal(a, b)
     action = np.full(env.action_space.shape, 0.5, np.float32)
     assert not np.array_equal(env.step(action)[0], plain.step(action)[0])
+

@@ -15,7 +15,9 @@ from gymnasium.vector import SyncVectorEnv
 from auv_gym.registry import ENV_IDS
 
 
-CONDITIONS = ("actuator_dynamics", "sensing", "events", "sea")
+# Each condition alone, every other process pinned off; "nominal": every one off (the
+# -v2 envs' default, every one on, is what the contract tests run).
+CONDITIONS = ("nominal", "actuator_dynamics", "sensing", "events", "sea")
 
 
 @pytest.mark.parametrize("condition", CONDITIONS)

@@ -21,6 +21,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import auv_gym
 from auv_gym.errors import ActionError, ActionTypeError, ConfigError, ConfigTypeError, UnknownConfigKeyError
+from auv_gym.conditions import condition_config
 from auv_gym.registry import ENV_IDS, SPECS
 from auv_gym.vector import VECTOR_ENVS
 
@@ -117,10 +118,17 @@ def test_more_envs_than_one_lane_group_match_sync_vector_env(env_id, mode, short
 @EVERY_ENV
 def test_kernel_reports_its_path_and_rejects_unknown_names(env_id):
     vehicle = "remus" if SPECS[env_id].core in ("Depth", "Pitch") else "rov"
-    lanes = make_native(env_id, kernel="auto").kernel
     assert make_native(env_id, kernel="scalar").kernel == "scalar"
+    if SPECS[env_id].realistic:
+        # The realistic processes are not on the lanes yet: every kernel runs the scalar
+        # path (and says so), the processes switched off give the lanes back.
+        assert make_native(env_id, kernel="auto").kernel == make_native(env_id, kernel="portable").kernel == "scalar"
+        extra = condition_config(env_id, "nominal")
+    else:
+        extra = {}
+    lanes = make_native(env_id, kernel="auto", **extra).kernel
     assert lanes.startswith(f"{vehicle}-lanes8-") and lanes.split("-")[-1] in ("avx512", "avx2", "portable")
-    assert make_native(env_id, kernel="portable").kernel == f"{vehicle}-lanes8-portable"
+    assert make_native(env_id, kernel="portable", **extra).kernel == f"{vehicle}-lanes8-portable"
     with pytest.raises(ConfigError, match="kernel"):
         make_native(env_id, kernel="fast")
 

@@ -11,7 +11,7 @@ import pytest
 
 import auv_gym
 from auv_gym.errors import ConfigError
-from auv_gym.registry import ENV_IDS
+from auv_gym.registry import ENV_IDS, SPECS
 
 NO_DEAD_ZONE = {"dead_zone": {"enabled": False, "randomize": False}}
 NO_DISTURBANCE = {"kind": "none", "randomize": False, "bias_range": [0.0, 0.0, 0.0, 0.0]}
@@ -106,7 +106,7 @@ def test_the_remus_payload_weighs_straight_down_in_the_body_frame():
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_off_by_default_and_bad_values_name_their_key(env_id):
     events = auv_gym.default_config(env_id)["events"]
-    assert all(section["enabled"] is False for section in events.values())
+    assert all(section["enabled"] is SPECS[env_id].realistic for section in events.values())  # on in -v2
     for name in events:
         with pytest.raises(ConfigError) as err:
             gym.make(env_id, events={name: {"time_range": [3.0, 1.0]}})
@@ -114,10 +114,10 @@ def test_off_by_default_and_bad_values_name_their_key(env_id):
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_events_change_the_trajectory_after_their_time(env_id, condition_on):
+def test_events_change_the_trajectory_after_their_time(env_id, condition_on, condition_off):
     cfg = condition_on(env_id, "events")
     env = gym.make(env_id, **cfg)
-    plain = gym.make(env_id, **{k: v for k, v in cfg.items() if k != "events"})
+    plain = gym.make(env_id, **{**cfg, **condition_off(env_id, "events")})
     a, _ = env.reset(seed=3)
     b, _ = plain.reset(seed=3)
     np.testing.assert_array_equal(a, b)  # nothing happens before the first event
@@ -125,3 +125,4 @@ def test_events_change_the_trajectory_after_their_time(env_id, condition_on):
     for _ in range(20):
         a, b = env.step(action)[0], plain.step(action)[0]
     assert not np.array_equal(a, b)
+

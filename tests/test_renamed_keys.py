@@ -72,11 +72,11 @@ def deprecations(record: pytest.WarningsRecorder, old: str) -> list[warnings.War
 
 def test_the_registry_knows_the_auv_rename():
     """The rename this test file was written for: AUVDepth's residual_mode is the ROV's action_mode."""
-    for env_id in ("AUVDepth-v0", "AUVDepth-v1"):
+    for env_id in ("AUVDepth-v0", "AUVDepth-v1", "AUVDepth-v2"):
         assert SPECS[env_id].renamed_keys == [("residual_mode", "action_mode")]
-    for env_id in ("ROVPositioning-v0", "ROVPositioning-v1", "AUVPitch-v0"):
+    for env_id in ("ROVPositioning-v0", "ROVPositioning-v1", "ROVPositioning-v2", "AUVPitch-v0"):
         assert SPECS[env_id].renamed_keys == []
-    assert len(RENAMED) == 4  # AUVDepth-v0/v1 x reference/gains
+    assert len(RENAMED) == 6  # AUVDepth-v0/v1/v2 x reference/gains
 
 
 @EVERY_RENAMED

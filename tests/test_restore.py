@@ -16,7 +16,7 @@ import pytest
 
 import auv_gym
 from auv_gym.errors import ConfigError, StateError
-from auv_gym.registry import ENV_IDS
+from auv_gym.registry import ENV_IDS, SPECS
 
 
 def _mid_episode(env_id: str, steps: int = 5, **config):
@@ -41,6 +41,8 @@ def test_a_saved_state_carries_its_format_version_and_restores(env_id):
     copy = pickle.loads(pickle.dumps(env))
     action = np.full(env.action_space.shape, -0.3, np.float32)
     np.testing.assert_array_equal(env.step(action)[0], copy.step(action)[0])
+    if SPECS[env_id].realistic:
+        return  # its processes are on: no state of an older format can hold them
     # Format 2 (before the sea) has the layout without it; 1 (before the sensors and
     # events) and 0 (no key) also lack those.
     state["format_version"] = 2

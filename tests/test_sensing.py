@@ -11,7 +11,7 @@ import pytest
 
 import auv_gym
 from auv_gym.errors import ConfigError
-from auv_gym.registry import ENV_IDS
+from auv_gym.registry import ENV_IDS, SPECS
 
 PITCH_SCALE = 0.5  # AUVPitch-v0's observation.pitch_scale: obs[2] = seen pitch / 0.5
 
@@ -68,7 +68,7 @@ def test_a_bias_is_constant_within_an_episode_and_drawn_anew_in_the_next():
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_off_by_default_and_bad_values_name_their_key(env_id):
     section = auv_gym.default_config(env_id)["sensing"]
-    assert section["enabled"] is False
+    assert section["enabled"] is SPECS[env_id].realistic  # on in -v2
     n = len(section["noise_std"])
     for key, bad in (("noise_std", -0.1), ("delay", 1.5), ("sample_period", 61.0)):
         with pytest.raises(ConfigError) as err:
@@ -77,11 +77,12 @@ def test_off_by_default_and_bad_values_name_their_key(env_id):
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_the_sensors_change_what_is_seen_and_the_info_keeps_the_true_state(env_id, condition_on):
+def test_the_sensors_change_what_is_seen_and_the_info_keeps_the_true_state(env_id, condition_on, condition_off):
     cfg = condition_on(env_id, "sensing")
     env = gym.make(env_id, **cfg)
-    plain = gym.make(env_id, **{k: v for k, v in cfg.items() if k != "sensing"})
+    plain = gym.make(env_id, **{**cfg, **condition_off(env_id, "sensing")})
     a, info_a = env.reset(seed=3)
     b, info_b = plain.reset(seed=3)
     assert not np.array_equal(a, b)  # the agent sees the measurements
     np.testing.assert_array_equal(info_a["state"], info_b["state"])  # the info, the true state
+

@@ -44,6 +44,8 @@ COMMANDS: tuple[Command, ...] = (
             "the table of learned runs scored against their base on the validation suite"),
     Command("conditions", "training.analysis.conditions",
             "classical controllers under each realistic condition (lag, sensing, events, sea) and all together"),
+    Command("condition_suites", "training.analysis.condition_suites",
+            "every classical controller on the v3 condition suites of a -v2 env: a table per condition"),
     Command("severity", "training.analysis.severity",
             "severity curves: J against each condition's strength, per classical controller"),
     Command("sweep", "training.distributed.sweep",

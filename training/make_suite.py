@@ -18,6 +18,7 @@ import numpy as np
 
 import auv_gym
 from auv_gym import registry
+from auv_gym.conditions import CONDITIONS, condition_config
 from auv_gym.suite import SUITE_FORMAT_VERSION, SUITES_DIR, cases_checksum
 from training import atomic
 
@@ -123,17 +124,68 @@ def make_suite(name: str, seed: int, n: int, with_paper: bool, env_id: str = "AU
     }
 
 
+# The transient suite: the nominal condition started as far from the reference as the
+# v2 suites are (the -v1 benchmark's initial ranges), reported apart.
+_TRANSIENT_INITIAL = {"AUVDepth-v2": {"depth_offset_range": 3.0},
+                      "ROVPositioning-v2": {"pose_range": [0.5, 0.5, 0.5, 0.3]}}
+
+
+def make_condition_suite(name: str, seed: int, n: int, env_id: str, transient: bool = False) -> dict[str, Any]:
+    """``n`` cases per v3 condition of ``env_id`` (a -v2 env), each tagged with its
+    condition and pinning every process on or off (:mod:`auv_gym.conditions`; the process
+    parameters are the env's defaults, which its version pins, and the realizations come
+    from the case's seed); ``transient``: ``n`` nominal cases from the large initial
+    offsets instead."""
+    scenario = registry.spec(env_id).default_scenario
+    cfg = auv_gym.default_config(env_id, scenario)
+    if transient:
+        cfg["initial"].update(_TRANSIENT_INITIAL[env_id])
+    rng = np.random.default_rng(seed)
+    conditions = ("transient",) if transient else tuple(CONDITIONS)
+    cases = []
+    for c, condition in enumerate(conditions):
+        flags = condition_config(env_id, "nominal" if transient else condition)
+        for k in range(n):
+            case_seed = seed + 1 + c * n + k
+            case_id = f"{name}-{condition}-{k:03d}"
+            if env_id.startswith("ROVPositioning"):
+                extra = {"initial": dict(_TRANSIENT_INITIAL[env_id])} if transient else {}
+                case = {"id": case_id, "scenario": scenario, "seed": case_seed, "config": {**extra, **flags}}
+            else:
+                case = draw_case(rng, cfg, case_id, case_seed)
+                case = {**case, "scenario": scenario, "config": {**case["config"], **flags}}
+            cases.append({**case, "tags": [condition]})
+    what = "nominal cases from the large initial offsets" if transient else f"cases per condition ({', '.join(conditions)})"
+    return {
+        "format_version": SUITE_FORMAT_VERSION,
+        "name": name,
+        "version": _version(name),
+        "env_id": env_id,
+        "description": f"{n} {what} of {env_id}'s {scenario} scenario, seeds from {seed + 1}; "
+        f"`{name}:CONDITION` selects one condition",
+        "generator": f"python -m training.make_suite --env {env_id} --name {name} --seed {seed} --cases {n}"
+        + (" --transient" if transient else ""),
+        "checksum": cases_checksum(cases),
+        "cases": cases,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m training.make_suite", description=__doc__)
     p.add_argument("--env", default="AUVDepth-v0",
-                   choices=["AUVDepth-v0", "ROVPositioning-v0", "AUVDepth-v1", "ROVPositioning-v1"])
+                   choices=["AUVDepth-v0", "ROVPositioning-v0", "AUVDepth-v1", "ROVPositioning-v1", *_TRANSIENT_INITIAL],
+                   help="a -v2 env makes a v3 condition suite: --cases per condition, each tagged")
     p.add_argument("--name", required=True)
     p.add_argument("--seed", type=int, required=True)
     p.add_argument("--cases", type=int, default=40)
     p.add_argument("--no-paper", action="store_true", help="leave the paper cases out")
+    p.add_argument("--transient", action="store_true",
+                   help="-v2 envs: the nominal condition from the large initial offsets (the transient suite)")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
-    if args.env.startswith("ROVPositioning"):
+    if args.env in _TRANSIENT_INITIAL:
+        suite = make_condition_suite(args.name, args.seed, args.cases, args.env, args.transient)
+    elif args.env.startswith("ROVPositioning"):
         suite = make_rov_suite(args.name, args.seed, args.cases, args.env, not args.no_paper)
     else:
         suite = make_suite(args.name, args.seed, args.cases, not args.no_paper, args.env)

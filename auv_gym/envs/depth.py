@@ -239,6 +239,18 @@ class AUVDepthEnv(NativeSingleEnv):
     perfect model knowledge and is never a baseline. ``controller.kp`` and ``kv`` take one
     number or one per DOF [surge, heave, pitch].
 
+    ## Realistic scenario
+
+    ``scenario="realistic"`` (the default of ``AUVDepth-v2``) is ``benchmark`` with every
+    process on at its defaults: a 1 s lag on each generalized force
+    (``actuator_dynamics``), noisy, biased, delayed and held measurements
+    (``sensing``), a payload change (``events.payload``), waves and a current (``sea``);
+    the ``tracking-v2`` objective (pitch charged and bounded at 0.5 rad) and a start
+    within 0.3 m of the reference, so that the score measures tracking under the
+    conditions, not a saturated approach. The v3 suites (``depth-val-v3``,
+    ``depth-test-v3``) pin each condition alone and all together; the large-offset
+    start is ``depth-test-v3-transient``.
+
     ## Version History
 
     - v1: the fair benchmark: the ``benchmark`` scenario (shared actuator limits,

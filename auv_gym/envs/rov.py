@@ -139,6 +139,17 @@ class ROVPositioningEnv(NativeSingleEnv):
     ``envelope.max_position_error`` + pi. ``base_controller`` also takes
     ``"smc-tuned"`` / ``"afsmc-tuned"`` (lambda, eta, phi tuned on ``rov-val-v2``).
 
+    ## Realistic scenario
+
+    ``scenario="realistic"`` (the default of ``ROVPositioning-v2``) is ``benchmark``
+    with every process on at its defaults: a 0.05 s lag per thruster
+    (``actuator_dynamics``), noisy, biased, delayed and held measurements
+    (``sensing``), a payload change and a thruster fault (``events``) and a current
+    (``sea.current``); the ``tracking-v2`` objective and a start within 0.2 m and 0.1
+    rad of the path's origin. The v3 suites (``rov-val-v3``, ``rov-test-v3``) pin each
+    condition alone and all together; the large-offset start is
+    ``rov-test-v3-transient``.
+
     ## Version History
 
     - v1: the fair benchmark (``benchmark`` scenario, ``tracking-v1`` reward, anti-windup,

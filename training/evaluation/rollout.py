@@ -202,6 +202,7 @@ def case_metrics(trace: Trace) -> dict[str, float]:
         "iae_attitude": iae_attitude,
         "max_attitude": max_attitude,
         "attitude_cost": attitude_cost,
+        "attitude_violation": float(not attitude_ok),
         "terminated": float(terminated),
     }
 

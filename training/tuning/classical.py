@@ -49,7 +49,7 @@ def suite_scores(suite: Suite, controller: str, overrides: dict[str, Any], cases
         rows.append(case_metrics(run_case(policy, case, suite.env_id)))
         if report is not None:
             report(k, float(np.mean([r["iae"] + r["iae_yaw"] + r["attitude_cost"] for r in rows])))
-    metrics = ("iae", "iae_yaw", "total_variation", "success", "terminated", "attitude_cost")
+    metrics = ("iae", "iae_yaw", "total_variation", "success", "terminated", "attitude_cost", "attitude_violation")
     mean = {m: float(np.mean([r[m] for r in rows])) for m in metrics}
     mean["objective"] = mean["iae"] + mean["iae_yaw"] + mean.pop("attitude_cost")
     return mean
@@ -79,11 +79,13 @@ def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | 
         trial.set_user_attr("scores", scores)
         trial.set_user_attr("overrides", overrides)
         # Feasible: no more TV, no more terminations and no lower success than the paper
-        # gains (a terminated episode would otherwise look good: its IAE stops early).
+        # gains (a terminated episode would otherwise look good: its IAE stops early), and
+        # under tracking-v2 no case past the attitude limit, whatever the paper gains do.
         excess = {
             "tv_excess": scores["total_variation"] - tv_budget * reference["total_variation"],
             "terminated_excess": scores["terminated"] - reference["terminated"],
             "success_deficit": reference["success"] - scores["success"],
+            "attitude_excess": scores["attitude_violation"],
         }
         for key, value in excess.items():
             trial.set_user_attr(key, value)
@@ -114,7 +116,7 @@ def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | 
 def best_feasible(study: Any) -> Any | None:
     import optuna
 
-    keys = ("tv_excess", "terminated_excess", "success_deficit")
+    keys = ("tv_excess", "terminated_excess", "success_deficit", "attitude_excess")
     feasible = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE
                 and all(t.user_attrs.get(k, 1.0) <= 0.0 for k in keys)]
     return min(feasible, key=lambda t: t.value) if feasible else None
@@ -131,7 +133,8 @@ def write_preset(env_id: str, controller: str, trial: Any, reference: dict[str, 
             "suite": suite.name,
             "suite_checksum": suite.checksum,
             "env_id": env_id,
-            "objective": "mean IAE (+ yaw IAE) subject to mean TV, terminations and success no worse than the paper gains'",
+            "objective": "mean IAE (+ yaw IAE, + weighted attitude IAE under tracking-v2) subject to mean TV, "
+                         "terminations and success no worse than the paper gains', and no case past the attitude limit",
             "trials": trials,
             "seed": seed,
             "date": datetime.date.today().isoformat(),
@@ -141,8 +144,8 @@ def write_preset(env_id: str, controller: str, trial: Any, reference: dict[str, 
                        f"--suite {suite.name} --trials {trials} --seed {seed} --write",
         },
     }
-    family = registry.spec(env_id).core
-    data.setdefault(family, {})[f"{controller}-tuned"] = entry
+    spec = registry.spec(env_id)
+    data.setdefault(spec.core, {})[f"{controller}{spec.preset_suffix}"] = entry
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic.write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
     return entry
@@ -209,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(best.user_attrs["overrides"]))
     if args.write:
         write_preset(args.env, args.controller, best, reference, suite, args.trials, args.seed, args.presets)
-        print(f"wrote {args.controller}-tuned to {args.presets}")
+        print(f"wrote {args.controller}{registry.spec(args.env).preset_suffix} to {args.presets}")
     return 0
 
 

@@ -32,7 +32,16 @@ pub enum Scenario {
     /// actuator limits for every command (`BENCHMARK_LIMITS`), the agent's action and
     /// residual spanning them, and the tracking-v1 reward.
     Benchmark,
+    /// Realistic conditions (the default of `AUVDepth-v2`): `benchmark` with every
+    /// process on at its defaults (actuator lag, sensing, a payload change, waves and a
+    /// current), the tracking-v2 reward (pitch scored and bounded), and a start within
+    /// `REALISTIC_DEPTH_OFFSET` of the reference, so that the score measures tracking
+    /// under the conditions rather than a saturated approach.
+    Realistic,
 }
+
+/// Half-width of the initial depth offset of the `realistic` scenario [m].
+pub const REALISTIC_DEPTH_OFFSET: f64 = 0.3;
 
 /// Actuator limits of the benchmark [N, N, N m]: the paper-gain controllers still
 /// succeed on every validation case under them and saturate in large depth transients.
@@ -413,6 +422,7 @@ impl TaskConfig for DepthConfig {
         ("paper", Scenario::Paper),
         ("randomized", Scenario::Randomized),
         ("benchmark", Scenario::Benchmark),
+        ("realistic", Scenario::Realistic),
     ];
 
     fn preset(scenario: Scenario) -> Self {
@@ -490,7 +500,7 @@ impl DepthConfig {
                 }
                 cfg.reference.profile = ReferenceProfile::Constant;
             }
-            Scenario::Randomized | Scenario::Benchmark => {
+            Scenario::Randomized | Scenario::Benchmark | Scenario::Realistic => {
                 cfg.uncertainty.randomize = true;
                 cfg.dead_zone.randomize = true;
                 cfg.disturbance.kind = DisturbanceKind::GaussMarkov;
@@ -498,13 +508,22 @@ impl DepthConfig {
                 cfg.initial.randomize = true;
             }
         }
-        if scenario == Scenario::Benchmark {
+        if matches!(scenario, Scenario::Benchmark | Scenario::Realistic) {
             cfg.saturation.enabled = true;
             cfg.saturation.limit = BENCHMARK_LIMITS;
             cfg.action.scale = BENCHMARK_LIMITS;
             // Full authority: base plus residual may reach any command within the limits.
             cfg.residual.force_scale = BENCHMARK_LIMITS;
             cfg.reward.kind = RewardKind::TrackingV1;
+        }
+        if scenario == Scenario::Realistic {
+            cfg.actuator_dynamics.enabled = true;
+            cfg.sensing.enabled = true;
+            cfg.events.payload.enabled = true;
+            cfg.sea.waves.enabled = true;
+            cfg.sea.current.enabled = true;
+            cfg.initial.depth_offset_range = REALISTIC_DEPTH_OFFSET;
+            cfg.reward.kind = RewardKind::TrackingV2;
         }
         cfg
     }
@@ -638,6 +657,24 @@ fn reword(err: CoreError, what: &str) -> CoreError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn realistic_is_the_benchmark_with_every_process_on_and_a_near_start() {
+        let (bench, real) = (
+            DepthConfig::preset(Scenario::Benchmark),
+            DepthConfig::preset(Scenario::Realistic),
+        );
+        assert!(!bench.actuator_dynamics.enabled && !bench.sensing.enabled && !bench.sea.waves.enabled);
+        assert!(real.actuator_dynamics.enabled && real.sensing.enabled && real.events.payload.enabled);
+        assert!(real.sea.waves.enabled && real.sea.current.enabled);
+        assert_eq!(real.reward.kind, RewardKind::TrackingV2);
+        assert_eq!(real.initial.depth_offset_range, REALISTIC_DEPTH_OFFSET);
+        assert_eq!(
+            (real.saturation.limit, real.action.scale),
+            (bench.saturation.limit, bench.action.scale)
+        );
+        real.validate().unwrap();
+    }
 
     #[test]
     fn overrides_reach_nested_parameters() {

@@ -35,7 +35,15 @@ pub enum Scenario {
     /// thruster command limited to `BENCHMARK_COMMAND_LIMIT`, the agent's action and
     /// residual spanning the limits, and the tracking-v1 reward.
     Benchmark,
+    /// Realistic conditions (the default of `ROVPositioning-v2`): `benchmark` with every
+    /// process on at its defaults (thruster lag, sensing, a payload change, a thruster
+    /// fault and a current), the tracking-v2 reward, and a start within
+    /// `REALISTIC_POSE_RANGE` of the path's origin.
+    Realistic,
 }
+
+/// Half-widths of the initial pose offset of the `realistic` scenario [m, m, m, rad].
+pub const REALISTIC_POSE_RANGE: [f64; 4] = [0.2, 0.2, 0.2, 0.1];
 
 /// Thruster command limit of the benchmark [units of Omega|Omega|]: AFSMC saturates in
 /// large transients and still succeeds on every case.
@@ -149,6 +157,7 @@ impl TaskConfig for RovConfig {
         ("case2", Scenario::Case2),
         ("randomized", Scenario::Randomized),
         ("benchmark", Scenario::Benchmark),
+        ("realistic", Scenario::Realistic),
     ];
 
     fn preset(scenario: Scenario) -> Self {
@@ -220,7 +229,7 @@ impl RovConfig {
                 cfg.reference.kind = RovReferenceKind::Waypoints;
                 cfg.episode_time = 180.0;
             }
-            Scenario::Randomized | Scenario::Benchmark => {
+            Scenario::Randomized | Scenario::Benchmark | Scenario::Realistic => {
                 cfg.episode_time = 30.0;
                 cfg.reference.kind = RovReferenceKind::Waypoints;
                 cfg.reference.randomize = true;
@@ -233,7 +242,7 @@ impl RovConfig {
                 cfg.initial.randomize = true;
             }
         }
-        if scenario == Scenario::Benchmark {
+        if matches!(scenario, Scenario::Benchmark | Scenario::Realistic) {
             cfg.thrusters.saturate = true;
             cfg.thrusters.command_limit = BENCHMARK_COMMAND_LIMIT;
             cfg.action.force_scale = BENCHMARK_FORCE_RANGE;
@@ -241,6 +250,15 @@ impl RovConfig {
             cfg.residual.force_scale = BENCHMARK_FORCE_RANGE;
             cfg.residual.thruster_scale = BENCHMARK_COMMAND_LIMIT;
             cfg.reward.kind = RewardKind::TrackingV1;
+        }
+        if scenario == Scenario::Realistic {
+            cfg.actuator_dynamics.enabled = true;
+            cfg.sensing.enabled = true;
+            cfg.events.payload.enabled = true;
+            cfg.events.thruster_fault.enabled = true;
+            cfg.sea.current.enabled = true;
+            cfg.initial.pose_range = REALISTIC_POSE_RANGE;
+            cfg.reward.kind = RewardKind::TrackingV2;
         }
         cfg
     }
@@ -303,6 +321,21 @@ pub fn resolve_config(scenario: &str, overrides: &str) -> CoreResult<RovConfig> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn realistic_is_the_benchmark_with_every_process_on_and_a_near_start() {
+        let (bench, real) = (
+            RovConfig::preset(Scenario::Benchmark),
+            RovConfig::preset(Scenario::Realistic),
+        );
+        assert!(!bench.actuator_dynamics.enabled && !bench.sensing.enabled && !bench.sea.current.enabled);
+        assert!(real.actuator_dynamics.enabled && real.sensing.enabled && real.sea.current.enabled);
+        assert!(real.events.payload.enabled && real.events.thruster_fault.enabled);
+        assert_eq!(real.reward.kind, RewardKind::TrackingV2);
+        assert_eq!(real.initial.pose_range, REALISTIC_POSE_RANGE);
+        assert_eq!(real.thrusters.command_limit, bench.thrusters.command_limit);
+        real.validate().unwrap();
+    }
     use crate::processes::pose_reference::Blend;
 
     #[test]
