@@ -148,6 +148,9 @@ PAPER_A_CONTROLLERS = ("ct", "ct-aftc", "ct-dzc", "ct-aftc-dzc")
 """Paper A's Examples 1-4, in order."""
 
 PAPER_B_CONTROLLERS = ("smc", "afsmc")
+PID = "pid"
+"""Not the papers': a PID per DOF with a filtered derivative and anti-windup (the -v2
+envs list it; ``base_controller="pid"`` works on every version of the task)."""
 """Paper B's boundary-layer sliding-mode controller and its adaptive fuzzy version."""
 
 REALISTIC_SUFFIX = "-realistic-tuned"
@@ -211,9 +214,11 @@ SPECS |= {
     spec.id: spec
     for spec in (
         replace(SPECS["AUVDepth-v1"], id="AUVDepth-v2", suites={"val": "depth-val-v3", "test": "depth-test-v3"},
-                controllers=SPECS["AUVDepth-v1"].controllers + tuned_presets("Depth", realistic=True), **_V2),
+                controllers=(*SPECS["AUVDepth-v1"].controllers, PID, *tuned_presets("Depth", realistic=True)),
+                **_V2),
         replace(SPECS["ROVPositioning-v1"], id="ROVPositioning-v2", suites={"val": "rov-val-v3", "test": "rov-test-v3"},
-                controllers=SPECS["ROVPositioning-v1"].controllers + tuned_presets("Rov", realistic=True), **_V2),
+                controllers=(*SPECS["ROVPositioning-v1"].controllers, PID, *tuned_presets("Rov", realistic=True)),
+                **_V2),
     )
 }
 

@@ -116,10 +116,10 @@ def test_base_controller_terms_add_up():
 
 def test_unknown_controller_is_a_config_error():
     with pytest.raises(ConfigError) as err:
-        gymnasium.make("AUVDepth-v0", base_controller="pid")
+        gymnasium.make("AUVDepth-v0", base_controller="lqr")
     assert err.value.field == "base_controller"
     with pytest.raises(ConfigError):
-        BaseControllerPolicy("pid")
+        BaseControllerPolicy("lqr")
 
 
 def test_controller_period_must_be_whole_physics_steps():

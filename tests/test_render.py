@@ -208,8 +208,8 @@ def test_training_video_rejects_an_unknown_case_or_policy(tmp_path, capsys):
         main(["--case", "no-such-case", "--policy", "ct", "--out", str(tmp_path / "x.mp4")])
     assert "no case 'no-such-case'" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        main(["--policy", "pid", "--out", str(tmp_path / "x.mp4")])
-    assert "unknown controller 'pid'" in capsys.readouterr().err
+        main(["--policy", "lqr", "--out", str(tmp_path / "x.mp4")])
+    assert "unknown controller 'lqr'" in capsys.readouterr().err
 
 
 def test_paper_a_video(tmp_path, video_libs):

@@ -568,7 +568,7 @@ def test_base_controller_policy_infers_the_rov_env():
     assert env.action_space.shape == (8,) and env.unwrapped.config["base_controller"] == "afsmc"
     env.close()
     with pytest.raises(ConfigError) as err:
-        BaseControllerPolicy("pid", env_id=ENV_ID)
+        BaseControllerPolicy("lqr", env_id=ENV_ID)
     assert err.value.field == "base_controller"
     with pytest.raises(ConfigError):
         BaseControllerPolicy("ct", env_id=ENV_ID)  # a Paper A controller on the ROV
@@ -751,7 +751,7 @@ def test_scenario_names_are_the_rovs_own_and_case_sensitive():
 
 
 def test_simulate_rov_bad_arguments():
-    for name in ("pid", "ct", "none"):
+    for name in ("lqr", "ct", "none"):
         with pytest.raises(ConfigError) as exc_info:
             simulate_rov(name)
         assert exc_info.value.field == "base_controller"

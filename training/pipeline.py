@@ -4,7 +4,10 @@ classical controllers on the test suites and write the reports.
 ``--study fair`` (the default, the README's main command) is the fair benchmark: the
 v1 envs, shared actuator limits, the best learned variant of each env (chosen on the
 validation suites, RESULTS.md) against every classical controller, the tuned presets
-and the oracle, on the v2 test suites (``compare_fair/``, ``compare_fair_rov/``).
+and the oracle, on the v2 test suites (``compare_fair/``, ``compare_fair_rov/``), then
+every classical controller on the v3 condition suites of the -v2 envs
+(``conditions_v3/``, ``training.condition_suites``; the quick budget takes the first 8
+cases of each condition).
 ``--study v0`` is the first version's study (residual PPO over ct-aftc-dzc and PPO
 from scratch on AUVDepth-v0, ``compare/``; Paper B's controllers on rov-test-v1,
 ``compare_rov/``), kept so its numbers stay reproducible.
@@ -69,6 +72,9 @@ FAIR = (
     Variant("rov-ppo-gains", "PPO gains (afsmc-tuned)", "ROVPositioning-v1", base="afsmc-tuned", mode="gains"),
 )
 STUDIES = {"v0": (V0, V0_BUDGETS), "fair": (FAIR, FAIR_BUDGETS)}
+CONDITION_CASES = {"smoke": 1, "quick": 8, "full": None}
+"""The fair study's v3 part (``training.condition_suites`` on each -v2 env): cases per
+condition of each suite (None: every case)."""
 
 
 def _train(task: tuple[str, Variant, int, int, int, int]) -> str:
@@ -132,6 +138,14 @@ def run(out: Path, study: str, budget: str, seeds: list[int], jobs: int, limit: 
         compare.main(["--suite", spec.suites["test"], "--out", str(out / folder),
                       *(a for s in specs for a in ("--policy", s)), *extra])
         reports.append(out / folder / "report.md")
+    # The v3 study: every classical controller on each -v2 env's condition suites.
+    from training.analysis import condition_suites
+
+    cases = CONDITION_CASES[budget] if limit is None else min(limit, CONDITION_CASES[budget] or limit)
+    for env_id in (e for e, s in registry.SPECS.items() if s.realistic):
+        report = out / "conditions_v3" / f"{env_id}.md"
+        condition_suites.main(["--env", env_id, "--out", str(report), *(["--quick", str(cases)] if cases else [])])
+        reports.append(report)
     return reports
 
 

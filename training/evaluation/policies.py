@@ -39,6 +39,9 @@ class Policy:
     oracle: bool = False
     """Knows the true plant: shown for headroom, never a baseline."""
 
+    def bind(self, action_space: Any) -> None:
+        """Called with the case env's action space before each episode."""
+
     def start(self) -> None:
         """Called at the start of every episode."""
 
@@ -56,6 +59,10 @@ class ClassicalPolicy(Policy):
         super().__init__(label=label or name, env_kwargs={**overrides, "base_controller": name}, classical=True,
                          oracle=owner.is_oracle(name))
         self.dim = next(iter(owner.residual_variants.values())).length
+
+    def bind(self, action_space: Any) -> None:
+        # A controller of several vehicles (the PID) learns its action length from the case env.
+        self.dim = action_space.shape[0]
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         return np.zeros(self.dim, dtype=np.float32)

@@ -73,6 +73,7 @@ def run_case(policy: Policy, case: Case, env_id: str) -> Trace:
     """One episode of ``policy`` on ``case`` (the same episode for every policy)."""
     env = case.make_env(env_id, **policy.env_kwargs)
     obs, info = env.reset(seed=case.seed)
+    policy.bind(env.action_space)
     policy.start()
     rows: dict[str, list[Any]] = {k: [] for k in ("time", "value", "ref", "err", "yaw", "att", "tau", "tv", "band",
                                                   "reward")}

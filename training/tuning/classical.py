@@ -32,7 +32,7 @@ from auv_gym.suite import Suite, load_suite
 from training import atomic
 from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
-from training.tuning.spaces import SPACES
+from training.tuning.spaces import space_of
 
 PRESETS_FILE = Path(__file__).resolve().parents[2] / "rust" / "auv-core" / "presets" / "tuned.json"
 """The presets file the core compiles in (the repository's, beside ``training/``)."""
@@ -65,7 +65,7 @@ def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | 
     if controller not in env.controllers and controller != env.oracle:
         raise SystemExit(f"{controller!r} is not a controller of {suite.env_id}")
     reference = suite_scores(suite, controller, {}, cases)
-    space = SPACES[controller](controller)
+    space = space_of(controller, suite.env_id)
 
     def objective(trial: optuna.Trial) -> float:
         overrides = space(trial)
@@ -80,12 +80,14 @@ def tune(suite: Suite, controller: str, trials: int, seed: int, storage: Path | 
         trial.set_user_attr("overrides", overrides)
         # Feasible: no more TV, no more terminations and no lower success than the paper
         # gains (a terminated episode would otherwise look good: its IAE stops early), and
-        # under tracking-v2 no case past the attitude limit, whatever the paper gains do.
+        # under tracking-v2 no more cases past the attitude limit. (No case past it at all
+        # is out of reach where the pooled v3 suites' actuation and all conditions defeat
+        # every gain tried: 8 of 48 cases at best for ct-aftc-dzc.)
         excess = {
             "tv_excess": scores["total_variation"] - tv_budget * reference["total_variation"],
             "terminated_excess": scores["terminated"] - reference["terminated"],
             "success_deficit": reference["success"] - scores["success"],
-            "attitude_excess": scores["attitude_violation"],
+            "attitude_excess": scores["attitude_violation"] - reference["attitude_violation"],
         }
         for key, value in excess.items():
             trial.set_user_attr(key, value)
@@ -134,7 +136,7 @@ def write_preset(env_id: str, controller: str, trial: Any, reference: dict[str, 
             "suite_checksum": suite.checksum,
             "env_id": env_id,
             "objective": "mean IAE (+ yaw IAE, + weighted attitude IAE under tracking-v2) subject to mean TV, "
-                         "terminations and success no worse than the paper gains', and no case past the attitude limit",
+                         "terminations, success and cases past the attitude limit no worse than the paper gains'",
             "trials": trials,
             "seed": seed,
             "date": datetime.date.today().isoformat(),

@@ -113,6 +113,33 @@ def paper_b_space(controller: str) -> Space:
     return space
 
 
+def _pid_auv(trial: Any) -> dict[str, Any]:
+    dofs = ("surge", "heave", "pitch")
+    return {"kp": _per_dof(trial, "kp", 0.1, 100.0, dofs), "kv": _per_dof(trial, "kv", 0.1, 40.0, dofs),
+            "pid": {"ki": _per_dof(trial, "ki", 0.01, 50.0, dofs),
+                    "derivative_filter": trial.suggest_float("derivative_filter", 0.01, 1.0, log=True)}}
+
+
+def _pid_rov(trial: Any) -> dict[str, Any]:
+    def pair(name: str, low: float, high: float) -> list[float]:
+        xyz = trial.suggest_float(f"{name}_xyz", low, high, log=True)
+        yaw = trial.suggest_float(f"{name}_yaw", low, high, log=True)
+        return [xyz, xyz, xyz, yaw]
+
+    return {"pid": {"kp": pair("kp", 0.05, 20.0), "ki": pair("ki", 0.001, 5.0), "kv": pair("kv", 0.1, 20.0),
+                    "derivative_filter": trial.suggest_float("derivative_filter", 0.01, 1.0, log=True)}}
+
+
+def space_of(controller: str, env_id: str) -> Space:
+    """The search space of ``controller``'s gains on ``env_id``. The PID's depends on the
+    vehicle: the AUV's kp, kv (1/s^2, 1/s) and ``pid.ki`` (1/s^3) per [surge, heave,
+    pitch]; the ROV's ``pid`` section, one value for the three translations and one for
+    yaw (as the sliding-mode spaces); both with the derivative filter."""
+    if controller == registry.PID:
+        return _pid_rov if registry.spec(env_id).core == "Rov" else _pid_auv
+    return SPACES[controller](controller)
+
+
 SPACES: dict[str, Callable[[str], Space]] = {
     **{name: paper_a_space for name in (*registry.PAPER_A_CONTROLLERS, "oracle")},
     **{name: paper_b_space for name in registry.PAPER_B_CONTROLLERS},

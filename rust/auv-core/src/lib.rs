@@ -11,6 +11,7 @@
 //! Nothing here knows about Python.
 
 pub mod config;
+pub mod control;
 pub mod error;
 pub mod integrate;
 pub mod policy;

@@ -102,8 +102,10 @@ impl Task for DepthTask {
     }
 
     fn lane_kernel(cfg: &DepthConfig) -> Option<&'static str> {
-        // The lanes run neither sensors, events nor the sea; such loops run the scalar path.
-        (!(cfg.sensing.enabled || cfg.events.any() || cfg.sea.any())).then_some("remus")
+        // The lanes run neither sensors, events, the sea nor the PID; such loops run the
+        // scalar path.
+        let lanes = PaperAController::runs_on_lanes(cfg.base_controller);
+        (lanes && !(cfg.sensing.enabled || cfg.events.any() || cfg.sea.any())).then_some("remus")
     }
 
     fn substeps_lanes(

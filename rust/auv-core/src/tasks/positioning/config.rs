@@ -284,6 +284,12 @@ impl RovConfig {
                 "\"gains\" schedules a base controller's gains: set base_controller",
             ));
         }
+        if self.action_mode == ActionMode::Gains && self.base_controller == RovBaseController::Pid {
+            return Err(CoreError::config(
+                "action_mode",
+                "\"gains\" schedules the sliding-mode controllers' lambda and switching gain; the PID has neither",
+            ));
+        }
         self.validate_initial()
     }
 
@@ -370,7 +376,7 @@ mod tests {
         assert!(matches!(err, CoreError::Config { ref field, .. } if field == "plant.mass[3]"));
         let err = resolve_config("case1", r#"{"controller": {"lamda": 1}}"#).unwrap_err();
         assert!(matches!(err, CoreError::UnknownKey { ref field, .. } if field == "controller.lamda"));
-        let err = resolve_config("case1", r#"{"base_controller": "pid"}"#).unwrap_err();
+        let err = resolve_config("case1", r#"{"base_controller": "lqr"}"#).unwrap_err();
         assert!(
             matches!(err, CoreError::Config { ref field, .. } if field == "base_controller"),
             "{err:?}"

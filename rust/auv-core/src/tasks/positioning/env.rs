@@ -102,8 +102,10 @@ impl Task for RovTask {
     }
 
     fn lane_kernel(cfg: &RovConfig) -> Option<&'static str> {
-        // The lanes run neither sensors, events nor the sea; such loops run the scalar path.
-        (!(cfg.sensing.enabled || cfg.events.any() || cfg.sea.any())).then_some("rov")
+        // The lanes run neither sensors, events, the sea nor the PID; such loops run the
+        // scalar path.
+        let lanes = crate::vehicles::rov::control::RovController::runs_on_lanes(cfg.base_controller);
+        (lanes && !(cfg.sensing.enabled || cfg.events.any() || cfg.sea.any())).then_some("rov")
     }
 
     fn substeps_lanes(

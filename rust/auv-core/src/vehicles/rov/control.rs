@@ -7,9 +7,11 @@ use serde::{Deserialize, Serialize};
 use super::fuzzy::{check_centers, AdaptiveTsk, MAX_SETS};
 use super::model::{RovCoefficients, RovState};
 use super::params::RovParams;
+use super::pid::{self, RovPidConfig};
 pub use super::sliding::RovControlTerms;
 use super::sliding::{update, SlidingConstants, SlidingInputs};
 use crate::config::{check_non_negative, check_positive};
+use crate::control::pid::PidLaw;
 use crate::error::{CoreError, CoreResult};
 use crate::processes::pose_reference::RovRefPoint;
 use crate::sim::real::One;
@@ -24,6 +26,9 @@ pub enum RovBaseController {
     Smc,
     /// Adaptive fuzzy sliding mode (Eqs. 10, 11, 14-16).
     Afsmc,
+    /// Not Paper B's: a PID per DOF with a filtered derivative and anti-windup (`pid.rs`),
+    /// the controller most vehicles fly.
+    Pid,
 }
 
 impl RovBaseController {
@@ -33,6 +38,7 @@ impl RovBaseController {
             RovBaseController::None => "none",
             RovBaseController::Smc => "smc",
             RovBaseController::Afsmc => "afsmc",
+            RovBaseController::Pid => "pid",
         }
     }
 }
@@ -72,6 +78,8 @@ pub struct RovControllerConfig {
     /// previous physics step (conditional integration). Acts only with
     /// `thrusters.saturate`; Paper B's cases have no limit. Default true.
     pub anti_windup: bool,
+    /// The PID's gains (`base_controller = "pid"` only).
+    pub pid: RovPidConfig,
 }
 
 impl Default for RovControllerConfig {
@@ -91,6 +99,7 @@ impl Default for RovControllerConfig {
             period: 0.002,
             wrap_yaw: true,
             anti_windup: true,
+            pid: RovPidConfig::default(),
         }
     }
 }
@@ -130,7 +139,7 @@ impl RovControllerConfig {
                 ),
             ));
         }
-        Ok(())
+        self.pid.validate(&format!("{prefix}pid."))
     }
 
     /// Physics steps per controller update.
@@ -173,19 +182,27 @@ pub struct RovController {
     pub(super) anti_windup: bool,
     /// DOFs (inertial x, y, z, psi) whose thrusters saturated at the latest physics step.
     pub(super) saturated: [bool; 4],
+    /// The PID's gains and state (`RovBaseController::Pid` only; a state saved before
+    /// it has none).
+    #[serde(default)]
+    pub(super) pid: Option<(RovPidConfig, PidLaw<4>)>,
 }
 
 impl RovController {
     /// The fields that change during an episode (paths in its JSON form); with
     /// `scheduled` (the gains mode) the scheduled slopes and switching factors too.
     pub fn evolving(scheduled: bool) -> Vec<String> {
-        let adaptive = ["fuzzy/#/d_hat", "fuzzy/#/psi", "saturated"];
+        let pid = PidLaw::<4>::EVOLVING.map(|p| p.replacen("pid/", "pid/1/", 1));
+        let adaptive = ["fuzzy/#/d_hat", "fuzzy/#/psi", "saturated"]
+            .map(String::from)
+            .into_iter()
+            .chain(pid);
         let gains = if scheduled {
             &["lambda", "switching_scale"][..]
         } else {
             &[]
         };
-        adaptive.iter().chain(gains).map(|p| p.to_string()).collect()
+        adaptive.chain(gains.iter().map(|p| p.to_string())).collect()
     }
 
     /// Builds `kind` around the nominal parameters. `kind` must not be `None`.
@@ -215,6 +232,7 @@ impl RovController {
             fuzzy,
             anti_windup: cfg.anti_windup,
             saturated: [false; 4],
+            pid: (kind == RovBaseController::Pid).then(|| (cfg.pid.clone(), cfg.pid.law())),
         })
     }
 
@@ -250,6 +268,9 @@ impl RovController {
         if let Some(f) = self.fuzzy.as_mut() {
             f.iter_mut().for_each(AdaptiveTsk::reset);
         }
+        if let Some((_, law)) = self.pid.as_mut() {
+            law.reset();
+        }
     }
 
     /// The fuzzy rule outputs D_hat_i per DOF (`None` for the SMC).
@@ -261,6 +282,23 @@ impl RovController {
 
     /// tau_bar for `state` tracking `r`; advances the adaptive laws by one period.
     pub fn compute(&mut self, state: &RovState, r: &RovRefPoint) -> RovControlTerms {
+        if let Some((cfg, law)) = self.pid.as_mut() {
+            let frozen = std::array::from_fn(|i| self.anti_windup && self.saturated[i]);
+            let pose = [state[0], state[1], state[2], state[3]];
+            let total = pid::command(
+                law,
+                cfg,
+                (&pose, &r.pose),
+                (&self.est.mass, self.wrap_yaw),
+                self.dt,
+                frozen,
+            );
+            return RovControlTerms {
+                total,
+                model: total,
+                ..RovControlTerms::default()
+            };
+        }
         let (c, x) = (self.constants(), self.inputs(state, r));
         let sets = self
             .fuzzy
@@ -272,6 +310,11 @@ impl RovController {
             // Only a hand-edited state has more sets than the configuration allows.
             update(One, &c, self.fuzzy.as_mut(), &x, true, &mut vec![0.0; sets])
         }
+    }
+
+    /// Whether the lanes can run this controller (the PID runs on the scalar path only).
+    pub fn runs_on_lanes(kind: RovBaseController) -> bool {
+        kind != RovBaseController::Pid
     }
 
     /// What an update reads of this controller besides its TSK compensators and gains.

@@ -10,6 +10,7 @@ pub mod fuzzy;
 pub mod lanes;
 pub mod model;
 pub mod params;
+pub mod pid;
 pub mod plant;
 pub mod sea;
 pub mod sensors;

@@ -6,6 +6,7 @@ pub mod fuzzy;
 pub mod lanes;
 pub mod lyapunov;
 pub mod paper_a;
+pub mod pid;
 pub mod trajectory_compensator;
 pub mod update;
 

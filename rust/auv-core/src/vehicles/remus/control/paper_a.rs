@@ -9,10 +9,12 @@ use super::computed_torque::CtModel;
 use super::dead_zone_compensator::DeadZoneCompensator;
 use super::fuzzy::{GaussianGrid, MAX_SETS};
 use super::lyapunov;
+use super::pid::{self, PidConfig};
 use super::trajectory_compensator::TrajectoryCompensator;
 pub use super::update::ControlTerms;
 use super::update::{update, LawConstants, Parts, UpdateInputs};
 use crate::config::{check_non_negative, check_positive};
+use crate::control::pid::PidLaw;
 use crate::error::{CoreError, CoreResult};
 use crate::sim::lane_exp::LaneExp;
 use crate::sim::real::One;
@@ -32,6 +34,9 @@ pub enum BaseController {
     CtDzc,
     /// Example 4: both compensators.
     CtAftcDzc,
+    /// Not Paper A's: a PID per DOF with a filtered derivative and anti-windup
+    /// (`pid.rs`), the controller most vehicles fly.
+    Pid,
     /// Not a baseline: computed torque on the episode's true plant (coefficients,
     /// Coriolis terms) with the exact inverse of its true dead zone. It shows the
     /// headroom that perfect model knowledge leaves; no disturbance knowledge.
@@ -55,6 +60,7 @@ impl BaseController {
             BaseController::CtAftc => "ct-aftc",
             BaseController::CtDzc => "ct-dzc",
             BaseController::CtAftcDzc => "ct-aftc-dzc",
+            BaseController::Pid => "pid",
             BaseController::Oracle => "oracle",
         }
     }
@@ -192,6 +198,9 @@ pub struct PaperAConfig {
     pub trajectory: TrajectoryCompensatorConfig,
     /// The dead-zone compensator.
     pub dead_zone: DeadZoneCompensatorConfig,
+    /// The PID's integral gain and derivative filter (`base_controller = "pid"` only;
+    /// its P and D gains are `kp` and `kv`).
+    pub pid: PidConfig,
     /// Freeze the adaptive laws on a channel while the command applied there
     /// saturated at the previous physics step (conditional integration), so the
     /// estimates cannot wind up against an actuator limit. Acts only when
@@ -210,6 +219,7 @@ impl Default for PaperAConfig {
             model_coriolis: false,
             trajectory: TrajectoryCompensatorConfig::default(),
             dead_zone: DeadZoneCompensatorConfig::default(),
+            pid: PidConfig::default(),
             anti_windup: true,
         }
     }
@@ -266,7 +276,7 @@ impl PaperAConfig {
         check_non_negative(&format!("{prefix}dead_zone.gamma"), &[d.gamma])?;
         check_non_negative(&format!("{prefix}dead_zone.kappa"), &[d.kappa])?;
         check_positive(&format!("{prefix}dead_zone.sigma"), &[d.sigma])?;
-        Ok(())
+        self.pid.validate(&format!("{prefix}pid."))
     }
 
     /// Physics steps per controller update.
@@ -308,6 +318,9 @@ pub struct PaperAController {
     pub(super) anti_windup: bool,
     /// Channels whose applied command saturated at the latest physics step.
     pub(super) saturated: [bool; 3],
+    /// The PID's state (`BaseController::Pid` only; a state saved before it has none).
+    #[serde(default)]
+    pub(super) pid: Option<PidLaw<3>>,
 }
 
 impl PaperAController {
@@ -356,6 +369,7 @@ impl PaperAController {
             inverse: None,
             anti_windup: cfg.anti_windup,
             saturated: [false; 3],
+            pid: (kind == BaseController::Pid).then(|| cfg.pid.law()),
         })
     }
 
@@ -400,7 +414,12 @@ impl PaperAController {
             "saturated",
         ];
         let gains = if scheduled { &["kp", "kv"][..] } else { &[] };
-        adaptive.iter().chain(gains).map(|p| p.to_string()).collect()
+        adaptive
+            .iter()
+            .chain(&PidLaw::<3>::EVOLVING)
+            .chain(gains)
+            .map(|p| p.to_string())
+            .collect()
     }
 
     /// Which channels saturated at the latest physics step (from the actuators);
@@ -428,10 +447,26 @@ impl PaperAController {
         if let Some(d) = self.dzc.as_mut() {
             d.reset();
         }
+        if let Some(p) = self.pid.as_mut() {
+            p.reset();
+        }
     }
 
     /// The command for `state` tracking `target`; advances the adaptive states by one period.
     pub fn compute(&mut self, state: &RemusState, target: &DepthTarget) -> ControlTerms {
+        let frozen = if self.anti_windup { self.saturated } else { [false; 3] };
+        if let Some(law) = self.pid.as_mut() {
+            return Self::pid_terms(
+                law,
+                &self.model,
+                (self.kp, self.kv),
+                self.pitch_ref,
+                self.dt,
+                frozen,
+                state,
+                target,
+            );
+        }
         let x = self.inputs(state, target);
         let k = self.constants();
         let parts = Parts {
@@ -452,6 +487,33 @@ impl PaperAController {
             let (mut m1, mut m2) = (vec![0.0; sets], vec![0.0; sets]);
             update(One, &k, parts, &x, true, [&mut m1, &mut m2], LaneExp::Libm)
         }
+    }
+
+    /// The PID's update: its command is the whole of the terms.
+    #[allow(clippy::too_many_arguments)]
+    fn pid_terms(
+        law: &mut PidLaw<3>,
+        model: &RemusModel,
+        (kp, kv): (Vector3<f64>, Vector3<f64>),
+        pitch_ref: f64,
+        dt: f64,
+        frozen: [bool; 3],
+        state: &RemusState,
+        target: &DepthTarget,
+    ) -> ControlTerms {
+        let mass = CtModel::of(model).mass;
+        let eta_r = [target.x, target.z, pitch_ref];
+        let total = pid::command(law, state, eta_r, &mass, (kp.into(), kv.into()), dt, frozen);
+        ControlTerms {
+            total,
+            computed_torque: total,
+            ..ControlTerms::default()
+        }
+    }
+
+    /// Whether the lanes can run this controller (the PID runs on the scalar path only).
+    pub fn runs_on_lanes(kind: BaseController) -> bool {
+        kind != BaseController::Pid
     }
 
     /// What an update reads of this controller besides its compensators and gains.
