@@ -265,3 +265,27 @@ def test_tracking_v2_pays_minus_the_objective_with_the_attitude(suite_name):
     _, info_v2 = gym.make(suite.env_id, reward={"kind": "tracking-v2"}).reset(seed=0)
     _, info_v1 = gym.make(suite.env_id).reset(seed=0)
     assert "reward_attitude" in info_v2 and "reward_attitude" not in info_v1
+
+
+@pytest.mark.parametrize("env_id", [e for e, s in SPECS.items() if s.realistic])
+def test_realistic_presets_reproduce_their_validation_scores_and_are_no_worse_than_the_paper_gains(env_id):
+    spec = SPECS[env_id]
+    names = tuned_presets(spec.core, realistic=True)
+    assert names, f"no realistic presets for {env_id}: run python -m training.tune_classical --env {env_id} --write"
+    assert set(names) <= set(spec.controllers)
+    presets = json.loads(auv_gym._core.tuned_presets())[spec.core]
+    suite = load_suite(spec.suites["val"])
+    from training.tuning.classical import suite_scores
+
+    for name in names:
+        entry, provenance = presets[name], presets[name]["provenance"]
+        assert name == f"{entry['base_controller']}{spec.preset_suffix}" and provenance["suite"] == suite.name
+        assert provenance["suite_checksum"] == suite.checksum
+        scores = suite_scores(suite, name, {})
+        for key, value in provenance["scores"].items():  # bit for bit: the cases and the core are pinned
+            assert scores[key] == pytest.approx(value, rel=1e-12, abs=1e-12), (name, key)
+        paper = provenance["paper_gains"]
+        assert scores["objective"] <= paper["objective"], name
+        assert scores["total_variation"] <= paper["total_variation"] * (1 + 1e-9), name
+        assert scores["terminated"] <= paper["terminated"] and scores["success"] >= paper["success"], name
+        assert scores["attitude_violation"] <= paper["attitude_violation"], name

@@ -208,3 +208,24 @@ def test_hyperparams_resolve_the_residual_overrides():
 def test_suite_type_is_immutable_record():
     suite = load_suite("depth-val-v1")
     assert isinstance(suite, Suite) and len(suite.cases) == 16
+
+
+def test_tune_classical_writes_a_realistic_preset_and_keeps_the_paper_gains_when_nothing_beats_them(tmp_path):
+    from training.tuning import classical
+
+    presets = tmp_path / "tuned.json"
+    argv = ["--env", "AUVDepth-v2", "--controller", "pid", "--suite", "depth-val-v3", "--cases", "1",
+            "--seed", "0", "--presets", str(presets), "--write"]
+    # No trial at all: nothing beat the paper gains, so the preset is them.
+    assert classical.main([*argv, "--trials", "0"]) == 0
+    entry = json.loads(presets.read_text())["Depth"]["pid-realistic-tuned"]
+    assert entry["controller"] == {} and entry["provenance"]["beat_paper_gains"] is False
+    assert classical.main([*argv, "--trials", "2"]) == 0
+    entry = json.loads(presets.read_text())["Depth"]["pid-realistic-tuned"]
+    assert entry["base_controller"] == "pid" and entry["provenance"]["suite"] == "depth-val-v3"
+    beat = entry["provenance"]["beat_paper_gains"]
+    assert (entry["controller"] == {}) == (not beat)
+    if beat:
+        assert entry["provenance"]["scores"]["objective"] < entry["provenance"]["paper_gains"]["objective"]
+    else:
+        assert entry["provenance"]["scores"] == entry["provenance"]["paper_gains"]

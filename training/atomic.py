@@ -47,3 +47,14 @@ def write_bytes(path: Path | str, data: bytes) -> None:
     """``Path.write_bytes``, crash-safe."""
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
+
+
+def write_report(path: Path | str, markdown: str, data: object) -> None:
+    """A report: ``markdown`` at ``path`` and ``data`` as JSON beside it (``.json``),
+    the folder made if needed, each file crash-safe."""
+    import json
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_text(path.with_suffix(".json"), json.dumps(data, indent=1))
+    write_text(path, markdown)

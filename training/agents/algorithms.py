@@ -3,7 +3,6 @@ folder's model is loaded back (``run.json`` names its algorithm; older runs are 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -27,7 +26,7 @@ import numpy as np
 from auv_gym import registry
 from auv_gym.errors import ConfigError
 from auv_gym.suite import Suite, load_suite, tags_of
-from training.atomic import write_text
+from training.atomic import write_report
 from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
 from training.evaluation.stats import bootstrap_ci, paired_difference
@@ -124,6 +123,20 @@ def _lines(rows: list[dict[str, Any]], best: str, oracle: list[str]) -> list[str
     return lines
 
 
+def _matrix(result: dict[str, Any], best: str, oracle: list[str]) -> list[str]:
+    """Controllers by pooled validation J, one column per test condition (and the transient)."""
+    columns = {tag: {r["controller"]: r for r in rows} for tag, rows in result["conditions"].items()}
+    if "transient" in result:
+        columns["transient"] = {r["controller"]: r for r in result["transient"]["rows"]}
+    lines = ["| controller | " + " | ".join(columns) + " |", "|---" * (len(columns) + 1) + "|"]
+    for r in sorted(result["validation"], key=lambda r: r["objective"]):
+        name = r["controller"]
+        label = (f"**{name}**" if name == best else name) + (" (oracle)" if name in oracle else "")
+        cells = [f"{c[name]['objective']:.2f} ({c[name]['success']:.2f})" for c in columns.values()]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def markdown(result: dict[str, Any]) -> str:
     best, oracle = result["strongest"], result["oracle"]
     why = ("lowest pooled validation J among the controllers with no validation case past the attitude limit"
@@ -133,7 +146,8 @@ def markdown(result: dict[str, Any]) -> str:
              f"Strongest classical controller: **{best}** ({why}, `{result['val_suite']}`, "
              f"checksum {result['val_checksum'][:12]}). Test suite `{result['test_suite']}` "
              f"(checksum {result['test_checksum'][:12]}); rows by J, ΔJ paired on the same cases.", "",
-             "## Validation, pooled", "", *_lines(result["validation"], best, oracle)]
+             "## Test J by condition (success rate in parentheses)", "", *_matrix(result, best, oracle),
+             "", "## Validation, pooled", "", *_lines(result["validation"], best, oracle)]
     for tag, rows in result["conditions"].items():
         lines += ["", f"## Test: {tag}", "", *_lines(rows, best, oracle)]
     if "transient" in result:
@@ -156,9 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     text = markdown(result)
     sys.stdout.write(text)
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        write_text(args.out.with_suffix(".json"), json.dumps(result, indent=1))
-        write_text(args.out, text)
+        write_report(args.out, text, result)
     return 0
 
 

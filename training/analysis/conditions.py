@@ -35,7 +35,7 @@ import numpy as np
 
 import auv_gym
 from auv_gym.suite import load_suite
-from training.atomic import write_text
+from training.atomic import write_report
 from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
 from training.evaluation.stats import paired_difference
@@ -156,9 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     table = markdown(args.suite, rows, args.reward_kind)
     sys.stdout.write(table)
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        write_text(args.out.with_suffix(".json"), json.dumps(rows, indent=1))
-        write_text(args.out, table)
+        write_report(args.out, table, rows)
     return 0
 
 

@@ -12,7 +12,6 @@ suites are refused. The final model is scored (``--best`` for the EvalCallback's
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ from typing import Any
 from auv_gym.suite import load_suite
 from training.agents.algorithms import run_algo
 from training.agents.resume import read_run
+from training.atomic import write_report
 from training.evaluation.policies import ClassicalPolicy, LearnedPolicy
 from training.tuning.objective import score, suite_means
 
@@ -75,9 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     table = markdown(rows)
     print(table)
     if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(table)
-        args.out.with_suffix(".json").write_text(json.dumps(rows, indent=2))
+        write_report(args.out, table, rows)
     return 0
 
 

@@ -124,13 +124,15 @@ def best_feasible(study: Any) -> Any | None:
     return min(feasible, key=lambda t: t.value) if feasible else None
 
 
-def write_preset(env_id: str, controller: str, trial: Any, reference: dict[str, float], suite: Suite,
+def write_preset(env_id: str, controller: str, trial: Any | None, reference: dict[str, float], suite: Suite,
                  trials: int, seed: int, path: Path = PRESETS_FILE) -> dict[str, Any]:
-    """Stores ``<controller>-tuned`` in the presets file, keyed by env family, with provenance."""
+    """Stores the preset (``<controller>`` and the env's ``preset_suffix``) in the presets
+    file, keyed by env family, with provenance; ``trial`` None stores the paper gains
+    (no feasible trial beat them)."""
     data = json.loads(path.read_text()) if path.exists() else {}
     entry = {
         "base_controller": controller,
-        "controller": trial.user_attrs["overrides"],
+        "controller": trial.user_attrs["overrides"] if trial is not None else {},
         "provenance": {
             "suite": suite.name,
             "suite_checksum": suite.checksum,
@@ -140,7 +142,8 @@ def write_preset(env_id: str, controller: str, trial: Any, reference: dict[str, 
             "trials": trials,
             "seed": seed,
             "date": datetime.date.today().isoformat(),
-            "scores": trial.user_attrs["scores"],
+            "scores": trial.user_attrs["scores"] if trial is not None else reference,
+            "beat_paper_gains": trial is not None,
             "paper_gains": reference,
             "command": f"python -m training.tune_classical --env {env_id} --controller {controller} "
                        f"--suite {suite.name} --trials {trials} --seed {seed} --write",
@@ -206,12 +209,19 @@ def main(argv: list[str] | None = None) -> int:
     best = best_feasible(study)
     print(f"paper gains: objective {reference['objective']:.4f}, TV {reference['total_variation']:.0f}")
     if best is None:
-        print("no trial met the constraints (TV, terminations, success)")
+        print("no trial met the constraints (TV, terminations, success, attitude)")
+    else:
+        s = best.user_attrs["scores"]
+        print(f"best feasible (trial {best.number} of {len(study.trials)}): objective {s['objective']:.4f} "
+              f"({100 * (s['objective'] / reference['objective'] - 1):+.1f} %), TV {s['total_variation']:.0f}")
+        print(json.dumps(best.user_attrs["overrides"]))
+        if s["objective"] >= reference["objective"]:
+            print("it does not beat the paper gains")
+            best = None
+    if best is None and not args.write:
         return 1
-    s = best.user_attrs["scores"]
-    print(f"best feasible (trial {best.number} of {len(study.trials)}): objective {s['objective']:.4f} "
-          f"({100 * (s['objective'] / reference['objective'] - 1):+.1f} %), TV {s['total_variation']:.0f}")
-    print(json.dumps(best.user_attrs["overrides"]))
+    if best is None:
+        print("the preset keeps the paper gains")
     if args.write:
         write_preset(args.env, args.controller, best, reference, suite, args.trials, args.seed, args.presets)
         print(f"wrote {args.controller}{registry.spec(args.env).preset_suffix} to {args.presets}")
