@@ -3,6 +3,7 @@
 pub mod computed_torque;
 pub mod dead_zone_compensator;
 pub mod fuzzy;
+pub mod gain;
 pub mod lanes;
 pub mod lyapunov;
 pub mod paper_a;

@@ -8,7 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::computed_torque::kinematics_of;
-use super::paper_a::Gain;
+use super::gain::Gain;
 use crate::config::check_non_negative;
 use crate::control::pid::PidLaw;
 use crate::error::CoreResult;
