@@ -289,3 +289,13 @@ def test_realistic_presets_reproduce_their_validation_scores_and_are_no_worse_th
         assert scores["total_variation"] <= paper["total_variation"] * (1 + 1e-9), name
         assert scores["terminated"] <= paper["terminated"] and scores["success"] >= paper["success"], name
         assert scores["attitude_violation"] <= paper["attitude_violation"], name
+
+
+def test_a_terminated_episode_is_charged_in_j_as_the_reward_charges_it():
+    # Computed torque at the paper gains loses every `all` case of the v3 suite (pitch).
+    suite = load_suite("depth-val-v3:all")
+    rows = [case_metrics(run_case(ClassicalPolicy("ct"), c, suite.env_id)) for c in suite.cases[:3]]
+    assert all(r["terminated"] for r in rows)
+    for r in rows:
+        assert r["objective"] == pytest.approx(-r["return"], rel=1e-9)
+        assert r["objective"] > r["iae"] + 10.0 * 1.0  # at least a second charged at the 10 m bound

@@ -34,6 +34,12 @@ class Objective:
     """tracking-v2: the attitude IAE's weight [m/rad] (0 under tracking-v1)."""
     attitude_limit: float = np.inf
     """tracking-v2: the success bound on |attitude| [rad] (none under tracking-v1)."""
+    termination_rate: float = 0.0
+    """What a terminated episode is charged per second it had left [m]: the envelope's
+    error bound (plus attitude_weight x attitude_limit under tracking-v2), as the core's
+    reward charges it."""
+    episode_time: float = np.inf
+    """The episode's length [s]."""
 
 
 @dataclass
@@ -150,8 +156,13 @@ def _objective_weights(cfg: dict[str, Any]) -> Objective | None:
         scale = [t["command_limit"] if t["saturate"] else cfg["action"]["thruster_scale"]] * 8
     w = reward["tracking"]
     v2 = kind == "tracking-v2"
+    envelope = cfg["envelope"]
+    # The core's error bound: the depth envelope, or the position envelope plus pi (yaw).
+    bound = envelope["max_depth_error"] if "max_depth_error" in envelope else envelope["max_position_error"] + np.pi
+    rate = bound + (w["attitude_weight"] * w["attitude_limit"] if v2 else 0.0)
     return Objective(kind, w["tv_weight"], w["effort_weight"], np.asarray(scale, float),
-                     w["attitude_weight"] if v2 else 0.0, w["attitude_limit"] if v2 else np.inf)
+                     w["attitude_weight"] if v2 else 0.0, w["attitude_limit"] if v2 else np.inf,
+                     rate, float(cfg["episode_time"]))
 
 
 def case_metrics(trace: Trace) -> dict[str, float]:
@@ -181,8 +192,11 @@ def case_metrics(trace: Trace) -> dict[str, float]:
     if (o := trace.objective) is not None:
         attitude_cost = o.attitude_weight * iae_attitude
         normalized = float(((trace.tau / o.effort_scale) ** 2).sum() * trace.dt)
+        # A terminated episode is charged the time it had left, as the reward charges it,
+        # so that ending early never lowers J.
+        charge = o.termination_rate * max(o.episode_time - float(t[-1]), 0.0) if terminated else 0.0
         objective = (full.iae + iae_yaw + attitude_cost + o.tv_weight * float(trace.command_tv.sum())
-                     + o.effort_weight * normalized)
+                     + o.effort_weight * normalized + charge)
         attitude_ok = max_attitude <= o.attitude_limit
     return {
         "objective": objective,
