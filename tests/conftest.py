@@ -18,7 +18,9 @@ import pytest
 import auv_gym
 from auv_gym.envs.depth import AUVDepthEnv
 from auv_gym.conditions import pinned, processes
-from auv_gym.registry import ENV_IDS, SPECS
+from auv_gym.registry import ENV_IDS, PAPER_A_CONTROLLERS, PAPER_B_CONTROLLERS, SPECS
+
+PAPER_CONTROLLERS = PAPER_A_CONTROLLERS + PAPER_B_CONTROLLERS
 
 SCENARIOS = ("paper", "randomized")
 
@@ -170,7 +172,7 @@ def registry_configs(env_id: str) -> dict[str, dict[str, Any]]:
     if spec.controllers:
         # The last paper controller: a tuned preset is the same controller with other
         # gains (its expansion is tested in test_benchmark.py).
-        base = [c for c in spec.controllers if not c.endswith("-tuned")][-1]
+        base = [c for c in spec.controllers if c in PAPER_CONTROLLERS][-1]
         for mode, (_, kwargs) in spec.residual_variants.items():
             configs[f"{base}-{mode}"] = {"base_controller": base, **kwargs}
     return configs
@@ -392,7 +394,7 @@ def _condition_on(env_id: str, condition: str) -> dict[str, Any]:
     elif condition == "events":
         for section in kwargs["events"].values():
             section["time_range"] = [0.1, 0.6]
-    bases = [c for c in SPECS[env_id].controllers if not c.endswith("-tuned")]
+    bases = [c for c in SPECS[env_id].controllers if c in PAPER_CONTROLLERS]
     return {**kwargs, "base_controller": bases[-1]} if bases else kwargs
 
 
