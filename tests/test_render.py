@@ -265,3 +265,31 @@ def test_the_external_force_and_the_conditions_on_are_drawn(env_id):
     assert calm.unwrapped._frames._conditions.get_text() == ""
     env.close()
     calm.close()
+
+
+@pytest.mark.parametrize("env_id", ["AUVDepth-v2", "ROVPositioning-v2"])
+def test_under_sensing_the_measured_pose_is_drawn_where_the_info_puts_it(env_id):
+    env = make(env_id)  # every process on: the sensors too
+    env.reset(seed=2)
+    for _ in range(25):
+        _, _, _, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
+    env.render()
+    renderer = env.unwrapped._frames
+    outline, body = renderer._measured, renderer._body
+    assert outline.get_visible() and not np.allclose(info["measured_state"], info["state"])
+    # The outline is the body's polygon moved to the measured pose: its centroid's offset from
+    # the body's is the measured position's offset from the true one, in the plot's axes.
+    shift = outline.get_xy()[:-1].mean(axis=0) - body.get_xy()[:-1].mean(axis=0)
+    m, s = np.asarray(info["measured_state"]), np.asarray(info["state"])
+    if env_id.startswith("AUV"):  # (along track, depth)
+        expected = (m[0] - s[0], m[1] - s[1])
+    else:  # (east, north)
+        expected = (m[1] - s[1], m[0] - s[0])
+    np.testing.assert_allclose(shift, expected, atol=0.05)  # the hulls' rotations differ a little
+    plain = make(env_id, sensing={"enabled": False})
+    plain.reset(seed=2)
+    _, _, _, _, info = plain.step(np.zeros(plain.action_space.shape, np.float32))
+    plain.render()
+    assert "measured_state" not in info and not plain.unwrapped._frames._measured.get_visible()
+    env.close()
+    plain.close()

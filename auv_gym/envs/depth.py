@@ -183,7 +183,9 @@ class AUVDepthEnv(NativeSingleEnv):
     ## Info
 
     The same keys after ``reset`` and ``step`` (float64): ``time`` [s], ``depth``
-    [m], ``depth_ref`` [m], ``pitch`` [rad], ``state`` (x, z, theta, u, w, q),
+    [m], ``depth_ref`` [m], ``pitch`` [rad], ``state`` (x, z, theta, u, w, q; the true
+    state), with ``sensing`` on ``measured_state`` (6, what the base controller and the
+    agent see),
     ``tau_command`` (3, what the actuators were asked for), ``tau_applied`` (3,
     after saturation and dead zone), ``disturbance`` (3, mean over the step),
     ``command_tv`` (the step's share of the command's total variation,

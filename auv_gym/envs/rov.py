@@ -99,7 +99,9 @@ class ROVPositioningEnv(NativeSingleEnv):
 
     ## Info
 
-    ``time``, ``pose`` (4), ``pose_ref`` (4), ``state`` (8), ``tau_command`` (4),
+    ``time``, ``pose`` (4), ``pose_ref`` (4), ``state`` (8, the true state), with
+    ``sensing`` on ``measured_state`` (8, what the base controller and the agent see),
+    ``tau_command`` (4),
     ``thrust_command`` (8, u), ``thrust_applied`` (8, after the dead zones),
     ``disturbance`` (4, mean over the step), ``command_tv`` (total variation of the
     thruster commands over the step's physics steps), ``applied_tv`` (of the applied

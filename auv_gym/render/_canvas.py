@@ -31,6 +31,7 @@ ALERT = "#d62728"  # inside the dead band (command nonzero, nothing applied)
 REFERENCE = "#2ca02c"
 VEHICLE = "#505050"
 EXTERNAL = "#7b3294"  # the external force: disturbance, sea and payload
+MEASURED = "#e6550d"  # under sensing: the vehicle where the controllers see it (dashed outline)
 SMALL = 7
 
 _NON_INTERACTIVE = {"agg", "cairo", "pdf", "pgf", "ps", "svg", "template"}

@@ -31,6 +31,7 @@ from auv_gym.render._canvas import (
     APPLIED,
     COMMAND,
     EXTERNAL,
+    MEASURED,
     REFERENCE,
     SMALL,
     VEHICLE,
@@ -91,6 +92,8 @@ class AUVRenderer(Renderer):
         self._ref_ahead = self.animate(ax.plot([], [], color=REFERENCE, lw=1.2, marker="o", ms=3.5)[0])
         self._body = self.animate(ax.add_patch(Polygon(self._hull, closed=True, facecolor="#f2c500",
                                                        edgecolor="k", lw=0.8, zorder=3, visible=False)))
+        self._measured = self.animate(ax.add_patch(Polygon(self._hull, closed=True, fill=False, edgecolor=MEASURED,
+                                                           lw=1.0, ls="--", zorder=4, visible=False)))
         self._commanded = self.arrows(ax, 2, COMMAND, 5.0)
         self._applied = self.arrows(ax, 2, APPLIED, 2.0)
         self._external = self.arrows(ax, 1, EXTERNAL, 2.0)
@@ -102,6 +105,8 @@ class AUVRenderer(Renderer):
             Patch(color=APPLIED, label="applied force"),
             Patch(color=EXTERNAL, label="external force"),
         ]
+        if cfg["sensing"]["enabled"]:
+            handles.append(Line2D([], [], color=MEASURED, lw=1.0, ls="--", label="measured"))
         ax.legend(handles=handles, loc="lower left", fontsize=SMALL - 1, ncol=5, framealpha=0.8,
                   handlelength=1.5, columnspacing=1.0)
         self._readout = Readout(self, 0.925, [("t", "{:.2f}", 6, "s"), ("depth", "{:+.3f}", 7, "m"),
@@ -139,6 +144,10 @@ class AUVRenderer(Renderer):
         # Body (x forward, z down) to the plot's (along-track, depth): a rotation by -theta.
         self._body.set_xy(rotate(self._hull, -theta) + (0.0, z))
         self._body.set_visible(True)
+        if "measured_state" in info:  # sensing: the hull where the controllers see it
+            xm, zm, theta_m = (float(v) for v in info["measured_state"][:3])
+            self._measured.set_xy(rotate(self._hull, -theta_m) + (xm - x, zm))
+        self._measured.set_visible("measured_state" in info)
         axes = rotate(np.eye(2), -theta)  # rows: the body x and z axes in the plot
         for arrows, tau in ((self._commanded, info["tau_command"]), (self._applied, info["tau_applied"])):
             length = log_length(tau[:2], self._scale[:2], ARROW)

@@ -32,6 +32,7 @@ from auv_gym.render._canvas import (
     APPLIED,
     COMMAND,
     EXTERNAL,
+    MEASURED,
     REFERENCE,
     SMALL,
     VEHICLE,
@@ -93,7 +94,8 @@ class ROVRenderer(Renderer):
         m.set_aspect("equal")
         m.set_xlim(-MAP_HALF, MAP_HALF)
         m.set_ylim(-MAP_HALF, MAP_HALF)
-        m.set_title("top view", fontsize=SMALL, pad=2)
+        sensed = "; orange dashes: the measured pose" if cfg["sensing"]["enabled"] else ""
+        m.set_title("top view (green dashes: the reference" + sensed + ")", fontsize=SMALL - 1, pad=2)
         m.set_xlabel("east y [m]", fontsize=SMALL, labelpad=1)
         m.set_ylabel("north x [m]", fontsize=SMALL, labelpad=1)
         m.tick_params(labelsize=SMALL)
@@ -107,6 +109,9 @@ class ROVRenderer(Renderer):
         self._body = self.animate(m.add_patch(Polygon(HULL, closed=True, facecolor="#f2c500", edgecolor="k",
                                                       lw=0.8, zorder=3, visible=False)))
         self._external = self.arrows(m, 1, EXTERNAL, 2.0)
+        # Under sensing: the hull where the controllers see it.
+        self._measured = self.animate(m.add_patch(Polygon(HULL, closed=True, fill=False, edgecolor=MEASURED,
+                                                          lw=1.0, ls="--", zorder=4, visible=False)))
 
         c = fig.add_axes((0.52, 0.44, 0.29, 0.387))
         c.set_aspect("equal")
@@ -186,6 +191,9 @@ class ROVRenderer(Renderer):
         self._external.set_offsets([[pose[1], pose[0]]])
         self._external.set_UVC([east], [north])
         self._ghost.set_xy(world(HULL, ref))
+        if "measured_state" in info:
+            self._measured.set_xy(world(HULL, np.asarray(info["measured_state"][:4], float)))
+        self._measured.set_visible("measured_state" in info)
         self._body.set_visible(True)
         self._ghost.set_visible(True)
         moved = False

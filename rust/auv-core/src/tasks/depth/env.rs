@@ -31,6 +31,10 @@ pub struct DepthFields {
     pub state: [f64; 6],
     /// Base-controller terms at the last physics step (zeros without a base).
     pub base: ControlTerms,
+    /// With `sensing` on: the state the base controller and the agent see (the sensors'
+    /// estimate of `state`); reported as `measured_state`.
+    #[serde(default)]
+    pub measured: Option<[f64; 6]>,
 }
 
 impl InfoFields for DepthFields {
@@ -39,6 +43,9 @@ impl InfoFields for DepthFields {
         f("depth_ref", Value::Float(self.depth_ref));
         f("pitch", Value::Float(self.pitch));
         f("state", Value::Floats(&self.state));
+        if let Some(m) = &self.measured {
+            f("measured_state", Value::Floats(m));
+        }
         if has_base {
             let b = &self.base;
             f("base_command", Value::Floats(&b.total));
@@ -192,6 +199,7 @@ impl Task for DepthTask {
             pitch: state[2],
             state,
             base: *lp.terms(),
+            measured: lp.sensors().map(|_| *lp.seen_state()),
         }
     }
 

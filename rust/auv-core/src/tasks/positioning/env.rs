@@ -32,6 +32,10 @@ pub struct RovFields {
     pub state: [f64; 8],
     /// Base-controller terms (inertial frame) at the last update (zeros without a base).
     pub base: RovControlTerms,
+    /// With `sensing` on: the state the base controller and the agent see (the sensors'
+    /// estimate of `state`); reported as `measured_state`.
+    #[serde(default)]
+    pub measured: Option<[f64; 8]>,
 }
 
 impl InfoFields for RovFields {
@@ -39,6 +43,9 @@ impl InfoFields for RovFields {
         f("pose", Value::Floats(&self.pose));
         f("pose_ref", Value::Floats(&self.pose_ref));
         f("state", Value::Floats(&self.state));
+        if let Some(m) = &self.measured {
+            f("measured_state", Value::Floats(m));
+        }
         if has_base {
             let b = &self.base;
             f("base_command", Value::Floats(&b.total));
@@ -190,6 +197,7 @@ impl Task for RovTask {
             pose_ref: lp.reference().at(lp.plant().time()).pose,
             state,
             base: *lp.terms(),
+            measured: lp.sensors().map(|_| *lp.seen_state()),
         }
     }
 
