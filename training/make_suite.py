@@ -4,6 +4,13 @@ ranges: ``python -m training.make_suite --name depth-test-v1 --seed 2000000 --ca
 The ranges are read from ``auv_gym.default_config("AUVDepth-v0", "randomized")``,
 so the cases follow the same distribution as training episodes, but every draw is
 written out so the suite does not depend on any RNG implementation.
+
+A ``-v2`` env makes a v3 condition suite: ``--cases`` per condition of
+``auv_gym.conditions``, each case tagged with its condition and pinning every process
+on or off (``python -m training.make_suite --env AUVDepth-v2 --name depth-val-v3
+--seed 11000000 --cases 8``); ``--transient`` makes the large-offset suite instead. The
+processes' realizations (event times, sea states, sensor noise) come from the case's
+seed through the core's streams.
 """
 
 from __future__ import annotations
