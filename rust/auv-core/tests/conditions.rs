@@ -50,13 +50,31 @@ where
     out
 }
 
+/// `info` (JSON, keys sorted) with its sensed `measured` state, if any, checked equal to
+/// the true `state` (exact sensors measure the truth) and then nulled, as an unsensed
+/// info has it.
+fn without_exact_measurement(info: &str) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(info).unwrap();
+    let task = &mut v["task"];
+    if let Some(measured) = task.get("measured").cloned().filter(|m| !m.is_null()) {
+        assert_eq!(measured, task["state"], "exact sensors measured another state");
+        task["measured"] = serde_json::Value::Null;
+    }
+    serde_json::to_string(&v).unwrap()
+}
+
 fn same_and_changed<T: Task>(base: &str, n: usize)
 where
     <T as Task>::Info: serde::Serialize,
 {
     let sep = if base.is_empty() { "" } else { ", " };
-    let off = run::<T>(&format!("{{{base}}}"), 120);
-    let exact = run::<T>(&format!("{{{base}{sep}{}}}", exact(n)), 120);
+    let normalized = |runs: Vec<(Vec<f64>, String)>| -> Vec<(Vec<f64>, String)> {
+        runs.into_iter()
+            .map(|(obs, info)| (obs, without_exact_measurement(&info)))
+            .collect()
+    };
+    let off = normalized(run::<T>(&format!("{{{base}}}"), 120));
+    let exact = normalized(run::<T>(&format!("{{{base}{sep}{}}}", exact(n)), 120));
     assert_eq!(off.len(), 120, "{base}: the episode ended early");
     assert_eq!(off, exact, "{base}: exact sensors changed the episode");
     let sensed = run::<T>(&format!(r#"{{{base}{sep}"sensing": {{"enabled": true}}}}"#), 120);
