@@ -30,6 +30,12 @@ class _SingleEnv:
         self, action: npt.NDArray[np.float64]
     ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]: ...
     def time_native_steps(self, steps: int) -> float: ...
+    def plan_episode(self, planner_json: str = "{}") -> tuple[
+        npt.NDArray[np.float64], npt.NDArray[np.float64], bool, tuple[float, float, float]
+    ]:
+        """The rest of the episode planned in hindsight on clones of this env (which is not
+        stepped): actions (steps, action_dim), rewards, terminated, and the returns of the
+        receding-horizon run, the all-zero actions and the refined plan."""
 
 class _Batch:
     renamed_keys: list[tuple[str, str]]

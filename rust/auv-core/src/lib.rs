@@ -7,13 +7,15 @@
 //! trajectories) -> `vehicles` (each vehicle's model, actuators, disturbance, plant
 //! and its paper's controllers) -> `tasks` (each vehicle-and-task pair: config,
 //! episode draw, closed loop, observation/reward/envelope, its `Task` impl).
-//! `policy` runs an exported learned policy on any task's env (it uses `sim` only).
+//! `policy` runs an exported learned policy on any task's env, and `plan` the sampling
+//! planner on clones of any task's env (both use `sim` only).
 //! Nothing here knows about Python.
 
 pub mod config;
 pub mod control;
 pub mod error;
 pub mod integrate;
+pub mod plan;
 pub mod policy;
 pub mod presets;
 pub mod processes;

@@ -160,6 +160,18 @@ fn copy_into(values: impl ExactSizeIterator<Item = f64>, buf: &mut [f64]) -> Opt
     Some(n)
 }
 
+/// The rest of `env`'s episode under the hindsight planner of `planner_json`.
+pub(crate) fn plan_rest<T: Task>(
+    env: &Env<T>,
+    planner_json: &str,
+) -> CoreResult<(auv_core::plan::PlannedEpisode, auv_core::plan::HindsightSteps)> {
+    let cfg = auv_core::plan::PlannerConfig::from_json(planner_json)?;
+    if env.info().is_none() {
+        return Err(CoreError::ResetNeeded);
+    }
+    auv_core::plan::hindsight_episode(env, &cfg)
+}
+
 /// A fresh float32 copy of one observation.
 pub(crate) fn obs_array<'py>(py: Python<'py>, obs: &[f64]) -> Bound<'py, PyArray1<f32>> {
     PyArray1::from_iter(py, obs.iter().map(|&v| v as f32))
@@ -271,6 +283,38 @@ macro_rules! single_env_class {
                     Ok::<f64, auv_core::CoreError>(start.elapsed().as_secs_f64())
                 })
                 .map_err(to_py_err)
+            }
+
+            /// Plans the rest of the current episode in hindsight (`auv_core::plan::hindsight_episode`:
+            /// on clones of this env, which draw what the env will draw) with the planner
+            /// settings `planner_json`; this env is not stepped. Returns (actions (steps,
+            /// action_dim) float64, each exact in float32; rewards (steps,); terminated;
+            /// (receding-horizon return, all-zero return, refined return)).
+            #[allow(clippy::type_complexity)]
+            #[pyo3(signature = (planner_json="{}"))]
+            fn plan_episode<'py>(
+                &self,
+                py: Python<'py>,
+                planner_json: &str,
+            ) -> PyResult<(
+                Bound<'py, numpy::PyArray2<f64>>,
+                Bound<'py, numpy::PyArray1<f64>>,
+                bool,
+                (f64, f64, f64),
+            )> {
+                let env = &self.env;
+                let (ep, steps) = py
+                    .detach(|| $crate::native::plan_rest(env, planner_json))
+                    .map_err(to_py_err)?;
+                let n = ep.rewards.len();
+                let actions = numpy::PyArray1::from_vec(py, ep.actions);
+                let actions = numpy::PyArrayMethods::reshape(&actions, [n, ep.action_dim])?;
+                Ok((
+                    actions,
+                    numpy::PyArray1::from_vec(py, ep.rewards),
+                    ep.terminated,
+                    (steps.receding, steps.zero, steps.refined),
+                ))
             }
 
             #[allow(clippy::type_complexity)]

@@ -1,0 +1,91 @@
+//! A whole episode under the planner: at every agent step it plans on a model of the
+//! env (what the planner knows), and the first action is applied to the env itself.
+
+use super::config::PlannerConfig;
+use super::planner::Planner;
+use super::rollout::Rollout;
+use crate::error::CoreResult;
+use crate::sim::simd::Kernel;
+
+/// The actions the planner applied and what the env paid for them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedEpisode {
+    /// Action length.
+    pub action_dim: usize,
+    /// One row of `action_dim` per agent step, each exact in float32.
+    pub actions: Vec<f64>,
+    /// The env's reward of each step.
+    pub rewards: Vec<f64>,
+    /// The episode ended inside the MDP (envelope left or diverged), not by its time limit.
+    pub terminated: bool,
+}
+
+impl PlannedEpisode {
+    /// The episode's return.
+    pub fn total(&self) -> f64 {
+        self.rewards.iter().sum()
+    }
+}
+
+/// Runs the rest of the episode of a copy of `env` (reset, not ended): the planner acts
+/// on `model_of(env now)` at each step. `model_of = Clone::clone` is hindsight (the
+/// model is the env, future draws included).
+pub fn plan_episode<M: Rollout>(
+    env: &M,
+    cfg: &PlannerConfig,
+    model_of: impl Fn(&M) -> M,
+) -> CoreResult<PlannedEpisode> {
+    let mut real = env.clone();
+    let dim = real.action_dim();
+    let mut planner = Planner::new(cfg.clone(), dim)?;
+    let kernel = Kernel::detect();
+    let mut ep = PlannedEpisode {
+        action_dim: dim,
+        actions: Vec::new(),
+        rewards: Vec::new(),
+        terminated: false,
+    };
+    loop {
+        let action = planner.act(&model_of(&real))?;
+        let out = M::step_each(&kernel, &mut [&mut real], &[&action])?;
+        let Some(o) = out.first() else { break };
+        ep.actions.extend_from_slice(&action);
+        ep.rewards.push(o.reward);
+        if o.terminated || o.truncated {
+            ep.terminated = o.terminated;
+            break;
+        }
+    }
+    Ok(ep)
+}
+
+/// What [`hindsight_episode`] started from, and the returns along the way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HindsightSteps {
+    /// The receding-horizon planner's episode.
+    pub receding: f64,
+    /// All-zero actions (on a residual env: the base alone).
+    pub zero: f64,
+    /// After the refinement of the better of the two.
+    pub refined: f64,
+}
+
+/// The hindsight bound's episode of a copy of `env`: the receding-horizon planner on
+/// exact clones, or the all-zero episode where that is better, refined on the whole
+/// episode ([`super::refine::refine_episode`]); never worse than the all-zero episode.
+pub fn hindsight_episode<M: Rollout>(env: &M, cfg: &PlannerConfig) -> CoreResult<(PlannedEpisode, HindsightSteps)> {
+    let receding = plan_episode(env, cfg, Clone::clone)?;
+    let zero = super::refine::zero_episode(env)?;
+    let start = if receding.total() >= zero.total() {
+        &receding
+    } else {
+        &zero
+    };
+    let refined = super::refine::refine_episode(env, start, cfg)?;
+    let steps = HindsightSteps {
+        receding: receding.total(),
+        zero: zero.total(),
+        refined: refined.total(),
+    };
+    Ok((refined, steps))
+}
