@@ -38,6 +38,8 @@ COMMANDS: tuple[Command, ...] = (
             "Optuna search of a classical controller's gains: the -tuned presets"),
     Command("headroom", "training.analysis.headroom",
             "what a learned correction could gain: hindsight gains, a scripted schedule"),
+    Command("bound", "training.analysis.bound",
+            "the hindsight bound of each case: a sampling planner that knows the future, replayed in the env"),
     Command("frontier", "training.analysis.frontier",
             "the IAE-TV plot of tuned classical gains against learned runs"),
     Command("variants", "training.analysis.variants",

@@ -1,0 +1,269 @@
+"""The hindsight bound of every case of a suite: how low J could go, and so how much
+headroom the strongest classical controller leaves.
+
+    python -m training.bound --env AUVDepth-v2 --suite depth-test-v3 --out runs/bound/AUVDepth-v2.md
+
+For each case the sampling planner of ``auv_core::plan`` runs the whole episode on
+exact clones of the case's env: it knows the true plant and dead zone, the episode's
+disturbance, sea and event draws, and the noise-free state (everything the env will
+draw). It plans
+
+- a **residual** on the strongest classical controller (``--base``), starting from a
+  zero residual, so the bound starts where the baseline ends;
+- with ``--scratch``, also **from scratch** (the same env without a base controller),
+  and keeps the lower J.
+
+Each plan is a receding-horizon run of the planner on exact clones, then (hindsight
+only) a whole-episode refinement of the better of that run and the all-zero actions:
+windows of the action sequence are perturbed and a change is kept only where the whole
+episode's return rises, so the bound is never above the base.
+
+The planned actions are then **replayed** through the Python env and scored by the
+benchmark's own metrics, so the bound is an achieved J (an upper bound on the optimum,
+never a model's promise); a replay whose return differs from the planner's, by even one
+bit, is an error. Per case: H = 1 - J_bound / J_base, and the IAE split into the
+approach (the first ``APPROACH_S`` seconds) and the hold.
+
+``--check N`` reruns N stratified cases (spread over the case order, so over every
+condition of a v3 suite) at twice the planner's samples: the bound has converged when
+the mean J moves by less than 10 % of the mean headroom J_base - J_bound.
+
+The bound is not a baseline and no causal controller can reach it: it knows the future.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auv_gym import registry
+from auv_gym.suite import Case, Suite, load_suite
+from training.atomic import write_report
+from training.evaluation.policies import ClassicalPolicy, Policy
+from training.evaluation.rollout import Trace, case_metrics, run_case
+from training.evaluation.stats import bootstrap_ci
+
+STRONGEST = {
+    "AUVDepth-v1": "ct-aftc-tuned",
+    "ROVPositioning-v1": "afsmc-tuned",
+    "AUVDepth-v2": "ct-realistic-tuned",
+    "ROVPositioning-v2": "afsmc-realistic-tuned",
+}
+"""The strongest classical controller on each env's suites (RESULTS.md: the v2 suites'
+tuned presets, the v3 suites' pooled-validation choice)."""
+
+DEFAULT_SUITE = {"AUVDepth-v1": "depth-test-v2", "ROVPositioning-v1": "rov-test-v2",
+                 "AUVDepth-v2": "depth-test-v3", "ROVPositioning-v2": "rov-test-v3"}
+
+PLANNER: dict[str, Any] = {"horizon": 10, "samples": 16, "iterations": 1, "knot_spacing": 4, "noise": 0.2,
+                           "refine_passes": 2, "refine_samples": 8}
+"""The default budget (``auv_core::plan::PlannerConfig``'s defaults, spelled out so a
+report names them)."""
+
+APPROACH_S = 2.0
+"""The approach: the first seconds of an episode, where the vehicle closes its initial
+offset (the IAE before it is reported apart from the hold's)."""
+
+NO_BASE = "none"
+
+
+class ReplayPolicy(Policy):
+    """A planned action sequence, replayed step by step (float32, as planned)."""
+
+    def __init__(self, actions: np.ndarray, env_kwargs: dict[str, Any]) -> None:
+        super().__init__(label="bound", env_kwargs=env_kwargs, oracle=True)
+        self.actions = np.asarray(actions, np.float32)
+        self.step = 0
+
+    def start(self) -> None:
+        self.step = 0
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.step >= len(self.actions):
+            raise RuntimeError(f"the replay ran past the {len(self.actions)} planned steps")
+        a = self.actions[self.step]
+        self.step += 1
+        return a
+
+
+def plan_case(case: Case, env_id: str, env_kwargs: dict[str, Any],
+              planner: dict[str, Any]) -> tuple[Trace, float, dict[str, float]]:
+    """Plans the case's episode in hindsight and replays it: the replay's trace, the
+    planner's wall time [s] and its returns along the way (receding horizon, all-zero
+    actions, refined)."""
+    env = case.make_env(env_id, **env_kwargs)
+    env.reset(seed=case.seed)
+    start = time.perf_counter()
+    actions, rewards, _, (receding, zero, refined) = env.unwrapped._core.plan_episode(json.dumps(planner))
+    seconds = time.perf_counter() - start
+    env.close()
+    trace = run_case(ReplayPolicy(actions, env_kwargs), case, env_id)
+    if len(trace.rewards) != len(rewards) or not np.array_equal(trace.rewards, rewards):
+        raise RuntimeError(f"case seed {case.seed}: the replay's return {trace.rewards.sum()!r} is not the "
+                           f"planned {float(np.sum(rewards))!r}")
+    return trace, seconds, {"receding": receding, "zero": zero, "refined": refined}
+
+
+def phase_iae(trace: Trace) -> tuple[float, float]:
+    """(approach, hold): the tracking IAE (with the ROV's yaw) before and after APPROACH_S."""
+    e = (np.abs(trace.error) + np.abs(trace.yaw_error)) * trace.dt
+    early = trace.time <= APPROACH_S
+    return float(e[early].sum()), float(e[~early].sum())
+
+
+def bound_case(case: Case, env_id: str, base: str, planner: dict[str, Any], scratch: bool = False) -> dict[str, Any]:
+    """The base's J and the bound's on one case (see the module docstring)."""
+    base_trace = run_case(ClassicalPolicy(base), case, env_id)
+    row: dict[str, Any] = {"seed": case.seed, "tags": list(case.tags)}
+    m = case_metrics(base_trace)
+    row["base"] = {"objective": m["objective"], "iae": m["iae"], "total_variation": m["total_variation"],
+                   "success": m["success"], "phase_iae": phase_iae(base_trace)}
+    variants = {"residual": {"base_controller": base}}
+    if scratch:
+        variants["scratch"] = {"base_controller": NO_BASE}
+    seconds = 0.0
+    for name, kwargs in variants.items():
+        trace, s, returns = plan_case(case, env_id, kwargs, planner)
+        seconds += s
+        pm = case_metrics(trace)
+        row[name] = {"objective": pm["objective"], "iae": pm["iae"], "total_variation": pm["total_variation"],
+                     "success": pm["success"], "max_attitude": pm["max_attitude"], "phase_iae": phase_iae(trace),
+                     "returns": returns}
+    best = min(variants, key=lambda k: row[k]["objective"])
+    row["bound"] = {"from": best, **row[best]}
+    row["headroom"] = 1.0 - row["bound"]["objective"] / row["base"]["objective"]
+    row["plan_seconds"] = seconds
+    return row
+
+
+def stratified(suite: Suite, n: int) -> Suite:
+    """``n`` cases spread evenly over the suite's order (its conditions, in a v3 suite)."""
+    if n >= len(suite.cases):
+        return suite
+    idx = np.unique(np.linspace(0, len(suite.cases) - 1, n).round().astype(int))
+    return dataclasses.replace(suite, cases=tuple(suite.cases[i] for i in idx))
+
+
+def run_suite(suite: Suite, base: str, planner: dict[str, Any], workers: int, scratch: bool = False) -> list[dict[str, Any]]:
+    """:func:`bound_case` on every case, ``workers`` at a time (the planner releases the GIL)."""
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        return list(pool.map(lambda c: bound_case(c, suite.env_id, base, planner, scratch), suite.cases))
+
+
+def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Suite means with 95 % bootstrap intervals."""
+    j_base = np.array([r["base"]["objective"] for r in rows])
+    j_bound = np.array([r["bound"]["objective"] for r in rows])
+    h = 1.0 - j_bound.mean() / j_base.mean()
+    return {
+        "cases": len(rows),
+        "base": bootstrap_ci(j_base), "bound": bootstrap_ci(j_bound),
+        "headroom": float(h), "headroom_per_case": bootstrap_ci(np.array([r["headroom"] for r in rows])),
+        # J is -return summed in another order: equal up to rounding when nothing was found.
+        "bound_above_base": int((j_bound > j_base + 1e-9 * np.maximum(1.0, np.abs(j_base))).sum()),
+        "from_scratch": int(sum(r["bound"]["from"] == "scratch" for r in rows)),
+        "plan_seconds": float(sum(r["plan_seconds"] for r in rows)),
+    }
+
+
+def convergence(suite: Suite, rows: list[dict[str, Any]], base: str, planner: dict[str, Any], n: int,
+                workers: int, scratch: bool) -> dict[str, Any]:
+    """The bound of ``n`` stratified cases at twice the samples (of the receding horizon
+    and of the refinement), against the default's."""
+    sub = stratified(suite, n)
+    seeds = {c.seed for c in sub.cases}
+    ref = [r for r in rows if r["seed"] in seeds]
+    double = {**planner, "samples": 2 * planner["samples"], "refine_samples": 2 * planner["refine_samples"]}
+    again = run_suite(sub, base, double, workers, scratch)
+    j1 = float(np.mean([r["bound"]["objective"] for r in ref]))
+    j2 = float(np.mean([r["bound"]["objective"] for r in again]))
+    gap = float(np.mean([r["base"]["objective"] for r in ref])) - j1
+    return {"cases": len(ref), "planner": double, "bound": j1, "bound_double": j2, "headroom_j": gap,
+            "converged": bool(abs(j2 - j1) < 0.1 * gap) if gap > 0 else None}
+
+
+def evaluate(env_id: str, suite_name: str, base: str, planner: dict[str, Any], limit: int | None,
+             check: int, workers: int, scratch: bool = False) -> dict[str, Any]:
+    suite = load_suite(suite_name)
+    if suite.env_id != env_id:
+        raise ValueError(f"suite {suite_name!r} is for {suite.env_id}, not {env_id}")
+    if limit is not None:
+        suite = stratified(suite, limit)
+    rows = run_suite(suite, base, planner, workers, scratch)
+    out = {"env_id": env_id, "suite": suite.name, "checksum": suite.checksum, "base": base, "planner": planner,
+           "scratch": scratch, "summary": summary(rows), "cases": rows}
+    if check:
+        out["convergence"] = convergence(suite, rows, base, planner, check, workers, scratch)
+    return out
+
+
+def markdown(result: dict[str, Any]) -> str:
+    s = result["summary"]
+    b, lo, hi = s["base"]
+    j, jlo, jhi = s["bound"]
+    lines = [f"# {result['env_id']}: the hindsight bound on `{result['suite']}`", "",
+             f"Base: **{result['base']}** (the strongest classical controller). Planner: "
+             f"`{json.dumps(result['planner'])}`; residual on the base"
+             + (" and from scratch, the lower J kept." if result["scratch"] else " only."), "",
+             "The bound knows the plant, the dead zone, the disturbance, the events and the noise-free "
+             "state: it is not a baseline, and no causal controller can reach it.", "",
+             "| | cases | J [95 % CI] |", "|---|---|---|",
+             f"| {result['base']} | {s['cases']} | {b:.3f} [{lo:.3f}, {hi:.3f}] |",
+             f"| hindsight bound | {s['cases']} | {j:.3f} [{jlo:.3f}, {jhi:.3f}] |", "",
+             f"Headroom H = 1 - J_bound / J_base on the suite means: **{s['headroom']:.1%}**; per case "
+             f"{s['headroom_per_case'][0]:.1%} [{s['headroom_per_case'][1]:.1%}, {s['headroom_per_case'][2]:.1%}]. "
+             f"Cases where the bound is above the base: {s['bound_above_base']}. Bound from scratch on "
+             f"{s['from_scratch']} cases. Planner time: {s['plan_seconds']:.0f} s.", ""]
+    if "convergence" in result:
+        c = result["convergence"]
+        verdict = {True: "converged", False: "**not converged**", None: "no headroom to converge on"}[c["converged"]]
+        lines += [f"Convergence ({c['cases']} stratified cases, twice the samples): mean bound J "
+                  f"{c['bound']:.3f} -> {c['bound_double']:.3f}, headroom {c['headroom_j']:.3f}: {verdict}.", ""]
+    tags = sorted({t for r in result["cases"] for t in r["tags"]})
+    if tags:
+        lines += ["| condition | cases | J base | J bound | H | approach IAE base / bound | hold IAE base / bound |",
+                  "|---|---|---|---|---|---|---|"]
+        for tag in tags:
+            rows = [r for r in result["cases"] if tag in r["tags"]]
+            jb = np.mean([r["base"]["objective"] for r in rows])
+            jo = np.mean([r["bound"]["objective"] for r in rows])
+            ab, hb = np.mean([r["base"]["phase_iae"] for r in rows], axis=0)
+            ao, ho = np.mean([r["bound"]["phase_iae"] for r in rows], axis=0)
+            lines.append(f"| {tag} | {len(rows)} | {jb:.3f} | {jo:.3f} | {1 - jo / jb:.1%} | {ab:.3f} / {ao:.3f} | "
+                         f"{hb:.3f} / {ho:.3f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m training.bound", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--env", default="AUVDepth-v2", choices=sorted(STRONGEST))
+    p.add_argument("--suite", default=None, help="default: the env's test suite")
+    p.add_argument("--base", default=None, help="default: the env's strongest classical controller")
+    p.add_argument("--planner", default="{}", help="JSON planner settings over the default budget")
+    p.add_argument("--cases", type=int, default=None, metavar="N", help="only N stratified cases")
+    p.add_argument("--check", type=int, default=0, metavar="N", help="convergence check on N stratified cases")
+    p.add_argument("--scratch", action="store_true", help="also plan from scratch (no base) and keep the lower J")
+    p.add_argument("--workers", type=int, default=2, help="cases planned at once (threads)")
+    p.add_argument("--out", type=Path, default=None, help="write the report here (and the rows as .json beside it)")
+    args = p.parse_args(argv)
+    planner = {**PLANNER, **json.loads(args.planner)}
+    result = evaluate(args.env, args.suite or DEFAULT_SUITE[args.env], args.base or STRONGEST[args.env], planner,
+                      args.cases, args.check, args.workers, args.scratch)
+    text = markdown(result)
+    sys.stdout.write(text)
+    if args.out is not None:
+        write_report(args.out, text, result)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
