@@ -49,6 +49,16 @@ def write_bytes(path: Path | str, data: bytes) -> None:
         tmp.write_bytes(data)
 
 
+def emit_report(path: Path | str | None, markdown: str, data: object) -> None:
+    """Prints ``markdown`` and, where ``path`` is given, writes it with ``data``
+    (:func:`write_report`): the ending of every analysis command."""
+    import sys
+
+    sys.stdout.write(markdown if markdown.endswith("\n") else markdown + "\n")
+    if path is not None:
+        write_report(path, markdown, data)
+
+
 def write_report(path: Path | str, markdown: str, data: object) -> None:
     """A report: ``markdown`` at ``path`` and ``data`` as JSON beside it (``.json``),
     the folder made if needed, each file crash-safe."""

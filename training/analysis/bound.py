@@ -36,7 +36,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -44,9 +43,8 @@ from typing import Any
 
 import numpy as np
 
-from auv_gym import registry
 from auv_gym.suite import Case, Suite, load_suite
-from training.atomic import write_report
+from training.atomic import emit_report
 from training.evaluation.policies import ClassicalPolicy, Policy
 from training.evaluation.rollout import Trace, case_metrics, run_case
 from training.evaluation.stats import bootstrap_ci
@@ -258,10 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     planner = {**PLANNER, **json.loads(args.planner)}
     result = evaluate(args.env, args.suite or DEFAULT_SUITE[args.env], args.base or STRONGEST[args.env], planner,
                       args.cases, args.check, args.workers, args.scratch)
-    text = markdown(result)
-    sys.stdout.write(text)
-    if args.out is not None:
-        write_report(args.out, text, result)
+    emit_report(args.out, markdown(result), result)
     return 0
 
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +25,7 @@ import numpy as np
 from auv_gym import registry
 from auv_gym.errors import ConfigError
 from auv_gym.suite import Suite, load_suite, tags_of
-from training.atomic import write_report
+from training.atomic import emit_report
 from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
 from training.evaluation.stats import bootstrap_ci, paired_difference
@@ -167,10 +166,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     controllers = [c for c in args.controllers.split(",") if c] if args.controllers else None
     result = evaluate(args.env, controllers, args.quick)
-    text = markdown(result)
-    sys.stdout.write(text)
-    if args.out is not None:
-        write_report(args.out, text, result)
+    emit_report(args.out, markdown(result), result)
     return 0
 
 

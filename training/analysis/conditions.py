@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +34,7 @@ import numpy as np
 
 import auv_gym
 from auv_gym.suite import load_suite
-from training.atomic import write_report
+from training.atomic import emit_report
 from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
 from training.evaluation.stats import paired_difference
@@ -153,10 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         given[name] = kwargs
     rows = evaluate(args.suite, [c for c in args.controllers.split(",") if c], args.cases, args.sensing_channels,
                     given, args.only_given, args.reward_kind)
-    table = markdown(args.suite, rows, args.reward_kind)
-    sys.stdout.write(table)
-    if args.out is not None:
-        write_report(args.out, table, rows)
+    emit_report(args.out, markdown(args.suite, rows, args.reward_kind), rows)
     return 0
 
 

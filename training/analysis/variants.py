@@ -19,7 +19,7 @@ from typing import Any
 from auv_gym.suite import load_suite
 from training.agents.algorithms import run_algo
 from training.agents.resume import read_run
-from training.atomic import write_report
+from training.atomic import emit_report
 from training.evaluation.policies import ClassicalPolicy, LearnedPolicy
 from training.tuning.objective import score, suite_means
 
@@ -72,10 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     cache: dict[tuple[str, str], dict[str, float]] = {}
     rows = [row(r, args.best, cache) for r in args.runs if (r / "model.zip").exists() and (r / "run.json").exists()]
-    table = markdown(rows)
-    print(table)
-    if args.out:
-        write_report(args.out, table, rows)
+    emit_report(args.out, markdown(rows), rows)
     return 0
 
 

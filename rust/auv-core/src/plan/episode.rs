@@ -35,28 +35,9 @@ pub fn plan_episode<M: Rollout>(
     cfg: &PlannerConfig,
     model_of: impl Fn(&M) -> M,
 ) -> CoreResult<PlannedEpisode> {
-    let mut real = env.clone();
-    let dim = real.action_dim();
-    let mut planner = Planner::new(cfg.clone(), dim)?;
-    let kernel = Kernel::detect();
-    let mut ep = PlannedEpisode {
-        action_dim: dim,
-        actions: Vec::new(),
-        rewards: Vec::new(),
-        terminated: false,
-    };
-    loop {
-        let action = planner.act(&model_of(&real))?;
-        let out = M::step_each(&kernel, &mut [&mut real], &[&action])?;
-        let Some(o) = out.first() else { break };
-        ep.actions.extend_from_slice(&action);
-        ep.rewards.push(o.reward);
-        if o.terminated || o.truncated {
-            ep.terminated = o.terminated;
-            break;
-        }
-    }
-    Ok(ep)
+    let mut planner = Planner::new(cfg.clone(), env.action_dim())?;
+    let run = super::rollout::run_episode(&Kernel::detect(), env, false, |now, _| planner.act(&model_of(now)))?;
+    Ok(run.1)
 }
 
 /// What [`hindsight_episode`] started from, and the returns along the way.

@@ -140,27 +140,7 @@ fn evaluate<M: Rollout>(
     h: usize,
     d: usize,
 ) -> CoreResult<Vec<f64>> {
-    let n = candidates.len();
-    let mut models: Vec<M> = vec![model.clone(); n];
-    let mut live = vec![true; n];
-    let mut value = vec![0.0; n];
-    for t in 0..h {
-        let idx: Vec<usize> = (0..n).filter(|&i| live[i]).collect();
-        if idx.is_empty() {
-            break;
-        }
-        let mut refs: Vec<&mut M> = models
-            .iter_mut()
-            .zip(&live)
-            .filter(|(_, l)| **l)
-            .map(|(m, _)| m)
-            .collect();
-        let actions: Vec<&[f64]> = idx.iter().map(|&i| &candidates[i][t * d..(t + 1) * d]).collect();
-        let out = M::step_each(kernel, &mut refs, &actions)?;
-        for (&i, o) in idx.iter().zip(out) {
-            value[i] += o.reward;
-            live[i] = !(o.terminated || o.truncated);
-        }
-    }
-    Ok(value)
+    super::rollout::returns(kernel, model, candidates.len(), h, |i, k| {
+        &candidates[i][k * d..(k + 1) * d]
+    })
 }

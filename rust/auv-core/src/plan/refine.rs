@@ -16,27 +16,7 @@ use crate::sim::simd::Kernel;
 /// The episode of `env` under `actions` (rows of `d`; past their end the last row is
 /// held): the env before each step, and the episode.
 fn replay<M: Rollout>(kernel: &Kernel, env: &M, actions: &[f64], d: usize) -> CoreResult<(Vec<M>, PlannedEpisode)> {
-    let mut real = env.clone();
-    let mut before = Vec::new();
-    let mut ep = PlannedEpisode {
-        action_dim: d,
-        actions: Vec::new(),
-        rewards: Vec::new(),
-        terminated: false,
-    };
-    loop {
-        let a = row(actions, d, ep.rewards.len()).to_vec();
-        before.push(real.clone());
-        let out = M::step_each(kernel, &mut [&mut real], &[&a])?;
-        let Some(o) = out.first() else { break };
-        ep.actions.extend_from_slice(&a);
-        ep.rewards.push(o.reward);
-        if o.terminated || o.truncated {
-            ep.terminated = o.terminated;
-            break;
-        }
-    }
-    Ok((before, ep))
+    super::rollout::run_episode(kernel, env, true, |_, k| Ok(row(actions, d, k).to_vec()))
 }
 
 /// Row `k` of `actions`, or its last row past the end (zeros when empty).
@@ -53,8 +33,8 @@ fn row(actions: &[f64], d: usize, k: usize) -> &[f64] {
 
 /// The episode of `env` with all-zero actions (on a residual env: the base alone).
 pub fn zero_episode<M: Rollout>(env: &M) -> CoreResult<PlannedEpisode> {
-    let d = env.action_dim();
-    Ok(replay(&Kernel::detect(), env, &[], d)?.1)
+    let zeros = vec![0.0; env.action_dim()];
+    Ok(super::rollout::run_episode(&Kernel::detect(), env, false, |_, _| Ok(zeros.clone()))?.1)
 }
 
 /// `cfg.refine_passes` passes over the episode in windows of `cfg.horizon` steps, each
@@ -100,7 +80,7 @@ pub fn refine_episode<M: Rollout>(env: &M, start: &PlannedEpisode, cfg: &Planner
 }
 
 /// The return from step `w` to the episode's end of each window (replacing the rows
-/// from `w` on of `actions`), from `at` (the env before step `w`), in lane groups.
+/// from `w` on of `actions`), from `at` (the env before step `w`).
 fn tails<M: Rollout>(
     kernel: &Kernel,
     at: &M,
@@ -109,39 +89,12 @@ fn tails<M: Rollout>(
     windows: &[Vec<f64>],
     d: usize,
 ) -> CoreResult<Vec<f64>> {
-    let n = windows.len();
-    let mut models: Vec<M> = vec![at.clone(); n];
-    let mut live = vec![true; n];
-    let mut value = vec![0.0; n];
-    let mut k = w;
-    loop {
-        let idx: Vec<usize> = (0..n).filter(|&i| live[i]).collect();
-        if idx.is_empty() {
-            return Ok(value);
+    super::rollout::returns(kernel, at, windows.len(), usize::MAX, |i, j| {
+        let win = &windows[i];
+        if (j + 1) * d <= win.len() {
+            &win[j * d..(j + 1) * d]
+        } else {
+            row(actions, d, w + j)
         }
-        let mut refs: Vec<&mut M> = models
-            .iter_mut()
-            .zip(&live)
-            .filter(|(_, l)| **l)
-            .map(|(m, _)| m)
-            .collect();
-        let acts: Vec<&[f64]> = idx
-            .iter()
-            .map(|&i| {
-                let win = &windows[i];
-                let j = k - w;
-                if (j + 1) * d <= win.len() {
-                    &win[j * d..(j + 1) * d]
-                } else {
-                    row(actions, d, k)
-                }
-            })
-            .collect();
-        let out = M::step_each(kernel, &mut refs, &acts)?;
-        for (&i, o) in idx.iter().zip(out) {
-            value[i] += o.reward;
-            live[i] = !(o.terminated || o.truncated);
-        }
-        k += 1;
-    }
+    })
 }

@@ -1,6 +1,7 @@
 //! What the planner rolls out: anything that can be cloned and stepped by a normalized
 //! action, several clones at once. Every env is one ([`Env`]); the tests add a toy.
 
+use super::episode::PlannedEpisode;
 use crate::error::CoreResult;
 use crate::sim::simd::{Kernel, LANES};
 use crate::sim::{Env, Task};
@@ -35,4 +36,70 @@ impl<T: Task> Rollout for Env<T> {
         }
         Ok(out)
     }
+}
+
+/// The return of each of `n` clones of `start`, clone `i` stepped by `action(i, k)` at
+/// its `k`-th step until its episode ends or `steps` steps have run; the live clones
+/// step together (in lane groups).
+pub(super) fn returns<'a, M: Rollout>(
+    kernel: &Kernel,
+    start: &M,
+    n: usize,
+    steps: usize,
+    action: impl Fn(usize, usize) -> &'a [f64],
+) -> CoreResult<Vec<f64>> {
+    let mut models: Vec<M> = vec![start.clone(); n];
+    let mut live = vec![true; n];
+    let mut value = vec![0.0; n];
+    for k in 0..steps {
+        let idx: Vec<usize> = (0..n).filter(|&i| live[i]).collect();
+        if idx.is_empty() {
+            break;
+        }
+        let mut refs: Vec<&mut M> = models
+            .iter_mut()
+            .zip(&live)
+            .filter(|(_, l)| **l)
+            .map(|(m, _)| m)
+            .collect();
+        let actions: Vec<&[f64]> = idx.iter().map(|&i| action(i, k)).collect();
+        for (&i, o) in idx.iter().zip(M::step_each(kernel, &mut refs, &actions)?) {
+            value[i] += o.reward;
+            live[i] = !(o.terminated || o.truncated);
+        }
+    }
+    Ok(value)
+}
+
+/// The rest of the episode of a copy of `env`, its action at each step from
+/// `next(env now, step)`; with `keep`, also a copy of the env before each step.
+pub(super) fn run_episode<M: Rollout>(
+    kernel: &Kernel,
+    env: &M,
+    keep: bool,
+    mut next: impl FnMut(&M, usize) -> CoreResult<Vec<f64>>,
+) -> CoreResult<(Vec<M>, PlannedEpisode)> {
+    let mut real = env.clone();
+    let mut before = Vec::new();
+    let mut ep = PlannedEpisode {
+        action_dim: real.action_dim(),
+        actions: Vec::new(),
+        rewards: Vec::new(),
+        terminated: false,
+    };
+    loop {
+        let a = next(&real, ep.rewards.len())?;
+        if keep {
+            before.push(real.clone());
+        }
+        let out = M::step_each(kernel, &mut [&mut real], &[&a])?;
+        let Some(o) = out.first() else { break };
+        ep.actions.extend_from_slice(&a);
+        ep.rewards.push(o.reward);
+        if o.terminated || o.truncated {
+            ep.terminated = o.terminated;
+            break;
+        }
+    }
+    Ok((before, ep))
 }
