@@ -74,3 +74,14 @@ def test_the_bound_command_on_a_tiny_budget(tmp_path):
         assert row["bound"]["objective"] == min(row["residual"]["objective"], row["scratch"]["objective"])
     assert result["convergence"]["planner"]["samples"] == 2 * TINY["samples"]
     assert "hindsight bound" in out.read_text()
+
+
+
+def test_the_timing_command_prints_one_line_per_env(capsys, monkeypatch):
+    from training.analysis import bound
+
+    monkeypatch.setattr(bound, "PLANNER", {**bound.PLANNER, **TINY})
+    assert bound.main(["--timing"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert [ln.split(" ")[0] for ln in lines] == ["AUVDepth-v2", "ROVPositioning-v2"]
+    assert all("real-time factor" in ln and "one plan (40 env steps)" in ln for ln in lines)

@@ -240,6 +240,33 @@ def markdown(result: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def timing(env_id: str, base: str, seed: int = 1) -> str:
+    """One line of the planner's cost on one case of ``env_id``: an env step, one plan (the
+    receding horizon's, per agent step) and one bounded episode (BENCHMARKS.md)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id, base_controller=base)
+    env.reset(seed=seed)
+    core = env.unwrapped._core
+    step = core.time_native_steps(400) / 400
+    env.reset(seed=seed)
+    t = time.perf_counter()
+    _, rewards, _, _ = core.plan_episode(json.dumps({**PLANNER, "refine_passes": 0}))
+    receding = time.perf_counter() - t
+    env.reset(seed=seed)
+    t = time.perf_counter()
+    core.plan_episode(json.dumps(PLANNER))
+    bounded = time.perf_counter() - t
+    n = len(rewards)
+    per_plan = receding / n
+    rollout = PLANNER["samples"] * PLANNER["horizon"]
+    simulated = n * env.unwrapped.control_dt
+    env.close()
+    return (f"{env_id} ({base}): env step {step * 1e6:.1f} us; one plan ({rollout} env steps) {per_plan * 1e3:.2f} ms "
+            f"= {per_plan / (rollout * step):.2f}x their cost; receding-horizon episode {receding:.2f} s for "
+            f"{simulated:.0f} s simulated (real-time factor {simulated / receding:.1f}); bounded episode {bounded:.2f} s")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m training.bound", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -252,7 +279,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scratch", action="store_true", help="also plan from scratch (no base) and keep the lower J")
     p.add_argument("--workers", type=int, default=2, help="cases planned at once (threads)")
     p.add_argument("--out", type=Path, default=None, help="write the report here (and the rows as .json beside it)")
+    p.add_argument("--timing", action="store_true", help="print the planner's cost on one case of each -v2 env")
     args = p.parse_args(argv)
+    if args.timing:
+        for env_id in ("AUVDepth-v2", "ROVPositioning-v2"):
+            print(timing(env_id, STRONGEST[env_id]))
+        return 0
     planner = {**PLANNER, **json.loads(args.planner)}
     result = evaluate(args.env, args.suite or DEFAULT_SUITE[args.env], args.base or STRONGEST[args.env], planner,
                       args.cases, args.check, args.workers, args.scratch)
