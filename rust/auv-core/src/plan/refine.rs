@@ -61,7 +61,10 @@ pub fn refine_episode<M: Rollout>(env: &M, start: &PlannedEpisode, cfg: &Planner
                 Some(j) if values[j] >= values[i] => Some(j),
                 _ => Some(i),
             });
-            if let Some(i) = best.filter(|&i| values[i] > tail) {
+            // A gain above rounding only, so the episode's return (summed in another
+            // order) rises too.
+            let margin = 1e-12 * tail.abs().max(1.0);
+            if let Some(i) = best.filter(|&i| values[i] > tail + margin) {
                 let mut actions = ep.actions.clone();
                 actions[w * d..window_end * d].copy_from_slice(&windows[i]);
                 let (b, e) = replay(&kernel, &before[w], &actions[w * d..], d)?;
