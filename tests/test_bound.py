@@ -73,7 +73,7 @@ def test_the_bound_command_on_a_tiny_budget(tmp_path):
         assert row["bound"]["objective"] <= row["base"]["objective"] + 1e-9
         assert row["bound"]["objective"] == min(row["residual"]["objective"], row["scratch"]["objective"])
     assert result["convergence"]["planner"]["samples"] == 2 * TINY["samples"]
-    assert "hindsight bound" in out.read_text()
+    assert "hindsight bound" in out.read_text() and out.with_suffix(".png").stat().st_size > 10_000
 
 
 

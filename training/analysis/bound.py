@@ -240,6 +240,43 @@ def markdown(result: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def plot(result: dict[str, Any], path: Path) -> None:
+    """J of the base and of the bound on every case, grouped by condition and sorted by
+    the base's J within each (log scale): the gap is each case's headroom."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = result["cases"]
+    groups = list(dict.fromkeys(r["tags"][0] if r["tags"] else "" for r in rows))
+    fig, ax = plt.subplots(figsize=(9, 3.6), constrained_layout=True)
+    x = 0
+    for g in groups:
+        mine = sorted((r for r in rows if (r["tags"][0] if r["tags"] else "") == g),
+                      key=lambda r: r["base"]["objective"])
+        xs = np.arange(x, x + len(mine))
+        base = np.array([r["base"]["objective"] for r in mine])
+        bound = np.array([r["bound"]["objective"] for r in mine])
+        ax.vlines(xs, bound, base, color="0.75", lw=0.8)
+        ax.plot(xs, base, "o", color="C0", ms=3, label=result["base"] if x == 0 else None)
+        ax.plot(xs, bound, "v", color="C3", ms=3, label="hindsight bound" if x == 0 else None)
+        if g:
+            ax.text(x + len(mine) / 2 - 0.5, 1.02, g, transform=ax.get_xaxis_transform(), ha="center", fontsize=8)
+            ax.axvline(x + len(mine) - 0.5, color="0.85", lw=0.6)
+        x += len(mine)
+    ax.set_yscale("log")
+    ax.set_xticks([])
+    ax.set_xlabel("test cases (by condition, sorted by the base's J)", fontsize=8)
+    ax.set_ylabel("J (lower is better)", fontsize=8)
+    ax.set_title(f"{result['env_id']} on {result['suite']}: J per case against the hindsight bound", fontsize=9,
+                 pad=14)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.grid(True, axis="y", which="both", lw=0.3, alpha=0.5)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
 def timing(env_id: str, base: str, seed: int = 1) -> str:
     """One line of the planner's cost on one case of ``env_id``: an env step, one plan (the
     receding horizon's, per agent step) and one bounded episode (BENCHMARKS.md)."""
@@ -278,7 +315,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--check", type=int, default=0, metavar="N", help="convergence check on N stratified cases")
     p.add_argument("--scratch", action="store_true", help="also plan from scratch (no base) and keep the lower J")
     p.add_argument("--workers", type=int, default=2, help="cases planned at once (threads)")
-    p.add_argument("--out", type=Path, default=None, help="write the report here (and the rows as .json beside it)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="write the report here (the rows as .json and the plot of J per case as .png beside it)")
     p.add_argument("--timing", action="store_true", help="print the planner's cost on one case of each -v2 env")
     args = p.parse_args(argv)
     if args.timing:
@@ -289,6 +327,8 @@ def main(argv: list[str] | None = None) -> int:
     result = evaluate(args.env, args.suite or DEFAULT_SUITE[args.env], args.base or STRONGEST[args.env], planner,
                       args.cases, args.check, args.workers, args.scratch)
     emit_report(args.out, markdown(result), result)
+    if args.out is not None:
+        plot(result, args.out.with_suffix(".png"))
     return 0
 
 
