@@ -50,13 +50,15 @@ from training.evaluation.rollout import Trace, case_metrics, run_case
 from training.evaluation.stats import bootstrap_ci
 
 STRONGEST = {
-    "AUVDepth-v1": "ct-aftc-tuned",
+    "AUVDepth-v1": "ct-aftc-dzc-tuned",
     "ROVPositioning-v1": "afsmc-tuned",
     "AUVDepth-v2": "ct-realistic-tuned",
     "ROVPositioning-v2": "afsmc-realistic-tuned",
 }
-"""The strongest classical controller on each env's suites (RESULTS.md: the v2 suites'
-tuned presets, the v3 suites' pooled-validation choice)."""
+"""The strongest classical controller on each env's suites: the lowest J within the
+success and attitude limits (RESULTS.md: on the v2 suites `ct-aftc-dzc-tuned`, since
+`ct-aftc-tuned`, the lowest IAE, pitches to 49 degrees; on the v3 suites the
+pooled-validation choice)."""
 
 DEFAULT_SUITE = {"AUVDepth-v1": "depth-test-v2", "ROVPositioning-v1": "rov-test-v2",
                  "AUVDepth-v2": "depth-test-v3", "ROVPositioning-v2": "rov-test-v3"}
