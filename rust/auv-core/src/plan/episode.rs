@@ -3,29 +3,9 @@
 
 use super::config::PlannerConfig;
 use super::planner::Planner;
-use super::rollout::Rollout;
+use super::rollout::{PlannedEpisode, Rollout};
 use crate::error::CoreResult;
 use crate::sim::simd::Kernel;
-
-/// The actions the planner applied and what the env paid for them.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlannedEpisode {
-    /// Action length.
-    pub action_dim: usize,
-    /// One row of `action_dim` per agent step, each exact in float32.
-    pub actions: Vec<f64>,
-    /// The env's reward of each step.
-    pub rewards: Vec<f64>,
-    /// The episode ended inside the MDP (envelope left or diverged), not by its time limit.
-    pub terminated: bool,
-}
-
-impl PlannedEpisode {
-    /// The episode's return.
-    pub fn total(&self) -> f64 {
-        self.rewards.iter().sum()
-    }
-}
 
 /// Runs the rest of the episode of a copy of `env` (reset, not ended): the planner acts
 /// on `model_of(env now)` at each step. `model_of = Clone::clone` is hindsight (the

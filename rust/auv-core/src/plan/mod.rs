@@ -16,6 +16,6 @@ pub mod rollout;
 mod tests;
 
 pub use config::{Method, PlannerConfig};
-pub use episode::{hindsight_episode, plan_episode, HindsightSteps, PlannedEpisode};
+pub use episode::{hindsight_episode, plan_episode, HindsightSteps};
 pub use planner::Planner;
-pub use rollout::Rollout;
+pub use rollout::{PlannedEpisode, Rollout};

@@ -7,9 +7,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::config::PlannerConfig;
-use super::episode::PlannedEpisode;
 use super::planner::perturb;
-use super::rollout::Rollout;
+use super::rollout::{PlannedEpisode, Rollout};
 use crate::error::CoreResult;
 use crate::sim::simd::Kernel;
 

@@ -1,11 +1,30 @@
 //! What the planner rolls out: anything that can be cloned and stepped by a normalized
 //! action, several clones at once. Every env is one ([`Env`]); the tests add a toy.
 
-use super::episode::PlannedEpisode;
 use crate::error::CoreResult;
 use crate::sim::simd::{Kernel, LANES};
 use crate::sim::{Env, Task};
 use crate::StepOutcome;
+
+/// The actions the planner applied and what the env paid for them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedEpisode {
+    /// Action length.
+    pub action_dim: usize,
+    /// One row of `action_dim` per agent step, each exact in float32.
+    pub actions: Vec<f64>,
+    /// The env's reward of each step.
+    pub rewards: Vec<f64>,
+    /// The episode ended inside the MDP (envelope left or diverged), not by its time limit.
+    pub terminated: bool,
+}
+
+impl PlannedEpisode {
+    /// The episode's return.
+    pub fn total(&self) -> f64 {
+        self.rewards.iter().sum()
+    }
+}
 
 /// A system the planner can copy and step: a model of the env it plans for.
 pub trait Rollout: Clone {
