@@ -239,11 +239,13 @@ impl<T: Task> Env<T> {
     fn begin_step(&mut self, action: &[f64], obs: &[f64]) -> CoreResult<(Action, T::Residual)> {
         crate::sim::env_core::check_obs_len(obs, self.observation_dim())?;
         let action = crate::sim::env_core::parse_action::<MAX_ACTION>(action, self.action_dim)?;
-        let ep = self.episode.as_ref().ok_or(CoreError::ResetNeeded)?;
+        let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
         if ep.done {
             return Err(CoreError::EpisodeOver);
         }
-        Ok((action, T::residual(&self.cfg, &action)))
+        let residual = T::residual(&self.cfg, &action);
+        T::begin_agent_step(&mut ep.lp, &residual);
+        Ok((action, residual))
     }
 
     /// Termination, truncation, reward, info and observation after the physics steps

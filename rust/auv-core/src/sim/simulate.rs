@@ -12,6 +12,7 @@ pub fn simulate<T: Task>(cfg: &T::Config, seed: u64, steps: u64) -> CoreResult<V
     let episode_seed = SeedSequence::new(seed).next_episode_seed();
     let mut lp = T::episode(cfg, episode_seed)?;
     let zero = T::zero_residual(cfg);
+    T::begin_agent_step(&mut lp, &zero);
     let mut out = Vec::with_capacity(steps.min(10_000_000) as usize);
     for _ in 0..steps {
         let Ok(record) = T::substep(&mut lp, &zero) else { break };

@@ -108,7 +108,11 @@ pub trait Task: Sized + 'static {
     fn residual(cfg: &Self::Config, action: &Action) -> Self::Residual;
     /// The residual of a standalone base-controller run.
     fn zero_residual(cfg: &Self::Config) -> Self::Residual;
-    /// One physics step of the closed loop.
+    /// Once per agent step, before its physics steps: what `residual` sets in the loop
+    /// for the whole agent step (the gains modes' schedule), so that [`Task::substep`]
+    /// need not redo it at every physics step. The default: nothing.
+    fn begin_agent_step(_lp: &mut Self::Loop, _residual: &Self::Residual) {}
+    /// One physics step of the closed loop (after [`Task::begin_agent_step`]).
     fn substep(lp: &mut Self::Loop, residual: &Self::Residual) -> Result<Self::Record, Diverged>;
     /// Whether `cfg` runs on a lane kernel ([`Task::substeps_lanes`] stepping several
     /// loops at once with SIMD); `None` (the default): the scalar loop only.

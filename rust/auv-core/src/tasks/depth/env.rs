@@ -104,6 +104,12 @@ impl Task for DepthTask {
         DepthResidual::default()
     }
 
+    fn begin_agent_step(lp: &mut ClosedLoop, residual: &DepthResidual) {
+        if let Some((kp, kv)) = residual.gains {
+            lp.schedule_gains(kp, kv);
+        }
+    }
+
     fn substep(lp: &mut ClosedLoop, residual: &DepthResidual) -> Result<SubstepRecord, Diverged> {
         RemusLoop::substep(lp, residual)
     }
@@ -219,9 +225,6 @@ impl RemusLoop for ClosedLoop {
     type Residual = DepthResidual;
 
     fn begin(&mut self, residual: &DepthResidual) -> Result<[f64; 3], Diverged> {
-        if let Some((kp, kv)) = residual.gains {
-            self.schedule_gains(kp, kv);
-        }
         self.command(&residual.force, residual.ref_shift)
     }
 
@@ -254,9 +257,6 @@ impl RemusLoop for ClosedLoop {
     }
 
     fn base_target(&mut self, residual: &DepthResidual) -> Option<DepthTarget> {
-        if let Some((kp, kv)) = residual.gains {
-            self.schedule_gains(kp, kv);
-        }
         self.due_target(residual.ref_shift)
     }
 

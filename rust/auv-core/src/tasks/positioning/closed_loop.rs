@@ -163,7 +163,8 @@ impl ClosedLoop {
         })
     }
 
-    /// One physics step with the agent's `residual` held over it.
+    /// One physics step with the agent's `residual` held over it (a gains residual's
+    /// schedule is set once per agent step by [`ClosedLoop::schedule_gains`]).
     #[inline]
     pub fn substep(&mut self, residual: &Residual) -> Result<SubstepRecord, Diverged> {
         let command = self.command(residual)?;
@@ -175,7 +176,6 @@ impl ClosedLoop {
     /// with the residual; `Err` for a non-finite command.
     #[inline(always)]
     pub(super) fn command(&mut self, residual: &Residual) -> Result<Command, Diverged> {
-        self.schedule_gains(residual);
         let (reference, t) = (&self.reference, self.plant.time());
         let state = sensing::seen(self.sensors.as_ref(), self.plant.state());
         if self.base.update(self.plant.steps(), state, || reference.at(t)) {
@@ -185,19 +185,18 @@ impl ClosedLoop {
         self.held_command(residual)
     }
 
-    /// The gains the residual schedules on the base (`action_mode = "gains"`).
-    #[inline(always)]
-    fn schedule_gains(&mut self, residual: &Residual) {
+    /// The gains the residual schedules on the base (`action_mode = "gains"`), once
+    /// per agent step ([`crate::sim::Task::begin_agent_step`]).
+    pub(super) fn schedule_gains(&mut self, residual: &Residual) {
         if let (Residual::Gains { lambda, switching }, Some(c)) = (residual, self.base.controller_mut()) {
             c.schedule_gains(*lambda, *switching);
         }
     }
 
-    /// `command` up to the base's update: the gains the residual schedules, and the
-    /// target when an update is due at this physics step (the lane driver computes it).
+    /// `command` up to the base's update: the target when an update is due at this
+    /// physics step (the lane driver computes it).
     #[inline(always)]
-    pub(super) fn base_target(&mut self, residual: &Residual) -> Option<RovRefPoint> {
-        self.schedule_gains(residual);
+    pub(super) fn base_target(&mut self) -> Option<RovRefPoint> {
         self.base
             .due(self.plant.steps())
             .then(|| self.reference.at(self.plant.time()))
@@ -407,8 +406,8 @@ impl crate::vehicles::rov::lanes::RovLoop for ClosedLoop {
         self.base.controller_mut()
     }
 
-    fn base_target(&mut self, residual: &Residual) -> Option<RovRefPoint> {
-        ClosedLoop::base_target(self, residual)
+    fn base_target(&mut self) -> Option<RovRefPoint> {
+        ClosedLoop::base_target(self)
     }
 
     fn hold_terms(&mut self, terms: RovControlTerms) {

@@ -104,6 +104,10 @@ impl Task for RovTask {
         Residual::zero(cfg.action_mode)
     }
 
+    fn begin_agent_step(lp: &mut ClosedLoop, residual: &Residual) {
+        lp.schedule_gains(residual);
+    }
+
     fn substep(lp: &mut ClosedLoop, residual: &Residual) -> Result<SubstepRecord, Diverged> {
         lp.substep(residual)
     }

@@ -76,9 +76,9 @@ pub trait RovLoop {
     fn base_mut(&mut self) -> Option<&mut RovController> {
         None
     }
-    /// `begin` up to the base's update: applies what the residual changes in the
-    /// base, and returns the target when an update is due at this physics step.
-    fn base_target(&mut self, _residual: &Self::Residual) -> Option<RovRefPoint> {
+    /// `begin` up to the base's update: the target when an update is due at this
+    /// physics step (what the residual sets in the base, it set once per agent step).
+    fn base_target(&mut self) -> Option<RovRefPoint> {
         None
     }
     /// Holds the base's terms of this physics step's update.
@@ -313,7 +313,7 @@ impl<L: RovLoop> PlantLanes for RovAgentLanes<'_, '_, L> {
             if !live[k] {
                 continue;
             }
-            if let Some(target) = self.loops[k].base_target(&residuals[k]) {
+            if let Some(target) = self.loops[k].base_target() {
                 let mut state = RovState::default();
                 self.x.scatter_lane(k, &mut state);
                 self.loops[k].plant_mut().set_stepped_state(state);

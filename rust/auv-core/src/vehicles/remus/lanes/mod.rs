@@ -71,9 +71,9 @@ pub trait RemusLoop {
     fn base_mut(&mut self) -> Option<&mut PaperAController> {
         None
     }
-    /// `begin` up to the base's update: applies what the residual changes in the
-    /// base, and returns the target when an update is due at this physics step. The
-    /// lane driver then computes it and hands it to [`RemusLoop::hold_terms`].
+    /// `begin` up to the base's update: the target (with the residual's reference
+    /// shift) when an update is due at this physics step. The lane driver then
+    /// computes it and hands it to [`RemusLoop::hold_terms`].
     fn base_target(&mut self, _residual: &Self::Residual) -> Option<DepthTarget> {
         None
     }
