@@ -223,6 +223,17 @@ fn depth_lines() -> Vec<String> {
         }
         lines.push(tr.line(&format!("simulate/paper/{base}")));
     }
+    // The gains mode (added after the skeleton refactor, recorded before the gains
+    // schedule moved to Task::begin_agent_step).
+    for scenario in ["paper", "randomized"] {
+        for base in ["ct", "ct-aftc-dzc"] {
+            let json = format!(r#"{{"base_controller": "{base}", "action_mode": "gains"}}"#);
+            let mut env = depth::DepthEnv::new(depth::resolve_config(scenario, &json).unwrap()).unwrap();
+            let mut tr = Trace::default();
+            run_env(&mut env, 17, &mut tr, depth_info);
+            lines.push(tr.line(&format!("env/{scenario}/{base}/gains")));
+        }
+    }
     lines
 }
 
@@ -271,6 +282,17 @@ fn rov_lines() -> Vec<String> {
                 }
                 lines.push(tr.line(&format!("simulate/{scenario}/{base}/{mode}")));
             }
+        }
+    }
+    // The gains mode (added after the skeleton refactor, recorded before the gains
+    // schedule moved to Task::begin_agent_step).
+    for scenario in ["case1", "randomized"] {
+        for base in ["smc", "afsmc"] {
+            let json = format!(r#"{{"base_controller": "{base}", "action_mode": "gains"}}"#);
+            let mut env = rov::RovEnv::new(rov::resolve_config(scenario, &json).unwrap()).unwrap();
+            let mut tr = Trace::default();
+            run_env(&mut env, 23, &mut tr, rov_info);
+            lines.push(tr.line(&format!("env/{scenario}/{base}/gains")));
         }
     }
     lines
