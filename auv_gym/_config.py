@@ -22,6 +22,19 @@ import numpy as np
 from auv_gym.errors import ConfigError, ConfigTypeError
 
 
+INFO_LEVELS = ("full", "lean")
+
+
+def info_level(value: Any) -> str:
+    """The ``info`` keyword of every entry point, checked: ``"full"`` (every diagnostic
+    field) or ``"lean"`` (``termination`` and ``episode_seed`` only)."""
+    if not isinstance(value, str):
+        raise ConfigTypeError(f"info must be one of {list(INFO_LEVELS)}, got {value!r}", field="info")
+    if value not in INFO_LEVELS:
+        raise ConfigError(f"info {value!r} is not one of {list(INFO_LEVELS)}", field="info")
+    return value
+
+
 def to_json(overrides: Mapping[str, Any]) -> str:
     """Serialize configuration overrides for the core."""
     return json.dumps(_plain(overrides, ""), allow_nan=False)

@@ -10,7 +10,7 @@ __version__: str
 
 class _SingleEnv:
     renamed_keys: list[tuple[str, str]]
-    def __init__(self, scenario: str, overrides_json: str) -> None: ...
+    def __init__(self, scenario: str, overrides_json: str, info: str = "full") -> None: ...
     @property
     def observation_dim(self) -> int: ...
     @property
@@ -48,6 +48,7 @@ class _Batch:
         max_episode_steps: int | None = None,
         threads: int = 1,
         kernel: str = "auto",
+        info: str = "full",
     ) -> None: ...
     @property
     def kernel(self) -> str: ...

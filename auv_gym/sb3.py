@@ -26,7 +26,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 
 from auv_gym import _core
 from auv_gym._actions import as_batch_actions
-from auv_gym._config import rename_keys, to_json
+from auv_gym._config import info_level, rename_keys, to_json
 from auv_gym.registry import SPECS, EnvSpec, stems
 from auv_gym.vector import NativeBatch, check_num_envs
 
@@ -63,6 +63,11 @@ class NativeSB3VecEnv(VecEnv):
         seed: if given, seeds the first reset (env i gets ``seed + i``, as SB3 does).
         threads: worker threads across envs.
         max_episode_steps: extra truncation after this many steps.
+        info: ``"full"`` (the default: every field of the single env's info in each
+            env's dict) or ``"lean"`` (``termination`` and ``episode_seed``, beside
+            SB3's own ``TimeLimit.truncated`` and ``terminal_observation``; what
+            ``learn`` and ``VecMonitor`` need, at a fraction of the per-step cost).
+            ``training.train`` trains on lean info. See README, "Lean info".
         **config: the same keys as the single env's ``gymnasium.make`` keywords.
     """
 
@@ -76,14 +81,19 @@ class NativeSB3VecEnv(VecEnv):
         seed: int | None = None,
         threads: int = 1,
         max_episode_steps: int | None = None,
+        info: str = "full",
         **config: Any,
     ) -> None:
         num_envs = check_num_envs(num_envs)
         config = rename_keys(config, self._batch_class.renamed_keys, warn=True)
         self._init_kwargs = dict(
-            num_envs=num_envs, scenario=scenario, seed=seed, threads=threads, max_episode_steps=max_episode_steps, **config
+            num_envs=num_envs, scenario=scenario, seed=seed, threads=threads, max_episode_steps=max_episode_steps,
+            info=info, **config
         )
-        core = self._batch_class(scenario, to_json(config), int(num_envs), "same_step", max_episode_steps, int(threads))
+        self.info_level = info_level(info)
+        core = self._batch_class(
+            scenario, to_json(config), int(num_envs), "same_step", max_episode_steps, int(threads), info=self.info_level
+        )
         self._batch = NativeBatch(core, int(num_envs))
         prototype = self._env_class(scenario=scenario, **config)
         self._handles = [_EnvHandle(prototype) for _ in range(int(num_envs))]
@@ -120,9 +130,9 @@ class NativeSB3VecEnv(VecEnv):
                 self.reset_infos[i] = infos[i]
                 infos[i] = finals[i]
                 infos[i]["terminal_observation"] = final_obs[i].copy()
-        for i in range(self.num_envs):
-            # As DummyVecEnv does: every info says whether a time limit (not the MDP) ended it.
-            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        # As DummyVecEnv does: every info says whether a time limit (not the MDP) ended it.
+        for row, limit in zip(infos, (truncated & ~terminated).tolist()):
+            row["TimeLimit.truncated"] = limit
         dones = np.logical_or(terminated, truncated)
         return obs.copy(), rewards.astype(np.float32), dones, infos
 

@@ -20,7 +20,7 @@ from gymnasium.vector.utils import batch_space
 
 from auv_gym import _core
 from auv_gym._actions import as_batch_actions
-from auv_gym._config import rename_keys, to_json
+from auv_gym._config import info_level, rename_keys, to_json
 from auv_gym._seeding import master_seed, master_seed_of
 from auv_gym.errors import ConfigError, UnknownConfigKeyError
 from auv_gym.registry import SPECS, EnvSpec, stems
@@ -120,6 +120,9 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         copy: return copies (the default, as Gymnasium's ``SyncVectorEnv``). With
             ``False``, observations, rewards, flags and info arrays are zero-copy views
             of the Rust batch's buffers, valid until the next ``step`` or ``reset``.
+        info: ``"full"`` (the default: every field of the single env's info, as arrays
+            over the envs) or ``"lean"`` (``termination`` and ``episode_seed`` only; the
+            per-step diagnostics are neither built nor copied). See README, "Lean info".
         **config: the same keys as the single env's ``gymnasium.make`` keywords.
     """
 
@@ -136,6 +139,7 @@ class NativeVectorEnv(gym.vector.VectorEnv):
         kernel: str = "auto",
         copy: bool = True,
         render_mode: str | None = None,
+        info: str = "full",
         **config: Any,
     ) -> None:
         if render_mode is not None:
@@ -158,13 +162,15 @@ class NativeVectorEnv(gym.vector.VectorEnv):
             threads=threads,
             kernel=kernel,
             copy=copy,
+            info=info,
             **config,
         )
         self.copy = bool(copy)
         if not isinstance(kernel, str):
             raise ConfigError(f"kernel must be a kernel name such as 'auto' or 'scalar', got {kernel!r}", field="kernel")
+        self.info_level = info_level(info)
         core = self._batch_class(
-            scenario, to_json(config), num_envs, _RUST_MODES[mode], max_episode_steps, int(threads), kernel
+            scenario, to_json(config), num_envs, _RUST_MODES[mode], max_episode_steps, int(threads), kernel, self.info_level
         )
         self._batch = NativeBatch(core, int(num_envs))
         self.num_envs = int(num_envs)

@@ -14,7 +14,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from auv_gym._actions import as_action
-from auv_gym._config import from_json, merge_config, rename_keys, to_json
+from auv_gym._config import from_json, info_level, merge_config, rename_keys, to_json
 from auv_gym._seeding import master_seed
 from auv_gym.errors import ConfigError, ConfigTypeError, UnknownConfigKeyError
 
@@ -37,19 +37,25 @@ class NativeSingleEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     # so an env without rendering never imports matplotlib or pays for frames.
     _renderer: str = ""
 
-    def __init__(self, scenario: str = "randomized", render_mode: str | None = None, **config: Any) -> None:
+    def __init__(
+        self, scenario: str = "randomized", render_mode: str | None = None, info: str = "full", **config: Any
+    ) -> None:
         # A renamed key (AUVDepth's residual_mode) warns and travels under its new name,
         # into pickles too.
         config = rename_keys(config, self._core_class.renamed_keys, warn=True)
-        EzPickle.__init__(self, scenario=scenario, render_mode=render_mode, **config)
+        EzPickle.__init__(self, scenario=scenario, render_mode=render_mode, info=info, **config)
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ConfigError(
                 f"render_mode {render_mode!r} is not supported; use one of {list(RENDER_MODES)} or None",
                 field="render_mode",
             )
+        self.info_level = info_level(info)
+        if render_mode is not None and self.info_level != "full":
+            # The frames draw the info's state, commands and disturbance.
+            raise ConfigError(f"render_mode {render_mode!r} needs info='full', got info={info!r}", field="info")
         self.render_mode = render_mode
         self._scenario, self._make_config = scenario, config
-        self._core = self._core_class(scenario, to_json(config))
+        self._core = self._core_class(scenario, to_json(config), self.info_level)
         # (scenario, config) of an episode started with reset(options=...), else None.
         self._episode_source: tuple[str, dict[str, Any]] | None = None
         clip = np.float32(self._core.observation_clip)

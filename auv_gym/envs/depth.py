@@ -182,6 +182,10 @@ class AUVDepthEnv(NativeSingleEnv):
 
     ## Info
 
+    With ``info="lean"`` (a ``make`` keyword; ``"full"`` is the default) only
+    ``termination`` and ``episode_seed`` are given, for training (README, "Lean info").
+    The full info:
+
     The same keys after ``reset`` and ``step`` (float64): ``time`` [s], ``depth``
     [m], ``depth_ref`` [m], ``pitch`` [rad], ``state`` (x, z, theta, u, w, q; the true
     state), with ``sensing`` on ``measured_state`` (6, what the base controller and the

@@ -89,6 +89,10 @@ class AUVPitchEnv(NativeSingleEnv):
 
     ## Info
 
+    With ``info="lean"`` (a ``make`` keyword; ``"full"`` is the default) only
+    ``termination`` and ``episode_seed`` are given, for training (README, "Lean info").
+    The full info:
+
     ``time``, ``pitch``, ``pitch_ref`` [rad], ``state`` (x, z, theta, u, w, q),
     ``tau_command``, ``tau_applied``, ``disturbance`` (3 each), ``command_tv``,
     ``dead_band_fraction``, ``reward_pitch``, ``reward_pitch_rate``,

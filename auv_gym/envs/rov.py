@@ -99,6 +99,10 @@ class ROVPositioningEnv(NativeSingleEnv):
 
     ## Info
 
+    With ``info="lean"`` (a ``make`` keyword; ``"full"`` is the default) only
+    ``termination`` and ``episode_seed`` are given, for training (README, "Lean info").
+    The full info:
+
     ``time``, ``pose`` (4), ``pose_ref`` (4), ``state`` (8, the true state), with
     ``sensing`` on ``measured_state`` (8, what the base controller and the agent see),
     ``tau_command`` (4),

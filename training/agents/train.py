@@ -154,8 +154,10 @@ def train(
     checkpoint_freq = int(checkpoint_freq or DEFAULT_CHECKPOINT_FREQ)
     n_envs = int(params["n_envs"])
     out.mkdir(parents=True, exist_ok=True)
-    monitored = VecMonitor(make_sb3_vec_env(env_id, n_envs, seed=seed * TRAIN_SEED_STRIDE, **env_kwargs),
-                           None if resume else str(out / "monitor.csv"))
+    # Lean info: nothing in training reads the per-step diagnostics (VecMonitor and SB3
+    # need only what lean keeps); the evaluation env below keeps full info.
+    training_env = make_sb3_vec_env(env_id, n_envs, seed=seed * TRAIN_SEED_STRIDE, info="lean", **env_kwargs)
+    monitored = VecMonitor(training_env, None if resume else str(out / "monitor.csv"))
     if resume:
         monitored.results_writer = _appending_monitor(out / "monitor.csv", env_id)
     eval_env, n_eval = make_eval_env(env_id, eval_suite, env_kwargs, eval_cases)

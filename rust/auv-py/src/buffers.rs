@@ -5,7 +5,7 @@
 //! it was built with `copy=False`).
 
 use auv_core::sim::outputs::{column_specs, Column, ColumnKind, ColumnSpec, InfoBuffers, Outputs};
-use auv_core::sim::InfoFields;
+use auv_core::sim::{InfoFields, InfoLevel};
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadwriteArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -13,15 +13,17 @@ use pyo3::types::{PyDict, PyString};
 /// The arrays of one info dict (one per field, in the info's field order).
 struct InfoArrays {
     specs: Vec<ColumnSpec>,
+    level: InfoLevel,
     floats: Vec<Py<PyArrayDyn<f64>>>,
     ints: Vec<Py<PyArray1<i64>>>,
     labels: Vec<Vec<Option<&'static str>>>,
 }
 
 impl InfoArrays {
-    fn new(py: Python<'_>, n: usize, specs: &[ColumnSpec]) -> Self {
+    fn new(py: Python<'_>, n: usize, specs: &[ColumnSpec], level: InfoLevel) -> Self {
         let mut out = Self {
             specs: specs.to_vec(),
+            level,
             floats: Vec::new(),
             ints: Vec::new(),
             labels: Vec::new(),
@@ -74,11 +76,12 @@ pub(crate) fn info_arrays<'py, I: InfoFields>(
     let Some(first) = infos.first() else {
         return Ok(PyDict::new(py));
     };
-    let mut arrays = InfoArrays::new(py, infos.len(), &column_specs(first, has_base));
+    let level = InfoLevel::Full;
+    let mut arrays = InfoArrays::new(py, infos.len(), &column_specs(first, level, has_base), level);
     {
         let mut floats: Vec<_> = arrays.floats.iter().map(|a| a.bind(py).readwrite()).collect();
         let mut ints: Vec<_> = arrays.ints.iter().map(|a| a.bind(py).readwrite()).collect();
-        let mut buffers = columns(&arrays.specs, &mut floats, &mut ints, &mut arrays.labels)?;
+        let mut buffers = columns(&arrays.specs, level, &mut floats, &mut ints, &mut arrays.labels)?;
         for (row, info) in infos.iter().enumerate() {
             buffers.write(row, info, has_base);
         }
@@ -134,6 +137,7 @@ pub(crate) struct BatchBuffers {
 /// Mutable slices of one info dict's arrays, in field order.
 fn columns<'a>(
     specs: &[ColumnSpec],
+    level: InfoLevel,
     floats: &'a mut [PyReadwriteArrayDyn<'_, f64>],
     ints: &'a mut [numpy::PyReadwriteArray1<'_, i64>],
     labels: &'a mut [Vec<Option<&'static str>>],
@@ -159,23 +163,31 @@ fn columns<'a>(
             }
         }
     }
-    Ok(InfoBuffers { columns })
+    Ok(InfoBuffers { columns, level })
 }
 
 impl BatchBuffers {
-    /// Zeroed arrays for `n` envs with observations of length `d` and info fields `specs`.
-    pub(crate) fn new(py: Python<'_>, n: usize, d: usize, specs: &[ColumnSpec], same_step: bool) -> Self {
+    /// Zeroed arrays for `n` envs with observations of length `d` and the info fields
+    /// `specs` of `level`.
+    pub(crate) fn new(
+        py: Python<'_>,
+        n: usize,
+        d: usize,
+        specs: &[ColumnSpec],
+        level: InfoLevel,
+        same_step: bool,
+    ) -> Self {
         Self {
             obs: PyArray2::zeros(py, [n, d], false).unbind(),
             reward: PyArray1::zeros(py, n, false).unbind(),
             terminated: PyArray1::from_vec(py, vec![false; n]).unbind(),
             truncated: PyArray1::from_vec(py, vec![false; n]).unbind(),
             flag: PyArray1::from_vec(py, vec![false; n]).unbind(),
-            info: InfoArrays::new(py, n, specs),
+            info: InfoArrays::new(py, n, specs, level),
             finals: same_step.then(|| {
                 (
                     PyArray2::zeros(py, [n, d], false).unbind(),
-                    InfoArrays::new(py, n, specs),
+                    InfoArrays::new(py, n, specs, level),
                 )
             }),
         }
@@ -202,7 +214,9 @@ impl BatchBuffers {
         let (mut final_obs, mut final_floats, mut final_ints) = (None, Vec::new(), Vec::new());
         let mut final_labels: &mut [Vec<Option<&'static str>>] = &mut [];
         let mut final_specs: &[ColumnSpec] = &[];
+        let mut final_level = InfoLevel::Full;
         if let Some((o, fi)) = finals.as_mut() {
+            final_level = fi.level;
             final_obs = Some(o.bind(py).readwrite());
             final_floats = fi.floats.iter().map(|a| a.bind(py).readwrite()).collect();
             final_ints = fi.ints.iter().map(|a| a.bind(py).readwrite()).collect();
@@ -215,12 +229,18 @@ impl BatchBuffers {
             terminated: terminated.as_slice_mut()?,
             truncated: truncated.as_slice_mut()?,
             flag: flag.as_slice_mut()?,
-            info: columns(&info.specs, &mut floats, &mut ints, &mut info.labels)?,
+            info: columns(&info.specs, info.level, &mut floats, &mut ints, &mut info.labels)?,
             final_obs: match final_obs.as_mut() {
                 Some(o) => o.as_slice_mut()?,
                 None => &mut [],
             },
-            final_info: columns(final_specs, &mut final_floats, &mut final_ints, final_labels)?,
+            final_info: columns(
+                final_specs,
+                final_level,
+                &mut final_floats,
+                &mut final_ints,
+                final_labels,
+            )?,
         };
         Ok(f(outputs))
     }

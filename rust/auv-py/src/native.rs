@@ -1,7 +1,7 @@
 //! What the binding needs from each env kind, and the two macros that generate the
 //! single-env and batch Python classes from it, so every env gets the same surface.
 
-use auv_core::sim::{restore, Env, EnvInfo, InfoFields, Task, TaskConfig, Value, MAX_ACTION};
+use auv_core::sim::{restore, Env, EnvInfo, InfoFields, InfoLevel, Task, TaskConfig, Value, MAX_ACTION};
 use auv_core::{CoreError, CoreResult, EnvCore};
 use numpy::{PyArray1, PyReadonlyArray1};
 
@@ -22,11 +22,13 @@ where
     fn control_dt(&self) -> f64;
     /// The resolved configuration as JSON.
     fn config_json(&self) -> CoreResult<String>;
-    /// One info as a dict of Python scalars and float64 arrays; `keys` caches the
-    /// field names as interned Python strings by position (cleared on reconfigure).
+    /// One info at `level` as a dict of Python scalars and float64 arrays; `keys`
+    /// caches the field names as interned Python strings by position (cleared on
+    /// reconfigure).
     fn info_dict<'py>(
         py: Python<'py>,
         info: &Self::Info,
+        level: InfoLevel,
         has_base: bool,
         keys: &mut Vec<Py<PyString>>,
     ) -> PyResult<Bound<'py, PyDict>>;
@@ -71,13 +73,14 @@ impl<T: Task> NativeEnv for Env<T> {
     fn info_dict<'py>(
         py: Python<'py>,
         info: &EnvInfo<T>,
+        level: InfoLevel,
         has_base: bool,
         keys: &mut Vec<Py<PyString>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         let mut result = Ok(());
         let mut k = 0;
-        info.fields(has_base, &mut |name, value| {
+        info.fields_at(level, has_base, &mut |name, value| {
             if result.is_err() {
                 return;
             }
@@ -185,18 +188,22 @@ macro_rules! single_env_class {
             env: $env,
             obs: Vec<f64>,
             keys: Vec<Py<pyo3::types::PyString>>,
+            info: auv_core::sim::InfoLevel,
         }
 
         #[pymethods]
         impl $name {
             #[new]
-            fn new(scenario: &str, overrides_json: &str) -> PyResult<Self> {
+            #[pyo3(signature = (scenario, overrides_json, info="full"))]
+            fn new(scenario: &str, overrides_json: &str, info: &str) -> PyResult<Self> {
+                let info = auv_core::sim::InfoLevel::named(info).map_err(to_py_err)?;
                 let env = <$env as $crate::native::NativeEnv>::build(scenario, overrides_json).map_err(to_py_err)?;
                 let obs = vec![0.0; auv_core::EnvCore::observation_dim(&env)];
                 Ok(Self {
                     env,
                     obs,
                     keys: Vec::new(),
+                    info,
                 })
             }
 
@@ -263,7 +270,7 @@ macro_rules! single_env_class {
             ) -> PyResult<(Bound<'py, numpy::PyArray1<f32>>, Bound<'py, pyo3::types::PyDict>)> {
                 let info = *auv_core::EnvCore::reset(&mut self.env, seed, &mut self.obs).map_err(to_py_err)?;
                 let has_base = auv_core::EnvCore::has_base(&self.env);
-                let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, has_base, &mut self.keys)?;
+                let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, self.info, has_base, &mut self.keys)?;
                 Ok(($crate::native::obs_array(py, &self.obs), d))
             }
 
@@ -335,7 +342,7 @@ macro_rules! single_env_class {
                 let (out, info) = auv_core::EnvCore::step(&mut self.env, action, &mut self.obs).map_err(to_py_err)?;
                 let info = *info;
                 let has_base = auv_core::EnvCore::has_base(&self.env);
-                let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, has_base, &mut self.keys)?;
+                let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, self.info, has_base, &mut self.keys)?;
                 Ok((
                     $crate::native::obs_array(py, &self.obs),
                     out.reward,
@@ -360,7 +367,7 @@ macro_rules! batch_class {
         #[pymethods]
         impl $name {
             #[new]
-            #[pyo3(signature = (scenario, overrides_json, num_envs, autoreset="next_step", max_episode_steps=None, threads=1, kernel="auto"))]
+            #[pyo3(signature = (scenario, overrides_json, num_envs, autoreset="next_step", max_episode_steps=None, threads=1, kernel="auto", info="full"))]
             #[allow(clippy::too_many_arguments)]
             fn new(
                 py: Python<'_>,
@@ -371,7 +378,9 @@ macro_rules! batch_class {
                 max_episode_steps: Option<u64>,
                 threads: usize,
                 kernel: &str,
+                info: &str,
             ) -> PyResult<Self> {
+                let level = auv_core::sim::InfoLevel::named(info).map_err(to_py_err)?;
                 let env = <$env as $crate::native::NativeEnv>::build(scenario, overrides_json).map_err(to_py_err)?;
                 let mode = match autoreset {
                     "next_step" => auv_core::batch::AutoresetMode::NextStep,
@@ -402,12 +411,12 @@ macro_rules! batch_class {
                 let d = auv_core::EnvCore::observation_dim(&env);
                 let info = *auv_core::EnvCore::reset(&mut probe, Some(0), &mut vec![0.0; d]).map_err(to_py_err)?;
                 let specs =
-                    auv_core::sim::outputs::column_specs(&info, auv_core::EnvCore::has_base(&env));
+                    auv_core::sim::outputs::column_specs(&info, level, auv_core::EnvCore::has_base(&env));
                 let mut batch =
                     auv_core::batch::Batch::new(env, num_envs, mode, max_episode_steps, threads).map_err(to_py_err)?;
                 batch.set_kernel(lanes);
                 let same_step = mode == auv_core::batch::AutoresetMode::SameStep;
-                let buffers = $crate::buffers::BatchBuffers::new(py, num_envs, d, &specs, same_step);
+                let buffers = $crate::buffers::BatchBuffers::new(py, num_envs, d, &specs, level, same_step);
                 Ok(Self { batch, buffers })
             }
 

@@ -32,6 +32,56 @@ pub trait InfoFields {
     /// Calls `f` with the name and value of every field, in the same order for every
     /// info of one configuration; base-controller fields only when `has_base`.
     fn fields(&self, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>));
+
+    /// The fields of the lean info ([`LEAN_FIELDS`]), in that order.
+    fn lean_fields(&self, f: &mut dyn FnMut(&str, Value<'_>)) {
+        for want in LEAN_FIELDS {
+            self.fields(false, &mut |name, value| {
+                if name == want {
+                    f(name, value);
+                }
+            });
+        }
+    }
+
+    /// The fields of `level`.
+    fn fields_at(&self, level: InfoLevel, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>)) {
+        match level {
+            InfoLevel::Full => self.fields(has_base, f),
+            InfoLevel::Lean => self.lean_fields(f),
+        }
+    }
+}
+
+/// The fields of the lean info: why the episode ended and which episode it was. What
+/// Gymnasium's and SB3's wrappers and `VecMonitor` read beyond them they write
+/// themselves (episode return and length, `TimeLimit.truncated`, the final observation).
+pub const LEAN_FIELDS: [&str; 2] = ["termination", "episode_seed"];
+
+/// How much info an env hands out after reset and step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum InfoLevel {
+    /// Every field: the diagnostics (state, commands, disturbance, reward terms, base
+    /// terms) for evaluation, plots and analysis.
+    #[default]
+    Full,
+    /// Only [`LEAN_FIELDS`]: for training, where nothing reads the diagnostics and
+    /// building them per step costs more than the rest of the Python step.
+    Lean,
+}
+
+impl InfoLevel {
+    /// `"full"` or `"lean"`; the error names the field `info`.
+    pub fn named(name: &str) -> crate::error::CoreResult<Self> {
+        match name {
+            "full" => Ok(InfoLevel::Full),
+            "lean" => Ok(InfoLevel::Lean),
+            other => Err(crate::error::CoreError::config(
+                "info",
+                format!("{other:?} is not an info level; use \"full\" (every diagnostic field) or \"lean\" (termination and episode_seed)"),
+            )),
+        }
+    }
 }
 
 /// A task's own info fields (its state, reference and base-controller terms) and the
@@ -127,7 +177,11 @@ impl<I: TaskInfo, R: StepRecord, X: Termination> InfoFields for StepInfo<I, R, X
         for (k, name) in names.iter().enumerate() {
             f(name, Value::Float(self.reward.contribution(k)));
         }
-        f("termination", Value::Label(self.termination.map(|t| t.as_str())));
-        f("episode_seed", Value::Int(self.episode_seed));
+        self.lean_fields(f);
+    }
+
+    fn lean_fields(&self, f: &mut dyn FnMut(&str, Value<'_>)) {
+        f(LEAN_FIELDS[0], Value::Label(self.termination.map(|t| t.as_str())));
+        f(LEAN_FIELDS[1], Value::Int(self.episode_seed));
     }
 }

@@ -29,7 +29,7 @@ pub mod timing;
 pub use config::TaskConfig;
 pub use env::{Env, EnvInfo};
 pub use hold::{Controller, ZeroOrderHold};
-pub use info::{InfoFields, StepInfo, TaskInfo, Value};
+pub use info::{InfoFields, InfoLevel, StepInfo, TaskInfo, Value, LEAN_FIELDS};
 pub use plant::Diverged;
 pub use record::CommandRecord;
 pub use reward::RewardTerms;

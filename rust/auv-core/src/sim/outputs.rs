@@ -3,7 +3,7 @@
 //! that stepped the env, so the binding hands NumPy arrays over these buffers to
 //! Python without collecting anything per step (EnvPool's design).
 
-use super::info::{InfoFields, Value};
+use super::info::{InfoFields, InfoLevel, Value};
 
 /// One info field over the batch: a block of `width` f64 per env, an i64 per env,
 /// or a label per env (Python gets labels as a list).
@@ -37,10 +37,10 @@ pub enum ColumnKind {
     Label,
 }
 
-/// The info fields of `info`, in the order it visits them.
-pub fn column_specs<I: InfoFields>(info: &I, has_base: bool) -> Vec<ColumnSpec> {
+/// The info fields of `info` at `level`, in the order it visits them.
+pub fn column_specs<I: InfoFields>(info: &I, level: InfoLevel, has_base: bool) -> Vec<ColumnSpec> {
     let mut specs = Vec::new();
-    info.fields(has_base, &mut |name, value| {
+    info.fields_at(level, has_base, &mut |name, value| {
         let kind = match value {
             Value::Float(_) => ColumnKind::Floats(1),
             Value::Floats(a) => ColumnKind::Floats(a.len()),
@@ -58,8 +58,10 @@ pub fn column_specs<I: InfoFields>(info: &I, has_base: bool) -> Vec<ColumnSpec> 
 /// Rows of the info columns (all envs, or one chunk of them).
 #[derive(Debug, Default)]
 pub struct InfoBuffers<'a> {
-    /// One per info field, in the info's field order.
+    /// One per info field of `level`, in the info's field order.
     pub columns: Vec<Column<'a>>,
+    /// Which fields the columns hold.
+    pub level: InfoLevel,
 }
 
 impl<'a> InfoBuffers<'a> {
@@ -68,7 +70,7 @@ impl<'a> InfoBuffers<'a> {
     pub fn write<I: InfoFields>(&mut self, row: usize, info: &I, has_base: bool) {
         let mut k = 0;
         let columns = &mut self.columns;
-        info.fields(has_base, &mut |_, value| {
+        info.fields_at(self.level, has_base, &mut |_, value| {
             if let Some(column) = columns.get_mut(k) {
                 match (column, value) {
                     (Column::Floats(data, 1), Value::Float(x)) => {
@@ -109,12 +111,15 @@ impl<'a> InfoBuffers<'a> {
                 Column::Label(data) => Column::Label(data),
             })
             .collect();
-        InfoBuffers { columns }
+        InfoBuffers {
+            columns,
+            level: self.level,
+        }
     }
 
     /// The columns split into pieces of `rows` envs each.
     fn split(self, rows: usize) -> Vec<InfoBuffers<'a>> {
-        let width = self.columns.len();
+        let (width, level) = (self.columns.len(), self.level);
         let mut pieces: Vec<InfoBuffers<'a>> = Vec::new();
         for column in self.columns {
             let parts: Vec<Column<'a>> = match column {
@@ -126,6 +131,7 @@ impl<'a> InfoBuffers<'a> {
                 if pieces.len() <= j {
                     pieces.resize_with(j + 1, || InfoBuffers {
                         columns: Vec::with_capacity(width),
+                        level,
                     });
                 }
                 pieces[j].columns.push(part);
