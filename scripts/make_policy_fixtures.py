@@ -1,4 +1,4 @@
-"""Write the policy-export fixtures of ``rust/auv-core/tests/onnx_parity.rs``.
+"""Write the policy-export fixtures of ``rust/auv-core/tests/policy_fixtures.rs``.
 
     PYTHONPATH=. python scripts/make_policy_fixtures.py
 
@@ -11,7 +11,8 @@ float32, from ``predict(normalize(obs), deterministic=True)``):
   with its output layer scaled up, so most actions sit deep in the tanh squash, and
   small variances on some channels, so observations normalize past the clip.
 
-The Rust test runs the ONNX files with tract and the exports with ``MlpPolicy``.
+The Rust test runs the exports with ``MlpPolicy``; ``tests/test_export.py`` runs the ONNX
+files with onnxruntime (and the exports through the binding).
 """
 
 from __future__ import annotations

@@ -207,6 +207,32 @@ def test_rust_and_onnx_actions_match_sb3_predict(name, ws):
     np.testing.assert_array_equal(_core.Policy(str(export)).act(obs[3]), rust[3])
 
 
+FIXTURES = Path(__file__).resolve().parents[1] / "rust" / "auv-core" / "tests" / "fixtures"
+
+
+@pytest.mark.parametrize("name", ["ppo-residual-s0", "sac-saturating"])
+def test_the_shipped_fixtures_onnx_graphs_match_sb3_and_the_rust_mlp(name):
+    """The fixtures of scripts/make_policy_fixtures.py (the Rust test
+    policy_fixtures.rs holds MlpPolicy to the same SB3 actions): their ONNX graphs run
+    by onnxruntime give SB3's actions, and so does the Rust MLP through the binding."""
+    ort = pytest.importorskip("onnxruntime")
+    from safetensors.numpy import load_file
+
+    directory = FIXTURES / name
+    expected = load_file(str(directory / "expected.safetensors"))
+    obs, sb3 = expected["obs"], expected["action"]
+    assert obs.dtype == sb3.dtype == np.float32 and obs.shape[0] == sb3.shape[0] == 128
+    session = ort.InferenceSession(str(directory / "policy.onnx"), providers=["CPUExecutionProvider"])
+    onnx = session.run(["action"], {"obs": obs})[0]
+    rust = _core.Policy(str(directory)).act(obs)
+    errors = {"onnx-sb3": np.abs(onnx - sb3).max(), "rust-sb3": np.abs(rust - sb3).max(),
+              "onnx-rust": np.abs(onnx - rust).max()}
+    print(f"{name}: max |action error| {errors}")
+    assert onnx.shape == rust.shape == sb3.shape and max(errors.values()) <= ACTION_TOL, errors
+    if name == "sac-saturating":  # the fixture does exercise the squash
+        assert (np.abs(sb3) >= 0.999).mean() > 0.5
+
+
 @pytest.mark.parametrize("name", ["ppo-mild", "sac-mild", "tqc-mild", "pretrained"])
 def test_a_rust_episode_retraces_python_driving_sb3(name, ws):
     from training.evaluation.policies import ExportPolicy

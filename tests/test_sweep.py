@@ -14,6 +14,10 @@ from pathlib import Path
 
 import pytest
 
+# One worker runs every Ray test (test-all.sh distributes by group): one embedded Ray
+# cluster on the machine, not one per pytest worker competing for its 2 CPUs.
+pytestmark = pytest.mark.xdist_group("ray")
+
 pytest.importorskip("stable_baselines3")  # the train extra
 ray = pytest.importorskip("ray")  # the sweep extra; skip only where it is absent
 pytest.importorskip("ray.tune")
