@@ -14,8 +14,8 @@ source scripts/python-env.sh
 stage install_project test,train,sweep
 stage cargo fmt --all -- --check
 stage cargo clippy --workspace --all-targets --quiet -- -D warnings
-# Release, as the wheel ships: the deps are maturin's build above, and the lane-parity and
-# fuzz tests run in about a minute (the debug build took 400 s to run them at opt-level 1).
+# Release, as the wheel ships: every Rust test runs in about a minute (the debug build
+# took 400 s to run them at opt-level 1).
 stage cargo test --release --quiet
 # One pytest worker per core, at most 4 (each imports torch): 2321 tests took 229 s on
 # 2 cores against 368 s in one process. The Ray tests share one worker (xdist_group).

@@ -19,12 +19,10 @@ from auv_gym.sb3 import make_sb3_vec_env
 
 EVERY_ENV = pytest.mark.parametrize("env_id", ENV_IDS)
 LEAN = {"termination", "episode_seed"}
-# 5 agent steps per episode: several episode ends (and autoresets) in a short run.
-SHORT = {"episode_time": 0.25}
 N, STEPS, SEED = 3, 12, 5
 
 
-def actions(space: gym.spaces.Box, shape: tuple[int, ...]) -> list[np.ndarray]:
+def actions(shape: tuple[int, ...]) -> list[np.ndarray]:
     rng = np.random.default_rng(0)
     return [rng.uniform(-1, 1, shape).astype(np.float32) for _ in range(STEPS)]
 
@@ -35,10 +33,11 @@ def same_lean_fields(lean: dict[str, Any], full: dict[str, Any]) -> None:
 
 
 @EVERY_ENV
-def test_the_single_env_gives_the_same_transitions_with_only_the_lean_fields(env_id):
-    envs = {level: gym.make(env_id, info=level, **SHORT) for level in ("full", "lean")}
+def test_the_single_env_gives_the_same_transitions_with_only_the_lean_fields(env_id, short):
+    # short: 5 agent steps per episode, so several episodes end in the run.
+    envs = {level: gym.make(env_id, info=level, **short) for level in ("full", "lean")}
     out = {level: [env.reset(seed=SEED)] for level, env in envs.items()}
-    for a in actions(envs["full"].action_space, envs["full"].action_space.shape):
+    for a in actions(envs["full"].action_space.shape):
         for level, env in envs.items():
             step = env.step(a)
             out[level].append(step)
@@ -55,10 +54,10 @@ def test_the_single_env_gives_the_same_transitions_with_only_the_lean_fields(env
 
 @EVERY_ENV
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next-step", "same-step"])
-def test_the_vector_env_gives_the_same_transitions_with_only_the_lean_fields(env_id, mode):
+def test_the_vector_env_gives_the_same_transitions_with_only_the_lean_fields(env_id, mode, short):
     envs = {
         level: gym.make_vec(env_id, num_envs=N, vectorization_mode="vector_entry_point", autoreset_mode=mode,
-                            info=level, **SHORT)
+                            info=level, **short)
         for level in ("full", "lean")
     }
     first = {level: env.reset(seed=SEED) for level, env in envs.items()}
@@ -66,7 +65,7 @@ def test_the_vector_env_gives_the_same_transitions_with_only_the_lean_fields(env
     assert set(first["lean"][1]) == LEAN | {f"_{k}" for k in LEAN}
     same_lean_fields(first["lean"][1], first["full"][1])
     finals = 0
-    for a in actions(envs["full"].action_space, envs["full"].action_space.shape):
+    for a in actions(envs["full"].action_space.shape):
         full, lean = (envs[level].step(a) for level in ("full", "lean"))
         for x, y in zip(full[:4], lean[:4]):
             np.testing.assert_array_equal(x, y)
@@ -87,11 +86,11 @@ def test_the_vector_env_gives_the_same_transitions_with_only_the_lean_fields(env
 
 
 @EVERY_ENV
-def test_the_sb3_vec_env_gives_the_same_transitions_with_only_the_lean_fields(env_id):
-    envs = {level: make_sb3_vec_env(env_id, N, seed=SEED, info=level, **SHORT) for level in ("full", "lean")}
+def test_the_sb3_vec_env_gives_the_same_transitions_with_only_the_lean_fields(env_id, short):
+    envs = {level: make_sb3_vec_env(env_id, N, seed=SEED, info=level, **short) for level in ("full", "lean")}
     np.testing.assert_array_equal(envs["full"].reset(), envs["lean"].reset())
     ends = 0
-    for a in actions(envs["full"].action_space, (N, *envs["full"].action_space.shape)):
+    for a in actions((N, *envs["full"].action_space.shape)):
         for env in envs.values():
             env.step_async(a)
         full, lean = envs["full"].step_wait(), envs["lean"].step_wait()

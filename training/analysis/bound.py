@@ -251,12 +251,14 @@ def plot(result: dict[str, Any], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     rows = result["cases"]
-    groups = list(dict.fromkeys(r["tags"][0] if r["tags"] else "" for r in rows))
+
+    def condition(row: dict[str, Any]) -> str:
+        return row["tags"][0] if row["tags"] else ""
+
     fig, ax = plt.subplots(figsize=(9, 3.6), constrained_layout=True)
     x = 0
-    for g in groups:
-        mine = sorted((r for r in rows if (r["tags"][0] if r["tags"] else "") == g),
-                      key=lambda r: r["base"]["objective"])
+    for g in dict.fromkeys(map(condition, rows)):
+        mine = sorted((r for r in rows if condition(r) == g), key=lambda r: r["base"]["objective"])
         xs = np.arange(x, x + len(mine))
         base = np.array([r["base"]["objective"] for r in mine])
         bound = np.array([r["bound"]["objective"] for r in mine])

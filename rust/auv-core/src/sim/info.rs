@@ -33,15 +33,14 @@ pub trait InfoFields {
     /// info of one configuration; base-controller fields only when `has_base`.
     fn fields(&self, has_base: bool, f: &mut dyn FnMut(&str, Value<'_>));
 
-    /// The fields of the lean info ([`LEAN_FIELDS`]), in that order.
+    /// The fields of the lean info ([`LEAN_FIELDS`]) this info has, in its field order
+    /// (the env's [`StepInfo`] gives them directly).
     fn lean_fields(&self, f: &mut dyn FnMut(&str, Value<'_>)) {
-        for want in LEAN_FIELDS {
-            self.fields(false, &mut |name, value| {
-                if name == want {
-                    f(name, value);
-                }
-            });
-        }
+        self.fields(false, &mut |name, value| {
+            if LEAN_FIELDS.contains(&name) {
+                f(name, value);
+            }
+        });
     }
 
     /// The fields of `level`.
