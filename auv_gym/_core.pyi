@@ -30,12 +30,19 @@ class _SingleEnv:
         self, action: npt.NDArray[np.float64]
     ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]: ...
     def time_native_steps(self, steps: int) -> float: ...
-    def plan_episode(self, planner_json: str = "{}") -> tuple[
+    def plan_episode(self, planner_json: str = "{}", start: npt.NDArray[np.float64] | None = None) -> tuple[
         npt.NDArray[np.float64], npt.NDArray[np.float64], bool, tuple[float, float, float]
     ]:
         """The rest of the episode planned in hindsight on clones of this env (which is not
-        stepped): actions (steps, action_dim), rewards, terminated, and the returns of the
-        receding-horizon run, the all-zero actions and the refined plan."""
+        stepped), its refinement also started from the actions ``start`` (steps,
+        action_dim) if given: actions (steps, action_dim), rewards, terminated, and the
+        returns of the receding-horizon run, the all-zero actions and the refined plan."""
+    def plan_causal_episode(self, planner_json: str = "{}") -> tuple[
+        npt.NDArray[np.float64], npt.NDArray[np.float64], bool
+    ]:
+        """The rest of the episode planned by the causal oracle (the true vehicle and state,
+        the external force held at its latest estimate, no event to come; this env is not
+        stepped): actions (steps, action_dim), rewards, terminated."""
 
 class _Batch:
     renamed_keys: list[tuple[str, str]]

@@ -1,4 +1,5 @@
-"""The hindsight planner through the binding (every env) and ``training.bound``."""
+"""The hindsight planner and the causal oracle through the binding (every env) and
+``training.bound``."""
 
 from __future__ import annotations
 
@@ -40,6 +41,50 @@ def test_a_hindsight_plan_replays_to_its_return_and_is_reproducible(env_id):
     env.close()
 
 
+NO_CAUSAL_MODEL = {"AUVPitch-v0"}
+"""Envs whose task has no causal model (``Task::causal_model``)."""
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_a_causal_plan_replays_to_its_return_and_is_reproducible(env_id):
+    env = short_env(env_id)
+    env.reset(seed=4)
+    core = env.unwrapped._core
+    if env_id in NO_CAUSAL_MODEL:
+        with pytest.raises(ConfigError) as info:
+            core.plan_causal_episode(json.dumps(TINY))
+        assert info.value.field == "planner" and "causal model" in str(info.value)
+        return
+    actions, rewards, terminated = core.plan_causal_episode(json.dumps(TINY))
+    assert actions.shape == (len(rewards), env.action_space.shape[0]) and np.all(np.abs(actions) <= 1.0)
+    assert np.array_equal(actions, actions.astype(np.float32).astype(np.float64))
+    replayed = [env.step(a)[1] for a in actions.astype(np.float32)]
+    assert np.array_equal(replayed, rewards)
+    env.reset(seed=4)
+    again = core.plan_causal_episode(json.dumps(TINY))
+    assert np.array_equal(again[0], actions) and np.array_equal(again[1], rewards) and again[2] == terminated
+    env.close()
+
+
+def test_the_causal_oracle_does_not_see_the_future_where_the_bound_does():
+    # A payload change at 0.5 s: the hindsight planner's first actions may prepare for it,
+    # the causal oracle's cannot differ from its plan on the same case without the event.
+    kwargs = {"base_controller": "ct-realistic-tuned", "episode_time": 1.0}
+    plans = {}
+    for weight in (0.0, 200.0):
+        env = gym.make("AUVDepth-v2", **kwargs, events={"payload": {"time_range": [0.5, 0.5],
+                                                                     "weight_range": [weight, weight]}})
+        env.reset(seed=6)
+        causal = env.unwrapped._core.plan_causal_episode(json.dumps(TINY))[0]
+        env.reset(seed=6)
+        hindsight = env.unwrapped._core.plan_episode(json.dumps({**TINY, "refine_passes": 0}))[0]
+        plans[weight] = (causal, hindsight)
+        env.close()
+    before = 10  # agent steps before the payload acts (0.5 s of 0.05 s steps)
+    assert np.array_equal(plans[0.0][0][:before], plans[200.0][0][:before])
+    assert not np.array_equal(plans[0.0][1][:before], plans[200.0][1][:before])
+
+
 @pytest.mark.parametrize("settings, error, field", [
     ({"horizon": 0}, ConfigError, "planner.horizon"),
     ({"noise": 3.0}, ConfigError, "planner.noise"),
@@ -55,10 +100,27 @@ def test_bad_planner_settings_raise_typed_errors_naming_the_field(settings, erro
     assert info.value.field == field
 
 
+def test_a_given_start_bounds_the_refined_plan_and_bad_starts_name_the_field():
+    env = short_env("AUVDepth-v1")
+    env.reset(seed=2)
+    core = env.unwrapped._core
+    causal, causal_rewards, _ = core.plan_causal_episode(json.dumps(TINY))
+    _, rewards, _, (_, _, refined) = core.plan_episode(json.dumps({**TINY, "refine_passes": 0}), causal)
+    # No refinement: the plan is the best start, and the causal one is among them.
+    assert refined >= sum(causal_rewards.tolist()) and refined == sum(rewards.tolist())
+    for bad, why in [(np.zeros((3, 5)), "columns"), (np.full((2, 3), 2.0), "[-1, 1]"),
+                     (np.full((2, 3), np.nan), "finite"), (np.zeros((0, 3)), "rows")]:
+        with pytest.raises(ConfigError) as info:
+            core.plan_episode(json.dumps(TINY), bad)
+        assert info.value.field == "start" and why in str(info.value)
+
+
 def test_planning_needs_a_reset():
     env = short_env("AUVDepth-v1")
     with pytest.raises(ResetNeededError):
         env.unwrapped._core.plan_episode("{}")
+    with pytest.raises(ResetNeededError):
+        env.unwrapped._core.plan_causal_episode("{}")
 
 
 def test_the_bound_command_on_a_tiny_budget(tmp_path):
@@ -66,14 +128,23 @@ def test_the_bound_command_on_a_tiny_budget(tmp_path):
 
     out = tmp_path / "bound.md"
     assert bound.main(["--env", "AUVDepth-v2", "--suite", "depth-val-v3", "--cases", "2", "--check", "1",
-                       "--scratch", "--planner", json.dumps(TINY), "--out", str(out)]) == 0
+                       "--scratch", "--causal", "--planner", json.dumps(TINY), "--out", str(out)]) == 0
     result = json.loads(out.with_suffix(".json").read_text())
     assert result["summary"]["cases"] == 2 and result["summary"]["bound_above_base"] == 0
     for row in result["cases"]:
         assert row["bound"]["objective"] <= row["base"]["objective"] + 1e-9
         assert row["bound"]["objective"] == min(row["residual"]["objective"], row["scratch"]["objective"])
     assert result["convergence"]["planner"]["samples"] == 2 * TINY["samples"]
-    assert "hindsight bound" in out.read_text() and out.with_suffix(".png").stat().st_size > 10_000
+    text = out.read_text()
+    assert "hindsight bound" in text and out.with_suffix(".png").stat().st_size > 10_000
+    # The causal oracle: replayed and scored like the bound, its headroom against the same
+    # base; the residual bound refines from its actions too, so it is never above it.
+    for row in result["cases"]:
+        assert row["causal_headroom"] == 1.0 - row["causal"]["objective"] / row["base"]["objective"]
+        assert row["residual"]["objective"] <= row["causal"]["objective"] + 1e-9
+    assert "| causal oracle | 2 |" in text and "H_c" in text
+    assert result["summary"]["causal_above_base"] == sum(r["causal"]["objective"] > r["base"]["objective"]
+                                                         for r in result["cases"])
 
 
 

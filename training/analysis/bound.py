@@ -29,6 +29,16 @@ condition of a v3 suite) at twice the planner's samples: the bound has converged
 the mean J moves by less than 10 % of the mean headroom J_base - J_bound.
 
 The bound is not a baseline and no causal controller can reach it: it knows the future.
+
+``--causal`` also plans each case as the **causal oracle**: the same planner, a residual
+on the same base from zero, rolled out on models that know the true plant, dead zone and
+state but not the future (``auv_core::plan::causal``: the external force held at its
+mean over the latest agent step, no sensor noise or delay, no event to come; a thruster
+fault that has happened stays). It is receding-horizon only (a whole-episode refinement
+would use the future), so it can end above the base; it is replayed and scored like the
+bound. H_c = 1 - J_causal / J_base is the headroom a controller that knew the vehicle
+could close: the reference learning is held to. It is not a baseline either (it knows the
+true plant and state).
 """
 
 from __future__ import annotations
@@ -68,6 +78,12 @@ PLANNER: dict[str, Any] = {"horizon": 10, "samples": 16, "iterations": 1, "knot_
 """The default budget (``auv_core::plan::PlannerConfig``'s defaults, spelled out so a
 report names them)."""
 
+CAUSAL_TAIL = 10
+"""The causal oracle's ``tail`` (agent steps of the base alone after each candidate's
+horizon): selected on the validation suites (BENCHMARKS.md, "The causal oracle"). Without
+one the receding-horizon planner is myopic: on `depth-val-v3` it ended above the base on
+3 of 12 cases, 28 % above it on the mean."""
+
 APPROACH_S = 2.0
 """The approach: the first seconds of an episode, where the vehicle closes its initial
 offset (the IAE before it is reported apart from the hold's)."""
@@ -94,22 +110,35 @@ class ReplayPolicy(Policy):
         return a
 
 
-def plan_case(case: Case, env_id: str, env_kwargs: dict[str, Any],
-              planner: dict[str, Any]) -> tuple[Trace, float, dict[str, float]]:
-    """Plans the case's episode in hindsight and replays it: the replay's trace, the
-    planner's wall time [s] and its returns along the way (receding horizon, all-zero
-    actions, refined)."""
+def causal_planner(planner: dict[str, Any]) -> dict[str, Any]:
+    """The causal oracle's settings: the bound's, receding horizon only, with the tail."""
+    return {**planner, "refine_passes": 0, "tail": planner.get("tail") or CAUSAL_TAIL}
+
+
+def plan_case(case: Case, env_id: str, env_kwargs: dict[str, Any], planner: dict[str, Any],
+              causal: bool = False,
+              start: np.ndarray | None = None) -> tuple[Trace, float, dict[str, float], np.ndarray]:
+    """Plans the case's episode in hindsight (its refinement also started from the
+    actions ``start``, if given) or, with ``causal``, as the causal oracle, and replays
+    it: the replay's trace, the planner's wall time [s], its returns along the way
+    (hindsight: receding horizon, all-zero actions, refined) and the actions."""
     env = case.make_env(env_id, **env_kwargs)
     env.reset(seed=case.seed)
-    start = time.perf_counter()
-    actions, rewards, _, (receding, zero, refined) = env.unwrapped._core.plan_episode(json.dumps(planner))
-    seconds = time.perf_counter() - start
+    t0 = time.perf_counter()
+    core = env.unwrapped._core
+    if causal:
+        actions, rewards, _ = core.plan_causal_episode(json.dumps(causal_planner(planner)))
+        returns = {"receding": float(np.sum(rewards))}
+    else:
+        actions, rewards, _, (receding, zero, refined) = core.plan_episode(json.dumps(planner), start)
+        returns = {"receding": receding, "zero": zero, "refined": refined}
+    seconds = time.perf_counter() - t0
     env.close()
     trace = run_case(ReplayPolicy(actions, env_kwargs), case, env_id)
     if len(trace.rewards) != len(rewards) or not np.array_equal(trace.rewards, rewards):
         raise RuntimeError(f"case seed {case.seed}: the replay's return {trace.rewards.sum()!r} is not the "
                            f"planned {float(np.sum(rewards))!r}")
-    return trace, seconds, {"receding": receding, "zero": zero, "refined": refined}
+    return trace, seconds, returns, actions
 
 
 def phase_iae(trace: Trace) -> tuple[float, float]:
@@ -119,8 +148,10 @@ def phase_iae(trace: Trace) -> tuple[float, float]:
     return float(e[early].sum()), float(e[~early].sum())
 
 
-def bound_case(case: Case, env_id: str, base: str, planner: dict[str, Any], scratch: bool = False) -> dict[str, Any]:
-    """The base's J and the bound's on one case (see the module docstring)."""
+def bound_case(case: Case, env_id: str, base: str, planner: dict[str, Any], scratch: bool = False,
+               causal: bool = False) -> dict[str, Any]:
+    """The base's J and the bound's (and the causal oracle's) on one case (see the module
+    docstring)."""
     base_trace = run_case(ClassicalPolicy(base), case, env_id)
     row: dict[str, Any] = {"seed": case.seed, "tags": list(case.tags)}
     m = case_metrics(base_trace)
@@ -130,13 +161,27 @@ def bound_case(case: Case, env_id: str, base: str, planner: dict[str, Any], scra
     if scratch:
         variants["scratch"] = {"base_controller": NO_BASE}
     seconds = 0.0
-    for name, kwargs in variants.items():
-        trace, s, returns = plan_case(case, env_id, kwargs, planner)
+
+    def planned(kwargs: dict[str, Any], causal_model: bool, start: np.ndarray | None = None) -> dict[str, Any]:
+        nonlocal seconds
+        trace, s, returns, actions = plan_case(case, env_id, kwargs, planner, causal_model, start)
         seconds += s
         pm = case_metrics(trace)
-        row[name] = {"objective": pm["objective"], "iae": pm["iae"], "total_variation": pm["total_variation"],
-                     "success": pm["success"], "max_attitude": pm["max_attitude"], "phase_iae": phase_iae(trace),
-                     "returns": returns}
+        return {"objective": pm["objective"], "iae": pm["iae"], "total_variation": pm["total_variation"],
+                "success": pm["success"], "max_attitude": pm["max_attitude"], "phase_iae": phase_iae(trace),
+                "returns": returns, "seconds": s, "actions": actions}
+
+    start = None
+    if causal:
+        # First, so that the residual bound also refines from the causal oracle's actions:
+        # a bound above a causal controller would be the planner's failure, not a bound.
+        row["causal"] = planned(variants["residual"], True)
+        row["causal_headroom"] = 1.0 - row["causal"]["objective"] / row["base"]["objective"]
+        start = row["causal"]["actions"]
+    for name, kwargs in variants.items():
+        row[name] = planned(kwargs, False, start if name == "residual" else None)
+    for v in [*variants, *(["causal"] if causal else [])]:
+        row[v].pop("actions")
     best = min(variants, key=lambda k: row[k]["objective"])
     row["bound"] = {"from": best, **row[best]}
     row["headroom"] = 1.0 - row["bound"]["objective"] / row["base"]["objective"]
@@ -152,10 +197,11 @@ def stratified(suite: Suite, n: int) -> Suite:
     return dataclasses.replace(suite, cases=tuple(suite.cases[i] for i in idx))
 
 
-def run_suite(suite: Suite, base: str, planner: dict[str, Any], workers: int, scratch: bool = False) -> list[dict[str, Any]]:
+def run_suite(suite: Suite, base: str, planner: dict[str, Any], workers: int, scratch: bool = False,
+              causal: bool = False) -> list[dict[str, Any]]:
     """:func:`bound_case` on every case, ``workers`` at a time (the planner releases the GIL)."""
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        return list(pool.map(lambda c: bound_case(c, suite.env_id, base, planner, scratch), suite.cases))
+        return list(pool.map(lambda c: bound_case(c, suite.env_id, base, planner, scratch, causal), suite.cases))
 
 
 def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
@@ -163,7 +209,14 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     j_base = np.array([r["base"]["objective"] for r in rows])
     j_bound = np.array([r["bound"]["objective"] for r in rows])
     h = 1.0 - j_bound.mean() / j_base.mean()
-    return {
+    causal: dict[str, Any] = {}
+    if rows and all("causal" in r for r in rows):
+        j_causal = np.array([r["causal"]["objective"] for r in rows])
+        causal = {"causal": bootstrap_ci(j_causal), "causal_headroom": float(1.0 - j_causal.mean() / j_base.mean()),
+                  "causal_headroom_per_case": bootstrap_ci(np.array([r["causal_headroom"] for r in rows])),
+                  "causal_above_base": int((j_causal > j_base).sum()),
+                  "causal_seconds": float(sum(r["causal"]["seconds"] for r in rows))}
+    return {**causal,
         "cases": len(rows),
         "base": bootstrap_ci(j_base), "bound": bootstrap_ci(j_bound),
         "headroom": float(h), "headroom_per_case": bootstrap_ci(np.array([r["headroom"] for r in rows])),
@@ -191,15 +244,15 @@ def convergence(suite: Suite, rows: list[dict[str, Any]], base: str, planner: di
 
 
 def evaluate(env_id: str, suite_name: str, base: str, planner: dict[str, Any], limit: int | None,
-             check: int, workers: int, scratch: bool = False) -> dict[str, Any]:
+             check: int, workers: int, scratch: bool = False, causal: bool = False) -> dict[str, Any]:
     suite = load_suite(suite_name)
     if suite.env_id != env_id:
         raise ValueError(f"suite {suite_name!r} is for {suite.env_id}, not {env_id}")
     if limit is not None:
         suite = stratified(suite, limit)
-    rows = run_suite(suite, base, planner, workers, scratch)
+    rows = run_suite(suite, base, planner, workers, scratch, causal)
     out = {"env_id": env_id, "suite": suite.name, "checksum": suite.checksum, "base": base, "planner": planner,
-           "scratch": scratch, "summary": summary(rows), "cases": rows}
+           "scratch": scratch, "causal": causal, "summary": summary(rows), "cases": rows}
     if check:
         out["convergence"] = convergence(suite, rows, base, planner, check, workers, scratch)
     return out
@@ -217,11 +270,23 @@ def markdown(result: dict[str, Any]) -> str:
              "state: it is not a baseline, and no causal controller can reach it.", "",
              "| | cases | J [95 % CI] |", "|---|---|---|",
              f"| {result['base']} | {s['cases']} | {b:.3f} [{lo:.3f}, {hi:.3f}] |",
-             f"| hindsight bound | {s['cases']} | {j:.3f} [{jlo:.3f}, {jhi:.3f}] |", "",
+             f"| hindsight bound | {s['cases']} | {j:.3f} [{jlo:.3f}, {jhi:.3f}] |"]
+    if "causal" in s:
+        c, clo, chi = s["causal"]
+        lines.append(f"| causal oracle | {s['cases']} | {c:.3f} [{clo:.3f}, {chi:.3f}] |")
+    lines += ["",
              f"Headroom H = 1 - J_bound / J_base on the suite means: **{s['headroom']:.1%}**; per case "
              f"{s['headroom_per_case'][0]:.1%} [{s['headroom_per_case'][1]:.1%}, {s['headroom_per_case'][2]:.1%}]. "
              f"Cases where the bound is above the base: {s['bound_above_base']}. Bound from scratch on "
              f"{s['from_scratch']} cases. Planner time: {s['plan_seconds']:.0f} s.", ""]
+    if "causal" in s:
+        hc = s["causal_headroom_per_case"]
+        lines += ["The causal oracle (the same planner, residual on the base, on models with the true plant, dead "
+                  "zone and state but no future: the external force held at its latest estimate, no event to come; "
+                  "receding horizon only) knows the vehicle, so it is not a baseline either. Causal headroom "
+                  f"H_c = 1 - J_causal / J_base on the suite means: **{s['causal_headroom']:.1%}**; per case "
+                  f"{hc[0]:.1%} [{hc[1]:.1%}, {hc[2]:.1%}]. Cases where it is above the base: "
+                  f"{s['causal_above_base']}. Its planner time: {s['causal_seconds']:.0f} s.", ""]
     if "convergence" in result:
         c = result["convergence"]
         verdict = {True: "converged", False: "**not converged**", None: "no headroom to converge on"}[c["converged"]]
@@ -239,6 +304,16 @@ def markdown(result: dict[str, Any]) -> str:
             ao, ho = np.mean([r["bound"]["phase_iae"] for r in rows], axis=0)
             lines.append(f"| {tag} | {len(rows)} | {jb:.3f} | {jo:.3f} | {1 - jo / jb:.1%} | {ab:.3f} / {ao:.3f} | "
                          f"{hb:.3f} / {ho:.3f} |")
+        if "causal" in s:
+            lines += ["", "| condition | cases | J base | J causal oracle | H_c | approach IAE causal | "
+                      "hold IAE causal |", "|---|---|---|---|---|---|---|"]
+            for tag in tags:
+                rows = [r for r in result["cases"] if tag in r["tags"]]
+                jb = np.mean([r["base"]["objective"] for r in rows])
+                jc = np.mean([r["causal"]["objective"] for r in rows])
+                ac, hc_ = np.mean([r["causal"]["phase_iae"] for r in rows], axis=0)
+                lines.append(f"| {tag} | {len(rows)} | {jb:.3f} | {jc:.3f} | {1 - jc / jb:.1%} | {ac:.3f} | "
+                             f"{hc_:.3f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -265,6 +340,9 @@ def plot(result: dict[str, Any], path: Path) -> None:
         ax.vlines(xs, bound, base, color="0.75", lw=0.8)
         ax.plot(xs, base, "o", color="C0", ms=3, label=result["base"] if x == 0 else None)
         ax.plot(xs, bound, "v", color="C3", ms=3, label="hindsight bound" if x == 0 else None)
+        if all("causal" in r for r in mine):
+            causal = np.array([r["causal"]["objective"] for r in mine])
+            ax.plot(xs, causal, "x", color="C2", ms=3, label="causal oracle" if x == 0 else None)
         if g:
             ax.text(x + len(mine) / 2 - 0.5, 1.02, g, transform=ax.get_xaxis_transform(), ha="center", fontsize=8)
             ax.axvline(x + len(mine) - 0.5, color="0.85", lw=0.6)
@@ -318,6 +396,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cases", type=int, default=None, metavar="N", help="only N stratified cases")
     p.add_argument("--check", type=int, default=0, metavar="N", help="convergence check on N stratified cases")
     p.add_argument("--scratch", action="store_true", help="also plan from scratch (no base) and keep the lower J")
+    p.add_argument("--causal", action="store_true",
+                   help="also plan the causal oracle (true plant and state, no future) and report H_c")
     p.add_argument("--workers", type=int, default=2, help="cases planned at once (threads)")
     p.add_argument("--out", type=Path, default=None,
                    help="write the report here (the rows as .json and the plot of J per case as .png beside it)")
@@ -329,7 +409,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     planner = {**PLANNER, **json.loads(args.planner)}
     result = evaluate(args.env, args.suite or DEFAULT_SUITE[args.env], args.base or STRONGEST[args.env], planner,
-                      args.cases, args.check, args.workers, args.scratch)
+                      args.cases, args.check, args.workers, args.scratch, args.causal)
     emit_report(args.out, markdown(result), result)
     if args.out is not None:
         plot(result, args.out.with_suffix(".png"))

@@ -163,16 +163,43 @@ fn copy_into(values: impl ExactSizeIterator<Item = f64>, buf: &mut [f64]) -> Opt
     Some(n)
 }
 
-/// The rest of `env`'s episode under the hindsight planner of `planner_json`.
+/// The rest of `env`'s episode under the hindsight planner of `planner_json`, with the
+/// actions `start` (flattened rows) as a further start of its refinement.
 pub(crate) fn plan_rest<T: Task>(
     env: &Env<T>,
     planner_json: &str,
+    start: Option<&[f64]>,
 ) -> CoreResult<(auv_core::plan::PlannedEpisode, auv_core::plan::HindsightSteps)> {
     let cfg = auv_core::plan::PlannerConfig::from_json(planner_json)?;
     if env.info().is_none() {
         return Err(CoreError::ResetNeeded);
     }
-    auv_core::plan::hindsight_episode(env, &cfg)
+    auv_core::plan::hindsight_episode_from(env, &cfg, start)
+}
+
+/// The rows of a planner's `start` array (flattened), checked against the action length.
+pub(crate) fn start_rows(start: Option<&numpy::PyReadonlyArray2<'_, f64>>, dim: usize) -> CoreResult<Option<Vec<f64>>> {
+    let Some(a) = start else { return Ok(None) };
+    let a = a.as_array();
+    if a.ncols() != dim {
+        return Err(CoreError::config(
+            "start",
+            format!("has {} columns; the env has {dim} actions", a.ncols()),
+        ));
+    }
+    Ok(Some(a.iter().copied().collect()))
+}
+
+/// The rest of `env`'s episode under the causal oracle of `planner_json`.
+pub(crate) fn plan_causal_rest<T: Task>(
+    env: &Env<T>,
+    planner_json: &str,
+) -> CoreResult<auv_core::plan::PlannedEpisode> {
+    let cfg = auv_core::plan::PlannerConfig::from_json(planner_json)?;
+    if env.info().is_none() {
+        return Err(CoreError::ResetNeeded);
+    }
+    auv_core::plan::causal_episode(env, &cfg)
 }
 
 /// A fresh float32 copy of one observation.
@@ -294,24 +321,28 @@ macro_rules! single_env_class {
 
             /// Plans the rest of the current episode in hindsight (`auv_core::plan::hindsight_episode`:
             /// on clones of this env, which draw what the env will draw) with the planner
-            /// settings `planner_json`; this env is not stepped. Returns (actions (steps,
-            /// action_dim) float64, each exact in float32; rewards (steps,); terminated;
-            /// (receding-horizon return, all-zero return, refined return)).
+            /// settings `planner_json`; this env is not stepped. `start`, a float64 array
+            /// (steps, action_dim), is a further start of the refinement (the causal
+            /// oracle's actions, say). Returns (actions (steps, action_dim) float64, each
+            /// exact in float32; rewards (steps,); terminated; (receding-horizon return,
+            /// all-zero return, refined return)).
             #[allow(clippy::type_complexity)]
-            #[pyo3(signature = (planner_json="{}"))]
+            #[pyo3(signature = (planner_json="{}", start=None))]
             fn plan_episode<'py>(
                 &self,
                 py: Python<'py>,
                 planner_json: &str,
+                start: Option<numpy::PyReadonlyArray2<'py, f64>>,
             ) -> PyResult<(
                 Bound<'py, numpy::PyArray2<f64>>,
                 Bound<'py, numpy::PyArray1<f64>>,
                 bool,
                 (f64, f64, f64),
             )> {
+                let start = $crate::native::start_rows(start.as_ref(), self.env.action_dim()).map_err(to_py_err)?;
                 let env = &self.env;
                 let (ep, steps) = py
-                    .detach(|| $crate::native::plan_rest(env, planner_json))
+                    .detach(|| $crate::native::plan_rest(env, planner_json, start.as_deref()))
                     .map_err(to_py_err)?;
                 let n = ep.rewards.len();
                 let actions = numpy::PyArray1::from_vec(py, ep.actions);
@@ -322,6 +353,33 @@ macro_rules! single_env_class {
                     ep.terminated,
                     (steps.receding, steps.zero, steps.refined),
                 ))
+            }
+
+            /// Plans the rest of the current episode as the causal oracle
+            /// (`auv_core::plan::causal_episode`: on models with the true vehicle and
+            /// state, the external force held at its latest estimate and no event to
+            /// come) with the planner settings `planner_json`; this env is not stepped.
+            /// Returns (actions (steps, action_dim) float64, each exact in float32;
+            /// rewards (steps,); terminated).
+            #[allow(clippy::type_complexity)]
+            #[pyo3(signature = (planner_json="{}"))]
+            fn plan_causal_episode<'py>(
+                &self,
+                py: Python<'py>,
+                planner_json: &str,
+            ) -> PyResult<(
+                Bound<'py, numpy::PyArray2<f64>>,
+                Bound<'py, numpy::PyArray1<f64>>,
+                bool,
+            )> {
+                let env = &self.env;
+                let ep = py
+                    .detach(|| $crate::native::plan_causal_rest(env, planner_json))
+                    .map_err(to_py_err)?;
+                let n = ep.rewards.len();
+                let actions = numpy::PyArray1::from_vec(py, ep.actions);
+                let actions = numpy::PyArrayMethods::reshape(&actions, [n, ep.action_dim])?;
+                Ok((actions, numpy::PyArray1::from_vec(py, ep.rewards), ep.terminated))
             }
 
             #[allow(clippy::type_complexity)]

@@ -20,6 +20,10 @@ pub enum Method {
 pub struct PlannerConfig {
     /// Agent steps each plan looks ahead (shortened at the episode's end).
     pub horizon: usize,
+    /// Agent steps each candidate is rolled out past the horizon with zero actions (on
+    /// a residual env: the base alone), so that a candidate pays for what it sets up
+    /// beyond the horizon (a rollout of the base policy as the cost-to-go); 0 for none.
+    pub tail: usize,
     /// Candidate plans per round, the current plan (unperturbed) among them.
     pub samples: usize,
     /// Rounds of sampling per agent step.
@@ -47,6 +51,7 @@ impl Default for PlannerConfig {
     fn default() -> Self {
         Self {
             horizon: 10,
+            tail: 0,
             samples: 16,
             iterations: 1,
             knot_spacing: 4,
@@ -100,6 +105,12 @@ impl PlannerConfig {
         count("samples", self.samples, MAX_SAMPLES)?;
         count("iterations", self.iterations, MAX_ITERATIONS)?;
         count("knot_spacing", self.knot_spacing, MAX_HORIZON)?;
+        if self.tail > MAX_HORIZON {
+            return Err(CoreError::config(
+                "planner.tail",
+                format!("is {}; it must be in 0..={MAX_HORIZON}", self.tail),
+            ));
+        }
         count("refine_samples", self.refine_samples, MAX_SAMPLES)?;
         if self.refine_passes > MAX_ITERATIONS {
             return Err(CoreError::config(

@@ -6,18 +6,37 @@ use super::planner::Planner;
 use super::rollout::{PlannedEpisode, Rollout};
 use crate::error::CoreResult;
 use crate::sim::simd::Kernel;
+use crate::sim::{Env, Task};
 
 /// Runs the rest of the episode of a copy of `env` (reset, not ended): the planner acts
-/// on `model_of(env now)` at each step. `model_of = Clone::clone` is hindsight (the
-/// model is the env, future draws included).
+/// on `model_of(env now)` at each step. `model_of = hindsight` is hindsight (the
+/// model is the env, future draws included); [`causal`] knows no future.
 pub fn plan_episode<M: Rollout>(
     env: &M,
     cfg: &PlannerConfig,
-    model_of: impl Fn(&M) -> M,
+    model_of: impl Fn(&M) -> CoreResult<M>,
 ) -> CoreResult<PlannedEpisode> {
     let mut planner = Planner::new(cfg.clone(), env.action_dim())?;
-    let run = super::rollout::run_episode(&Kernel::detect(), env, false, |now, _| planner.act(&model_of(now)))?;
+    let run = super::rollout::run_episode(&Kernel::detect(), env, false, |now, _| planner.act(&model_of(now)?))?;
     Ok(run.1)
+}
+
+/// The hindsight model: an exact clone of the env, which draws what the env will draw.
+pub fn hindsight<M: Rollout>(env: &M) -> CoreResult<M> {
+    Ok(env.clone())
+}
+
+/// The causal model ([`Env::causal_model`]): the true vehicle and state, the external
+/// force held at its latest estimate, no sensor noise or event to come.
+pub fn causal<T: Task>(env: &Env<T>) -> CoreResult<Env<T>> {
+    env.causal_model()
+}
+
+/// The causal oracle's episode of a copy of `env`: the receding-horizon planner on
+/// [`causal`] models. It knows the vehicle but not the future, so unlike the
+/// hindsight bound it can end above the base (it is not refined on the episode).
+pub fn causal_episode<T: Task>(env: &Env<T>, cfg: &PlannerConfig) -> CoreResult<PlannedEpisode> {
+    plan_episode(env, cfg, causal)
 }
 
 /// What [`hindsight_episode`] started from, and the returns along the way.
@@ -27,7 +46,9 @@ pub struct HindsightSteps {
     pub receding: f64,
     /// All-zero actions (on a residual env: the base alone).
     pub zero: f64,
-    /// After the refinement of the better of the two.
+    /// The given start's episode, if one was given ([`hindsight_episode_from`]).
+    pub given: Option<f64>,
+    /// After the refinement of the best of them.
     pub refined: f64,
 }
 
@@ -35,17 +56,33 @@ pub struct HindsightSteps {
 /// exact clones, or the all-zero episode where that is better, refined on the whole
 /// episode ([`super::refine::refine_episode`]); never worse than the all-zero episode.
 pub fn hindsight_episode<M: Rollout>(env: &M, cfg: &PlannerConfig) -> CoreResult<(PlannedEpisode, HindsightSteps)> {
-    let receding = plan_episode(env, cfg, Clone::clone)?;
+    hindsight_episode_from(env, cfg, None)
+}
+
+/// [`hindsight_episode`] with `given` (rows of the action length, each in [-1, 1]; past
+/// their end the last row is held) as a third start, such as the causal oracle's
+/// actions: the bound is then never worse than the episode they give either.
+pub fn hindsight_episode_from<M: Rollout>(
+    env: &M,
+    cfg: &PlannerConfig,
+    given: Option<&[f64]>,
+) -> CoreResult<(PlannedEpisode, HindsightSteps)> {
+    let given = given.map(|a| super::refine::given_episode(env, a)).transpose()?;
+    let receding = plan_episode(env, cfg, hindsight)?;
     let zero = super::refine::zero_episode(env)?;
-    let start = if receding.total() >= zero.total() {
+    let mut start = if receding.total() >= zero.total() {
         &receding
     } else {
         &zero
     };
+    if let Some(g) = given.as_ref().filter(|g| g.total() > start.total()) {
+        start = g;
+    }
     let refined = super::refine::refine_episode(env, start, cfg)?;
     let steps = HindsightSteps {
         receding: receding.total(),
         zero: zero.total(),
+        given: given.as_ref().map(PlannedEpisode::total),
         refined: refined.total(),
     };
     Ok((refined, steps))

@@ -6,7 +6,13 @@
 //! disturbance, noise and events as the env will, so the planned episode's J is an
 //! achieved J of the env, replayable action by action, and bounds what any controller
 //! could reach on that case (from above: a better planner can only lower it).
+//!
+//! Planning on [`causal`] models instead (the true vehicle and state, the external force
+//! held at its latest estimate, no event to come) is the causal oracle: what a controller
+//! that knew the vehicle, but not the future, could reach.
 
+#[cfg(test)]
+mod causal_tests;
 pub mod config;
 pub mod episode;
 pub mod planner;
@@ -16,6 +22,8 @@ pub mod rollout;
 mod tests;
 
 pub use config::{Method, PlannerConfig};
-pub use episode::{hindsight_episode, plan_episode, HindsightSteps};
+pub use episode::{
+    causal, causal_episode, hindsight, hindsight_episode, hindsight_episode_from, plan_episode, HindsightSteps,
+};
 pub use planner::Planner;
 pub use rollout::{PlannedEpisode, Rollout};

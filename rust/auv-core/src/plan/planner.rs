@@ -68,7 +68,7 @@ impl Planner {
                     }
                 })
                 .collect();
-            let values = evaluate(&self.kernel, model, &candidates, h, d)?;
+            let values = evaluate(&self.kernel, model, &candidates, h, self.cfg.tail, d)?;
             let mut order: Vec<usize> = (0..candidates.len()).collect();
             // Highest return first; ties keep the lower index (deterministic).
             order.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
@@ -132,15 +132,17 @@ pub(super) fn exact_f32(x: f64) -> f64 {
 }
 
 /// The return of each candidate plan, rolled out from a clone of `model` for up to `h`
-/// steps (fewer where its episode ends first).
+/// steps and then `tail` steps of zero actions (fewer where its episode ends first).
 fn evaluate<M: Rollout>(
     kernel: &Kernel,
     model: &M,
     candidates: &[Vec<f64>],
     h: usize,
+    tail: usize,
     d: usize,
 ) -> CoreResult<Vec<f64>> {
-    super::rollout::returns(kernel, model, candidates.len(), h, |i, k| {
-        &candidates[i][k * d..(k + 1) * d]
+    let zero = vec![0.0; d];
+    super::rollout::returns(kernel, model, candidates.len(), h + tail, |i, k| {
+        candidates[i].get(k * d..(k + 1) * d).unwrap_or(&zero)
     })
 }

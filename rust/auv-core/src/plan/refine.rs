@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::PlannerConfig;
 use super::planner::perturb;
 use super::rollout::{PlannedEpisode, Rollout};
-use crate::error::CoreResult;
+use crate::error::{CoreError, CoreResult};
 use crate::sim::simd::Kernel;
 
 /// The episode of `env` under `actions` (rows of `d`; past their end the last row is
@@ -34,6 +34,36 @@ fn row(actions: &[f64], d: usize, k: usize) -> &[f64] {
 pub fn zero_episode<M: Rollout>(env: &M) -> CoreResult<PlannedEpisode> {
     let zeros = vec![0.0; env.action_dim()];
     Ok(super::rollout::run_episode(&Kernel::detect(), env, false, |_, _| Ok(zeros.clone()))?.1)
+}
+
+/// The episode of `env` under the given `actions` (rows of the action length; past
+/// their end the last row is held), each checked (finite, in [-1, 1], at least one
+/// row) and rounded to float32.
+pub fn given_episode<M: Rollout>(env: &M, actions: &[f64]) -> CoreResult<PlannedEpisode> {
+    let d = env.action_dim();
+    if actions.is_empty() || !actions.len().is_multiple_of(d) {
+        return Err(CoreError::config(
+            "start",
+            format!(
+                "has {} values; it must be one or more rows of {d} actions",
+                actions.len()
+            ),
+        ));
+    }
+    if let Some((i, v)) = actions
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(v.is_finite() && v.abs() <= 1.0))
+    {
+        return Err(CoreError::config(
+            "start",
+            format!("row {} holds {v}; every action must be finite, in [-1, 1]", i / d),
+        ));
+    }
+    // Rounded to float32, as every planned action is, so a replay through the Python env holds.
+    let actions: Vec<f64> = actions.iter().map(|&v| super::planner::exact_f32(v)).collect();
+    let next = |_: &M, k: usize| Ok(row(&actions, d, k).to_vec());
+    Ok(super::rollout::run_episode(&Kernel::detect(), env, false, next)?.1)
 }
 
 /// `cfg.refine_passes` passes over the episode in windows of `cfg.horizon` steps, each

@@ -65,7 +65,7 @@ fn the_planner_finds_the_minimum_time_move_within_five_percent() {
         seed: 1,
         ..PlannerConfig::default()
     };
-    let ep = plan_episode(&start, &cfg, Clone::clone).unwrap();
+    let ep = plan_episode(&start, &cfg, hindsight).unwrap();
     assert!(ep.terminated, "the planner never arrived in {TIME_LIMIT} s");
     let time = ep.rewards.len() as f64 * DT;
     assert!(
@@ -96,7 +96,7 @@ fn small() -> PlannerConfig {
 #[test]
 fn replaying_the_planned_actions_earns_the_planned_return_exactly() {
     let env = depth_env();
-    let ep = plan_episode(&env, &small(), Clone::clone).unwrap();
+    let ep = plan_episode(&env, &small(), hindsight).unwrap();
     let mut replay = env.clone();
     let mut obs = vec![0.0; replay.observation_dim()];
     let mut rewards = Vec::new();
@@ -131,9 +131,50 @@ fn refinement_never_loses_and_the_hindsight_episode_replays_exactly() {
 }
 
 #[test]
+fn a_given_start_is_never_lost_and_a_bad_one_names_the_field() {
+    let env = depth_env();
+    let no_refine = PlannerConfig {
+        refine_passes: 0,
+        ..small()
+    };
+    // A start better than the planner's own: the hindsight plan of a larger budget.
+    let given = plan_episode(&env, &PlannerConfig { samples: 48, ..small() }, hindsight).unwrap();
+    let (ep, steps) = hindsight_episode_from(&env, &no_refine, Some(&given.actions)).unwrap();
+    assert_eq!(steps.given, Some(given.total()));
+    assert!(ep.total() >= given.total() && ep.total() >= steps.receding.max(steps.zero));
+    let d = env.action_dim();
+    for bad in [vec![], vec![0.0; d + 1], vec![f64::NAN; d], vec![1.5; d]] {
+        match hindsight_episode_from(&env, &no_refine, Some(&bad)) {
+            Err(CoreError::Config { field, .. }) => assert_eq!(field, "start"),
+            other => panic!("{bad:?}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn a_tail_rolls_each_candidate_on_with_the_base_alone() {
+    // On a residual env the tail's zero actions are the base: a plan whose horizon is a
+    // single step then looks as far ahead as the tail, and does better than without it.
+    let env = depth_env();
+    let myopic = PlannerConfig {
+        horizon: 1,
+        knot_spacing: 1,
+        ..small()
+    };
+    let with_tail = PlannerConfig {
+        tail: 10,
+        ..myopic.clone()
+    };
+    let a = plan_episode(&env, &myopic, hindsight).unwrap();
+    let b = plan_episode(&env, &with_tail, hindsight).unwrap();
+    assert_ne!(a.actions, b.actions);
+    assert!(b.total() > a.total(), "tail {} <= none {}", b.total(), a.total());
+}
+
+#[test]
 fn hindsight_planning_beats_the_base_alone() {
     let env = depth_env();
-    let ep = plan_episode(&env, &small(), Clone::clone).unwrap();
+    let ep = plan_episode(&env, &small(), hindsight).unwrap();
     let mut base = env.clone();
     let mut obs = vec![0.0; base.observation_dim()];
     let zero = vec![0.0; base.action_dim()];
@@ -151,11 +192,11 @@ fn hindsight_planning_beats_the_base_alone() {
 #[test]
 fn the_same_seed_gives_the_same_plan_and_another_seed_another() {
     let env = depth_env();
-    let a = plan_episode(&env, &small(), Clone::clone).unwrap();
-    let b = plan_episode(&env, &small(), Clone::clone).unwrap();
+    let a = plan_episode(&env, &small(), hindsight).unwrap();
+    let b = plan_episode(&env, &small(), hindsight).unwrap();
     assert_eq!(a, b);
     let other = PlannerConfig { seed: 5, ..small() };
-    let c = plan_episode(&env, &other, Clone::clone).unwrap();
+    let c = plan_episode(&env, &other, hindsight).unwrap();
     assert_ne!(a.actions, c.actions);
 }
 
@@ -171,6 +212,7 @@ fn bad_planner_settings_name_the_field() {
     assert_eq!(field(r#"{"samples": 0}"#), "planner.samples");
     assert_eq!(field(r#"{"iterations": 100000}"#), "planner.iterations");
     assert_eq!(field(r#"{"knot_spacing": 0}"#), "planner.knot_spacing");
+    assert_eq!(field(r#"{"tail": 100001}"#), "planner.tail");
     assert_eq!(field(r#"{"refine_samples": 0}"#), "planner.refine_samples");
     assert_eq!(field(r#"{"refine_passes": -1}"#), "planner.refine_passes");
     assert_eq!(field(r#"{"noise": -0.1}"#), "planner.noise");

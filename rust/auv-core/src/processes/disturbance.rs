@@ -108,6 +108,25 @@ impl<const N: usize> Disturbance<N> {
         }
     }
 
+    /// A constant force `value` (a planner's model of a disturbance it cannot foresee,
+    /// held at its last estimate): a sinusoid of zero frequency whose carrier and phase
+    /// make every sample exactly `value`, so the lane kernels run it as they are.
+    pub fn constant(value: [f64; N], dt: f64, rng: ChaCha8Rng) -> Self {
+        Self {
+            kind: DisturbanceKind::Sinusoid,
+            amplitude: value,
+            frequency: 0.0,
+            // sin and cos of pi / 2, exactly: a sample is amplitude * (0 * 0 + 1 * 1).
+            phase_trig: [(1.0, 0.0); N],
+            step_trig: (0.0, 1.0),
+            carrier: (0.0, 1.0),
+            samples: 0,
+            decay: (-dt).exp(),
+            state: [0.0; N],
+            rng,
+        }
+    }
+
     /// The fields that change as the process runs (paths in its JSON form).
     pub const EVOLVING: &'static [&'static str] = &["state", "carrier", "samples", "rng/word_pos"];
 
@@ -216,6 +235,16 @@ mod tests {
             frequency: 0.5,
             phase: [0.0; N],
             time_constant: 5.0,
+        }
+    }
+
+    #[test]
+    fn a_constant_process_gives_its_value_exactly_at_every_step() {
+        let value = [3.25, -0.1, 1e-7];
+        let mut d = Disturbance::constant(value, 1e-3, rng::stream(0, Stream::Disturbance));
+        // Past the carrier's exact re-evaluation at 1024 steps, too.
+        for k in 0..3000 {
+            assert_eq!(d.sample(k as f64 * 1e-3), value, "step {k}");
         }
     }
 

@@ -156,6 +156,17 @@ pub struct Sensors<const N: usize> {
 }
 
 impl<const N: usize> Sensors<N> {
+    /// These sensors as a causal planner models them: the same delay line, rates,
+    /// filters and bias (what they deliver next is mostly known now), but no noise and no
+    /// bias drift to come, the expectation of draws it cannot foresee.
+    pub fn without_future_noise(&self) -> Self {
+        Self {
+            noise_std: [0.0; N],
+            drift_step: [0.0; N],
+            ..self.clone()
+        }
+    }
+
     /// The fields that change as the sensors run (paths in their JSON form).
     pub const EVOLVING: &'static [&'static str] = &["bias", "history", "samples", "held", "estimate", "rng/word_pos"];
 

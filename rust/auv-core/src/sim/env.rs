@@ -230,6 +230,26 @@ impl<T: Task> Env<T> {
         T::lane_kernel(&self.cfg)
     }
 
+    /// What a causal planner rolls out in place of this env ([`Task::causal_model`]):
+    /// the true vehicle in its true state, the external force held at its mean over
+    /// the latest agent step (zero after reset), no sensor noise and no event to come, the
+    /// episode's count, reward and seed sequence as they are.
+    pub fn causal_model(&self) -> CoreResult<Self> {
+        let ep = self.episode.as_ref().ok_or(CoreError::ResetNeeded)?;
+        let (cfg, lp) = T::causal_model(&self.cfg, &ep.lp, ep.info.disturbance())
+            .ok_or_else(|| CoreError::config("planner", format!("{} has no causal model to plan on", T::ENV_ID)))?;
+        let mut episode = ep.clone();
+        episode.lp = lp;
+        Ok(Self {
+            cfg,
+            substeps: self.substeps,
+            max_steps: self.max_steps,
+            action_dim: self.action_dim,
+            seeds: self.seeds.clone(),
+            episode: Some(episode),
+        })
+    }
+
     /// The info of the latest reset or step.
     pub fn info(&self) -> Option<&EnvInfo<T>> {
         self.episode.as_ref().map(|ep| &ep.info)

@@ -132,6 +132,15 @@ pub trait Task: Sized + 'static {
         run_each::<Self>(loops, residuals, substeps, tallies);
     }
 
+    /// The configuration and loop a causal planner rolls out instead of this one: the
+    /// true vehicle and state, sensors without noise to come, no event to come, and the
+    /// external force held at `external` (one entry per generalized force), its
+    /// estimate now; `None`
+    /// (the default): the task has none.
+    fn causal_model(_cfg: &Self::Config, _lp: &Self::Loop, _external: &[f64]) -> Option<(Self::Config, Self::Loop)> {
+        None
+    }
+
     /// Writes the normalized observation (length [`Task::observation_dim`]).
     fn observe(cfg: &Self::Config, lp: &Self::Loop, prev_action: &[f64], obs: &mut [f64]);
     /// The named reward terms of the state reached, with the agent's action and the previous one.

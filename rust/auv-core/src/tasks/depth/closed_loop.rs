@@ -67,6 +67,17 @@ impl ClosedLoop {
         })
     }
 
+    /// This loop as a causal planner models it: the plant's
+    /// [`ActuatedPlant::causal_model`], and the sensors with no noise to come
+    /// ([`Sensors::without_future_noise`]).
+    pub fn causal_model(&self, external: [f64; 3]) -> Self {
+        Self {
+            plant: self.plant.causal_model(external),
+            sensors: self.sensors.as_ref().map(Sensors::without_future_noise),
+            ..self.clone()
+        }
+    }
+
     /// One physics step. `extra_force` is added to the base command (or is the
     /// whole command without a base); `ref_shift` [m] moves the depth the base tracks.
     pub fn substep(&mut self, extra_force: &[f64; 3], ref_shift: f64) -> Result<SubstepRecord, Diverged> {

@@ -131,6 +131,15 @@ impl Task for DepthTask {
         lanes::substeps_lanes(kernel, loops, residuals, substeps, tallies);
     }
 
+    fn causal_model(cfg: &DepthConfig, lp: &ClosedLoop, external: &[f64]) -> Option<(DepthConfig, ClosedLoop)> {
+        let external: [f64; 3] = external.try_into().ok()?;
+        let mut model = cfg.clone();
+        // What the model leaves out, off in its config too (so it may run on lanes).
+        model.events = Default::default();
+        model.sea = Default::default();
+        Some((model, lp.causal_model(external)))
+    }
+
     fn observe(cfg: &DepthConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
         let base = cfg.has_base().then_some(&lp.terms().total);
         let (state, t) = (lp.seen_state(), lp.plant().time());

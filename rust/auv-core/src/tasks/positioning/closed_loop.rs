@@ -163,6 +163,17 @@ impl ClosedLoop {
         })
     }
 
+    /// This loop as a causal planner models it: the plant's
+    /// [`RovPlant::causal_model`], and the sensors with no noise to come
+    /// ([`Sensors::without_future_noise`]).
+    pub fn causal_model(&self, external: [f64; 4]) -> Self {
+        Self {
+            plant: self.plant.causal_model(external),
+            sensors: self.sensors.as_ref().map(Sensors::without_future_noise),
+            ..self.clone()
+        }
+    }
+
     /// One physics step with the agent's `residual` held over it (a gains residual's
     /// schedule is set once per agent step by [`ClosedLoop::schedule_gains`]).
     #[inline]

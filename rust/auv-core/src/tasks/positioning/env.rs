@@ -129,6 +129,18 @@ impl Task for RovTask {
         crate::vehicles::rov::lanes::substeps_lanes(kernel, loops, residuals, substeps, tallies);
     }
 
+    fn causal_model(cfg: &RovConfig, lp: &ClosedLoop, external: &[f64]) -> Option<(RovConfig, ClosedLoop)> {
+        let external: [f64; 4] = external.try_into().ok()?;
+        let lp = lp.causal_model(external);
+        let mut model = cfg.clone();
+        // What the model leaves out, off in its config too (so it may run on lanes); a
+        // fault that has happened stays, and keeps the model on the scalar path.
+        model.events.payload.enabled = false;
+        model.events.thruster_fault.enabled = lp.plant().events().fault.is_some();
+        model.sea = Default::default();
+        Some((model, lp))
+    }
+
     fn observe(cfg: &RovConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
         write_observation(cfg, lp, prev_action, obs);
     }

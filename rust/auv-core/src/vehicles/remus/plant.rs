@@ -79,6 +79,23 @@ impl ActuatedPlant {
         }
     }
 
+    /// This plant as a causal planner models it ([`crate::sim::Task::causal_model`]):
+    /// the true vehicle, dead zone and lag, with the external force (disturbance, a
+    /// payload change that has acted, the sea) held at `external` [N, N, N m], its
+    /// estimate now, and no event to come.
+    pub fn causal_model(&self, external: [f64; 3]) -> Self {
+        Self {
+            disturbance: RemusDisturbance::constant(
+                external,
+                self.dt,
+                crate::rng::stream(0, crate::rng::Stream::Disturbance),
+            ),
+            events: RemusEvents::default(),
+            sea: RemusSea::default(),
+            ..self.clone()
+        }
+    }
+
     /// Advances one physics step under command `tau_command` (held over the step).
     pub fn substep(&mut self, tau_command: &[f64; 3]) -> Result<Substep, Diverged> {
         let (sub, force) = self.actuate(tau_command);

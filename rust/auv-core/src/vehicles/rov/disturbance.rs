@@ -115,6 +115,22 @@ pub struct RovDisturbance {
 }
 
 impl RovDisturbance {
+    /// A constant `value` [N, N, N, N m] (a causal planner's model: the disturbance held
+    /// at its estimate now): no random part, all of it bias.
+    pub fn constant(value: [f64; 4], dt: f64) -> Self {
+        let none = DisturbanceParams {
+            kind: DisturbanceKind::None,
+            amplitude: [0.0; 4],
+            frequency: 0.0,
+            phase: [0.0; 4],
+            time_constant: 1.0,
+        };
+        Self {
+            random: Disturbance::new(&none, crate::rng::stream(0, crate::rng::Stream::Disturbance), dt),
+            bias: value,
+        }
+    }
+
     /// The invariant of a restored disturbance ([`Disturbance::check_restored`]).
     pub fn check_restored(&self, dt: f64, field: &str) -> crate::error::CoreResult<()> {
         self.random.check_restored(dt, &format!("{field}.random"))

@@ -79,6 +79,21 @@ impl RovPlant {
         }
     }
 
+    /// This plant as a causal planner models it ([`crate::sim::Task::causal_model`]):
+    /// the true vehicle, allocation, dead zones and lag, and a thruster fault once it has
+    /// happened; the external force (disturbance, a payload's weight, the current) held
+    /// at `external` [N, N, N, N m], its estimate now; no event to come. A payload that
+    /// has acted is only in `external`: the model leaves out its mass [CHOICE].
+    pub fn causal_model(&self, external: [f64; 4]) -> Self {
+        let fault = self.events.fault.filter(|f| f.at_step <= self.steps);
+        Self {
+            disturbance: RovDisturbance::constant(external, self.dt),
+            events: RovEvents { payload: None, fault },
+            sea: RovSea::default(),
+            ..self.clone()
+        }
+    }
+
     /// Advances one physics step under thruster commands `u` = Omega|Omega| (held over the step).
     #[inline]
     pub fn substep(&mut self, u: &[f64; THRUSTERS]) -> Result<PlantStep, Diverged> {
