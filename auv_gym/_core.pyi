@@ -37,12 +37,13 @@ class _SingleEnv:
         stepped), its refinement also started from the actions ``start`` (steps,
         action_dim) if given: actions (steps, action_dim), rewards, terminated, and the
         returns of the receding-horizon run, the all-zero actions and the refined plan."""
-    def plan_causal_episode(self, planner_json: str = "{}") -> tuple[
+    def plan_causal_episode(self, planner_json: str = "{}", model: str = "causal") -> tuple[
         npt.NDArray[np.float64], npt.NDArray[np.float64], bool
     ]:
-        """The rest of the episode planned by the causal oracle (the true vehicle and state,
-        the external force held at its latest estimate, no event to come; this env is not
-        stepped): actions (steps, action_dim), rewards, terminated."""
+        """The rest of the episode planned causally (this env is not stepped): ``model="causal"``,
+        the causal oracle (the true vehicle and state, the external force held at its latest
+        estimate, no event to come); ``"nominal"``, the model-predictive controller (the
+        nominal plant at the measured state). Actions (steps, action_dim), rewards, terminated."""
 
 class _Batch:
     renamed_keys: list[tuple[str, str]]

@@ -45,25 +45,34 @@ NO_CAUSAL_MODEL = {"AUVPitch-v0"}
 """Envs whose task has no causal model (``Task::causal_model``)."""
 
 
+@pytest.mark.parametrize("model", ["causal", "nominal"])
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_a_causal_plan_replays_to_its_return_and_is_reproducible(env_id):
+def test_a_causal_plan_replays_to_its_return_and_is_reproducible(env_id, model):
     env = short_env(env_id)
     env.reset(seed=4)
     core = env.unwrapped._core
     if env_id in NO_CAUSAL_MODEL:
         with pytest.raises(ConfigError) as info:
-            core.plan_causal_episode(json.dumps(TINY))
-        assert info.value.field == "planner" and "causal model" in str(info.value)
+            core.plan_causal_episode(json.dumps(TINY), model)
+        assert info.value.field == "planner" and f"{model} model" in str(info.value)
         return
-    actions, rewards, terminated = core.plan_causal_episode(json.dumps(TINY))
+    actions, rewards, terminated = core.plan_causal_episode(json.dumps(TINY), model)
     assert actions.shape == (len(rewards), env.action_space.shape[0]) and np.all(np.abs(actions) <= 1.0)
     assert np.array_equal(actions, actions.astype(np.float32).astype(np.float64))
     replayed = [env.step(a)[1] for a in actions.astype(np.float32)]
     assert np.array_equal(replayed, rewards)
     env.reset(seed=4)
-    again = core.plan_causal_episode(json.dumps(TINY))
+    again = core.plan_causal_episode(json.dumps(TINY), model)
     assert np.array_equal(again[0], actions) and np.array_equal(again[1], rewards) and again[2] == terminated
     env.close()
+
+
+def test_an_unknown_causal_model_names_the_field():
+    env = short_env("AUVDepth-v2")
+    env.reset(seed=0)
+    with pytest.raises(ConfigError) as info:
+        env.unwrapped._core.plan_causal_episode("{}", "oracle")
+    assert info.value.field == "model" and '"causal" or "nominal"' in str(info.value)
 
 
 def test_the_causal_oracle_does_not_see_the_future_where_the_bound_does():
@@ -128,7 +137,7 @@ def test_the_bound_command_on_a_tiny_budget(tmp_path):
 
     out = tmp_path / "bound.md"
     assert bound.main(["--env", "AUVDepth-v2", "--suite", "depth-val-v3", "--cases", "2", "--check", "1",
-                       "--scratch", "--causal", "--planner", json.dumps(TINY), "--out", str(out)]) == 0
+                       "--scratch", "--causal", "--mpc", "--planner", json.dumps(TINY), "--out", str(out)]) == 0
     result = json.loads(out.with_suffix(".json").read_text())
     assert result["summary"]["cases"] == 2 and result["summary"]["bound_above_base"] == 0
     for row in result["cases"]:
@@ -141,8 +150,9 @@ def test_the_bound_command_on_a_tiny_budget(tmp_path):
     # base; the residual bound refines from its actions too, so it is never above it.
     for row in result["cases"]:
         assert row["causal_headroom"] == 1.0 - row["causal"]["objective"] / row["base"]["objective"]
-        assert row["residual"]["objective"] <= row["causal"]["objective"] + 1e-9
-    assert "| causal oracle | 2 |" in text and "H_c" in text
+        assert row["mpc_headroom"] == 1.0 - row["mpc"]["objective"] / row["base"]["objective"]
+        assert row["residual"]["objective"] <= min(row["causal"]["objective"], row["mpc"]["objective"]) + 1e-9
+    assert "| causal oracle | 2 |" in text and "H_c" in text and "| MPC (nominal model) | 2 |" in text
     assert result["summary"]["causal_above_base"] == sum(r["causal"]["objective"] > r["base"]["objective"]
                                                          for r in result["cases"])
 
@@ -156,3 +166,5 @@ def test_the_timing_command_prints_one_line_per_env(capsys, monkeypatch):
     lines = capsys.readouterr().out.strip().splitlines()
     assert [ln.split(" ")[0] for ln in lines] == ["AUVDepth-v2", "ROVPositioning-v2"]
     assert all("real-time factor" in ln and "one plan (40 env steps)" in ln for ln in lines)
+    assert all("causal oracle with its tail: real-time factor" in ln and "MPC (nominal model) with" in ln
+               for ln in lines)

@@ -38,7 +38,14 @@ fault that has happened stays). It is receding-horizon only (a whole-episode ref
 would use the future), so it can end above the base; it is replayed and scored like the
 bound. H_c = 1 - J_causal / J_base is the headroom a controller that knew the vehicle
 could close: the reference learning is held to. It is not a baseline either (it knows the
-true plant and state).
+true plant and state). Each candidate is rolled on past the horizon for ``CAUSAL_TAIL``
+agent steps of the base alone, so it pays for what it sets up beyond the horizon.
+
+``--mpc`` also plans each case with the **MPC**, the same causal planner on the model
+every baseline has (``auv_core::plan::nominal``: the controller's nominal plant and dead
+zone at the measured state, no external force or event): a causal baseline, a residual
+on the base. With either, the residual bound also refines from the better causal
+planner's actions, so it is never above them.
 """
 
 from __future__ import annotations
@@ -84,6 +91,22 @@ horizon): selected on the validation suites (BENCHMARKS.md, "The causal oracle")
 one the receding-horizon planner is myopic: on `depth-val-v3` it ended above the base on
 3 of 12 cases, 28 % above it on the mean."""
 
+CAUSAL = {"causal": "causal", "mpc": "nominal"}
+"""The causal planners ``--causal`` and ``--mpc`` run, and the model each plans on
+(``plan_causal_episode``'s ``model``)."""
+
+CAUSAL_LABEL = {"causal": "causal oracle", "mpc": "MPC (nominal model)"}
+
+CAUSAL_TEXT = {
+    "causal": "The causal oracle (the same planner, residual on the base, receding horizon only, on models "
+              "with the true plant, dead zone and state but no future: the external force held at its latest "
+              "estimate, no sensor noise or event to come) knows the vehicle, so it is not a baseline either. "
+              "Causal headroom H_c =",
+    "mpc": "The MPC (the same planner, residual on the base, receding horizon only, on the controller's "
+           "nominal plant and dead zone at the measured state, with no external force or event) knows what "
+           "every baseline knows: it is a causal baseline. Its share",
+}
+
 APPROACH_S = 2.0
 """The approach: the first seconds of an episode, where the vehicle closes its initial
 offset (the IAE before it is reported apart from the hold's)."""
@@ -116,18 +139,19 @@ def causal_planner(planner: dict[str, Any]) -> dict[str, Any]:
 
 
 def plan_case(case: Case, env_id: str, env_kwargs: dict[str, Any], planner: dict[str, Any],
-              causal: bool = False,
+              causal: str | None = None,
               start: np.ndarray | None = None) -> tuple[Trace, float, dict[str, float], np.ndarray]:
     """Plans the case's episode in hindsight (its refinement also started from the
-    actions ``start``, if given) or, with ``causal``, as the causal oracle, and replays
-    it: the replay's trace, the planner's wall time [s], its returns along the way
-    (hindsight: receding horizon, all-zero actions, refined) and the actions."""
+    actions ``start``, if given) or, with ``causal`` (``"causal"``: the causal oracle;
+    ``"nominal"``: the MPC), causally, and replays it: the replay's trace, the planner's
+    wall time [s], its returns along the way (hindsight: receding horizon, all-zero
+    actions, refined) and the actions."""
     env = case.make_env(env_id, **env_kwargs)
     env.reset(seed=case.seed)
     t0 = time.perf_counter()
     core = env.unwrapped._core
     if causal:
-        actions, rewards, _ = core.plan_causal_episode(json.dumps(causal_planner(planner)))
+        actions, rewards, _ = core.plan_causal_episode(json.dumps(causal_planner(planner)), causal)
         returns = {"receding": float(np.sum(rewards))}
     else:
         actions, rewards, _, (receding, zero, refined) = core.plan_episode(json.dumps(planner), start)
@@ -149,9 +173,9 @@ def phase_iae(trace: Trace) -> tuple[float, float]:
 
 
 def bound_case(case: Case, env_id: str, base: str, planner: dict[str, Any], scratch: bool = False,
-               causal: bool = False) -> dict[str, Any]:
-    """The base's J and the bound's (and the causal oracle's) on one case (see the module
-    docstring)."""
+               causal: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The base's J and the bound's (and those of the causal planners ``causal``, of
+    :data:`CAUSAL`) on one case (see the module docstring)."""
     base_trace = run_case(ClassicalPolicy(base), case, env_id)
     row: dict[str, Any] = {"seed": case.seed, "tags": list(case.tags)}
     m = case_metrics(base_trace)
@@ -162,7 +186,7 @@ def bound_case(case: Case, env_id: str, base: str, planner: dict[str, Any], scra
         variants["scratch"] = {"base_controller": NO_BASE}
     seconds = 0.0
 
-    def planned(kwargs: dict[str, Any], causal_model: bool, start: np.ndarray | None = None) -> dict[str, Any]:
+    def planned(kwargs: dict[str, Any], causal_model: str | None, start: np.ndarray | None = None) -> dict[str, Any]:
         nonlocal seconds
         trace, s, returns, actions = plan_case(case, env_id, kwargs, planner, causal_model, start)
         seconds += s
@@ -172,15 +196,16 @@ def bound_case(case: Case, env_id: str, base: str, planner: dict[str, Any], scra
                 "returns": returns, "seconds": s, "actions": actions}
 
     start = None
+    for name in causal:
+        # First, so that the residual bound also refines from the best causal planner's
+        # actions: a bound above a causal controller would be the planner's failure.
+        row[name] = planned(variants["residual"], CAUSAL[name])
+        row[f"{name}_headroom"] = 1.0 - row[name]["objective"] / row["base"]["objective"]
     if causal:
-        # First, so that the residual bound also refines from the causal oracle's actions:
-        # a bound above a causal controller would be the planner's failure, not a bound.
-        row["causal"] = planned(variants["residual"], True)
-        row["causal_headroom"] = 1.0 - row["causal"]["objective"] / row["base"]["objective"]
-        start = row["causal"]["actions"]
+        start = row[min(causal, key=lambda k: row[k]["objective"])]["actions"]
     for name, kwargs in variants.items():
-        row[name] = planned(kwargs, False, start if name == "residual" else None)
-    for v in [*variants, *(["causal"] if causal else [])]:
+        row[name] = planned(kwargs, None, start if name == "residual" else None)
+    for v in [*variants, *causal]:
         row[v].pop("actions")
     best = min(variants, key=lambda k: row[k]["objective"])
     row["bound"] = {"from": best, **row[best]}
@@ -198,7 +223,7 @@ def stratified(suite: Suite, n: int) -> Suite:
 
 
 def run_suite(suite: Suite, base: str, planner: dict[str, Any], workers: int, scratch: bool = False,
-              causal: bool = False) -> list[dict[str, Any]]:
+              causal: tuple[str, ...] = ()) -> list[dict[str, Any]]:
     """:func:`bound_case` on every case, ``workers`` at a time (the planner releases the GIL)."""
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
         return list(pool.map(lambda c: bound_case(c, suite.env_id, base, planner, scratch, causal), suite.cases))
@@ -210,12 +235,13 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     j_bound = np.array([r["bound"]["objective"] for r in rows])
     h = 1.0 - j_bound.mean() / j_base.mean()
     causal: dict[str, Any] = {}
-    if rows and all("causal" in r for r in rows):
-        j_causal = np.array([r["causal"]["objective"] for r in rows])
-        causal = {"causal": bootstrap_ci(j_causal), "causal_headroom": float(1.0 - j_causal.mean() / j_base.mean()),
-                  "causal_headroom_per_case": bootstrap_ci(np.array([r["causal_headroom"] for r in rows])),
-                  "causal_above_base": int((j_causal > j_base).sum()),
-                  "causal_seconds": float(sum(r["causal"]["seconds"] for r in rows))}
+    for name in CAUSAL:
+        if rows and all(name in r for r in rows):
+            j = np.array([r[name]["objective"] for r in rows])
+            causal |= {name: bootstrap_ci(j), f"{name}_headroom": float(1.0 - j.mean() / j_base.mean()),
+                       f"{name}_headroom_per_case": bootstrap_ci(np.array([r[f"{name}_headroom"] for r in rows])),
+                       f"{name}_above_base": int((j > j_base).sum()),
+                       f"{name}_seconds": float(sum(r[name]["seconds"] for r in rows))}
     return {**causal,
         "cases": len(rows),
         "base": bootstrap_ci(j_base), "bound": bootstrap_ci(j_bound),
@@ -244,7 +270,7 @@ def convergence(suite: Suite, rows: list[dict[str, Any]], base: str, planner: di
 
 
 def evaluate(env_id: str, suite_name: str, base: str, planner: dict[str, Any], limit: int | None,
-             check: int, workers: int, scratch: bool = False, causal: bool = False) -> dict[str, Any]:
+             check: int, workers: int, scratch: bool = False, causal: tuple[str, ...] = ()) -> dict[str, Any]:
     suite = load_suite(suite_name)
     if suite.env_id != env_id:
         raise ValueError(f"suite {suite_name!r} is for {suite.env_id}, not {env_id}")
@@ -252,7 +278,7 @@ def evaluate(env_id: str, suite_name: str, base: str, planner: dict[str, Any], l
         suite = stratified(suite, limit)
     rows = run_suite(suite, base, planner, workers, scratch, causal)
     out = {"env_id": env_id, "suite": suite.name, "checksum": suite.checksum, "base": base, "planner": planner,
-           "scratch": scratch, "causal": causal, "summary": summary(rows), "cases": rows}
+           "scratch": scratch, "causal": list(causal), "summary": summary(rows), "cases": rows}
     if check:
         out["convergence"] = convergence(suite, rows, base, planner, check, workers, scratch)
     return out
@@ -271,22 +297,21 @@ def markdown(result: dict[str, Any]) -> str:
              "| | cases | J [95 % CI] |", "|---|---|---|",
              f"| {result['base']} | {s['cases']} | {b:.3f} [{lo:.3f}, {hi:.3f}] |",
              f"| hindsight bound | {s['cases']} | {j:.3f} [{jlo:.3f}, {jhi:.3f}] |"]
-    if "causal" in s:
-        c, clo, chi = s["causal"]
-        lines.append(f"| causal oracle | {s['cases']} | {c:.3f} [{clo:.3f}, {chi:.3f}] |")
+    for name in CAUSAL:
+        if name in s:
+            c, clo, chi = s[name]
+            lines.append(f"| {CAUSAL_LABEL[name]} | {s['cases']} | {c:.3f} [{clo:.3f}, {chi:.3f}] |")
     lines += ["",
              f"Headroom H = 1 - J_bound / J_base on the suite means: **{s['headroom']:.1%}**; per case "
              f"{s['headroom_per_case'][0]:.1%} [{s['headroom_per_case'][1]:.1%}, {s['headroom_per_case'][2]:.1%}]. "
              f"Cases where the bound is above the base: {s['bound_above_base']}. Bound from scratch on "
              f"{s['from_scratch']} cases. Planner time: {s['plan_seconds']:.0f} s.", ""]
-    if "causal" in s:
-        hc = s["causal_headroom_per_case"]
-        lines += ["The causal oracle (the same planner, residual on the base, on models with the true plant, dead "
-                  "zone and state but no future: the external force held at its latest estimate, no event to come; "
-                  "receding horizon only) knows the vehicle, so it is not a baseline either. Causal headroom "
-                  f"H_c = 1 - J_causal / J_base on the suite means: **{s['causal_headroom']:.1%}**; per case "
-                  f"{hc[0]:.1%} [{hc[1]:.1%}, {hc[2]:.1%}]. Cases where it is above the base: "
-                  f"{s['causal_above_base']}. Its planner time: {s['causal_seconds']:.0f} s.", ""]
+    for name in CAUSAL:
+        if name in s:
+            hc = s[f"{name}_headroom_per_case"]
+            lines += [f"{CAUSAL_TEXT[name]} 1 - J / J_base on the suite means: **{s[f'{name}_headroom']:.1%}**; "
+                      f"per case {hc[0]:.1%} [{hc[1]:.1%}, {hc[2]:.1%}]. Cases where it is above the base: "
+                      f"{s[f'{name}_above_base']}. Its planner time: {s[f'{name}_seconds']:.0f} s.", ""]
     if "convergence" in result:
         c = result["convergence"]
         verdict = {True: "converged", False: "**not converged**", None: "no headroom to converge on"}[c["converged"]]
@@ -304,14 +329,14 @@ def markdown(result: dict[str, Any]) -> str:
             ao, ho = np.mean([r["bound"]["phase_iae"] for r in rows], axis=0)
             lines.append(f"| {tag} | {len(rows)} | {jb:.3f} | {jo:.3f} | {1 - jo / jb:.1%} | {ab:.3f} / {ao:.3f} | "
                          f"{hb:.3f} / {ho:.3f} |")
-        if "causal" in s:
-            lines += ["", "| condition | cases | J base | J causal oracle | H_c | approach IAE causal | "
-                      "hold IAE causal |", "|---|---|---|---|---|---|---|"]
+        for name in (n for n in CAUSAL if n in s):
+            lines += ["", f"| condition | cases | J base | J {CAUSAL_LABEL[name]} | 1 - J / J_base | approach IAE | "
+                      "hold IAE |", "|---|---|---|---|---|---|---|"]
             for tag in tags:
                 rows = [r for r in result["cases"] if tag in r["tags"]]
                 jb = np.mean([r["base"]["objective"] for r in rows])
-                jc = np.mean([r["causal"]["objective"] for r in rows])
-                ac, hc_ = np.mean([r["causal"]["phase_iae"] for r in rows], axis=0)
+                jc = np.mean([r[name]["objective"] for r in rows])
+                ac, hc_ = np.mean([r[name]["phase_iae"] for r in rows], axis=0)
                 lines.append(f"| {tag} | {len(rows)} | {jb:.3f} | {jc:.3f} | {1 - jc / jb:.1%} | {ac:.3f} | "
                              f"{hc_:.3f} |")
     return "\n".join(lines) + "\n"
@@ -340,9 +365,10 @@ def plot(result: dict[str, Any], path: Path) -> None:
         ax.vlines(xs, bound, base, color="0.75", lw=0.8)
         ax.plot(xs, base, "o", color="C0", ms=3, label=result["base"] if x == 0 else None)
         ax.plot(xs, bound, "v", color="C3", ms=3, label="hindsight bound" if x == 0 else None)
-        if all("causal" in r for r in mine):
-            causal = np.array([r["causal"]["objective"] for r in mine])
-            ax.plot(xs, causal, "x", color="C2", ms=3, label="causal oracle" if x == 0 else None)
+        for name, (marker, color) in zip(CAUSAL, [("x", "C2"), ("+", "C1")]):
+            if all(name in r for r in mine):
+                j = np.array([r[name]["objective"] for r in mine])
+                ax.plot(xs, j, marker, color=color, ms=4, label=CAUSAL_LABEL[name] if x == 0 else None)
         if g:
             ax.text(x + len(mine) / 2 - 0.5, 1.02, g, transform=ax.get_xaxis_transform(), ha="center", fontsize=8)
             ax.axvline(x + len(mine) - 0.5, color="0.85", lw=0.6)
@@ -380,10 +406,17 @@ def timing(env_id: str, base: str, seed: int = 1) -> str:
     per_plan = receding / n
     rollout = PLANNER["samples"] * PLANNER["horizon"]
     simulated = n * env.unwrapped.control_dt
+    causal = {}
+    for name, model in CAUSAL.items():
+        env.reset(seed=seed)
+        t = time.perf_counter()
+        core.plan_causal_episode(json.dumps(causal_planner(PLANNER)), model)
+        causal[name] = simulated / (time.perf_counter() - t)
     env.close()
     return (f"{env_id} ({base}): env step {step * 1e6:.1f} us; one plan ({rollout} env steps) {per_plan * 1e3:.2f} ms "
             f"= {per_plan / (rollout * step):.2f}x their cost; receding-horizon episode {receding:.2f} s for "
-            f"{simulated:.0f} s simulated (real-time factor {simulated / receding:.1f}); bounded episode {bounded:.2f} s")
+            f"{simulated:.0f} s simulated (real-time factor {simulated / receding:.1f}); bounded episode {bounded:.2f} s; "
+            + "; ".join(f"{CAUSAL_LABEL[k]} with its tail: real-time factor {v:.1f}" for k, v in causal.items()))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -398,6 +431,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scratch", action="store_true", help="also plan from scratch (no base) and keep the lower J")
     p.add_argument("--causal", action="store_true",
                    help="also plan the causal oracle (true plant and state, no future) and report H_c")
+    p.add_argument("--mpc", action="store_true",
+                   help="also plan the MPC (nominal plant, measured state, no future): a causal baseline")
     p.add_argument("--workers", type=int, default=2, help="cases planned at once (threads)")
     p.add_argument("--out", type=Path, default=None,
                    help="write the report here (the rows as .json and the plot of J per case as .png beside it)")
@@ -409,7 +444,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     planner = {**PLANNER, **json.loads(args.planner)}
     result = evaluate(args.env, args.suite or DEFAULT_SUITE[args.env], args.base or STRONGEST[args.env], planner,
-                      args.cases, args.check, args.workers, args.scratch, args.causal)
+                      args.cases, args.check, args.workers, args.scratch,
+                      tuple(n for n, on in (("causal", args.causal), ("mpc", args.mpc)) if on))
     emit_report(args.out, markdown(result), result)
     if args.out is not None:
         plot(result, args.out.with_suffix(".png"))

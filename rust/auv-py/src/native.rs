@@ -190,16 +190,25 @@ pub(crate) fn start_rows(start: Option<&numpy::PyReadonlyArray2<'_, f64>>, dim: 
     Ok(Some(a.iter().copied().collect()))
 }
 
-/// The rest of `env`'s episode under the causal oracle of `planner_json`.
+/// The rest of `env`'s episode under a causal planner of `planner_json`: the causal
+/// oracle (`model = "causal"`) or the model-predictive controller (`"nominal"`).
 pub(crate) fn plan_causal_rest<T: Task>(
     env: &Env<T>,
     planner_json: &str,
+    model: &str,
 ) -> CoreResult<auv_core::plan::PlannedEpisode> {
     let cfg = auv_core::plan::PlannerConfig::from_json(planner_json)?;
     if env.info().is_none() {
         return Err(CoreError::ResetNeeded);
     }
-    auv_core::plan::causal_episode(env, &cfg)
+    match model {
+        "causal" => auv_core::plan::causal_episode(env, &cfg),
+        "nominal" => auv_core::plan::mpc_episode(env, &cfg),
+        other => Err(CoreError::config(
+            "model",
+            format!("must be \"causal\" or \"nominal\", got {other:?}"),
+        )),
+    }
 }
 
 /// A fresh float32 copy of one observation.
@@ -355,18 +364,21 @@ macro_rules! single_env_class {
                 ))
             }
 
-            /// Plans the rest of the current episode as the causal oracle
+            /// Plans the rest of the current episode with a causal planner of settings
+            /// `planner_json`; this env is not stepped. `model="causal"`: the causal oracle
             /// (`auv_core::plan::causal_episode`: on models with the true vehicle and
             /// state, the external force held at its latest estimate and no event to
-            /// come) with the planner settings `planner_json`; this env is not stepped.
+            /// come); `"nominal"`: the model-predictive controller
+            /// (`auv_core::plan::mpc_episode`: the nominal plant at the measured state).
             /// Returns (actions (steps, action_dim) float64, each exact in float32;
             /// rewards (steps,); terminated).
             #[allow(clippy::type_complexity)]
-            #[pyo3(signature = (planner_json="{}"))]
+            #[pyo3(signature = (planner_json="{}", model="causal"))]
             fn plan_causal_episode<'py>(
                 &self,
                 py: Python<'py>,
                 planner_json: &str,
+                model: &str,
             ) -> PyResult<(
                 Bound<'py, numpy::PyArray2<f64>>,
                 Bound<'py, numpy::PyArray1<f64>>,
@@ -374,7 +386,7 @@ macro_rules! single_env_class {
             )> {
                 let env = &self.env;
                 let ep = py
-                    .detach(|| $crate::native::plan_causal_rest(env, planner_json))
+                    .detach(|| $crate::native::plan_causal_rest(env, planner_json, model))
                     .map_err(to_py_err)?;
                 let n = ep.rewards.len();
                 let actions = numpy::PyArray1::from_vec(py, ep.actions);

@@ -129,3 +129,42 @@ fn a_model_before_reset_is_refused() {
     let env = DepthEnv::new(DepthConfig::resolve("benchmark", "{}").unwrap()).unwrap();
     assert!(matches!(env.causal_model(), Err(crate::error::CoreError::ResetNeeded)));
 }
+
+#[test]
+fn the_mpc_model_is_the_nominal_plant_at_the_measured_state() {
+    let overrides = r#"{"base_controller": "ct", "episode_time": 2.0}"#;
+    let mut env: DepthEnv = reset(DepthConfig::resolve("realistic", overrides).unwrap(), 8);
+    zero_steps(&mut env, 3);
+    let model = env.nominal_model().unwrap();
+    let (real, modelled) = (env.closed_loop().unwrap(), model.closed_loop().unwrap());
+    // What the controller knows: the measurement as the state, the nominal parameters.
+    assert_eq!(modelled.plant().state(), real.seen_state());
+    assert_ne!(modelled.plant().state(), real.plant().state());
+    assert!(modelled.sensors().is_none() && real.sensors().is_some());
+    let nominal = crate::vehicles::remus::RemusModel::new(&env.config().plant, "plant.").unwrap();
+    assert_eq!(format!("{:?}", modelled.plant().model()), format!("{nominal:?}"));
+    // No external force in its future.
+    let mut stepped = model.clone();
+    for d in zero_steps(&mut stepped, 5) {
+        assert_eq!(d, vec![0.0; 3]);
+    }
+}
+
+#[test]
+fn with_nothing_unknown_the_mpc_plans_as_hindsight_does() {
+    // The nominal plant is the true one, the dead zone is nominal, no disturbance, no
+    // processes: the MPC's model is the env itself, bit for bit.
+    let overrides = r#"{"base_controller": "ct", "episode_time": 1.5, "disturbance": {"kind": "none"},
+        "uncertainty": {"randomize": false}, "dead_zone": {"randomize": false}}"#;
+    let env: DepthEnv = reset(DepthConfig::resolve("benchmark", overrides).unwrap(), 12);
+    let mpc = mpc_episode(&env, &small()).unwrap();
+    assert_eq!(mpc, plan_episode(&env, &small(), hindsight).unwrap());
+    // The ROV too.
+    let overrides = r#"{"base_controller": "smc", "episode_time": 1.0, "disturbance": {"kind": "none"},
+        "uncertainty": {"randomize": false}, "thrusters": {"dead_zone": {"randomize": false}}}"#;
+    let env: RovEnv = reset(RovConfig::resolve("benchmark", overrides).unwrap(), 12);
+    assert_eq!(
+        mpc_episode(&env, &small()).unwrap(),
+        plan_episode(&env, &small(), hindsight).unwrap()
+    );
+}

@@ -32,6 +32,19 @@ pub fn causal<T: Task>(env: &Env<T>) -> CoreResult<Env<T>> {
     env.causal_model()
 }
 
+/// The model-predictive controller's model ([`Env::nominal_model`]): the controller's
+/// nominal plant and dead zone at the measured state, no external force or event.
+pub fn nominal<T: Task>(env: &Env<T>) -> CoreResult<Env<T>> {
+    env.nominal_model()
+}
+
+/// The model-predictive controller's episode of a copy of `env`: the receding-horizon
+/// planner on [`nominal`] models. A causal controller: it knows what every baseline
+/// knows (the nominal parameters and the measurements), and no future.
+pub fn mpc_episode<T: Task>(env: &Env<T>, cfg: &PlannerConfig) -> CoreResult<PlannedEpisode> {
+    plan_episode(env, cfg, nominal)
+}
+
 /// The causal oracle's episode of a copy of `env`: the receding-horizon planner on
 /// [`causal`] models. It knows the vehicle but not the future, so unlike the
 /// hindsight bound it can end above the base (it is not refined on the episode).

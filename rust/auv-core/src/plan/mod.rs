@@ -23,7 +23,8 @@ mod tests;
 
 pub use config::{Method, PlannerConfig};
 pub use episode::{
-    causal, causal_episode, hindsight, hindsight_episode, hindsight_episode_from, plan_episode, HindsightSteps,
+    causal, causal_episode, hindsight, hindsight_episode, hindsight_episode_from, mpc_episode, nominal, plan_episode,
+    HindsightSteps,
 };
 pub use planner::Planner;
 pub use rollout::{PlannedEpisode, Rollout};

@@ -141,6 +141,13 @@ pub trait Task: Sized + 'static {
         None
     }
 
+    /// The configuration and loop a model-predictive controller rolls out: the
+    /// controller's nominal plant and dead zone at the measured state, no sensors, no
+    /// external force, no event; `Ok(None)` (the default): the task has none.
+    fn nominal_model(_cfg: &Self::Config, _lp: &Self::Loop) -> CoreResult<Option<(Self::Config, Self::Loop)>> {
+        Ok(None)
+    }
+
     /// Writes the normalized observation (length [`Task::observation_dim`]).
     fn observe(cfg: &Self::Config, lp: &Self::Loop, prev_action: &[f64], obs: &mut [f64]);
     /// The named reward terms of the state reached, with the agent's action and the previous one.

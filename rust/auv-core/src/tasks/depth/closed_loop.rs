@@ -78,6 +78,19 @@ impl ClosedLoop {
         }
     }
 
+    /// This loop as a model-predictive controller models it: the nominal plant and dead
+    /// zone of `cfg` ([`ActuatedPlant::nominal_model`]) at the measured state, which the
+    /// base then sees as it is (no sensors).
+    pub fn nominal_model(&self, cfg: &DepthConfig) -> CoreResult<Self> {
+        let model = crate::vehicles::remus::RemusModel::new(&cfg.plant, "plant.")?;
+        let plant = self.plant.nominal_model(model, cfg.dead_zone.nominal(), *self.seen_state());
+        Ok(Self {
+            plant,
+            sensors: None,
+            ..self.clone()
+        })
+    }
+
     /// One physics step. `extra_force` is added to the base command (or is the
     /// whole command without a base); `ref_shift` [m] moves the depth the base tracks.
     pub fn substep(&mut self, extra_force: &[f64; 3], ref_shift: f64) -> Result<SubstepRecord, Diverged> {

@@ -140,6 +140,14 @@ impl Task for DepthTask {
         Some((model, lp.causal_model(external)))
     }
 
+    fn nominal_model(cfg: &DepthConfig, lp: &ClosedLoop) -> CoreResult<Option<(DepthConfig, ClosedLoop)>> {
+        let mut model = cfg.clone();
+        model.sensing.enabled = false;
+        model.events = Default::default();
+        model.sea = Default::default();
+        Ok(Some((model, lp.nominal_model(cfg)?)))
+    }
+
     fn observe(cfg: &DepthConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
         let base = cfg.has_base().then_some(&lp.terms().total);
         let (state, t) = (lp.seen_state(), lp.plant().time());

@@ -174,6 +174,19 @@ impl ClosedLoop {
         }
     }
 
+    /// This loop as a model-predictive controller models it: the nominal plant and
+    /// thruster dead zones of `cfg` ([`RovPlant::nominal_model`]) at the measured state,
+    /// which the base then sees as it is (no sensors).
+    pub fn nominal_model(&self, cfg: &RovConfig) -> CoreResult<Self> {
+        let model = crate::vehicles::rov::model::RovModel::new(&cfg.plant, "plant.")?;
+        let plant = self.plant.nominal_model(model, cfg.thrusters.nominal_dead_zone(), *self.seen_state());
+        Ok(Self {
+            plant,
+            sensors: None,
+            ..self.clone()
+        })
+    }
+
     /// One physics step with the agent's `residual` held over it (a gains residual's
     /// schedule is set once per agent step by [`ClosedLoop::schedule_gains`]).
     #[inline]

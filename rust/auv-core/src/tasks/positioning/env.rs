@@ -141,6 +141,14 @@ impl Task for RovTask {
         Some((model, lp))
     }
 
+    fn nominal_model(cfg: &RovConfig, lp: &ClosedLoop) -> CoreResult<Option<(RovConfig, ClosedLoop)>> {
+        let mut model = cfg.clone();
+        model.sensing.enabled = false;
+        model.events = Default::default();
+        model.sea = Default::default();
+        Ok(Some((model, lp.nominal_model(cfg)?)))
+    }
+
     fn observe(cfg: &RovConfig, lp: &ClosedLoop, prev_action: &[f64], obs: &mut [f64]) {
         write_observation(cfg, lp, prev_action, obs);
     }

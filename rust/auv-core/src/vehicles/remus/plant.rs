@@ -96,6 +96,19 @@ impl ActuatedPlant {
         }
     }
 
+    /// This plant as a model-predictive controller models it: `model` and `dead_zone`
+    /// (its nominal ones) at `state` (its measurement), the lag as configured, no
+    /// external force and no event.
+    pub fn nominal_model(&self, model: RemusModel, dead_zone: DeadZone, state: RemusState) -> Self {
+        Self {
+            model,
+            dead_zone,
+            state,
+            pitch_trig: state[2].sin_cos(),
+            ..self.causal_model([0.0; 3])
+        }
+    }
+
     /// Advances one physics step under command `tau_command` (held over the step).
     pub fn substep(&mut self, tau_command: &[f64; 3]) -> Result<Substep, Diverged> {
         let (sub, force) = self.actuate(tau_command);

@@ -94,6 +94,19 @@ impl RovPlant {
         }
     }
 
+    /// This plant as a model-predictive controller models it: `model` and `dead_zone`
+    /// (its nominal ones) at `state` (its measurement), the allocation and lag as
+    /// configured, no external force and no event (no fault either).
+    pub fn nominal_model(&self, model: RovModel, dead_zone: ThrusterDeadZone, state: RovState) -> Self {
+        Self {
+            model,
+            dead_zone,
+            state,
+            events: RovEvents::default(),
+            ..self.causal_model([0.0; 4])
+        }
+    }
+
     /// Advances one physics step under thruster commands `u` = Omega|Omega| (held over the step).
     #[inline]
     pub fn substep(&mut self, u: &[f64; THRUSTERS]) -> Result<PlantStep, Diverged> {
