@@ -189,6 +189,7 @@ def test_pipeline_smoke_fair_and_its_continuation(tmp_path):
         assert v3["env_id"] == env_id and all(r["cases"] == 1 for rows in v3["conditions"].values() for r in rows)
         b = json.loads((tmp_path / "bound_v3" / f"{env_id}.json").read_text())
         assert b["summary"]["cases"] == 1 and b["summary"]["bound_above_base"] == 0
+        assert b["causal"] == ["causal", "mpc"] and {"causal", "mpc"} <= set(b["summary"])
     # A second call finds the finished runs and does not train them again.
     model = tmp_path / f"{FAIR[0].name}-s0" / "model.zip"
     stamp = model.stat().st_mtime_ns

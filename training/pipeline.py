@@ -7,8 +7,9 @@ validation suites, RESULTS.md) against every classical controller, the tuned pre
 and the oracle, on the v2 test suites (``compare_fair/``, ``compare_fair_rov/``), then
 every classical controller on the v3 condition suites of the -v2 envs
 (``conditions_v3/``, ``training.condition_suites``; the quick budget takes the first 8
-cases of each condition), and the hindsight bound on the strongest of them (``bound_v3/``,
-``training.bound``; the quick budget takes 12 stratified test cases).
+cases of each condition), and the hindsight bound, the causal oracle and the MPC on the
+strongest of them (``bound_v3/``, ``training.bound``; the quick budget takes 12 stratified
+test cases).
 ``--study v0`` is the first version's study (residual PPO over ct-aftc-dzc and PPO
 from scratch on AUVDepth-v0, ``compare/``; Paper B's controllers on rov-test-v1,
 ``compare_rov/``), kept so its numbers stay reproducible.
@@ -77,8 +78,9 @@ CONDITION_CASES = {"smoke": 1, "quick": 8, "full": None}
 """The fair study's v3 part (``training.condition_suites`` on each -v2 env): cases per
 condition of each suite (None: every case)."""
 BOUND_CASES = {"smoke": 1, "quick": 12, "full": None}
-"""The hindsight bound (``training.bound``) on each -v2 env's test suite: stratified cases
-(None: every case), at the planner's default budget (a token one in the smoke budget)."""
+"""The hindsight bound, the causal oracle and the MPC (``training.bound --causal --mpc``) on
+each -v2 env's test suite: stratified cases (None: every case), at the planner's default
+budget (a token one in the smoke budget)."""
 SMOKE_PLANNER = '{"horizon": 20, "samples": 2, "refine_passes": 1, "refine_samples": 2}'
 
 
@@ -157,7 +159,7 @@ def run(out: Path, study: str, budget: str, seeds: list[int], jobs: int, limit: 
     n = BOUND_CASES[budget] if limit is None else min(limit, BOUND_CASES[budget] or limit)
     for env_id in (e for e, s in registry.SPECS.items() if s.realistic):
         report = out / "bound_v3" / f"{env_id}.md"
-        bound.main(["--env", env_id, "--out", str(report), *(["--cases", str(n)] if n else []),
+        bound.main(["--env", env_id, "--out", str(report), "--causal", "--mpc", *(["--cases", str(n)] if n else []),
                     *(["--planner", SMOKE_PLANNER] if budget == "smoke" else [])])
         reports.append(report)
     return reports
