@@ -73,8 +73,10 @@ pub fn hindsight_episode<M: Rollout>(env: &M, cfg: &PlannerConfig) -> CoreResult
 }
 
 /// [`hindsight_episode`] with `given` (rows of the action length, each in [-1, 1]; past
-/// their end the last row is held) as a third start, such as the causal oracle's
-/// actions: the bound is then never worse than the episode they give either.
+/// their end the last row is held) as a further start, such as the causal oracle's
+/// actions: where it is better than the others, it is refined too and the better of
+/// the two refinements kept (a refinement is local: a better start can end worse), so
+/// the bound is never worse than the episode `given` gives, nor than without it.
 pub fn hindsight_episode_from<M: Rollout>(
     env: &M,
     cfg: &PlannerConfig,
@@ -83,15 +85,18 @@ pub fn hindsight_episode_from<M: Rollout>(
     let given = given.map(|a| super::refine::given_episode(env, a)).transpose()?;
     let receding = plan_episode(env, cfg, hindsight)?;
     let zero = super::refine::zero_episode(env)?;
-    let mut start = if receding.total() >= zero.total() {
+    let start = if receding.total() >= zero.total() {
         &receding
     } else {
         &zero
     };
+    let mut refined = super::refine::refine_episode(env, start, cfg)?;
     if let Some(g) = given.as_ref().filter(|g| g.total() > start.total()) {
-        start = g;
+        let from_given = super::refine::refine_episode(env, g, cfg)?;
+        if from_given.total() > refined.total() {
+            refined = from_given;
+        }
     }
-    let refined = super::refine::refine_episode(env, start, cfg)?;
     let steps = HindsightSteps {
         receding: receding.total(),
         zero: zero.total(),

@@ -142,6 +142,10 @@ fn a_given_start_is_never_lost_and_a_bad_one_names_the_field() {
     let (ep, steps) = hindsight_episode_from(&env, &no_refine, Some(&given.actions)).unwrap();
     assert_eq!(steps.given, Some(given.total()));
     assert!(ep.total() >= given.total() && ep.total() >= steps.receding.max(steps.zero));
+    // Refined, never worse than the bound without the start either.
+    let (with, _) = hindsight_episode_from(&env, &small(), Some(&given.actions)).unwrap();
+    let (without, _) = hindsight_episode(&env, &small()).unwrap();
+    assert!(with.total() >= without.total() && with.total() >= given.total());
     let d = env.action_dim();
     for bad in [vec![], vec![0.0; d + 1], vec![f64::NAN; d], vec![1.5; d]] {
         match hindsight_episode_from(&env, &no_refine, Some(&bad)) {
