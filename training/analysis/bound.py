@@ -61,6 +61,7 @@ from typing import Any
 import numpy as np
 
 from auv_gym.suite import Case, Suite, load_suite
+from training.analysis.bound_report import CAUSAL_LABEL, CAUSAL_NAMES, markdown, plot
 from training.atomic import emit_report
 from training.evaluation.policies import ClassicalPolicy, Policy
 from training.evaluation.rollout import Trace, case_metrics, run_case
@@ -91,21 +92,9 @@ horizon): selected on the validation suites (BENCHMARKS.md, "The causal oracle")
 one the receding-horizon planner is myopic: on `depth-val-v3` it ended above the base on
 3 of 12 cases, 28 % above it on the mean."""
 
-CAUSAL = {"causal": "causal", "mpc": "nominal"}
+CAUSAL = dict(zip(CAUSAL_NAMES, ("causal", "nominal")))
 """The causal planners ``--causal`` and ``--mpc`` run, and the model each plans on
 (``plan_causal_episode``'s ``model``)."""
-
-CAUSAL_LABEL = {"causal": "causal oracle", "mpc": "MPC (nominal model)"}
-
-CAUSAL_TEXT = {
-    "causal": "The causal oracle (the same planner, residual on the base, receding horizon only, on models "
-              "with the true plant, dead zone and state but no future: the external force held at its latest "
-              "estimate, no sensor noise or event to come) knows the vehicle, so it is not a baseline either. "
-              "Causal headroom H_c =",
-    "mpc": "The MPC (the same planner, residual on the base, receding horizon only, on the controller's "
-           "nominal plant and dead zone at the measured state, with no external force or event) knows what "
-           "every baseline knows: it is a causal baseline. Its share",
-}
 
 APPROACH_S = 2.0
 """The approach: the first seconds of an episode, where the vehicle closes its initial
@@ -282,107 +271,6 @@ def evaluate(env_id: str, suite_name: str, base: str, planner: dict[str, Any], l
     if check:
         out["convergence"] = convergence(suite, rows, base, planner, check, workers, scratch)
     return out
-
-
-def markdown(result: dict[str, Any]) -> str:
-    s = result["summary"]
-    b, lo, hi = s["base"]
-    j, jlo, jhi = s["bound"]
-    lines = [f"# {result['env_id']}: the hindsight bound on `{result['suite']}`", "",
-             f"Base: **{result['base']}** (the strongest classical controller). Planner: "
-             f"`{json.dumps(result['planner'])}`; residual on the base"
-             + (" and from scratch, the lower J kept." if result["scratch"] else " only."), "",
-             "The bound knows the plant, the dead zone, the disturbance, the events and the noise-free "
-             "state: it is not a baseline, and no causal controller can reach it.", "",
-             "| | cases | J [95 % CI] |", "|---|---|---|",
-             f"| {result['base']} | {s['cases']} | {b:.3f} [{lo:.3f}, {hi:.3f}] |",
-             f"| hindsight bound | {s['cases']} | {j:.3f} [{jlo:.3f}, {jhi:.3f}] |"]
-    for name in CAUSAL:
-        if name in s:
-            c, clo, chi = s[name]
-            lines.append(f"| {CAUSAL_LABEL[name]} | {s['cases']} | {c:.3f} [{clo:.3f}, {chi:.3f}] |")
-    lines += ["",
-             f"Headroom H = 1 - J_bound / J_base on the suite means: **{s['headroom']:.1%}**; per case "
-             f"{s['headroom_per_case'][0]:.1%} [{s['headroom_per_case'][1]:.1%}, {s['headroom_per_case'][2]:.1%}]. "
-             f"Cases where the bound is above the base: {s['bound_above_base']}. Bound from scratch on "
-             f"{s['from_scratch']} cases. Planner time: {s['plan_seconds']:.0f} s.", ""]
-    for name in CAUSAL:
-        if name in s:
-            hc = s[f"{name}_headroom_per_case"]
-            lines += [f"{CAUSAL_TEXT[name]} 1 - J / J_base on the suite means: **{s[f'{name}_headroom']:.1%}**; "
-                      f"per case {hc[0]:.1%} [{hc[1]:.1%}, {hc[2]:.1%}]. Cases where it is above the base: "
-                      f"{s[f'{name}_above_base']}. Its planner time: {s[f'{name}_seconds']:.0f} s.", ""]
-    if "convergence" in result:
-        c = result["convergence"]
-        verdict = {True: "converged", False: "**not converged**", None: "no headroom to converge on"}[c["converged"]]
-        lines += [f"Convergence ({c['cases']} stratified cases, twice the samples): mean bound J "
-                  f"{c['bound']:.3f} -> {c['bound_double']:.3f}, headroom {c['headroom_j']:.3f}: {verdict}.", ""]
-    tags = sorted({t for r in result["cases"] for t in r["tags"]})
-    if tags:
-        lines += ["| condition | cases | J base | J bound | H | approach IAE base / bound | hold IAE base / bound |",
-                  "|---|---|---|---|---|---|---|"]
-        for tag in tags:
-            rows = [r for r in result["cases"] if tag in r["tags"]]
-            jb = np.mean([r["base"]["objective"] for r in rows])
-            jo = np.mean([r["bound"]["objective"] for r in rows])
-            ab, hb = np.mean([r["base"]["phase_iae"] for r in rows], axis=0)
-            ao, ho = np.mean([r["bound"]["phase_iae"] for r in rows], axis=0)
-            lines.append(f"| {tag} | {len(rows)} | {jb:.3f} | {jo:.3f} | {1 - jo / jb:.1%} | {ab:.3f} / {ao:.3f} | "
-                         f"{hb:.3f} / {ho:.3f} |")
-        for name in (n for n in CAUSAL if n in s):
-            lines += ["", f"| condition | cases | J base | J {CAUSAL_LABEL[name]} | 1 - J / J_base | approach IAE | "
-                      "hold IAE |", "|---|---|---|---|---|---|---|"]
-            for tag in tags:
-                rows = [r for r in result["cases"] if tag in r["tags"]]
-                jb = np.mean([r["base"]["objective"] for r in rows])
-                jc = np.mean([r[name]["objective"] for r in rows])
-                ac, hc_ = np.mean([r[name]["phase_iae"] for r in rows], axis=0)
-                lines.append(f"| {tag} | {len(rows)} | {jb:.3f} | {jc:.3f} | {1 - jc / jb:.1%} | {ac:.3f} | "
-                             f"{hc_:.3f} |")
-    return "\n".join(lines) + "\n"
-
-
-def plot(result: dict[str, Any], path: Path) -> None:
-    """J of the base and of the bound on every case, grouped by condition and sorted by
-    the base's J within each (log scale): the gap is each case's headroom."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    rows = result["cases"]
-
-    def condition(row: dict[str, Any]) -> str:
-        return row["tags"][0] if row["tags"] else ""
-
-    fig, ax = plt.subplots(figsize=(9, 3.6), constrained_layout=True)
-    x = 0
-    for g in dict.fromkeys(map(condition, rows)):
-        mine = sorted((r for r in rows if condition(r) == g), key=lambda r: r["base"]["objective"])
-        xs = np.arange(x, x + len(mine))
-        base = np.array([r["base"]["objective"] for r in mine])
-        bound = np.array([r["bound"]["objective"] for r in mine])
-        ax.vlines(xs, bound, base, color="0.75", lw=0.8)
-        ax.plot(xs, base, "o", color="C0", ms=3, label=result["base"] if x == 0 else None)
-        ax.plot(xs, bound, "v", color="C3", ms=3, label="hindsight bound" if x == 0 else None)
-        for name, (marker, color) in zip(CAUSAL, [("x", "C2"), ("+", "C1")]):
-            if all(name in r for r in mine):
-                j = np.array([r[name]["objective"] for r in mine])
-                ax.plot(xs, j, marker, color=color, ms=4, label=CAUSAL_LABEL[name] if x == 0 else None)
-        if g:
-            ax.text(x + len(mine) / 2 - 0.5, 1.02, g, transform=ax.get_xaxis_transform(), ha="center", fontsize=8)
-            ax.axvline(x + len(mine) - 0.5, color="0.85", lw=0.6)
-        x += len(mine)
-    ax.set_yscale("log")
-    ax.set_xticks([])
-    ax.set_xlabel("test cases (by condition, sorted by the base's J)", fontsize=8)
-    ax.set_ylabel("J (lower is better)", fontsize=8)
-    ax.set_title(f"{result['env_id']} on {result['suite']}: J per case against the hindsight bound", fontsize=9,
-                 pad=14)
-    ax.legend(fontsize=7, loc="upper left")
-    ax.grid(True, axis="y", which="both", lw=0.3, alpha=0.5)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
 
 
 def timing(env_id: str, base: str, seed: int = 1) -> str:
