@@ -238,21 +238,26 @@ impl<T: Task> Env<T> {
         let ep = self.episode.as_ref().ok_or(CoreError::ResetNeeded)?;
         let (cfg, lp) = T::causal_model(&self.cfg, &ep.lp, ep.info.disturbance())
             .ok_or_else(|| CoreError::config("planner", format!("{} has no causal model to plan on", T::ENV_ID)))?;
-        self.with_model(cfg, lp, ep)
+        Ok(self.with_model(cfg, lp, ep))
     }
 
     /// A copy of this env in episode `ep` with the model `cfg`, `lp` in its place.
-    fn with_model(&self, cfg: T::Config, lp: T::Loop, ep: &Episode<T>) -> CoreResult<Self> {
-        let mut episode = ep.clone();
-        episode.lp = lp;
-        Ok(Self {
+    fn with_model(&self, cfg: T::Config, lp: T::Loop, ep: &Episode<T>) -> Self {
+        let episode = Episode {
+            lp,
+            prev_action: ep.prev_action,
+            steps: ep.steps,
+            done: ep.done,
+            info: ep.info,
+        };
+        Self {
             cfg,
             substeps: self.substeps,
             max_steps: self.max_steps,
             action_dim: self.action_dim,
             seeds: self.seeds.clone(),
             episode: Some(episode),
-        })
+        }
     }
 
     /// What a model-predictive controller rolls out in place of this env
@@ -261,10 +266,9 @@ impl<T: Task> Env<T> {
     /// and seed sequence as they are.
     pub fn nominal_model(&self) -> CoreResult<Self> {
         let ep = self.episode.as_ref().ok_or(CoreError::ResetNeeded)?;
-        let (cfg, lp) = T::nominal_model(&self.cfg, &ep.lp)?.ok_or_else(|| {
-            CoreError::config("planner", format!("{} has no nominal model to plan on", T::ENV_ID))
-        })?;
-        self.with_model(cfg, lp, ep)
+        let (cfg, lp) = T::nominal_model(&self.cfg, &ep.lp)?
+            .ok_or_else(|| CoreError::config("planner", format!("{} has no nominal model to plan on", T::ENV_ID)))?;
+        Ok(self.with_model(cfg, lp, ep))
     }
 
     /// The info of the latest reset or step.

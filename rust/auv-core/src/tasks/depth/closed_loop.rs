@@ -83,7 +83,9 @@ impl ClosedLoop {
     /// base then sees as it is (no sensors).
     pub fn nominal_model(&self, cfg: &DepthConfig) -> CoreResult<Self> {
         let model = crate::vehicles::remus::RemusModel::new(&cfg.plant, "plant.")?;
-        let plant = self.plant.nominal_model(model, cfg.dead_zone.nominal(), *self.seen_state());
+        let plant = self
+            .plant
+            .nominal_model(model, cfg.dead_zone.nominal(), *self.seen_state());
         Ok(Self {
             plant,
             sensors: None,

@@ -179,7 +179,9 @@ impl ClosedLoop {
     /// which the base then sees as it is (no sensors).
     pub fn nominal_model(&self, cfg: &RovConfig) -> CoreResult<Self> {
         let model = crate::vehicles::rov::model::RovModel::new(&cfg.plant, "plant.")?;
-        let plant = self.plant.nominal_model(model, cfg.thrusters.nominal_dead_zone(), *self.seen_state());
+        let plant = self
+            .plant
+            .nominal_model(model, cfg.thrusters.nominal_dead_zone(), *self.seen_state());
         Ok(Self {
             plant,
             sensors: None,
