@@ -33,8 +33,8 @@ The bound is not a baseline and no causal controller can reach it: it knows the 
 ``--causal`` also plans each case as the **causal oracle**: the same planner, a residual
 on the same base from zero, rolled out on models that know the true plant, dead zone and
 state but not the future (``auv_core::plan::causal``: the external force held at its
-mean over the latest agent step, no sensor noise or delay, no event to come; a thruster
-fault that has happened stays). It is receding-horizon only (a whole-episode refinement
+mean over the latest agent step, the sensors' delay line and bias kept but no noise to
+come, no event to come; a thruster fault that has happened stays). It is receding-horizon only (a whole-episode refinement
 would use the future), so it can end above the base; it is replayed and scored like the
 bound. H_c = 1 - J_causal / J_base is the headroom a controller that knew the vehicle
 could close: the reference learning is held to. It is not a baseline either (it knows the
@@ -87,10 +87,11 @@ PLANNER: dict[str, Any] = {"horizon": 10, "samples": 16, "iterations": 1, "knot_
 report names them)."""
 
 CAUSAL_TAIL = 10
-"""The causal oracle's ``tail`` (agent steps of the base alone after each candidate's
-horizon): selected on the validation suites (BENCHMARKS.md, "The causal oracle"). Without
-one the receding-horizon planner is myopic: on `depth-val-v3` it ended above the base on
-3 of 12 cases, 28 % above it on the mean."""
+"""The causal planners' ``tail`` (agent steps of the base alone after each candidate's
+horizon), unless the planner settings give one: selected on the validation suites
+(BENCHMARKS.md, "The causal oracle and the MPC"). Without one the receding-horizon
+planner is myopic: on `depth-val-v3` the causal oracle ended above the base on 3 of 12
+cases, 28 % above it on the mean."""
 
 CAUSAL = dict(zip(CAUSAL_NAMES, ("causal", "nominal")))
 """The causal planners ``--causal`` and ``--mpc`` run, and the model each plans on
@@ -124,7 +125,7 @@ class ReplayPolicy(Policy):
 
 def causal_planner(planner: dict[str, Any]) -> dict[str, Any]:
     """The causal oracle's settings: the bound's, receding horizon only, with the tail."""
-    return {**planner, "refine_passes": 0, "tail": planner.get("tail") or CAUSAL_TAIL}
+    return {**planner, "refine_passes": 0, "tail": planner.get("tail", CAUSAL_TAIL)}
 
 
 def plan_case(case: Case, env_id: str, env_kwargs: dict[str, Any], planner: dict[str, Any],
