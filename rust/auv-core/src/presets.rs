@@ -27,6 +27,7 @@ pub fn tuned_names(family: &str) -> Vec<String> {
 /// still win. Anything else passes unchanged.
 pub fn expand(family: &str, overrides: Value) -> CoreResult<Value> {
     let name = match overrides.get("base_controller").and_then(Value::as_str) {
+        Some(MPC) => return Ok(under(mpc_preset(family)?, overrides)),
         Some(name) if name.ends_with("-tuned") => name.to_string(),
         _ => return Ok(overrides),
     };
@@ -39,18 +40,38 @@ pub fn expand(family: &str, overrides: Value) -> CoreResult<Value> {
         ));
     };
     let mut out = serde_json::Map::new();
-    for key in ["base_controller", "controller"] {
+    for key in ["base_controller", "controller", "mpc"] {
         if let Some(v) = entry.get(key) {
             out.insert(key.to_string(), v.clone());
         }
     }
-    let mut out = Value::Object(out);
-    let mut user = overrides;
-    if let Some(obj) = user.as_object_mut() {
+    Ok(under(Value::Object(out), overrides))
+}
+
+/// `base_controller = "mpc"`: the model-predictive controller over the family's full
+/// paper controller (computed torque with both compensators; AFSMC), at the default
+/// planner budget with the causal planners' tail of 10 agent steps (selected on the
+/// validation suites, BENCHMARKS.md). The env's `mpc` key sets any other planner.
+pub const MPC: &str = "mpc";
+
+/// The base controller under `base_controller = "mpc"`, per family.
+fn mpc_preset(family: &str) -> CoreResult<Value> {
+    let base = match family {
+        "Depth" => "ct-aftc-dzc",
+        "Rov" => "afsmc",
+        other => return Err(CoreError::config("base_controller", format!("{other} has no MPC"))),
+    };
+    Ok(serde_json::json!({"base_controller": base, "mpc": {"tail": 10}}))
+}
+
+/// `preset` with the user's `overrides` (less `base_controller`) merged over it: the
+/// user's own keys (gains, planner settings) win.
+fn under(mut preset: Value, mut overrides: Value) -> Value {
+    if let Some(obj) = overrides.as_object_mut() {
         obj.remove("base_controller");
     }
-    crate::config::merge_values(&mut out, user);
-    Ok(out)
+    crate::config::merge_values(&mut preset, overrides);
+    preset
 }
 
 #[cfg(test)]

@@ -29,6 +29,8 @@ pub enum Stream {
     Waves = 9,
     /// The current: its velocities, when it changes and how fast.
     Current = 10,
+    /// The seed of an MPC base's planner ([`crate::plan::planner::episode_planner_seed`]).
+    Mpc = 11,
 }
 
 /// The ChaCha8 stream `stream` of episode `seed`.

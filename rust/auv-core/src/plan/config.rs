@@ -137,6 +137,20 @@ impl PlannerConfig {
     }
 }
 
+impl PlannerConfig {
+    /// [`PlannerConfig::validate`] for settings held under the config key `section`
+    /// (the env's `mpc`): the error names `<section>.<key>`.
+    pub fn validate_as(&self, section: &str) -> CoreResult<()> {
+        self.validate().map_err(|e| match e {
+            CoreError::Config { field, reason } => CoreError::Config {
+                field: field.replacen("planner", section, 1),
+                reason,
+            },
+            other => other,
+        })
+    }
+}
+
 /// Puts the `planner.` prefix on a parse error's field.
 fn prefix(e: CoreError) -> CoreError {
     let p = |field: String| format!("planner.{field}");

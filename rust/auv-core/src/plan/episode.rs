@@ -16,6 +16,7 @@ pub fn plan_episode<M: Rollout>(
     cfg: &PlannerConfig,
     model_of: impl Fn(&M) -> CoreResult<M>,
 ) -> CoreResult<PlannedEpisode> {
+    env.check_plannable()?;
     let mut planner = Planner::new(cfg.clone(), env.action_dim())?;
     let run = super::rollout::run_episode(&Kernel::detect(), env, false, |now, _| planner.act(&model_of(now)?))?;
     Ok(run.1)
@@ -82,6 +83,7 @@ pub fn hindsight_episode_from<M: Rollout>(
     cfg: &PlannerConfig,
     given: Option<&[f64]>,
 ) -> CoreResult<(PlannedEpisode, HindsightSteps)> {
+    env.check_plannable()?;
     let given = given.map(|a| super::refine::given_episode(env, a)).transpose()?;
     let receding = plan_episode(env, cfg, hindsight)?;
     let zero = super::refine::zero_episode(env)?;

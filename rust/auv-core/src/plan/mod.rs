@@ -15,6 +15,8 @@
 mod causal_tests;
 pub mod config;
 pub mod episode;
+#[cfg(test)]
+mod mpc_tests;
 pub mod planner;
 pub mod refine;
 pub mod rollout;

@@ -12,13 +12,15 @@ use crate::error::{CoreError, CoreResult};
 use crate::sim::simd::Kernel;
 
 /// A receding-horizon planner for a model with `dim` actions.
-#[derive(Debug, Clone)]
+/// Serializable, so that an env whose base is the MPC saves its warm start and stream.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Planner {
     cfg: PlannerConfig,
     dim: usize,
     /// The plan: `horizon` rows of `dim` actions, each in [-1, 1] and exact in float32.
     plan: Vec<f64>,
     rng: ChaCha8Rng,
+    #[serde(skip, default = "Kernel::detect")]
     kernel: Kernel,
 }
 
@@ -43,6 +45,53 @@ impl Planner {
             dim,
             cfg,
         })
+    }
+
+    /// The MPC's planner for the episode of seed `episode_seed`: its stream is
+    /// [`episode_planner_seed`], so an episode plans the same whatever ran before it.
+    pub fn for_episode(cfg: &PlannerConfig, dim: usize, episode_seed: u64) -> CoreResult<Self> {
+        let cfg = PlannerConfig {
+            seed: episode_planner_seed(cfg.seed, episode_seed),
+            ..cfg.clone()
+        };
+        Self::new(cfg, dim)
+    }
+
+    /// Checks a restored planner against the one [`Planner::for_episode`] builds from
+    /// `cfg`, `dim` and `episode_seed`: the same settings and action length, a plan of
+    /// `horizon` rows with every action finite and in [-1, 1]. The error names `field`.
+    pub fn check_restored(&self, cfg: &PlannerConfig, dim: usize, episode_seed: u64, field: &str) -> CoreResult<()> {
+        let fresh = Self::for_episode(cfg, dim, episode_seed)?;
+        let bad = |name: &str, reason: String| CoreError::State {
+            field: format!("{field}.{name}"),
+            reason,
+        };
+        if self.cfg != fresh.cfg {
+            return Err(bad(
+                "cfg",
+                "differs from the env's mpc settings (with the episode's planner seed)".into(),
+            ));
+        }
+        if self.dim != dim {
+            return Err(bad("dim", format!("is {}, but the env has {dim} actions", self.dim)));
+        }
+        if self.plan.len() != fresh.plan.len() {
+            return Err(bad(
+                "plan",
+                format!(
+                    "has {} values; horizon x actions is {}",
+                    self.plan.len(),
+                    fresh.plan.len()
+                ),
+            ));
+        }
+        if let Some(i) = self.plan.iter().position(|a| !(a.is_finite() && a.abs() <= 1.0)) {
+            return Err(bad(
+                &format!("plan[{i}]"),
+                format!("is {}: an action lies in [-1, 1]", self.plan[i]),
+            ));
+        }
+        Ok(())
     }
 
     /// The current plan (`horizon` rows of the action length).
@@ -105,6 +154,13 @@ impl Planner {
         }
         Ok(first)
     }
+}
+
+/// The seed of the MPC's planner in the episode of seed `episode_seed`: the settings'
+/// `seed` mixed with the episode's own planner stream.
+pub fn episode_planner_seed(seed: u64, episode_seed: u64) -> u64 {
+    use rand::Rng;
+    crate::rng::stream(episode_seed, crate::rng::Stream::Mpc).next_u64() ^ seed
 }
 
 /// `mean` (`h` rows of `d`) plus a smooth perturbation: Gaussian knots every `spacing`

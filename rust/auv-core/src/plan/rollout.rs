@@ -31,6 +31,11 @@ pub trait Rollout: Clone {
     /// Action length.
     fn action_dim(&self) -> usize;
 
+    /// Whether a planner may plan on this system (by default it may).
+    fn check_plannable(&self) -> CoreResult<()> {
+        Ok(())
+    }
+
     /// Steps each of `models` once by its action (normalized, in [-1, 1]); the outcome
     /// of each, in order. None of them may have ended.
     fn step_each(kernel: &Kernel, models: &mut [&mut Self], actions: &[&[f64]]) -> CoreResult<Vec<StepOutcome>>;
@@ -39,6 +44,19 @@ pub trait Rollout: Clone {
 impl<T: Task> Rollout for Env<T> {
     fn action_dim(&self) -> usize {
         Env::action_dim(self)
+    }
+
+    /// Not where the env's base is the MPC: it plans at every step of every rollout
+    /// itself, and a plan for its base would be replayed with the MPC on top.
+    fn check_plannable(&self) -> CoreResult<()> {
+        use crate::sim::TaskConfig;
+        match self.config().mpc() {
+            Some(_) => Err(crate::error::CoreError::config(
+                "planner",
+                "the env's base is the MPC (mpc is set); plan on an env without it",
+            )),
+            None => Ok(()),
+        }
     }
 
     /// On the task's lane kernel where it has one (in groups of [`LANES`]), else one

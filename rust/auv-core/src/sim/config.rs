@@ -49,6 +49,15 @@ pub trait TaskConfig: Clone + PartialEq + std::fmt::Debug + Send + Sync + Serial
     fn has_base(&self) -> bool {
         false
     }
+    /// The model-predictive controller over the base, if this configuration has one:
+    /// [`super::Env`] plans its residual each agent step (none by default).
+    fn mpc(&self) -> Option<&crate::plan::PlannerConfig> {
+        None
+    }
+    /// This configuration without its MPC: what the MPC plans on.
+    fn without_mpc(self) -> Self {
+        self
+    }
 
     /// Checks the `observation`, `reward` and `envelope` sections with the rules of
     /// [`super::sections`], the same for every task.

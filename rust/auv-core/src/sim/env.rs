@@ -10,6 +10,7 @@ use super::simd::{Kernel, LANES};
 use super::tally::{run_each, run_substeps, SubstepTally};
 use super::task::{Action, StepRecord, Task, Termination, MAX_ACTION};
 use crate::error::{CoreError, CoreResult};
+use crate::plan::Planner;
 use crate::rng::SeedSequence;
 use crate::sim::env_core::{EnvCore, StepOutcome};
 
@@ -24,6 +25,9 @@ struct Episode<T: Task> {
     steps: u64,
     done: bool,
     info: EnvInfo<T>,
+    /// The MPC base's planner, where the configuration has one ([`TaskConfig::mpc`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    mpc: Option<Planner>,
 }
 
 impl<T: Task> Clone for Episode<T> {
@@ -34,6 +38,7 @@ impl<T: Task> Clone for Episode<T> {
             steps: self.steps,
             done: self.done,
             info: self.info,
+            mpc: self.mpc.clone(),
         }
     }
 }
@@ -100,6 +105,9 @@ impl<T: Task> Env<T> {
     /// Validates `cfg` and builds an env that must be reset before stepping.
     pub fn new(cfg: T::Config) -> CoreResult<Self> {
         T::validate(&cfg)?;
+        if let Some(mpc) = cfg.mpc() {
+            mpc.validate_as("mpc")?;
+        }
         let timing = T::timing(&cfg);
         Ok(Self {
             substeps: timing.substeps(),
@@ -152,12 +160,18 @@ impl<T: Task> Env<T> {
         let episode_seed = self.seeds.next_episode_seed();
         let lp = T::episode(&self.cfg, episode_seed)?;
         let info = Self::first_info(&self.cfg, &lp, episode_seed);
+        let mpc = self
+            .cfg
+            .mpc()
+            .map(|m| Planner::for_episode(m, self.action_dim, episode_seed))
+            .transpose()?;
         let ep = self.episode.insert(Episode {
             lp,
             prev_action: [0.0; MAX_ACTION],
             steps: 0,
             done: false,
             info,
+            mpc,
         });
         T::observe(&self.cfg, &ep.lp, &ep.prev_action[..self.action_dim], obs);
         Ok(&ep.info)
@@ -241,7 +255,8 @@ impl<T: Task> Env<T> {
         Ok(self.with_model(cfg, lp, ep))
     }
 
-    /// A copy of this env in episode `ep` with the model `cfg`, `lp` in its place.
+    /// A copy of this env in episode `ep` with the model `cfg`, `lp` in its place; the
+    /// model has no MPC of its own (it is what an MPC plans on).
     fn with_model(&self, cfg: T::Config, lp: T::Loop, ep: &Episode<T>) -> Self {
         let episode = Episode {
             lp,
@@ -249,9 +264,10 @@ impl<T: Task> Env<T> {
             steps: ep.steps,
             done: ep.done,
             info: ep.info,
+            mpc: None,
         };
         Self {
-            cfg,
+            cfg: cfg.without_mpc(),
             substeps: self.substeps,
             max_steps: self.max_steps,
             action_dim: self.action_dim,
@@ -284,9 +300,28 @@ impl<T: Task> Env<T> {
         if ep.done {
             return Err(CoreError::EpisodeOver);
         }
+        let action = self.add_mpc(action)?;
+        let ep = self.episode.as_mut().ok_or(CoreError::ResetNeeded)?;
         let residual = T::residual(&self.cfg, &action);
         T::begin_agent_step(&mut ep.lp, &residual);
         Ok((action, residual))
+    }
+
+    /// `action` plus the residual the MPC base plans on [`Env::nominal_model`] (the sum
+    /// clipped to [-1, 1]), where the configuration has an MPC; else `action`.
+    fn add_mpc(&mut self, action: Action) -> CoreResult<Action> {
+        let Some(mut planner) = self.episode.as_mut().and_then(|ep| ep.mpc.take()) else {
+            return Ok(action);
+        };
+        let planned = self.nominal_model().and_then(|model| planner.act(&model));
+        if let Some(ep) = self.episode.as_mut() {
+            ep.mpc = Some(planner);
+        }
+        let mut sum = action;
+        for (a, p) in sum.iter_mut().zip(planned?) {
+            *a = (*a + p).clamp(-1.0, 1.0);
+        }
+        Ok(sum)
     }
 
     /// Termination, truncation, reward, info and observation after the physics steps
@@ -428,6 +463,22 @@ impl<T: Task> Env<T> {
             ));
         }
         T::check_restored(&ep.lp)?;
+        match (self.cfg.mpc(), ep.mpc.as_ref()) {
+            (None, None) => {}
+            (Some(cfg), Some(p)) => {
+                p.check_restored(cfg, self.action_dim, ep.info.episode_seed, "state.episode.mpc")?
+            }
+            (cfg, _) => {
+                return Err(state_error(
+                    "state.episode.mpc",
+                    format!(
+                        "is {}, but the configuration {} an MPC",
+                        if cfg.is_some() { "missing" } else { "present" },
+                        if cfg.is_some() { "has" } else { "has no" }
+                    ),
+                ))
+            }
+        }
         let first = Self::first_info(&self.cfg, &drawn, ep.info.episode_seed);
         check_against_draw(
             &to_tree(&ep.info, "state.episode.info")?,

@@ -403,6 +403,12 @@ pub struct DepthConfig {
     pub residual: ResidualConfig,
     /// Gains and options of the base controller.
     pub controller: PaperAConfig,
+    /// A model-predictive controller over the base: each agent step a sampling planner
+    /// (`auv_core::plan::PlannerConfig`; horizon and tail in agent steps) plans a residual
+    /// on the nominal model at the measured state, and the agent's action is added to it.
+    /// Default none; `base_controller = "mpc"` sets it (README, "The MPC as a base").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mpc: Option<crate::plan::PlannerConfig>,
 }
 
 impl Default for DepthConfig {
@@ -461,6 +467,15 @@ impl TaskConfig for DepthConfig {
     fn has_base(&self) -> bool {
         self.base_controller != BaseController::None
     }
+
+    fn mpc(&self) -> Option<&crate::plan::PlannerConfig> {
+        self.mpc.as_ref()
+    }
+
+    fn without_mpc(mut self) -> Self {
+        self.mpc = None;
+        self
+    }
 }
 
 impl DepthConfig {
@@ -489,6 +504,7 @@ impl DepthConfig {
             action_mode: ActionMode::Force,
             residual: ResidualConfig::default(),
             controller: PaperAConfig::default(),
+            mpc: None,
         };
         match scenario {
             Scenario::Paper => {

@@ -138,6 +138,12 @@ pub struct RovConfig {
     pub residual: ResidualConfig,
     /// Gains and design model of the base controller.
     pub controller: RovControllerConfig,
+    /// A model-predictive controller over the base: each agent step a sampling planner
+    /// (`auv_core::plan::PlannerConfig`; horizon and tail in agent steps) plans a residual
+    /// on the nominal model at the measured state, and the agent's action is added to it.
+    /// Default none; `base_controller = "mpc"` sets it (README, "The MPC as a base").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mpc: Option<crate::plan::PlannerConfig>,
 }
 
 impl Default for RovConfig {
@@ -195,6 +201,15 @@ impl TaskConfig for RovConfig {
     fn has_base(&self) -> bool {
         self.base_controller != RovBaseController::None
     }
+
+    fn mpc(&self) -> Option<&crate::plan::PlannerConfig> {
+        self.mpc.as_ref()
+    }
+
+    fn without_mpc(mut self) -> Self {
+        self.mpc = None;
+        self
+    }
 }
 
 impl RovConfig {
@@ -222,6 +237,7 @@ impl RovConfig {
             base_controller: RovBaseController::None,
             residual: ResidualConfig::default(),
             controller: RovControllerConfig::default(),
+            mpc: None,
         };
         match scenario {
             Scenario::Case1 => {}
