@@ -409,8 +409,14 @@ macro_rules! single_env_class {
             )> {
                 let mut buf = [0.0; auv_core::sim::MAX_ACTION];
                 let action = $crate::native::read_action(action, &mut buf)?;
-                let (out, info) = auv_core::EnvCore::step(&mut self.env, action, &mut self.obs).map_err(to_py_err)?;
-                let info = *info;
+                // An MPC base plans for milliseconds per step: other threads run meanwhile.
+                let (env, obs) = (&mut self.env, &mut self.obs);
+                let (out, info) = if auv_core::sim::TaskConfig::mpc(env.config()).is_some() {
+                    py.detach(|| auv_core::EnvCore::step(env, action, obs).map(|(o, i)| (o, *i)))
+                } else {
+                    auv_core::EnvCore::step(env, action, obs).map(|(o, i)| (o, *i))
+                }
+                .map_err(to_py_err)?;
                 let has_base = auv_core::EnvCore::has_base(&self.env);
                 let d = <$env as $crate::native::NativeEnv>::info_dict(py, &info, self.info, has_base, &mut self.keys)?;
                 Ok((
