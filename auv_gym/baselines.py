@@ -24,7 +24,7 @@ from auv_gym.registry import PAPER_A_CONTROLLERS, PAPER_B_CONTROLLERS, SPECS, en
 PAPER_B_LABELS = {"smc": "SMC (boundary layer)", "afsmc": "AFSMC (adaptive fuzzy SMC)"}
 
 CONTROLLERS = {env_id: spec.controllers for env_id, spec in SPECS.items()}
-"""The base controllers of each registered env."""
+"""The classical base controllers of each registered env (its MPC bases are ``spec.predictive``)."""
 
 PAPER_A_LABELS = {
     "ct": "Example 1: CT",
@@ -98,8 +98,8 @@ class BaseControllerPolicy:
         self, controller: str, action_dim: int | None = None, env_id: str | None = None, mode: str | None = None
     ) -> None:
         owner = env_of_controller(controller) if env_id is None else SPECS.get(env_id)
-        if owner is None or controller not in owner.controllers:
-            known = CONTROLLERS if owner is None else owner.controllers
+        if owner is None or controller not in owner.controllers + owner.predictive:
+            known = CONTROLLERS if owner is None else owner.controllers + owner.predictive
             raise ConfigError(f"unknown controller {controller!r}; choose one of {known}", field="base_controller")
         variants = owner.residual_variants
         if mode is None:

@@ -104,6 +104,11 @@ class EnvSpec:
     preset_suffix: str = "-tuned"
     """What ``training.tune_classical --write`` appends to a controller's name for the
     preset tuned on this env's validation suite."""
+    predictive: tuple[str, ...] = ()
+    """The MPC bases (``base_controller="mpc"`` and its tuned preset): causal baselines
+    that plan every step, seconds per episode, so they are compared on request
+    (``training.compare --policy``, ``training.bound --mpc``) rather than among
+    ``controllers`` in every sweep."""
 
     def is_oracle(self, name: str) -> bool:
         """Whether ``name`` is this env's oracle (its tuned preset included)."""
@@ -163,7 +168,18 @@ def tuned_presets(core: str, realistic: bool = False) -> tuple[str, ...]:
     those tuned on the v2 suites (for the -v1 envs), or with ``realistic`` those tuned
     under the realistic conditions."""
     names = sorted(json.loads(_core.tuned_presets()).get(core, {}))
-    return tuple(n for n in names if n.endswith(REALISTIC_SUFFIX) == realistic)
+    return tuple(n for n in names if n.endswith(REALISTIC_SUFFIX) == realistic and not n.startswith(MPC))
+
+
+MPC = "mpc"
+"""``base_controller="mpc"``: the model-predictive controller over the paper's full
+controller; its tuned presets are ``mpc<preset_suffix>`` (``EnvSpec.predictive``)."""
+
+
+def mpc_presets(core: str, realistic: bool = False) -> tuple[str, ...]:
+    """``"mpc"`` and the family's tuned MPC presets (those of the -v2 envs with ``realistic``)."""
+    names = sorted(json.loads(_core.tuned_presets()).get(core, {}))
+    return (MPC, *(n for n in names if n.startswith(MPC) and n.endswith(REALISTIC_SUFFIX) == realistic))
 
 
 _AUV_V0 = EnvSpec(
@@ -175,6 +191,7 @@ _AUV_V0 = EnvSpec(
         "gains": ResidualVariant(6, {"action_mode": "gains"}),
     },
     suites={"val": "depth-val-v1", "test": "depth-test-v1"},
+    predictive=mpc_presets("Depth"),
 )
 _ROV_V0 = EnvSpec(
     "ROVPositioning-v0", "ROVPositioning", "rov", "Rov", PAPER_B_CONTROLLERS, pose_tracking,
@@ -185,6 +202,7 @@ _ROV_V0 = EnvSpec(
         "gains": ResidualVariant(8, {"action_mode": "gains"}),
     },
     suites={"test": "rov-test-v1"},
+    predictive=mpc_presets("Rov"),
 )
 # v1: the fair benchmark. The same task in its "benchmark" scenario: one set of actuator
 # limits for every command, the tracking-v1 reward, tuned presets among the baselines,
@@ -215,10 +233,10 @@ SPECS |= {
     for spec in (
         replace(SPECS["AUVDepth-v1"], id="AUVDepth-v2", suites={"val": "depth-val-v3", "test": "depth-test-v3"},
                 controllers=(*SPECS["AUVDepth-v1"].controllers, PID, *tuned_presets("Depth", realistic=True)),
-                **_V2),
+                predictive=mpc_presets("Depth", realistic=True), **_V2),
         replace(SPECS["ROVPositioning-v1"], id="ROVPositioning-v2", suites={"val": "rov-val-v3", "test": "rov-test-v3"},
                 controllers=(*SPECS["ROVPositioning-v1"].controllers, PID, *tuned_presets("Rov", realistic=True)),
-                **_V2),
+                predictive=mpc_presets("Rov", realistic=True), **_V2),
     )
 }
 
@@ -236,8 +254,8 @@ def spec(env_id: str) -> EnvSpec:
 
 
 def env_of_controller(name: str) -> EnvSpec | None:
-    """The first registered env whose base controller (or oracle) ``name`` is."""
-    return next((s for s in SPECS.values() if name in s.controllers or s.is_oracle(name)), None)
+    """The first registered env whose base controller (MPC or oracle included) ``name`` is."""
+    return next((s for s in SPECS.values() if name in s.controllers + s.predictive or s.is_oracle(name)), None)
 
 
 def stems() -> dict[str, EnvSpec]:
