@@ -1,0 +1,3 @@
+from training.commands import alias
+
+alias(__name__, "training.tuning.mpc")
