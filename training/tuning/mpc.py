@@ -50,6 +50,9 @@ GRID: list[dict[str, Any]] = [
     {"tail": 10, "noise": 0.05},
     {"tail": 10, "noise": 0.1, "knot_spacing": 8},
     {"tail": 10, "noise": 0.05, "knot_spacing": 10},
+    {"tail": 10, "noise": 0.05, "knot_spacing": 20},
+    {"tail": 10, "noise": 0.025, "knot_spacing": 10},
+    {"tail": 10, "horizon": 20, "noise": 0.05, "knot_spacing": 10},
 ]
 """Planner settings tried (over the core's defaults: horizon 10, 16 samples, noise 0.2,
 knots every 4 steps): the tail, the noise, the horizon, and smoother, smaller
