@@ -12,7 +12,8 @@ is the MPC (``base_controller="mpc-..."``). Reports each one's mean J with a 95 
 bootstrap interval, the paired difference to the base per case with its interval and
 the cases won, per condition, the real-time factor, and, on the cases a ``--bound``
 report (``training.bound --out``, the same suite) holds, the share of the bound's
-headroom each closes: (J_base - J) / (J_base - J_bound) on the means.
+headroom each closes, (J_base - J) / (J_base - J_bound) on the means, and of the causal
+oracle's where the report has one (``training.bound --causal``).
 """
 
 from __future__ import annotations
@@ -59,18 +60,23 @@ def run(suite: Suite, base: str, mpcs: list[str], planner: dict[str, Any] | None
     return {name: rows[i * n:(i + 1) * n] for i, name in enumerate(names)}
 
 
-def bound_of(path: Path | None, suite: Suite) -> dict[int, float]:
-    """The bound's J per case seed, from a ``training.bound`` report of the same suite."""
+REFERENCES = {"bound": "hindsight bound", "causal": "causal oracle"}
+"""The references a ``training.bound`` row may hold, by key: neither is a baseline."""
+
+
+def bound_of(path: Path | None, suite: Suite) -> dict[int, dict[str, float]]:
+    """Per case seed, the J of each reference (:data:`REFERENCES`) a ``training.bound``
+    report of the same suite holds."""
     if path is None:
         return {}
     data = json.loads(path.read_text())
     if data["suite"] != suite.name or data.get("checksum") not in (None, suite.checksum):
         raise SystemExit(f"{path} bounds {data['suite']}, not {suite.name}")
-    return {int(r["seed"]): float(r["bound"]["objective"]) for r in data["cases"]}
+    return {int(r["seed"]): {k: float(r[k]["objective"]) for k in REFERENCES if k in r} for r in data["cases"]}
 
 
 def markdown(env_id: str, suite: Suite, base: str, rows: dict[str, list[dict[str, Any]]],
-             bound: dict[int, float]) -> str:
+             bound: dict[int, dict[str, float]]) -> str:
     j = {name: np.array([r["objective"] for r in rs]) for name, rs in rows.items()}
     lines = [f"# {env_id}: the MPC base against `{base}` on `{suite.name}`", "",
              f"{len(suite.cases)} cases; the env's base is each controller, the agent's action zero. "
@@ -94,15 +100,19 @@ def markdown(env_id: str, suite: Suite, base: str, rows: dict[str, list[dict[str
             idx = [i for i, r in enumerate(rows[base]) if tag in r["tags"]]
             lines.append(f"| {tag} | {len(idx)} | " + " | ".join(f"{j[n][idx].mean():.3f}" for n in rows) + " |")
     common = [i for i, r in enumerate(rows[base]) if r["seed"] in bound]
-    if common:
-        jb = np.array([bound[rows[base][i]["seed"]] for i in common])
-        lines += ["", f"Against the hindsight bound on the {len(common)} cases it holds (mean J_bound {jb.mean():.3f}, "
-                  f"base {j[base][common].mean():.3f}): share of the headroom closed, "
-                  "(J_base - J) / (J_base - J_bound) on the means:", ""]
+    for ref, label in REFERENCES.items():
+        cases = [i for i in common if ref in bound[rows[base][i]["seed"]]]
+        if not cases:
+            continue
+        jr = np.array([bound[rows[base][i]["seed"]][ref] for i in cases])
+        jbase = j[base][cases].mean()
+        lines += ["", f"Against the {label} on the {len(cases)} cases the report holds (mean J {jr.mean():.3f}, "
+                  f"base {jbase:.3f}, headroom {1.0 - jr.mean() / jbase:.1%}): share of it closed, "
+                  f"(J_base - J) / (J_base - J_{ref}) on the means:", ""]
         for name in rows:
             if name != base:
-                share = (j[base][common].mean() - j[name][common].mean()) / (j[base][common].mean() - jb.mean())
-                lines.append(f"- {name}: {share:.0%} (mean J {j[name][common].mean():.3f})")
+                share = (jbase - j[name][cases].mean()) / (jbase - jr.mean())
+                lines.append(f"- {name}: {share:.0%} (mean J {j[name][cases].mean():.3f})")
     return "\n".join(lines) + "\n"
 
 
