@@ -211,3 +211,19 @@ def test_the_mpc_base_report_reads_each_controller_against_the_bound(tmp_path):
     rows = json.loads(out.with_suffix(".json").read_text())["rows"]
     assert [r["seed"] for r in rows["mpc"]] == [c.seed for c in suite.cases]
     assert all(np.isfinite(r["objective"]) and r["simulated"] > 0 for r in rows["mpc"])
+
+
+def test_the_mpc_base_report_rereads_its_rows_against_a_later_bound(tmp_path):
+    from training.analysis import mpc_base
+
+    out, again = tmp_path / "mpc.md", tmp_path / "again.md"
+    argv = ["--env", "AUVDepth-v2", "--mpc", "mpc", "--planner", json.dumps(TINY_GRID[0]), "--cases", "2"]
+    assert mpc_base.main([*argv, "--workers", "1", "--out", str(out)]) == 0
+    rows = out.with_suffix(".json")
+    assert mpc_base.main([*argv, "--rows", str(rows), "--out", str(again)]) == 0
+    assert again.read_text() == out.read_text()
+    for wrong in (["--cases", "3"], ["--base", "ct-realistic"]):
+        with pytest.raises(SystemExit, match="rows.ct-realistic-tuned|base is"):
+            mpc_base.main([*argv, *wrong, "--rows", str(rows)])
+    with pytest.raises(SystemExit, match="env_id is"):
+        mpc_base.main(["--env", "ROVPositioning-v2", "--cases", "2", "--rows", str(rows)])

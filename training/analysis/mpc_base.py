@@ -64,6 +64,21 @@ REFERENCES = {"bound": "hindsight bound", "causal": "causal oracle"}
 """The references a ``training.bound`` row may hold, by key: neither is a baseline."""
 
 
+def rows_of(path: Path, env_id: str, suite: Suite, base: str) -> dict[str, list[dict[str, Any]]]:
+    """The rows of an earlier run (its ``--out`` JSON) of the same env, suite cases and
+    base, to read against a bound computed later without running the cases again."""
+    data = json.loads(path.read_text())
+    seeds = [c.seed for c in suite.cases]
+    for key, want in (("env_id", env_id), ("suite", suite.name), ("base", base)):
+        if data.get(key) != want:
+            raise SystemExit(f"{path}: {key} is {data.get(key)!r}, not {want!r}")
+    rows = data["rows"]
+    bad = [name for name, rs in rows.items() if [r["seed"] for r in rs] != seeds]
+    if base not in rows or bad:
+        raise SystemExit(f"{path}: rows.{(bad or [base])[0]} do not hold this suite's cases in order")
+    return rows
+
+
 def bound_of(path: Path | None, suite: Suite) -> dict[int, dict[str, float]]:
     """Per case seed, the J of each reference (:data:`REFERENCES`) a ``training.bound``
     report of the same suite holds."""
@@ -129,6 +144,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--planner", default=None, help="JSON planner settings over every MPC base's (smoke runs)")
     p.add_argument("--cases", type=int, default=None, metavar="N", help="only N stratified cases")
     p.add_argument("--bound", type=Path, default=None, help="a training.bound JSON report of the same suite")
+    p.add_argument("--rows", type=Path, default=None,
+                   help="re-read the rows of an earlier run (its --out .json) instead of running the cases")
     p.add_argument("--workers", type=int, default=2, help="cases run at once (processes)")
     p.add_argument("--out", type=Path, default=None, help="write the report here (and the rows as .json)")
     args = p.parse_args(argv)
@@ -138,7 +155,10 @@ def main(argv: list[str] | None = None) -> int:
         suite = stratified(suite, args.cases)
     base = args.base or STRONGEST[args.env]
     mpcs = args.mpc or [n for n in spec.predictive if n != registry.MPC] or [registry.MPC]
-    rows = run(suite, base, mpcs, json.loads(args.planner) if args.planner else None, args.workers)
+    if args.rows:
+        rows = rows_of(args.rows, args.env, suite, base)
+    else:
+        rows = run(suite, base, mpcs, json.loads(args.planner) if args.planner else None, args.workers)
     emit_report(args.out, markdown(args.env, suite, base, rows, bound_of(args.bound, suite)),
                 {"env_id": args.env, "suite": suite.name, "base": base, "rows": rows})
     return 0
