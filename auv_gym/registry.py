@@ -107,7 +107,7 @@ class EnvSpec:
     predictive: tuple[str, ...] = ()
     """The MPC bases (``base_controller="mpc"`` and its tuned preset): causal baselines
     that plan every step, seconds per episode, so they are compared on request
-    (``training.compare --policy``, ``training.bound --mpc``) rather than among
+    (``training.mpc_base``, ``training.compare --policy``) rather than among
     ``controllers`` in every sweep."""
 
     def is_oracle(self, name: str) -> bool:
@@ -163,12 +163,19 @@ REALISTIC_SUFFIX = "-realistic-tuned"
 validation suite)."""
 
 
-def tuned_presets(core: str, realistic: bool = False) -> tuple[str, ...]:
-    """The tuned controller presets compiled into the core for task family ``core``:
-    those tuned on the v2 suites (for the -v1 envs), or with ``realistic`` those tuned
-    under the realistic conditions."""
+def _preset_names(core: str, realistic: bool) -> list[str]:
+    """The names of the presets compiled into the core for task family ``core`` (the
+    classical ones and the MPC's), tuned on the v2 suites or, with ``realistic``, under
+    the realistic conditions; sorted."""
     names = sorted(json.loads(_core.tuned_presets()).get(core, {}))
-    return tuple(n for n in names if n.endswith(REALISTIC_SUFFIX) == realistic and not n.startswith(MPC))
+    return [n for n in names if n.endswith(REALISTIC_SUFFIX) == realistic]
+
+
+def tuned_presets(core: str, realistic: bool = False) -> tuple[str, ...]:
+    """The tuned classical controller presets of task family ``core``: those tuned on
+    the v2 suites (for the -v1 envs), or with ``realistic`` those tuned under the
+    realistic conditions."""
+    return tuple(n for n in _preset_names(core, realistic) if not n.startswith(MPC))
 
 
 MPC = "mpc"
@@ -178,8 +185,7 @@ controller; its tuned presets are ``mpc<preset_suffix>`` (``EnvSpec.predictive``
 
 def mpc_presets(core: str, realistic: bool = False) -> tuple[str, ...]:
     """``"mpc"`` and the family's tuned MPC presets (those of the -v2 envs with ``realistic``)."""
-    names = sorted(json.loads(_core.tuned_presets()).get(core, {}))
-    return (MPC, *(n for n in names if n.startswith(MPC) and n.endswith(REALISTIC_SUFFIX) == realistic))
+    return (MPC, *(n for n in _preset_names(core, realistic) if n.startswith(MPC)))
 
 
 _AUV_V0 = EnvSpec(

@@ -157,6 +157,7 @@ def test_tune_mpc_on_a_tiny_grid_writes_a_preset_only_where_it_beats_the_base(tm
         assert entry["mpc"] == TINY_GRID[0] and entry["controller"] == base["controller"]
         assert entry["provenance"]["scores"]["tracking"] < entry["provenance"]["base_scores"]["tracking"]
         assert len(entry["provenance"]["scores"]["case_objectives"]) == 1
+        assert f"--grid '{json.dumps(TINY_GRID)}'" in entry["provenance"]["command"]
     else:
         assert rc == 1 and depth.get("mpc-realistic-tuned") == json.loads(auv_gym._core.tuned_presets())[
             "Depth"].get("mpc-realistic-tuned")
@@ -227,3 +228,23 @@ def test_the_mpc_base_report_rereads_its_rows_against_a_later_bound(tmp_path):
             mpc_base.main([*argv, *wrong, "--rows", str(rows)])
     with pytest.raises(SystemExit, match="env_id is"):
         mpc_base.main(["--env", "ROVPositioning-v2", "--cases", "2", "--rows", str(rows)])
+
+
+def test_a_written_mpc_preset_keeps_the_base_and_a_command_that_reproduces_it(tmp_path):
+    from auv_gym.suite import load_suite
+    from training.tuning import mpc
+
+    presets = tmp_path / "tuned.json"
+    presets.write_text(auv_gym._core.tuned_presets())
+    suite = load_suite("depth-val-v3")
+    scores = {"tracking": 1.0, "objective": 2.0}
+    reference = {"base": {"tracking": 2.0}, "paper": {"tracking": 3.0}}
+    for grid, flag in ((TINY_GRID, f" --grid '{json.dumps(TINY_GRID)}'"), (mpc.GRID, "")):
+        points = [{"mpc": g, "scores": scores, "feasible": True} for g in grid]
+        name = mpc.write_preset("AUVDepth-v2", "ct-realistic-tuned", points[0], reference, suite, 12, points, presets)
+        depth = json.loads(presets.read_text())["Depth"]
+        entry = depth[name]
+        assert name == "mpc-realistic-tuned" and entry["mpc"] == grid[0]
+        assert entry["controller"] == depth["ct-realistic-tuned"]["controller"]
+        assert entry["provenance"]["grid"] == grid and entry["provenance"]["suite_checksum"] == suite.checksum
+        assert entry["provenance"]["command"].endswith("--cases 12 --write" + flag)

@@ -34,9 +34,9 @@ The bound is not a baseline and no causal controller can reach it: it knows the 
 on the same base from zero, rolled out on models that know the true plant, dead zone and
 state but not the future (``auv_core::plan::causal``: the external force held at its
 mean over the latest agent step, the sensors' delay line and bias kept but no noise to
-come, no event to come; a thruster fault that has happened stays). It is receding-horizon only (a whole-episode refinement
-would use the future), so it can end above the base; it is replayed and scored like the
-bound. H_c = 1 - J_causal / J_base is the headroom a controller that knew the vehicle
+come, no event to come; a thruster fault that has happened stays). It is
+receding-horizon only (a whole-episode refinement would use the future), so it can end
+above the base; it is replayed and scored like the bound. H_c = 1 - J_causal / J_base is the headroom a controller that knew the vehicle
 could close: the reference learning is held to. It is not a baseline either (it knows the
 true plant and state). Each candidate is rolled on past the horizon for ``CAUSAL_TAIL``
 agent steps of the base alone, so it pays for what it sets up beyond the horizon.

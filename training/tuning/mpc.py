@@ -127,6 +127,11 @@ def best_point(points: list[dict[str, Any]], reference: dict[str, float]) -> dic
     return best if best is not None and best["scores"]["tracking"] < reference["tracking"] else None
 
 
+def grid_of(points: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The planner settings the grid ``points`` tried, in order."""
+    return [p["mpc"] for p in points]
+
+
 def write_preset(env_id: str, base: str, best: dict[str, Any], reference: dict[str, dict[str, float]], suite: Suite,
                  cases: int, points: list[dict[str, Any]], path: Path = PRESETS_FILE) -> str:
     """Stores ``mpc<suffix>``: the base preset's controller with the best planner."""
@@ -149,12 +154,13 @@ def write_preset(env_id: str, base: str, best: dict[str, Any], reference: dict[s
             "objective": "mean IAE (+ yaw IAE, + weighted attitude IAE under tracking-v2) over a grid of planner "
                          "settings, subject to mean TV, terminations, success and cases past the attitude limit "
                          "no worse than the paper gains' of the base's controller, and better than the base alone",
-            "grid": [p["mpc"] for p in points],
+            "grid": grid_of(points),
             "date": datetime.date.today().isoformat(),
             "scores": best["scores"],
             "base_scores": reference["base"],
             "paper_gains": reference["paper"],
-            "command": f"python -m training.tune_mpc --env {env_id} --suite {suite.name} --cases {cases} --write",
+            "command": f"python -m training.tune_mpc --env {env_id} --suite {suite.name} --cases {cases} --write"
+                       + ("" if grid_of(points) == GRID else f" --grid '{json.dumps(grid_of(points))}'"),
         },
     }
     atomic.write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
