@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import gymnasium as gym
@@ -142,7 +143,13 @@ def test_the_bound_command_on_a_tiny_budget(tmp_path):
     assert result["summary"]["cases"] == 2 and result["summary"]["bound_above_base"] == 0
     for row in result["cases"]:
         assert row["bound"]["objective"] <= row["base"]["objective"] + 1e-9
-        assert row["bound"]["objective"] == min(row["residual"]["objective"], row["scratch"]["objective"])
+        variants = [k for k in ("residual", "scratch", "base:mpc") if k in row]
+        assert row["bound"]["objective"] == min(row[k]["objective"] for k in variants)
+        # The MPC bases are causal controllers: the bound refines from their episodes too.
+        # The tuned MPC plans over the same base, the untuned one over the paper's own.
+        assert row["starts"]["mpc-realistic-tuned"]["variant"] == "residual" and "base:mpc" in row
+        assert all(row["bound"]["objective"] <= s["objective"] + 1e-9 for s in row["starts"].values())
+    assert all(s["bound_above"] == 0 for s in result["summary"]["starts"].values())
     assert result["convergence"]["planner"]["samples"] == 2 * TINY["samples"]
     text = out.read_text()
     assert "hindsight bound" in text and out.with_suffix(".png").stat().st_size > 10_000
@@ -156,6 +163,38 @@ def test_the_bound_command_on_a_tiny_budget(tmp_path):
     assert result["summary"]["causal_above_base"] == sum(r["causal"]["objective"] > r["base"]["objective"]
                                                          for r in result["cases"])
 
+
+
+@pytest.mark.parametrize("env_id", ["AUVDepth-v2", "ROVPositioning-v2"])
+def test_an_mpc_bases_episode_replays_on_its_base_alone(env_id):
+    from auv_gym.registry import SPECS
+    from auv_gym.suite import load_suite
+    from training.analysis.bound_starts import config_of, mpc_start
+
+    suite = load_suite({"AUVDepth-v2": "depth-val-v3", "ROVPositioning-v2": "rov-val-v3"}[env_id])
+    case = dataclasses.replace(suite.cases[1], config={**suite.cases[1].config, "episode_time": 1.5})
+    tuned = next(p for p in SPECS[env_id].predictive if p != "mpc")
+    start = mpc_start(case, env_id, tuned)
+    dim = gym.make(env_id).action_space.shape[0]
+    assert start.actions.shape == (len(start.trace.rewards), dim) and len(start.trace.rewards) > 10
+    assert np.array_equal(start.actions, start.actions.astype(np.float32).astype(np.float64))
+    # The MPC acts (its residual is not zero); the replay on its base matched bit for bit
+    # (mpc_start raises otherwise).
+    assert np.abs(start.actions).max() > 0 and start.total == sum(start.trace.rewards.tolist())
+    # The tuned MPC's base is the strongest classical controller; the untuned one's is not.
+    strongest = {"AUVDepth-v2": "ct-realistic-tuned", "ROVPositioning-v2": "afsmc-realistic-tuned"}[env_id]
+    assert config_of(case, env_id, start.base_kwargs) == config_of(case, env_id, {"base_controller": strongest})
+    assert config_of(case, env_id, {"base_controller": "mpc", "mpc": None}) != config_of(
+        case, env_id, {"base_controller": strongest})
+
+
+def test_the_bound_names_an_unknown_mpc_start():
+    from training.analysis import bound
+
+    with pytest.raises(SystemExit, match="not MPC bases of AUVDepth-v2"):
+        bound.main(["--env", "AUVDepth-v2", "--starts", "ct", "--cases", "1"])
+    assert bound.mpc_starts("AUVDepth-v2", "none") == ()
+    assert bound.mpc_starts("AUVDepth-v2", None) == ("mpc", "mpc-realistic-tuned")
 
 
 def test_the_timing_command_prints_one_line_per_env(capsys, monkeypatch):

@@ -46,6 +46,14 @@ every baseline has (``auv_core::plan::nominal``: the controller's nominal plant 
 zone at the measured state, no external force or event): a causal baseline, a residual
 on the base. With either, the residual bound also refines from the better causal
 planner's actions, so it is never above them.
+
+The bound also refines from the episode of every **MPC base** (``--starts``, default the
+env's ``EnvSpec.predictive``: ``base_controller="mpc"`` and the tuned MPC presets),
+their applied actions replayed as a residual on each one's own base
+(``training.analysis.bound_starts``). A tuned MPC over the strongest classical
+controller starts the residual bound; one over another base (``"mpc"``: the paper's full
+controller) gets a residual bound of its own on that base, and the lower J is kept. So
+the bound is never above a causal controller the project ships, on any case.
 """
 
 from __future__ import annotations
@@ -60,10 +68,12 @@ from typing import Any
 
 import numpy as np
 
+from auv_gym import registry
 from auv_gym.suite import Case, Suite, load_suite
 from training.analysis.bound_report import CAUSAL_LABEL, CAUSAL_NAMES, markdown, plot
+from training.analysis.bound_starts import ReplayPolicy, config_of, mpc_start
 from training.atomic import emit_report
-from training.evaluation.policies import ClassicalPolicy, Policy
+from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import Trace, case_metrics, run_case
 from training.evaluation.stats import bootstrap_ci
 
@@ -102,25 +112,6 @@ APPROACH_S = 2.0
 offset (the IAE before it is reported apart from the hold's)."""
 
 NO_BASE = "none"
-
-
-class ReplayPolicy(Policy):
-    """A planned action sequence, replayed step by step (float32, as planned)."""
-
-    def __init__(self, actions: np.ndarray, env_kwargs: dict[str, Any]) -> None:
-        super().__init__(label="bound", env_kwargs=env_kwargs, oracle=True)
-        self.actions = np.asarray(actions, np.float32)
-        self.step = 0
-
-    def start(self) -> None:
-        self.step = 0
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        if self.step >= len(self.actions):
-            raise RuntimeError(f"the replay ran past the {len(self.actions)} planned steps")
-        a = self.actions[self.step]
-        self.step += 1
-        return a
 
 
 def causal_planner(planner: dict[str, Any]) -> dict[str, Any]:
@@ -162,39 +153,55 @@ def phase_iae(trace: Trace) -> tuple[float, float]:
     return float(e[early].sum()), float(e[~early].sum())
 
 
+def _metrics(trace: Trace) -> dict[str, Any]:
+    pm = case_metrics(trace)
+    return {"objective": pm["objective"], "iae": pm["iae"], "total_variation": pm["total_variation"],
+            "success": pm["success"], "max_attitude": pm["max_attitude"], "phase_iae": phase_iae(trace)}
+
+
 def bound_case(case: Case, env_id: str, base: str, planner: dict[str, Any], scratch: bool = False,
-               causal: tuple[str, ...] = ()) -> dict[str, Any]:
+               causal: tuple[str, ...] = (), starts: tuple[str, ...] = ()) -> dict[str, Any]:
     """The base's J and the bound's (and those of the causal planners ``causal``, of
-    :data:`CAUSAL`) on one case (see the module docstring)."""
+    :data:`CAUSAL`, and of the MPC bases ``starts``) on one case (see the module
+    docstring)."""
     base_trace = run_case(ClassicalPolicy(base), case, env_id)
     row: dict[str, Any] = {"seed": case.seed, "tags": list(case.tags)}
     m = case_metrics(base_trace)
     row["base"] = {"objective": m["objective"], "iae": m["iae"], "total_variation": m["total_variation"],
                    "success": m["success"], "phase_iae": phase_iae(base_trace)}
-    variants = {"residual": {"base_controller": base}}
+    variants: dict[str, dict[str, Any]] = {"residual": {"base_controller": base}}
     if scratch:
         variants["scratch"] = {"base_controller": NO_BASE}
+    # Per variant, the episodes its refinement may also start from: (return, actions).
+    given: dict[str, list[tuple[float, np.ndarray]]] = {k: [] for k in variants}
     seconds = 0.0
 
     def planned(kwargs: dict[str, Any], causal_model: str | None, start: np.ndarray | None = None) -> dict[str, Any]:
         nonlocal seconds
         trace, s, returns, actions = plan_case(case, env_id, kwargs, planner, causal_model, start)
         seconds += s
-        pm = case_metrics(trace)
-        return {"objective": pm["objective"], "iae": pm["iae"], "total_variation": pm["total_variation"],
-                "success": pm["success"], "max_attitude": pm["max_attitude"], "phase_iae": phase_iae(trace),
-                "returns": returns, "seconds": s, "actions": actions}
+        return {**_metrics(trace), "returns": returns, "seconds": s, "actions": actions}
 
-    start = None
     for name in causal:
-        # First, so that the residual bound also refines from the best causal planner's
+        # First, so that the residual bound also refines from the causal planners'
         # actions: a bound above a causal controller would be the planner's failure.
         row[name] = planned(variants["residual"], CAUSAL[name])
         row[f"{name}_headroom"] = 1.0 - row[name]["objective"] / row["base"]["objective"]
-    if causal:
-        start = row[min(causal, key=lambda k: row[k]["objective"])]["actions"]
+        given["residual"].append((row[name]["returns"]["receding"], row[name]["actions"]))
+    if starts:
+        row["starts"] = {}
+        configs = {k: config_of(case, env_id, kw) for k, kw in variants.items() if k != "scratch"}
+    for preset in starts:
+        mpc = mpc_start(case, env_id, preset)
+        cfg = config_of(case, env_id, mpc.base_kwargs)
+        key = next((k for k, c in configs.items() if c == cfg), f"base:{preset}")
+        if key not in variants:
+            variants[key], configs[key], given[key] = mpc.base_kwargs, cfg, []
+        given[key].append((mpc.total, mpc.actions))
+        row["starts"][preset] = {**_metrics(mpc.trace), "variant": key, "seconds": mpc.seconds}
     for name, kwargs in variants.items():
-        row[name] = planned(kwargs, None, start if name == "residual" else None)
+        best = max(given[name], key=lambda g: g[0])[1] if given[name] else None
+        row[name] = planned(kwargs, None, best)
     for v in [*variants, *causal]:
         row[v].pop("actions")
     best = min(variants, key=lambda k: row[k]["objective"])
@@ -213,10 +220,17 @@ def stratified(suite: Suite, n: int) -> Suite:
 
 
 def run_suite(suite: Suite, base: str, planner: dict[str, Any], workers: int, scratch: bool = False,
-              causal: tuple[str, ...] = ()) -> list[dict[str, Any]]:
-    """:func:`bound_case` on every case, ``workers`` at a time (the planner releases the GIL)."""
+              causal: tuple[str, ...] = (), starts: tuple[str, ...] = (),
+              ray: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """:func:`bound_case` on every case, ``workers`` at a time (threads: the planner
+    releases the GIL), or with ``ray`` (``address``, ``num_cpus``) one Ray task per case."""
+    if ray is not None:
+        from training.distributed.bound import bound_rows_ray
+
+        return bound_rows_ray(suite, base, planner, scratch, causal, starts, **ray)
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        return list(pool.map(lambda c: bound_case(c, suite.env_id, base, planner, scratch, causal), suite.cases))
+        return list(pool.map(lambda c: bound_case(c, suite.env_id, base, planner, scratch, causal, starts),
+                             suite.cases))
 
 
 def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
@@ -232,6 +246,14 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
                        f"{name}_headroom_per_case": bootstrap_ci(np.array([r[f"{name}_headroom"] for r in rows])),
                        f"{name}_above_base": int((j > j_base).sum()),
                        f"{name}_seconds": float(sum(r[name]["seconds"] for r in rows))}
+    starts: dict[str, Any] = {}
+    for preset in dict.fromkeys(p for r in rows for p in r.get("starts", {})):
+        j = np.array([r["starts"][preset]["objective"] for r in rows])
+        starts[preset] = {"objective": bootstrap_ci(j), "headroom": float(1.0 - j.mean() / j_base.mean()),
+                          "above_base": int((j > j_base).sum()),
+                          # The bound refines from the MPC's episode: never above it, but for rounding.
+                          "bound_above": int((j_bound > j + 1e-9 * np.maximum(1.0, np.abs(j))).sum()),
+                          "seconds": float(sum(r["starts"][preset]["seconds"] for r in rows))}
     return {**causal,
         "cases": len(rows),
         "base": bootstrap_ci(j_base), "bound": bootstrap_ci(j_bound),
@@ -239,19 +261,23 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         # J is -return summed in another order: equal up to rounding when nothing was found.
         "bound_above_base": int((j_bound > j_base + 1e-9 * np.maximum(1.0, np.abs(j_base))).sum()),
         "from_scratch": int(sum(r["bound"]["from"] == "scratch" for r in rows)),
+        "from": {k: int(sum(r["bound"]["from"] == k for r in rows)) for k in dict.fromkeys(r["bound"]["from"]
+                                                                                            for r in rows)},
+        "starts": starts,
         "plan_seconds": float(sum(r["plan_seconds"] for r in rows)),
     }
 
 
 def convergence(suite: Suite, rows: list[dict[str, Any]], base: str, planner: dict[str, Any], n: int,
-                workers: int, scratch: bool) -> dict[str, Any]:
-    """The bound of ``n`` stratified cases at twice the samples (of the receding horizon
-    and of the refinement), against the default's."""
+                workers: int, scratch: bool, causal: tuple[str, ...] = (),
+                starts: tuple[str, ...] = (), ray: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The bound of ``n`` stratified cases at twice the samples (of the receding horizon,
+    its causal starts and the refinement), against the default's."""
     sub = stratified(suite, n)
     seeds = {c.seed for c in sub.cases}
     ref = [r for r in rows if r["seed"] in seeds]
     double = {**planner, "samples": 2 * planner["samples"], "refine_samples": 2 * planner["refine_samples"]}
-    again = run_suite(sub, base, double, workers, scratch)
+    again = run_suite(sub, base, double, workers, scratch, causal, starts, ray)
     j1 = float(np.mean([r["bound"]["objective"] for r in ref]))
     j2 = float(np.mean([r["bound"]["objective"] for r in again]))
     gap = float(np.mean([r["base"]["objective"] for r in ref])) - j1
@@ -260,18 +286,34 @@ def convergence(suite: Suite, rows: list[dict[str, Any]], base: str, planner: di
 
 
 def evaluate(env_id: str, suite_name: str, base: str, planner: dict[str, Any], limit: int | None,
-             check: int, workers: int, scratch: bool = False, causal: tuple[str, ...] = ()) -> dict[str, Any]:
+             check: int, workers: int, scratch: bool = False, causal: tuple[str, ...] = (),
+             starts: tuple[str, ...] = (), ray: dict[str, Any] | None = None) -> dict[str, Any]:
     suite = load_suite(suite_name)
     if suite.env_id != env_id:
         raise ValueError(f"suite {suite_name!r} is for {suite.env_id}, not {env_id}")
     if limit is not None:
         suite = stratified(suite, limit)
-    rows = run_suite(suite, base, planner, workers, scratch, causal)
+    rows = run_suite(suite, base, planner, workers, scratch, causal, starts, ray)
     out = {"env_id": env_id, "suite": suite.name, "checksum": suite.checksum, "base": base, "planner": planner,
-           "scratch": scratch, "causal": list(causal), "summary": summary(rows), "cases": rows}
+           "scratch": scratch, "causal": list(causal), "starts": list(starts), "summary": summary(rows),
+           "cases": rows}
     if check:
-        out["convergence"] = convergence(suite, rows, base, planner, check, workers, scratch)
+        out["convergence"] = convergence(suite, rows, base, planner, check, workers, scratch, causal, starts, ray)
     return out
+
+
+def mpc_starts(env_id: str, names: str | None) -> tuple[str, ...]:
+    """The MPC bases ``--starts`` names (default: all of ``env_id``'s)."""
+    predictive = registry.SPECS[env_id].predictive
+    if names is None:
+        return predictive
+    if names == "none":
+        return ()
+    chosen = tuple(n.strip() for n in names.split(",") if n.strip())
+    unknown = [n for n in chosen if n not in predictive]
+    if unknown:
+        raise SystemExit(f"--starts: {unknown} are not MPC bases of {env_id} ({', '.join(predictive)})")
+    return chosen
 
 
 def timing(env_id: str, base: str, seed: int = 1) -> str:
@@ -322,7 +364,13 @@ def main(argv: list[str] | None = None) -> int:
                    help="also plan the causal oracle (true plant and state, no future) and report H_c")
     p.add_argument("--mpc", action="store_true",
                    help="also plan the MPC (nominal plant, measured state, no future): a causal baseline")
+    p.add_argument("--starts", default=None, metavar="NAMES",
+                   help="comma-separated MPC bases whose episodes the bound also refines from (default: the "
+                        "env's, EnvSpec.predictive; 'none': no MPC start)")
     p.add_argument("--workers", type=int, default=2, help="cases planned at once (threads)")
+    p.add_argument("--ray", action="store_true", help="one Ray task per case (the sweep extra) instead of threads")
+    p.add_argument("--address", default=None, help="with --ray: a cluster's address (default: Ray started here)")
+    p.add_argument("--num-cpus", type=int, default=None, help="with --ray: CPUs of the Ray started here")
     p.add_argument("--out", type=Path, default=None,
                    help="write the report here (the rows as .json and the plot of J per case as .png beside it)")
     p.add_argument("--timing", action="store_true", help="print the planner's cost on one case of each -v2 env")
@@ -334,7 +382,9 @@ def main(argv: list[str] | None = None) -> int:
     planner = {**PLANNER, **json.loads(args.planner)}
     result = evaluate(args.env, args.suite or DEFAULT_SUITE[args.env], args.base or STRONGEST[args.env], planner,
                       args.cases, args.check, args.workers, args.scratch,
-                      tuple(n for n, on in (("causal", args.causal), ("mpc", args.mpc)) if on))
+                      tuple(n for n, on in (("causal", args.causal), ("mpc", args.mpc)) if on),
+                      mpc_starts(args.env, args.starts),
+                      {"address": args.address, "num_cpus": args.num_cpus} if args.ray else None)
     emit_report(args.out, markdown(result), result)
     if args.out is not None:
         plot(result, args.out.with_suffix(".png"))

@@ -24,6 +24,15 @@ CAUSAL_TEXT = {
            "every baseline knows: it is a causal baseline. Its share",
 }
 
+def variant_label(key: str, base: str) -> str:
+    """A bound variant's key (``bound_case``'s) in words."""
+    if key == "residual":
+        return f"the residual on {base}"
+    if key == "scratch":
+        return "the plan from scratch"
+    return f"the residual on `{key.removeprefix('base:')}`'s base"
+
+
 def markdown(result: dict[str, Any]) -> str:
     s = result["summary"]
     b, lo, hi = s["base"]
@@ -41,11 +50,25 @@ def markdown(result: dict[str, Any]) -> str:
         if name in s:
             c, clo, chi = s[name]
             lines.append(f"| {CAUSAL_LABEL[name]} | {s['cases']} | {c:.3f} [{clo:.3f}, {chi:.3f}] |")
+    starts = s.get("starts", {})
+    for preset, st in starts.items():
+        c, clo, chi = st["objective"]
+        lines.append(f"| MPC base `{preset}` | {s['cases']} | {c:.3f} [{clo:.3f}, {chi:.3f}] |")
     lines += ["",
              f"Headroom H = 1 - J_bound / J_base on the suite means: **{s['headroom']:.1%}**; per case "
              f"{s['headroom_per_case'][0]:.1%} [{s['headroom_per_case'][1]:.1%}, {s['headroom_per_case'][2]:.1%}]. "
              f"Cases where the bound is above the base: {s['bound_above_base']}. Bound from scratch on "
              f"{s['from_scratch']} cases. Planner time: {s['plan_seconds']:.0f} s.", ""]
+    if starts:
+        lines += [f"The bound also refines from each MPC base's own episode (the actions it applies, replayed as "
+                  f"a residual on its base alone; on another base than {result['base']}, that base gets a "
+                  f"residual bound of its own), so it ends no higher than any of them on any case. Cases "
+                  f"where it is above one: "
+                  + ", ".join(f"`{k}` {v['bound_above']}" for k, v in starts.items())
+                  + ". The bound came from: " + ", ".join(f"{variant_label(k, result['base'])} on {n}"
+                                                          for k, n in s.get("from", {}).items())
+                  + " cases. MPC episodes' time: "
+                  + ", ".join(f"`{k}` {v['seconds']:.0f} s" for k, v in starts.items()) + ".", ""]
     for name in CAUSAL_NAMES:
         if name in s:
             hc = s[f"{name}_headroom_per_case"]
@@ -59,8 +82,9 @@ def markdown(result: dict[str, Any]) -> str:
                   f"{c['bound']:.3f} -> {c['bound_double']:.3f}, headroom {c['headroom_j']:.3f}: {verdict}.", ""]
     tags = sorted({t for r in result["cases"] for t in r["tags"]})
     if tags:
-        lines += ["| condition | cases | J base | J bound | H | approach IAE base / bound | hold IAE base / bound |",
-                  "|---|---|---|---|---|---|---|"]
+        lines += ["| condition | cases | J base | J bound | H | approach IAE base / bound | hold IAE base / bound |"
+                  + "".join(f" J `{k}` |" for k in starts),
+                  "|---|---|---|---|---|---|---|" + "---|" * len(starts)]
         for tag in tags:
             rows = [r for r in result["cases"] if tag in r["tags"]]
             jb = np.mean([r["base"]["objective"] for r in rows])
@@ -68,7 +92,8 @@ def markdown(result: dict[str, Any]) -> str:
             ab, hb = np.mean([r["base"]["phase_iae"] for r in rows], axis=0)
             ao, ho = np.mean([r["bound"]["phase_iae"] for r in rows], axis=0)
             lines.append(f"| {tag} | {len(rows)} | {jb:.3f} | {jo:.3f} | {1 - jo / jb:.1%} | {ab:.3f} / {ao:.3f} | "
-                         f"{hb:.3f} / {ho:.3f} |")
+                         f"{hb:.3f} / {ho:.3f} |"
+                         + "".join(f" {np.mean([r['starts'][k]['objective'] for r in rows]):.3f} |" for k in starts))
         for name in (n for n in CAUSAL_NAMES if n in s):
             lines += ["", f"| condition | cases | J base | J {CAUSAL_LABEL[name]} | 1 - J / J_base | approach IAE | "
                       "hold IAE |", "|---|---|---|---|---|---|---|"]
@@ -109,6 +134,9 @@ def plot(result: dict[str, Any], path: Path) -> None:
             if all(name in r for r in mine):
                 j = np.array([r[name]["objective"] for r in mine])
                 ax.plot(xs, j, marker, color=color, ms=4, label=CAUSAL_LABEL[name] if x == 0 else None)
+        for k, color in zip(result.get("starts", []), ["C4", "C5", "C6"]):
+            j = np.array([r["starts"][k]["objective"] for r in mine])
+            ax.plot(xs, j, "_", color=color, ms=6, label=f"MPC base {k}" if x == 0 else None)
         if g:
             ax.text(x + len(mine) / 2 - 0.5, 1.02, g, transform=ax.get_xaxis_transform(), ha="center", fontsize=8)
             ax.axvline(x + len(mine) - 0.5, color="0.85", lw=0.6)
