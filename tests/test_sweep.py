@@ -226,3 +226,24 @@ def test_tune_runs_its_optuna_search_on_ray(cluster, tmp_path):
         run = json.loads((Path(attrs["run_dir"]) / "run.json").read_text())
         assert run["seed"] == t.number and run["hyperparams"]["learning_rate"] == t.params["learning_rate"]
     assert "# --- tuned: AUVDepth-v1-residual-gains" in yml.read_text()
+
+
+def _timeless(value):
+    """A bound report without its wall times (which differ between runs)."""
+    if isinstance(value, dict):
+        return {k: _timeless(v) for k, v in value.items() if "seconds" not in k}
+    if isinstance(value, list):
+        return [_timeless(v) for v in value]
+    return value
+
+
+def test_the_bound_on_ray_gives_the_serial_rows(cluster, tmp_path):
+    from training.analysis import bound
+
+    argv = ["--env", "AUVDepth-v2", "--suite", "depth-val-v3", "--cases", "2", "--causal",
+            "--planner", json.dumps({"horizon": 20, "samples": 2, "refine_passes": 1, "refine_samples": 2})]
+    assert bound.main(argv + ["--out", str(tmp_path / "serial.md")]) == 0
+    assert bound.main(argv + ["--out", str(tmp_path / "ray.md"), "--ray"]) == 0
+    serial, on_ray = (json.loads((tmp_path / f"{n}.json").read_text()) for n in ("serial", "ray"))
+    assert _timeless(on_ray) == _timeless(serial) and len(serial["cases"]) == 2
+    assert [r["seed"] for r in on_ray["cases"]] == [r["seed"] for r in serial["cases"]]
