@@ -204,6 +204,43 @@ def test_the_oracle_is_in_the_report_and_never_the_best_classical(tmp_path):
     assert results["oracles"] and results["best_classical"] not in results["oracles"]
 
 
+def test_the_report_reads_every_policy_against_a_bound_of_the_same_suite(tmp_path):
+    suite = load_suite("depth-val-v2")
+    cases = suite.cases[:3]
+    j_ct = [case_metrics(run_case(ClassicalPolicy("ct"), c, suite.env_id))["objective"] for c in cases]
+    # A made-up bound report: its base is ct per case, its bound half of that; the causal
+    # oracle is given on two of the three cases only.
+    rows = [{"seed": c.seed, "base": {"objective": j}, "bound": {"objective": j / 2},
+             **({"causal": {"objective": 0.8 * j}} if k < 2 else {})} for k, (c, j) in enumerate(zip(cases, j_ct))]
+    bound = tmp_path / "bound.json"
+    bound.write_text(json.dumps({"suite": suite.name, "checksum": suite.checksum, "cases": rows}))
+    out = tmp_path / "cmp"
+    assert compare.main(["--suite", suite.name, "--limit", "3", "--policy", "ct", "--policy", "ct-aftc-dzc",
+                         "--bound", str(bound), "--out", str(out)]) == 0
+    result = json.loads((out / "results.json").read_text())["against_bound"]
+    b = result["bound"]
+    assert b["cases"] == 3 and b["headroom"] == pytest.approx(0.5)
+    assert b["controllers"]["ct"]["share"] == pytest.approx(0.0, abs=1e-12) and b["controllers"]["ct"]["below"] == 0
+    j_other = np.array([float(r["objective"]) for r in csv_rows(out, "ct-aftc-dzc")])
+    assert b["controllers"]["ct-aftc-dzc"]["share"] == pytest.approx(
+        (np.mean(j_ct) - j_other.mean()) / (np.mean(j_ct) / 2))
+    assert result["causal"]["cases"] == 2 and result["causal"]["headroom"] == pytest.approx(0.2)
+    report = (out / "report.md").read_text()
+    assert "### Against the hindsight bound" in report and "### Against the causal oracle" in report
+    assert (out / "j_vs_bound.png").stat().st_size > 10_000
+    # A bound of another suite is refused, naming both.
+    with pytest.raises(SystemExit, match="depth-val-v2"):
+        compare.main(["--suite", "depth-test-v2", "--limit", "1", "--policy", "ct", "--bound", str(bound),
+                      "--out", str(tmp_path / "other")])
+
+
+def csv_rows(out, policy):
+    import csv
+
+    with (out / "per_case.csv").open() as fh:
+        return [r for r in csv.DictReader(fh) if r["policy"] == policy]
+
+
 def test_v2_suites_are_pinned():
     for name in ("depth-val-v2", "depth-test-v2", "rov-val-v2", "rov-test-v2"):
         suite = load_suite(name)

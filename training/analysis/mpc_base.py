@@ -30,6 +30,7 @@ import numpy as np
 from auv_gym import registry
 from auv_gym.suite import Suite, load_suite
 from training.atomic import emit_report
+from training.evaluation.against_bound import REFERENCES, references_of
 from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
 from training.evaluation.stats import bootstrap_ci, paired_difference
@@ -60,10 +61,6 @@ def run(suite: Suite, base: str, mpcs: list[str], planner: dict[str, Any] | None
     return {name: rows[i * n:(i + 1) * n] for i, name in enumerate(names)}
 
 
-REFERENCES = {"bound": "hindsight bound", "causal": "causal oracle"}
-"""The references a ``training.bound`` row may hold, by key: neither is a baseline."""
-
-
 def rows_of(path: Path, env_id: str, suite: Suite, base: str) -> dict[str, list[dict[str, Any]]]:
     """The rows of an earlier run (its ``--out`` JSON) of the same env, suite cases and
     base, to read against a bound computed later without running the cases again."""
@@ -77,17 +74,6 @@ def rows_of(path: Path, env_id: str, suite: Suite, base: str) -> dict[str, list[
     if base not in rows or bad:
         raise SystemExit(f"{path}: rows.{(bad or [base])[0]} do not hold this suite's cases in order")
     return rows
-
-
-def bound_of(path: Path | None, suite: Suite) -> dict[int, dict[str, float]]:
-    """Per case seed, the J of each reference (:data:`REFERENCES`) a ``training.bound``
-    report of the same suite holds."""
-    if path is None:
-        return {}
-    data = json.loads(path.read_text())
-    if data["suite"] != suite.name or data.get("checksum") not in (None, suite.checksum):
-        raise SystemExit(f"{path} bounds {data['suite']}, not {suite.name}")
-    return {int(r["seed"]): {k: float(r[k]["objective"]) for k in REFERENCES if k in r} for r in data["cases"]}
 
 
 def markdown(env_id: str, suite: Suite, base: str, rows: dict[str, list[dict[str, Any]]],
@@ -159,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
         rows = rows_of(args.rows, args.env, suite, base)
     else:
         rows = run(suite, base, mpcs, json.loads(args.planner) if args.planner else None, args.workers)
-    emit_report(args.out, markdown(args.env, suite, base, rows, bound_of(args.bound, suite)),
+    emit_report(args.out, markdown(args.env, suite, base, rows, references_of(args.bound, suite)),
                 {"env_id": args.env, "suite": suite.name, "base": base, "rows": rows})
     return 0
 

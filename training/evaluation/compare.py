@@ -7,6 +7,9 @@
 
 Every policy meets exactly the same cases (``--suite`` shipped, or ``--cases FILE``).
 Writes ``report.md``, ``results.json``, ``per_case.csv`` and PNG plots into ``--out``.
+With ``--bound`` (a ``training.bound`` JSON report of the same suite) the report also
+reads every policy against the hindsight bound and the causal oracle: the share of their
+headroom it closes, and a plot of its J per case against them (``j_vs_bound.png``).
 A PPO policy with several run folders is evaluated seed by seed; its per-case
 metric is the mean over seeds, and each seed is also reported on its own.
 """
@@ -51,8 +54,9 @@ def evaluate(suite: Suite, specs: list[str], best: bool = True) -> dict[str, Any
     return results
 
 
-def write_outputs(out: Path, suite: Suite, results: dict[str, Any], summary: dict[str, Any], curves: list[str]) -> None:
-    from training.evaluation import report
+def write_outputs(out: Path, suite: Suite, results: dict[str, Any], summary: dict[str, Any], curves: list[str],
+                  refs: dict[int, dict[str, float]] | None = None) -> None:
+    from training.evaluation import against_bound, report
 
     out.mkdir(parents=True, exist_ok=True)
     atomic.write_text(out / "results.json", json.dumps(summary, indent=2))
@@ -63,7 +67,17 @@ def write_outputs(out: Path, suite: Suite, results: dict[str, Any], summary: dic
             for i, case in enumerate(suite.cases):
                 writer.writerow([label, case.id, *(f"{res['per_case'][m][i]:.9g}" for m in METRICS)])
     figures = report.plots(out, suite, results, summary, curves)
-    atomic.write_text(out / "report.md", report.markdown(suite, summary, figures))
+    text = report.markdown(suite, summary, figures)
+    if refs:
+        j = {label: np.asarray(res["per_case"]["objective"]) for label, res in results.items()}
+        seeds = [c.seed for c in suite.cases]
+        summary["against_bound"] = against_bound.shares(j, seeds, refs)
+        atomic.write_text(out / "results.json", json.dumps(summary, indent=2))
+        against_bound.plot(out / "j_vs_bound.png", j, seeds, refs, f"{suite.env_id} on {suite.name}: J per case "
+                           "against the hindsight bound")
+        text += "\n".join(["", "## Against the bound", *against_bound.markdown(summary["against_bound"]), "",
+                           "![J per case against the bound](j_vs_bound.png)", ""])
+    atomic.write_text(out / "report.md", text)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -76,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--limit", type=int, default=None, help="evaluate only the first N cases")
     p.add_argument("--final", action="store_true", help="use each run's final model instead of the best one")
     p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--bound", type=Path, default=None,
+                   help="a training.bound JSON report of the same suite: read every policy against it")
     p.add_argument("--ray", action="store_true", help="spread cases x policies over Ray workers (same output)")
     p.add_argument("--address", default=None, help="--ray: a Ray cluster to join (default: RAY_ADDRESS, else local)")
     p.add_argument("--num-cpus", type=int, default=None, help="--ray: CPUs of the Ray started here (default: all)")
@@ -84,6 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.limit:
         suite = Suite(suite.name, suite.version, suite.env_id, suite.cases[: args.limit], suite.description, suite.raw)
     validate_cases(suite)
+    from training.evaluation.against_bound import references_of
+
+    refs = references_of(args.bound, suite)
     env = registry.spec(suite.env_id)
     oracle = env.oracle
     if oracle and f"{oracle}-tuned" in registry.tuned_presets(env.core):
@@ -97,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         results = evaluate(suite, specs, best=not args.final)
     summary = summarize(suite, results)
     curves = [d for spec in specs for d in parse_policy(spec)[1]]
-    write_outputs(args.out, suite, results, summary, curves)
+    write_outputs(args.out, suite, results, summary, curves, refs)
     print((args.out / "report.md").read_text())
     return 0
 
