@@ -95,3 +95,20 @@ def test_the_report_has_a_table_per_condition_and_picks_the_strongest_on_validat
     assert result["transient"]["rows"][0]["cases"] == 1
     text = out.read_text()
     assert all(f"## Test: {tag}" in text for tag in CONDITIONS) and "transient" in text
+
+
+def test_the_report_reads_the_controllers_against_a_bound_of_the_test_suite(tmp_path):
+    from training.analysis.condition_suites import first_per_tag
+
+    test = first_per_tag(load_suite("depth-test-v3"), 1)
+    # A made-up bound report on two of the six test cases: base J 2, bound J 1.
+    rows = [{"seed": c.seed, "base": {"objective": 2.0}, "bound": {"objective": 1.0}} for c in test.cases[:2]]
+    bound = tmp_path / "bound.json"
+    bound.write_text(json.dumps({"suite": test.name, "checksum": test.checksum, "cases": rows}))
+    out = tmp_path / "report.md"
+    assert condition_suites.main(["--env", "AUVDepth-v2", "--controllers", "ct,ct-aftc-dzc", "--quick", "1",
+                                  "--bound", str(bound), "--out", str(out)]) == 0
+    result = json.loads(out.with_suffix(".json").read_text())
+    b = result["against_bound"]["bound"]
+    assert b["cases"] == 2 and b["headroom"] == 0.5 and set(b["controllers"]) == {"ct", "ct-aftc-dzc"}
+    assert "## Test: against the bound" in out.read_text()

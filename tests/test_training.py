@@ -11,6 +11,7 @@ import pytest
 pytest.importorskip("stable_baselines3")  # CI installs it; skip only where the train extra is absent
 
 from auv_gym.errors import ConfigTypeError, UnknownConfigKeyError  # noqa: E402
+from auv_gym.registry import SPECS  # noqa: E402
 from auv_gym.suite import Suite, cases_checksum, load_suite, parse_suite, validate_cases  # noqa: E402
 
 SHIPPED_CHECKSUMS = {
@@ -190,6 +191,10 @@ def test_pipeline_smoke_fair_and_its_continuation(tmp_path):
         b = json.loads((tmp_path / "bound_v3" / f"{env_id}.json").read_text())
         assert b["summary"]["cases"] == 1 and b["summary"]["bound_above_base"] == 0
         assert b["causal"] == ["causal", "mpc"] and {"causal", "mpc"} <= set(b["summary"])
+        # The bound refines from every MPC base's episode, so it is above none of them.
+        assert set(b["summary"]["starts"]) == set(SPECS[env_id].predictive)
+        assert all(s["bound_above"] == 0 for s in b["summary"]["starts"].values())
+        assert v3["against_bound"]["bound"]["cases"] == 1  # the one test case both hold
     # A second call finds the finished runs and does not train them again.
     model = tmp_path / f"{FAIR[0].name}-s0" / "model.zip"
     stamp = model.stat().st_mtime_ns

@@ -9,7 +9,9 @@ every classical controller on the v3 condition suites of the -v2 envs
 (``conditions_v3/``, ``training.condition_suites``; the quick budget takes the first 8
 cases of each condition), and the hindsight bound, the causal oracle and the MPC on the
 strongest of them (``bound_v3/``, ``training.bound``; the quick budget takes 12 stratified
-test cases).
+test cases; the bound also refines from the MPC bases' episodes, so its report gives the
+tuned MPC's J too). The condition reports read every controller against the bound on the
+test cases both hold.
 ``--study v0`` is the first version's study (residual PPO over ct-aftc-dzc and PPO
 from scratch on AUVDepth-v0, ``compare/``; Paper B's controllers on rov-test-v1,
 ``compare_rov/``), kept so its numbers stay reproducible.
@@ -145,23 +147,25 @@ def run(out: Path, study: str, budget: str, seeds: list[int], jobs: int, limit: 
         compare.main(["--suite", spec.suites["test"], "--out", str(out / folder),
                       *(a for s in specs for a in ("--policy", s)), *extra])
         reports.append(out / folder / "report.md")
-    # The v3 study: every classical controller on each -v2 env's condition suites.
-    from training.analysis import condition_suites
-
-    cases = CONDITION_CASES[budget] if limit is None else min(limit, CONDITION_CASES[budget] or limit)
-    for env_id in (e for e, s in registry.SPECS.items() if s.realistic):
-        report = out / "conditions_v3" / f"{env_id}.md"
-        condition_suites.main(["--env", env_id, "--out", str(report), *(["--quick", str(cases)] if cases else [])])
-        reports.append(report)
-    # How much each -v2 test suite leaves: the hindsight bound on the strongest classical controller.
-    from training.analysis import bound
+    # How much each -v2 test suite leaves: the hindsight bound on the strongest classical
+    # controller (refined from the MPC bases' episodes too), the causal oracle and the MPC.
+    from training.analysis import bound, condition_suites
 
     n = BOUND_CASES[budget] if limit is None else min(limit, BOUND_CASES[budget] or limit)
+    bounds = {}
     for env_id in (e for e, s in registry.SPECS.items() if s.realistic):
-        report = out / "bound_v3" / f"{env_id}.md"
-        bound.main(["--env", env_id, "--out", str(report), "--causal", "--mpc", *(["--cases", str(n)] if n else []),
-                    *(["--planner", SMOKE_PLANNER] if budget == "smoke" else [])])
+        bounds[env_id] = out / "bound_v3" / f"{env_id}.md"
+        bound.main(["--env", env_id, "--out", str(bounds[env_id]), "--causal", "--mpc",
+                    *(["--cases", str(n)] if n else []), *(["--planner", SMOKE_PLANNER] if budget == "smoke" else [])])
+    # The v3 study: every classical controller on each -v2 env's condition suites, read
+    # against the bound on the test cases both hold.
+    cases = CONDITION_CASES[budget] if limit is None else min(limit, CONDITION_CASES[budget] or limit)
+    for env_id, bound_report in bounds.items():
+        report = out / "conditions_v3" / f"{env_id}.md"
+        condition_suites.main(["--env", env_id, "--out", str(report), "--bound", str(bound_report.with_suffix(".json")),
+                               *(["--quick", str(cases)] if cases else [])])
         reports.append(report)
+    reports += list(bounds.values())
     return reports
 
 

@@ -227,7 +227,7 @@ def run_suite(suite: Suite, base: str, planner: dict[str, Any], workers: int, sc
     if ray is not None:
         from training.distributed.bound import bound_rows_ray
 
-        return bound_rows_ray(suite, base, planner, scratch, causal, starts, **ray)
+        return bound_rows_ray(bound_case, suite, base, planner, scratch, causal, starts, **ray)
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
         return list(pool.map(lambda c: bound_case(c, suite.env_id, base, planner, scratch, causal, starts),
                              suite.cases))

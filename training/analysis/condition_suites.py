@@ -10,7 +10,9 @@ none qualifies, which the report says). Each test table then gives, per controll
 mean J with its 95 % bootstrap interval, J's paired difference against the strongest
 (same cases), IAE, TV, success, the cases past the attitude limit and the worst
 |attitude|. The oracle (the true plant) is shown and never chosen. ``--quick`` keeps the
-first cases of each condition (the main job's budget).
+first cases of each condition (the main job's budget). ``--bound`` (a ``training.bound``
+JSON report of the test suite) reads every controller against the hindsight bound and
+the causal oracle on the test cases the report holds.
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ from auv_gym import registry
 from auv_gym.errors import ConfigError
 from auv_gym.suite import Suite, load_suite, tags_of
 from training.atomic import emit_report
+from training.evaluation.against_bound import markdown as bound_lines
+from training.evaluation.against_bound import references_of, shares
 from training.evaluation.policies import ClassicalPolicy
 from training.evaluation.rollout import case_metrics, run_case
 from training.evaluation.stats import bootstrap_ci, paired_difference
@@ -79,7 +83,8 @@ def table(rows: dict[str, dict[str, np.ndarray]], mask: np.ndarray, best: str) -
     return out
 
 
-def evaluate(env_id: str, controllers: list[str] | None = None, quick: int | None = None) -> dict[str, Any]:
+def evaluate(env_id: str, controllers: list[str] | None = None, quick: int | None = None,
+             bound: Path | None = None) -> dict[str, Any]:
     """The whole study of ``env_id`` (see the module docstring) as a JSON-able mapping."""
     spec = registry.spec(env_id)
     names = list(controllers or spec.controllers) + ([spec.oracle] if spec.oracle and not controllers else [])
@@ -96,6 +101,10 @@ def evaluate(env_id: str, controllers: list[str] | None = None, quick: int | Non
         "validation": table(val_rows, np.ones(len(val.cases), bool), best),
         "conditions": {tag: table(test_rows, tags == tag, best) for tag in tags_of(test)},
     }
+    refs = references_of(bound, test)
+    if refs:
+        out["against_bound"] = shares({n: r["objective"] for n, r in test_rows.items()}, [c.seed for c in test.cases],
+                                      refs)
     transient = f"{spec.suites['test']}-transient"
     try:
         suite = first_per_tag(load_suite(transient), quick)
@@ -153,6 +162,8 @@ def markdown(result: dict[str, Any]) -> str:
         t = result["transient"]
         lines += ["", f"## Test: the large-offset transient (`{t['suite']}`, reported apart)", "",
                   *_lines(t["rows"], best, oracle)]
+    if result.get("against_bound"):
+        lines += ["", "## Test: against the bound", *bound_lines(result["against_bound"], best)]
     return "\n".join(lines) + "\n"
 
 
@@ -162,10 +173,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--env", default="AUVDepth-v2", choices=[e for e, s in registry.SPECS.items() if s.realistic])
     p.add_argument("--controllers", default=None, help="comma-separated (default: every controller and the oracle)")
     p.add_argument("--quick", type=int, default=None, metavar="N", help="only the first N cases of each condition")
+    p.add_argument("--bound", type=Path, default=None, help="a training.bound JSON report of the test suite")
     p.add_argument("--out", type=Path, default=None, help="write the report here (and the rows as .json beside it)")
     args = p.parse_args(argv)
     controllers = [c for c in args.controllers.split(",") if c] if args.controllers else None
-    result = evaluate(args.env, controllers, args.quick)
+    result = evaluate(args.env, controllers, args.quick, args.bound)
     emit_report(args.out, markdown(result), result)
     return 0
 
