@@ -114,6 +114,15 @@ class EnvSpec:
         """Whether ``name`` is this env's oracle (its tuned preset included)."""
         return self.oracle is not None and name in (self.oracle, f"{self.oracle}-tuned")
 
+    @property
+    def oracle_preset(self) -> str | None:
+        """The oracle a comparison shows: its tuned preset where one exists (gains tuned
+        like the baselines'), else the oracle itself."""
+        if self.oracle is None:
+            return None
+        tuned = f"{self.oracle}-tuned"
+        return tuned if tuned in tuned_presets(self.core) else self.oracle
+
     def residual(self, mode: str) -> ResidualVariant:
         """The residual variant ``mode``; a ConfigError names the env's modes."""
         try:
@@ -225,7 +234,7 @@ SPECS: dict[str, EnvSpec] = {
         replace(_AUV_V0, id="AUVDepth-v1", rust_id=_AUV_V0.id, oracle="oracle",
                 controllers=PAPER_A_CONTROLLERS + tuple(n for n in tuned_presets("Depth") if not n.startswith("oracle")),
                 suites={"val": "depth-val-v2", "test": "depth-test-v2"}, **_V1),
-        replace(_ROV_V0, id="ROVPositioning-v1", rust_id=_ROV_V0.id,
+        replace(_ROV_V0, id="ROVPositioning-v1", rust_id=_ROV_V0.id, oracle="oracle",
                 controllers=PAPER_B_CONTROLLERS + tuned_presets("Rov"),
                 suites={"val": "rov-val-v2", "test": "rov-test-v2"}, **{**_V1, "effort_key": "thrust_applied"}),
     )

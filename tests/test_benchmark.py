@@ -196,12 +196,13 @@ def test_tuning_smoke_run_resumes_and_refuses_test_suites(tmp_path, capsys):
         classical.main(["--env", "AUVDepth-v1", "--controller", "ct", "--suite", "depth-test-v2", "--trials", "1"])
 
 
-def test_the_oracle_is_in_the_report_and_never_the_best_classical(tmp_path):
-    compare.main(["--suite", "depth-val-v2", "--limit", "2", "--out", str(tmp_path)])
+@pytest.mark.parametrize("suite_name, oracle", [("depth-val-v2", "oracle-tuned"), ("rov-val-v2", "oracle")])
+def test_the_oracle_is_in_the_report_and_never_the_best_classical(tmp_path, suite_name, oracle):
+    compare.main(["--suite", suite_name, "--limit", "2", "--out", str(tmp_path)])
     report = (tmp_path / "report.md").read_text()
     assert "(oracle: not a baseline)" in report
     results = json.loads((tmp_path / "results.json").read_text())
-    assert results["oracles"] and results["best_classical"] not in results["oracles"]
+    assert results["oracles"] == [oracle] and results["best_classical"] not in results["oracles"]
 
 
 def test_the_report_reads_every_policy_against_a_bound_of_the_same_suite(tmp_path):

@@ -63,3 +63,14 @@ def test_thruster_mode_without_a_base_matches_sync_vector_env(mode, short, asser
     assert np.all(terminations + truncations >= 3) and truncations.sum() > 0
     assert_same_vector_reset(native.reset(), reference.reset())
     run_vector_pair(native, reference, n_steps=6, action_seed=2)
+
+
+@pytest.mark.parametrize("config", [{}, THRUSTERS], ids=["force", "thrusters"])
+def test_the_oracle_on_the_lanes_matches_single_envs(config, short, assert_same_vector_reset, run_vector_pair):
+    # ROVPositioning-v1 draws each episode's plant and dead zones: every lane's oracle
+    # models its own (the lanes gather per-lane design models and command conversions).
+    kwargs = {**short, **config, "base_controller": "oracle"}
+    native = gym.make_vec("ROVPositioning-v1", num_envs=N, vectorization_mode="vector_entry_point", **kwargs)
+    reference = SyncVectorEnv([lambda: gym.make("ROVPositioning-v1", **kwargs)] * N)
+    assert_same_vector_reset(native.reset(seed=5), reference.reset(seed=5))
+    run_vector_pair(native, reference, n_steps=20, action_seed=3)

@@ -142,7 +142,7 @@ def run(out: Path, study: str, budget: str, seeds: list[int], jobs: int, limit: 
         return [out / "compare" / "report.md", out / "compare_rov" / "report.md"]
     for env_id, folder in (("AUVDepth-v1", "compare_fair"), ("ROVPositioning-v1", "compare_fair_rov")):
         spec = registry.spec(env_id)
-        specs = [*spec.controllers, *([f"{spec.oracle}-tuned"] if spec.oracle else []),
+        specs = [*spec.controllers, *([spec.oracle_preset] if spec.oracle_preset else []),
                  *(s for v, s in learned.items() if v.env_id == env_id)]
         compare.main(["--suite", spec.suites["test"], "--out", str(out / folder),
                       *(a for s in specs for a in ("--policy", s)), *extra])

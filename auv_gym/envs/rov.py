@@ -143,7 +143,12 @@ class ROVPositioningEnv(NativeSingleEnv):
     \lambda_e \int \|T_{applied} / 30\|^2 dt` (position error norm plus yaw error at
     1 m per rad; TV of the applied thrust), terminations charged the time left at
     ``envelope.max_position_error`` + pi. ``base_controller`` also takes
-    ``"smc-tuned"`` / ``"afsmc-tuned"`` (lambda, eta, phi tuned on ``rov-val-v2``).
+    ``"smc-tuned"`` / ``"afsmc-tuned"`` (lambda, eta, phi tuned on ``rov-val-v2``) and
+    ``"oracle"``: computed torque on the episode's true plant (its drawn masses and
+    damping; an event that changes them later is not known), written as the SMC with
+    the true coefficients as its design model and no model spread, its thruster
+    commands through the exact inverse of each thruster's true dead zone. It shows the
+    headroom of perfect model knowledge and is never a baseline.
 
     ## Realistic scenario
 

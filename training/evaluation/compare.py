@@ -104,9 +104,7 @@ def main(argv: list[str] | None = None) -> int:
 
     refs = references_of(args.bound, suite)
     env = registry.spec(suite.env_id)
-    oracle = env.oracle
-    if oracle and f"{oracle}-tuned" in registry.tuned_presets(env.core):
-        oracle = f"{oracle}-tuned"  # the oracle with gains tuned like the baselines'
+    oracle = env.oracle_preset  # the oracle with gains tuned like the baselines', where tuned
     specs = args.policy or list(env.controllers) + ([oracle] if oracle else [])
     if args.ray:
         from training.distributed.compare import evaluate_ray

@@ -11,7 +11,7 @@ use crate::sim::record::l1_change;
 use crate::sim::TaskConfig;
 use crate::sim::{SubstepTally, ZeroOrderHold};
 use crate::vehicles::rov::allocation::{Allocation, THRUSTERS};
-use crate::vehicles::rov::control::{RovControlTerms, RovController};
+use crate::vehicles::rov::control::{RovBaseController, RovControlTerms, RovController};
 use crate::vehicles::rov::model::{inertial_to_body, RovState};
 use crate::vehicles::rov::plant::{Diverged, PlantStep, RovPlant};
 use crate::vehicles::rov::sensors::{sensing, Sensors};
@@ -130,10 +130,18 @@ pub struct ClosedLoop {
 impl ClosedLoop {
     /// Builds the episode `draw` with the base controller of `cfg` (if any), reset.
     pub fn new(cfg: &RovConfig, draw: EpisodeDraw) -> CoreResult<Self> {
-        let controller = if cfg.has_base() {
+        let oracle = cfg.base_controller == RovBaseController::Oracle;
+        let controller = if oracle {
+            Some(RovController::oracle(&cfg.controller, draw.plant.params()))
+        } else if cfg.has_base() {
             Some(RovController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?)
         } else {
             None
+        };
+        let conversion = if oracle {
+            CommandConversion::exact(&draw.dead_zone)
+        } else {
+            cfg.thrusters.conversion()
         };
         let allocation = Allocation::new(&cfg.thrusters.allocation, "thrusters.allocation")?;
         let plant = RovPlant::new(
@@ -154,7 +162,7 @@ impl ClosedLoop {
             reference: draw.reference,
             base: ZeroOrderHold::new(controller, &cfg.timing()),
             allocation,
-            conversion: cfg.thrusters.conversion(),
+            conversion,
             base_force: [0.0; 4],
             last_command: None,
             last_applied: None,

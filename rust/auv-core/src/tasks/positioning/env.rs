@@ -324,6 +324,7 @@ mod tests {
             (ActionMode::Thrusters, RovBaseController::Smc),
             (ActionMode::Gains, RovBaseController::Afsmc),
             (ActionMode::Gains, RovBaseController::Smc),
+            (ActionMode::Force, RovBaseController::Oracle),
         ] {
             let mut cfg = RovConfig::preset(Scenario::Randomized);
             cfg.action_mode = mode;
@@ -339,6 +340,40 @@ mod tests {
                 assert_eq!(info.task.base, s.terms);
             }
         }
+    }
+
+    #[test]
+    fn the_oracle_inverts_the_true_dead_zones_and_models_the_true_plant() {
+        let mut cfg = RovConfig::preset(Scenario::Randomized);
+        let applied_error = |cfg: &RovConfig| {
+            let mut env = RovEnv::new(cfg.clone()).unwrap();
+            let mut obs = vec![0.0; env.observation_dim()];
+            env.reset(Some(5), &mut obs).unwrap();
+            let mut worst: f64 = 0.0;
+            for _ in 0..40 {
+                let last = env.step(&[0.0; 4], &mut obs).unwrap().1.last;
+                for i in 0..4 {
+                    let scale = last.tau_command[i].abs().max(1.0);
+                    worst = worst.max((last.tau_applied[i] - last.tau_command[i]).abs() / scale);
+                }
+            }
+            (worst, env)
+        };
+        cfg.base_controller = RovBaseController::Smc;
+        let (smc, _) = applied_error(&cfg);
+        cfg.base_controller = RovBaseController::Oracle;
+        let (oracle, env) = applied_error(&cfg);
+        // Paper B's controllers do not invert the dead zone: the force that arrives
+        // differs from the one asked for. The oracle's arrives (no command limit here).
+        assert!(smc > 1e-2, "smc {smc}");
+        assert!(oracle < 1e-9, "oracle {oracle}");
+        // Its design model is the episode's drawn plant, not the nominal one.
+        use crate::vehicles::rov::lanes::RovLoop;
+        let lp = env.closed_loop().unwrap();
+        let truth = *lp.plant().model().params();
+        let base = lp.base().unwrap();
+        assert_eq!(*base.design_model(), truth);
+        assert_ne!(truth, cfg.plant);
     }
 
     #[test]

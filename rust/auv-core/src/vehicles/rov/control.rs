@@ -29,6 +29,11 @@ pub enum RovBaseController {
     /// Not Paper B's: a PID per DOF with a filtered derivative and anti-windup (`pid.rs`),
     /// the controller most vehicles fly.
     Pid,
+    /// Not a baseline: computed torque on the episode's true plant, written as the
+    /// boundary-layer SMC with the true coefficients as its design model (G = 1), its
+    /// thruster commands through the exact inverse of the true dead zones
+    /// ([`super::thrusters::CommandConversion::exact`]).
+    Oracle,
 }
 
 impl RovBaseController {
@@ -39,6 +44,7 @@ impl RovBaseController {
             RovBaseController::Smc => "smc",
             RovBaseController::Afsmc => "afsmc",
             RovBaseController::Pid => "pid",
+            RovBaseController::Oracle => "oracle",
         }
     }
 }
@@ -234,6 +240,32 @@ impl RovController {
             saturated: [false; 4],
             pid: (kind == RovBaseController::Pid).then(|| (cfg.pid.clone(), cfg.pid.law())),
         })
+    }
+
+    /// The oracle ([`RovBaseController::Oracle`]): `cfg`'s slopes, layers and switching
+    /// constants on the true coefficients `truth`, with no model spread (G = 1) and no
+    /// fuzzy compensator. Inside the boundary layer it is computed torque with
+    /// derivative gain lambda_i + K_i / (m_i phi_i) and proportional gain
+    /// lambda_i K_i / (m_i phi_i).
+    pub fn oracle(cfg: &RovControllerConfig, truth: &RovParams) -> Self {
+        Self {
+            kind: RovBaseController::Oracle,
+            est: *truth,
+            g: [1.0; 4],
+            lambda: cfg.lambda,
+            design_lambda: cfg.lambda,
+            switching_scale: [1.0; 4],
+            phi: cfg.phi,
+            eta: cfg.eta,
+            p_gain: cfg.p_gain,
+            p_offset: cfg.p_offset,
+            wrap_yaw: cfg.wrap_yaw,
+            dt: cfg.period,
+            fuzzy: None,
+            anti_windup: cfg.anti_windup,
+            saturated: [false; 4],
+            pid: None,
+        }
     }
 
     /// Which controller this is.

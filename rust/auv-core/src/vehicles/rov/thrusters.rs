@@ -153,6 +153,8 @@ impl ThrusterConfig {
         CommandConversion {
             m_hat_l: self.m_hat_l,
             m_hat_r: self.m_hat_r,
+            delta_l: [0.0; THRUSTERS],
+            delta_r: [0.0; THRUSTERS],
         }
     }
 
@@ -220,36 +222,60 @@ impl ThrusterDeadZone {
     }
 }
 
-/// u = T / m_hat(T), m_hat = m_hat_r for T > 0 and m_hat_l otherwise (B.4).
+/// u = T / m_hat(T) + delta(T), m_hat = m_hat_r and delta = delta_r for T > 0, m_hat_l
+/// and delta_l for T < 0. Paper B's controllers use their slope estimates and no offset
+/// (B.4, no dead-zone inverse); the oracle the true dead zone's slopes and break points,
+/// its exact inverse ([`CommandConversion::exact`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CommandConversion {
     m_hat_l: [f64; THRUSTERS],
     m_hat_r: [f64; THRUSTERS],
+    /// The break points the commands are shifted past (zeros but for the oracle; a
+    /// state saved before the oracle existed has none).
+    #[serde(default)]
+    delta_l: [f64; THRUSTERS],
+    #[serde(default)]
+    delta_r: [f64; THRUSTERS],
 }
 
 impl CommandConversion {
+    /// The exact inverse of `dead_zone`: each command lands where the dead zone gives
+    /// the desired thrust (zero thrust: zero command, inside the band).
+    pub fn exact(dead_zone: &ThrusterDeadZone) -> Self {
+        Self {
+            m_hat_l: dead_zone.m_l,
+            m_hat_r: dead_zone.m_r,
+            delta_l: dead_zone.delta_l,
+            delta_r: dead_zone.delta_r,
+        }
+    }
+
     /// Commands u = Omega|Omega| for desired thrusts `thrust`.
     pub fn commands(&self, thrust: &[f64; THRUSTERS]) -> [f64; THRUSTERS] {
         std::array::from_fn(|j| {
             let t = thrust[j];
+            // Without offsets (Paper B) the additions are exact: the commands are t / m_hat.
             if t > 0.0 {
-                t / self.m_hat_r[j]
+                t / self.m_hat_r[j] + self.delta_r[j]
+            } else if t < 0.0 {
+                t / self.m_hat_l[j] + self.delta_l[j]
             } else {
                 t / self.m_hat_l[j]
             }
         })
     }
-}
 
-impl CommandConversion {
-    /// Thrusts m_hat(u) u that commands `u` produce under the controller's slopes (no dead zone).
+    /// Thrusts that commands `u` produce under this conversion's slopes and break points
+    /// (without offsets: m_hat(u) u, no dead zone).
     pub fn thrusts(&self, u: &[f64; THRUSTERS]) -> [f64; THRUSTERS] {
         std::array::from_fn(|j| {
             let x = u[j];
-            if x > 0.0 {
-                x * self.m_hat_r[j]
+            if x > self.delta_r[j] {
+                (x - self.delta_r[j]) * self.m_hat_r[j]
+            } else if x < self.delta_l[j] {
+                (x - self.delta_l[j]) * self.m_hat_l[j]
             } else {
-                x * self.m_hat_l[j]
+                0.0 * x
             }
         })
     }
@@ -297,6 +323,34 @@ mod tests {
         assert!((t[5] + 5.6).abs() < 1e-12);
         // u[2], u[3], u[6], u[7] (zero) are strictly inside the band.
         assert_eq!(dz.count_in_band(&u), 4);
+    }
+
+    #[test]
+    fn the_exact_conversion_inverts_the_dead_zone_and_the_paper_one_is_unchanged() {
+        let cfg = ThrusterConfig::default();
+        let dz = cfg.draw_dead_zone(7);
+        let exact = CommandConversion::exact(&dz);
+        let paper = cfg.conversion();
+        for k in 0..50 {
+            let t: [f64; THRUSTERS] = std::array::from_fn(|j| ((k * 8 + j) as f64 * 0.37).sin() * 40.0);
+            let back = dz.apply(&exact.commands(&t));
+            for j in 0..THRUSTERS {
+                assert!(
+                    (back[j] - t[j]).abs() <= 1e-12 * t[j].abs().max(1.0),
+                    "thruster {j}: {} vs {}",
+                    back[j],
+                    t[j]
+                );
+            }
+            // Paper B's: u = T / m_hat exactly, and back through the slopes alone.
+            let u = paper.commands(&t);
+            for j in 0..THRUSTERS {
+                let m = if t[j] > 0.0 { cfg.m_hat_r[j] } else { cfg.m_hat_l[j] };
+                assert_eq!(u[j], t[j] / m);
+                assert_eq!(paper.thrusts(&u)[j], u[j] * m);
+            }
+        }
+        assert_eq!(dz.apply(&exact.commands(&[0.0; THRUSTERS])), [0.0; THRUSTERS]);
     }
 
     #[test]
