@@ -132,7 +132,7 @@ impl ClosedLoop {
     pub fn new(cfg: &RovConfig, draw: EpisodeDraw) -> CoreResult<Self> {
         let oracle = cfg.base_controller == RovBaseController::Oracle;
         let controller = if oracle {
-            Some(RovController::oracle(&cfg.controller, draw.plant.params()))
+            Some(RovController::oracle(&cfg.controller, draw.plant.params())?)
         } else if cfg.has_base() {
             Some(RovController::new(cfg.base_controller, &cfg.controller, &cfg.plant)?)
         } else {

@@ -247,25 +247,14 @@ impl RovController {
     /// fuzzy compensator. Inside the boundary layer it is computed torque with
     /// derivative gain lambda_i + K_i / (m_i phi_i) and proportional gain
     /// lambda_i K_i / (m_i phi_i).
-    pub fn oracle(cfg: &RovControllerConfig, truth: &RovParams) -> Self {
-        Self {
+    pub fn oracle(cfg: &RovControllerConfig, truth: &RovParams) -> CoreResult<Self> {
+        let smc = Self::new(RovBaseController::Smc, cfg, truth)?;
+        Ok(Self {
             kind: RovBaseController::Oracle,
             est: *truth,
             g: [1.0; 4],
-            lambda: cfg.lambda,
-            design_lambda: cfg.lambda,
-            switching_scale: [1.0; 4],
-            phi: cfg.phi,
-            eta: cfg.eta,
-            p_gain: cfg.p_gain,
-            p_offset: cfg.p_offset,
-            wrap_yaw: cfg.wrap_yaw,
-            dt: cfg.period,
-            fuzzy: None,
-            anti_windup: cfg.anti_windup,
-            saturated: [false; 4],
-            pid: None,
-        }
+            ..smc
+        })
     }
 
     /// Which controller this is.
