@@ -120,7 +120,7 @@ def plot(result: dict[str, Any], path: Path) -> None:
     def condition(row: dict[str, Any]) -> str:
         return row["tags"][0] if row["tags"] else ""
 
-    fig, ax = plt.subplots(figsize=(9, 3.6), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(10.5, 3.6), constrained_layout=True)
     x = 0
     for g in dict.fromkeys(map(condition, rows)):
         mine = sorted((r for r in rows if condition(r) == g), key=lambda r: r["base"]["objective"])
@@ -147,7 +147,7 @@ def plot(result: dict[str, Any], path: Path) -> None:
     ax.set_ylabel("J (lower is better)", fontsize=8)
     ax.set_title(f"{result['env_id']} on {result['suite']}: J per case against the hindsight bound", fontsize=9,
                  pad=14)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.grid(True, axis="y", which="both", lw=0.3, alpha=0.5)
     fig.savefig(path, dpi=130)
     plt.close(fig)
