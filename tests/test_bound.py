@@ -143,13 +143,19 @@ def test_the_bound_command_on_a_tiny_budget(tmp_path):
     assert result["summary"]["cases"] == 2 and result["summary"]["bound_above_base"] == 0
     for row in result["cases"]:
         assert row["bound"]["objective"] <= row["base"]["objective"] + 1e-9
-        variants = [k for k in ("residual", "scratch", "base:mpc") if k in row]
+        variants = [k for k in row if k in ("residual", "scratch", "base:mpc") or k.startswith("classical:")]
         assert row["bound"]["objective"] == min(row[k]["objective"] for k in variants)
+        # Never above a classical controller alone; where one was below the planned
+        # bound, its base was planned on too.
+        assert all(row["bound"]["objective"] <= j + 1e-9 for j in row["classical"].values())
+        assert row["classical_below_planned"] == any(k.startswith("classical:") for k in row)
+        assert set(row["classical"]) == set(bound.classical_of("AUVDepth-v2")) - {"ct-realistic-tuned"}
         # The MPC bases are causal controllers: the bound refines from their episodes too.
         # The tuned MPC plans over the same base, the untuned one over the paper's own.
         assert row["starts"]["mpc-realistic-tuned"]["variant"] == "residual" and "base:mpc" in row
         assert all(row["bound"]["objective"] <= s["objective"] + 1e-9 for s in row["starts"].values())
     assert all(s["bound_above"] == 0 for s in result["summary"]["starts"].values())
+    assert result["summary"]["bound_above_classical"] == 0
     assert result["convergence"]["planner"]["samples"] == 2 * TINY["samples"]
     text = out.read_text()
     assert "hindsight bound" in text and out.with_suffix(".png").stat().st_size > 10_000

@@ -54,6 +54,10 @@ their applied actions replayed as a residual on each one's own base
 controller starts the residual bound; one over another base (``"mpc"``: the paper's full
 controller) gets a residual bound of its own on that base, and the lower J is kept. So
 the bound is never above a causal controller the project ships, on any case.
+
+And every classical controller of the env (its oracle included) runs alone on the case:
+where one ends below the planned bound, its base gets a residual bound of its own,
+refined from that controller alone, so the bound is never above one of them either.
 """
 
 from __future__ import annotations
@@ -202,6 +206,16 @@ def bound_case(case: Case, env_id: str, base: str, planner: dict[str, Any], scra
     for name, kwargs in variants.items():
         best = max(given[name], key=lambda g: g[0])[1] if given[name] else None
         row[name] = planned(kwargs, None, best)
+    # Every classical controller alone is an achieved J as well. Where one ends below the
+    # planned bound, its base gets a residual bound of its own (refined from it alone).
+    row["classical"] = {n: case_metrics(run_case(ClassicalPolicy(n), case, env_id))["objective"]
+                        for n in classical_of(env_id) if n != base}
+    best = min(variants, key=lambda k: row[k]["objective"])
+    lowest = min(row["classical"], key=row["classical"].get, default=None)
+    row["classical_below_planned"] = bool(lowest and row["classical"][lowest] < row[best]["objective"])
+    if lowest and row["classical_below_planned"]:
+        variants[f"classical:{lowest}"] = {"base_controller": lowest}
+        row[f"classical:{lowest}"] = planned(variants[f"classical:{lowest}"], None)
     for v in [*variants, *causal]:
         row[v].pop("actions")
     best = min(variants, key=lambda k: row[k]["objective"])
@@ -209,6 +223,13 @@ def bound_case(case: Case, env_id: str, base: str, planner: dict[str, Any], scra
     row["headroom"] = 1.0 - row["bound"]["objective"] / row["base"]["objective"]
     row["plan_seconds"] = seconds
     return row
+
+
+def classical_of(env_id: str) -> tuple[str, ...]:
+    """Every classical controller of ``env_id`` and its oracle: the episodes the bound is
+    never above."""
+    spec = registry.spec(env_id)
+    return (*spec.controllers, *((spec.oracle_preset,) if spec.oracle_preset else ()))
 
 
 def stratified(suite: Suite, n: int) -> Suite:
@@ -261,6 +282,11 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         # J is -return summed in another order: equal up to rounding when nothing was found.
         "bound_above_base": int((j_bound > j_base + 1e-9 * np.maximum(1.0, np.abs(j_base))).sum()),
         "from_scratch": int(sum(r["bound"]["from"] == "scratch" for r in rows)),
+        # Cases where a classical controller alone ended below the planned bound (which
+        # then planned on its base too), and where the bound is still above one.
+        "classical_below_planned": int(sum(r.get("classical_below_planned", False) for r in rows)),
+        "bound_above_classical": int(sum(any(r["bound"]["objective"] > j + 1e-9 * max(1.0, abs(j))
+                                             for j in r.get("classical", {}).values()) for r in rows)),
         "from": {k: int(sum(r["bound"]["from"] == k for r in rows)) for k in dict.fromkeys(r["bound"]["from"]
                                                                                             for r in rows)},
         "starts": starts,

@@ -30,6 +30,8 @@ def variant_label(key: str, base: str) -> str:
         return f"the residual on {base}"
     if key == "scratch":
         return "the plan from scratch"
+    if key.startswith("classical:"):
+        return f"the residual on {key.removeprefix('classical:')}"
     return f"the residual on `{key.removeprefix('base:')}`'s base"
 
 
@@ -59,6 +61,11 @@ def markdown(result: dict[str, Any]) -> str:
              f"{s['headroom_per_case'][0]:.1%} [{s['headroom_per_case'][1]:.1%}, {s['headroom_per_case'][2]:.1%}]. "
              f"Cases where the bound is above the base: {s['bound_above_base']}. Bound from scratch on "
              f"{s['from_scratch']} cases. Planner time: {s['plan_seconds']:.0f} s.", ""]
+    if "classical_below_planned" in s:
+        lines += [f"Every classical controller of the env (its oracle included) also ran alone on each case: one "
+                  f"ended below the planned bound on {s['classical_below_planned']} cases, whose bound then also "
+                  f"planned a residual on that controller. Cases where the bound is above one: "
+                  f"{s['bound_above_classical']}.", ""]
     if starts:
         lines += [f"The bound also refines from each MPC base's own episode (the actions it applies, replayed as "
                   f"a residual on its base alone; on another base than {result['base']}, that base gets a "
