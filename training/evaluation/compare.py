@@ -59,6 +59,10 @@ def write_outputs(out: Path, suite: Suite, results: dict[str, Any], summary: dic
     from training.evaluation import against_bound, report
 
     out.mkdir(parents=True, exist_ok=True)
+    if refs:
+        j = {label: np.asarray(res["per_case"]["objective"]) for label, res in results.items()}
+        seeds = [c.seed for c in suite.cases]
+        summary["against_bound"] = against_bound.shares(j, seeds, refs)
     atomic.write_text(out / "results.json", json.dumps(summary, indent=2))
     with atomic.atomic_path(out / "per_case.csv") as tmp, tmp.open("w", newline="") as fh:
         writer = csv.writer(fh)
@@ -69,10 +73,6 @@ def write_outputs(out: Path, suite: Suite, results: dict[str, Any], summary: dic
     figures = report.plots(out, suite, results, summary, curves)
     text = report.markdown(suite, summary, figures)
     if refs:
-        j = {label: np.asarray(res["per_case"]["objective"]) for label, res in results.items()}
-        seeds = [c.seed for c in suite.cases]
-        summary["against_bound"] = against_bound.shares(j, seeds, refs)
-        atomic.write_text(out / "results.json", json.dumps(summary, indent=2))
         against_bound.plot(out / "j_vs_bound.png", j, seeds, refs, f"{suite.env_id} on {suite.name}: J per case "
                            "against the hindsight bound")
         text += "\n".join(["", "## Against the bound", *against_bound.markdown(summary["against_bound"]), "",
