@@ -284,7 +284,7 @@ impl MlpPolicy {
                 ));
             }
         }
-        let (obs, act) = (T::observation_dim(cfg), T::action_dim(cfg));
+        let (obs, act) = (crate::sim::Env::<T>::observation_dim_of(cfg), T::action_dim(cfg));
         if obs != self.observation_dim() || act != self.action_dim() {
             return Err(CoreError::policy(
                 file,

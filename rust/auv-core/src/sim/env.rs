@@ -6,6 +6,7 @@ use super::config::TaskConfig;
 use super::info::StepInfo;
 use super::objective::{RewardKind, StepMeasures};
 use super::reward::RewardTerms;
+use super::sections::ObservationSection;
 use super::simd::{Kernel, LANES};
 use super::tally::{run_each, run_substeps, SubstepTally};
 use super::task::{Action, StepRecord, Task, Termination, MAX_ACTION};
@@ -28,6 +29,10 @@ struct Episode<T: Task> {
     /// The MPC base's planner, where the configuration has one ([`TaskConfig::mpc`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     mpc: Option<Planner>,
+    /// The latest observation, where the configuration has an `observation.history`:
+    /// the current frame, then the earlier ones, newest first.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    stack: Vec<f64>,
 }
 
 impl<T: Task> Clone for Episode<T> {
@@ -39,6 +44,7 @@ impl<T: Task> Clone for Episode<T> {
             done: self.done,
             info: self.info,
             mpc: self.mpc.clone(),
+            stack: self.stack.clone(),
         }
     }
 }
@@ -142,7 +148,13 @@ impl<T: Task> Env<T> {
 
     /// Observation length.
     pub fn observation_dim(&self) -> usize {
-        T::observation_dim(&self.cfg)
+        Self::observation_dim_of(&self.cfg)
+    }
+
+    /// Observation length of an env with configuration `cfg`: the task's frame, times
+    /// one plus the `observation.history`.
+    pub fn observation_dim_of(cfg: &T::Config) -> usize {
+        T::observation_dim(cfg) * (1 + cfg.observation_section().history())
     }
 
     /// Action length.
@@ -172,8 +184,9 @@ impl<T: Task> Env<T> {
             done: false,
             info,
             mpc,
+            stack: Vec::new(),
         });
-        T::observe(&self.cfg, &ep.lp, &ep.prev_action[..self.action_dim], obs);
+        Self::observe(&self.cfg, ep, self.action_dim, obs, true);
         Ok(&ep.info)
     }
 
@@ -265,6 +278,7 @@ impl<T: Task> Env<T> {
             done: ep.done,
             info: ep.info,
             mpc: None,
+            stack: ep.stack.clone(),
         };
         Self {
             cfg: cfg.without_mpc(),
@@ -392,12 +406,68 @@ impl<T: Task> Env<T> {
             termination,
             episode_seed: ep.info.episode_seed,
         };
-        T::observe(cfg, &ep.lp, &ep.prev_action[..n], obs);
+        Self::observe(cfg, ep, n, obs, false);
         Ok(StepOutcome {
             reward: reward.total,
             terminated,
             truncated,
         })
+    }
+
+    /// Writes episode `ep`'s observation into `obs`: the task's frame of the current
+    /// state, then, with an `observation.history`, the earlier frames, newest first.
+    /// The first observation of an episode (`first`) repeats its frame in the history.
+    fn observe(cfg: &T::Config, ep: &mut Episode<T>, action_dim: usize, obs: &mut [f64], first: bool) {
+        let frame = T::observation_dim(cfg);
+        let history = cfg.observation_section().history();
+        T::observe(cfg, &ep.lp, &ep.prev_action[..action_dim], &mut obs[..frame]);
+        if history == 0 {
+            return;
+        }
+        if first || ep.stack.len() != obs.len() {
+            ep.stack = obs[..frame].repeat(history + 1);
+        } else {
+            ep.stack.copy_within(..frame * history, frame);
+            ep.stack[..frame].copy_from_slice(&obs[..frame]);
+        }
+        obs.copy_from_slice(&ep.stack);
+    }
+
+    /// Checks a saved history: its length, every value within the clip, and the
+    /// current frame equal to the one the restored state gives.
+    fn check_stack(&self, ep: &Episode<T>) -> CoreResult<()> {
+        use super::restore::state_error;
+        let history = self.cfg.observation_section().history();
+        let dim = self.observation_dim();
+        let want = if history == 0 { 0 } else { dim };
+        if ep.stack.len() != want {
+            return Err(state_error(
+                "state.episode.stack",
+                format!(
+                    "has {} entries, but observation.history = {history} gives {want}",
+                    ep.stack.len()
+                ),
+            ));
+        }
+        let clip = T::observation_clip(&self.cfg);
+        if let Some(i) = ep.stack.iter().position(|v| !super::restore::within(*v, clip)) {
+            return Err(state_error(
+                format!("state.episode.stack[{i}]"),
+                format!("is {}, outside the observation clip {clip}", ep.stack[i]),
+            ));
+        }
+        if history > 0 {
+            let frame = T::observation_dim(&self.cfg);
+            let mut current = vec![0.0; frame];
+            T::observe(&self.cfg, &ep.lp, &ep.prev_action[..self.action_dim], &mut current);
+            if let Some(i) = (0..frame).find(|&i| current[i].to_bits() != ep.stack[i].to_bits()) {
+                return Err(state_error(
+                    format!("state.episode.stack[{i}]"),
+                    format!("is {}, but the saved state observes {}", ep.stack[i], current[i]),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Checks a restored env against what its configuration and episode seed
@@ -463,6 +533,7 @@ impl<T: Task> Env<T> {
             ));
         }
         T::check_restored(&ep.lp)?;
+        self.check_stack(ep)?;
         match (self.cfg.mpc(), ep.mpc.as_ref()) {
             (None, None) => {}
             (Some(cfg), Some(p)) => {

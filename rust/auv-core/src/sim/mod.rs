@@ -8,6 +8,8 @@ pub mod config;
 pub mod env;
 pub mod env_core;
 mod exp_table;
+#[cfg(test)]
+mod history_tests;
 pub mod hold;
 pub mod info;
 pub mod lane_exp;

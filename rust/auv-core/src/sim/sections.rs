@@ -8,7 +8,9 @@
 //!
 //! - `observation`: scales (each finite and > 0), `clip` (finite, in (0, [`MAX_CLIP`]]:
 //!   the observation space is float32), and where the task previews its reference,
-//!   `preview` (each look-ahead time finite and >= 0, at most [`MAX_PREVIEW`]);
+//!   `preview` (each look-ahead time finite and >= 0, at most [`MAX_PREVIEW`]), and
+//!   `history` (how many earlier observations follow the current one, at most
+//!   [`MAX_HISTORY`]; [`super::Env`] keeps them, the same for every task);
 //! - `reward`: the shaped-v0 weights (each finite and >= 0, every task's ending with
 //!   `effort_weight` and `rate_weight`; together at most
 //!   [`crate::config::MAX_TOTAL_REWARD_WEIGHT`]), their scales (finite, > 0) and, where
@@ -28,10 +30,19 @@ use crate::sim::objective::TrackingRewardConfig;
 pub const MAX_CLIP: f64 = 1e6;
 /// The most look-ahead times an `observation.preview` may hold.
 pub const MAX_PREVIEW: usize = 16;
+/// The most earlier observations an `observation.history` may append.
+pub const MAX_HISTORY: usize = 32;
 /// The default `observation.clip` of every task.
 pub const DEFAULT_CLIP: f64 = 5.0;
 /// The default `envelope.divergence_limit` of every task.
 pub const DEFAULT_DIVERGENCE_LIMIT: f64 = 1e6;
+
+/// Whether an `observation.history` is the default (none): it is then left out of
+/// the serialized configuration, so configurations and saved states from before the
+/// key read and write as they did.
+pub(crate) fn no_history(history: &usize) -> bool {
+    *history == 0
+}
 
 /// A task's `observation` section.
 pub trait ObservationSection {
@@ -44,6 +55,8 @@ pub trait ObservationSection {
     fn preview(&self) -> Option<&[f64]> {
         None
     }
+    /// How many earlier observations follow the current one (0: none).
+    fn history(&self) -> usize;
 
     /// Checks the section; errors name `<section>.<key>`.
     fn validate(&self, section: &str) -> CoreResult<()> {
@@ -66,6 +79,12 @@ pub trait ObservationSection {
             return Err(CoreError::config(
                 field,
                 format!("at most {MAX_PREVIEW} look-ahead times, got {}", preview.len()),
+            ));
+        }
+        if self.history() > MAX_HISTORY {
+            return Err(CoreError::config(
+                format!("{section}.history"),
+                format!("at most {MAX_HISTORY} earlier observations, got {}", self.history()),
             ));
         }
         Ok(())
@@ -179,6 +198,30 @@ mod tests {
         fn preview(&self) -> Option<&[f64]> {
             Some(&self.0)
         }
+        fn history(&self) -> usize {
+            0
+        }
+    }
+
+    struct History(usize);
+    impl ObservationSection for History {
+        fn scales(&self) -> Vec<(&'static str, f64)> {
+            vec![]
+        }
+        fn clip(&self) -> f64 {
+            DEFAULT_CLIP
+        }
+        fn history(&self) -> usize {
+            self.0
+        }
+    }
+
+    #[test]
+    fn history_is_bounded_and_named() {
+        assert!(History(0).validate("observation").is_ok());
+        assert!(History(MAX_HISTORY).validate("observation").is_ok());
+        let err = History(MAX_HISTORY + 1).validate("observation").unwrap_err();
+        assert_eq!(field(err), "observation.history");
     }
 
     fn field(err: CoreError) -> String {

@@ -97,7 +97,8 @@ pub trait Task: Sized + 'static {
     fn has_base(cfg: &Self::Config) -> bool {
         cfg.has_base()
     }
-    /// Observation length.
+    /// Length of one observation frame; the env's observation appends its
+    /// `observation.history` of earlier frames ([`super::Env::observation_dim_of`]).
     fn observation_dim(cfg: &Self::Config) -> usize;
     /// Actuator channels counted by the dead-band fraction.
     fn dead_band_channels(cfg: &Self::Config) -> usize;
@@ -148,7 +149,7 @@ pub trait Task: Sized + 'static {
         Ok(None)
     }
 
-    /// Writes the normalized observation (length [`Task::observation_dim`]).
+    /// Writes the normalized observation frame (length [`Task::observation_dim`]).
     fn observe(cfg: &Self::Config, lp: &Self::Loop, prev_action: &[f64], obs: &mut [f64]);
     /// The named reward terms of the state reached, with the agent's action and the previous one.
     fn reward(cfg: &Self::Config, lp: &Self::Loop, action: &[f64], prev_action: &[f64]) -> RewardTerms;

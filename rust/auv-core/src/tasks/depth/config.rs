@@ -137,6 +137,11 @@ pub struct ObservationConfig {
     pub preview: Vec<f64>,
     /// Every component is clipped to [-clip, clip] after scaling, in (0, 1e6].
     pub clip: f64,
+    /// How many earlier observations follow the current one, newest first, each as
+    /// the task writes it (previous action included), 0..=32; at reset they repeat
+    /// the first. Default 0 (none). What a fault, a delay or a bias shows over time.
+    #[serde(default, skip_serializing_if = "crate::sim::sections::no_history")]
+    pub history: usize,
 }
 
 impl Default for ObservationConfig {
@@ -150,6 +155,7 @@ impl Default for ObservationConfig {
             heave_scale: 0.5,
             preview: vec![0.5, 1.0, 2.0],
             clip: DEFAULT_CLIP,
+            history: 0,
         }
     }
 }
@@ -168,6 +174,10 @@ impl ObservationSection for ObservationConfig {
 
     fn clip(&self) -> f64 {
         self.clip
+    }
+
+    fn history(&self) -> usize {
+        self.history
     }
 
     fn preview(&self) -> Option<&[f64]> {

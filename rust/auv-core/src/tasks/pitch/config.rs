@@ -97,6 +97,11 @@ pub struct PitchObservationConfig {
     pub surge_scale: f64,
     /// Every component is clipped to [-clip, clip], in (0, 1e6]. Default 5.
     pub clip: f64,
+    /// How many earlier observations follow the current one, newest first, each as
+    /// the task writes it (previous action included), 0..=32; at reset they repeat
+    /// the first. Default 0 (none). What a fault, a delay or a bias shows over time.
+    #[serde(default, skip_serializing_if = "crate::sim::sections::no_history")]
+    pub history: usize,
 }
 
 impl Default for PitchObservationConfig {
@@ -106,6 +111,7 @@ impl Default for PitchObservationConfig {
             pitch_rate_scale: 0.5,
             surge_scale: 1.0,
             clip: DEFAULT_CLIP,
+            history: 0,
         }
     }
 }
@@ -121,6 +127,10 @@ impl ObservationSection for PitchObservationConfig {
 
     fn clip(&self) -> f64 {
         self.clip
+    }
+
+    fn history(&self) -> usize {
+        self.history
     }
 }
 

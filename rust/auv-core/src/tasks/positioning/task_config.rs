@@ -82,6 +82,11 @@ pub struct ObservationConfig {
     pub preview: Vec<f64>,
     /// Every component is clipped to [-clip, clip] after scaling, in (0, 1e6]. Default 5.
     pub clip: f64,
+    /// How many earlier observations follow the current one, newest first, each as
+    /// the task writes it (previous action included), 0..=32; at reset they repeat
+    /// the first. Default 0 (none). What a fault, a delay or a bias shows over time.
+    #[serde(default, skip_serializing_if = "crate::sim::sections::no_history")]
+    pub history: usize,
 }
 
 impl Default for ObservationConfig {
@@ -93,6 +98,7 @@ impl Default for ObservationConfig {
             yaw_rate_scale: 0.5,
             preview: vec![1.0, 3.0],
             clip: DEFAULT_CLIP,
+            history: 0,
         }
     }
 }
@@ -109,6 +115,10 @@ impl ObservationSection for ObservationConfig {
 
     fn clip(&self) -> f64 {
         self.clip
+    }
+
+    fn history(&self) -> usize {
+        self.history
     }
 
     fn preview(&self) -> Option<&[f64]> {
