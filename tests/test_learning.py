@@ -18,7 +18,9 @@ from training.agents.algorithms import ALGOS, load_model  # noqa: E402
 BASES = {"AUVDepth-v1": "ct-aftc-tuned", "ROVPositioning-v1": "afsmc-tuned"}
 TINY = {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
         "sac": {"learning_starts": 128, "batch_size": 64, "gradient_steps": 1},
-        "tqc": {"learning_starts": 128, "batch_size": 64, "gradient_steps": 1}}
+        "tqc": {"learning_starts": 128, "batch_size": 64, "gradient_steps": 1},
+        "recurrentppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1,
+                         "policy_kwargs": {"net_arch": [16], "lstm_hidden_size": 8}}}
 
 
 def tiny_train(out, env_id, algo, mode, timesteps=512, **kw):

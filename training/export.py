@@ -90,7 +90,8 @@ def actor_layers(model: Any, algo: str) -> tuple[list[tuple[Any, str]], dict[str
         head = actor.mu
         squash = True
     else:
-        raise ValueError(f"cannot export algorithm {algo!r}: choose one of ppo, sac, tqc")
+        why = " (a recurrent policy: the Rust runner has no LSTM yet)" if algo == "recurrentppo" else ""
+        raise ValueError(f"cannot export algorithm {algo!r}{why}: choose one of ppo, sac, tqc")
     if not isinstance(extractor, FlattenExtractor):
         name = type(extractor).__name__
         raise ValueError(f"cannot export features extractor {name}: only MlpPolicy's FlattenExtractor")

@@ -8,10 +8,13 @@ from typing import Any
 
 import numpy as np
 
-ALGOS = ("ppo", "sac", "tqc")
-"""PPO (stable-baselines3, the default), SAC (stable-baselines3) and TQC (sb3-contrib)."""
+ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
+"""PPO (stable-baselines3, the default), SAC (stable-baselines3), TQC and RecurrentPPO
+(PPO with an LSTM policy, ``MlpLstmPolicy``; sb3-contrib)."""
 
 OFF_POLICY = ("sac", "tqc")
+RECURRENT = ("recurrentppo",)
+"""Algorithms whose policy carries a state across the steps of an episode."""
 
 
 def algo_class(name: str) -> Any:
@@ -24,12 +27,12 @@ def algo_class(name: str) -> Any:
         from stable_baselines3 import SAC
 
         return SAC
-    if name == "tqc":
+    if name in ("tqc", "recurrentppo"):
         try:
-            from sb3_contrib import TQC
+            from sb3_contrib import TQC, RecurrentPPO
         except ImportError as err:  # pragma: no cover - the train extra installs it
-            raise ImportError("--algo tqc needs sb3-contrib: pip install 'auv-gym[train]'") from err
-        return TQC
+            raise ImportError(f"--algo {name} needs sb3-contrib: pip install 'auv-gym[train]'") from err
+        return TQC if name == "tqc" else RecurrentPPO
     raise ValueError(f"unknown algorithm {name!r}; choose one of {list(ALGOS)}")
 
 
@@ -57,6 +60,38 @@ def load_model(run_dir: Path, best: bool = True) -> tuple[Any, dict[str, Any], P
     run = read_run(Path(run_dir))
     model_file, stats = model_files(run_dir, best)
     return algo_class(run_algo(run)).load(str(model_file), device="cpu"), run, stats
+
+
+class DeterministicActor:
+    """``model.predict(obs, deterministic=True)`` for one env at a time, carrying a
+    recurrent policy's LSTM state from step to step; :meth:`reset` at each episode's
+    start. For a feed-forward policy it is the plain prediction."""
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+        self.recurrent = is_recurrent(model)
+        self.reset()
+
+    def reset(self) -> None:
+        self.state: Any = None
+        self.episode_start = np.ones((1,), dtype=bool)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if not self.recurrent:
+            return self.model.predict(obs, deterministic=True)[0]
+        action, self.state = self.model.predict(obs, state=self.state, episode_start=self.episode_start,
+                                                deterministic=True)
+        self.episode_start = np.zeros((1,), dtype=bool)
+        return action
+
+
+def is_recurrent(model: Any) -> bool:
+    """Whether ``model`` is a RecurrentPPO (its ``predict`` takes and returns a state)."""
+    try:
+        from sb3_contrib import RecurrentPPO
+    except ImportError:  # pragma: no cover - the train extra installs it
+        return False
+    return isinstance(model, RecurrentPPO)
 
 
 def with_base_warmup(cls: Any, noise: float, seed: int) -> Any:

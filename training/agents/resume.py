@@ -3,7 +3,7 @@ kill at any moment.
 
 Every checkpoint writes a *resume point*: ``resume/<timesteps>/`` with the model, its
 VecNormalize statistics, the replay buffer (off-policy algorithms), the evaluation
-history and ``best/`` as they were at that step. The folder is written under a
+histories (``evaluations.npz``, ``selection.json``) and ``best/`` as they were at that step. The folder is written under a
 temporary name and renamed when complete; then ``resume.json`` (written atomically)
 names it and the point before it. So a kill leaves the last complete point, and a
 point that fails to load (a disk error) falls back to the one before, with a warning
@@ -32,6 +32,26 @@ from training import atomic
 RUN_FORMAT_VERSION = 1
 POINTER = "resume.json"
 POINTS = "resume"
+SELECTION = "selection.json"
+"""The run folder's evaluation rows (and ``best/``'s own row)."""
+
+
+def read_rows(path: Path, upto: int | None = None) -> list[dict[str, Any]]:
+    """The rows of a ``selection.json`` (those up to step ``upto``); none if it is missing."""
+    try:
+        rows = json.loads(Path(path).read_text())["rows"]
+        for r in rows:  # the fields the selection reads, each a number
+            int(r["timesteps"]), float(r["objective"]), float(r["success"])
+        return [r for r in rows if upto is None or int(r["timesteps"]) <= upto]
+    except FileNotFoundError:
+        return []
+    except (ValueError, KeyError, TypeError) as e:
+        raise RuntimeError(f"{path}: not a selection history ({{'rows': [{{'timesteps': ..., ...}}]}}): "
+                           f"{type(e).__name__}: {e}") from e
+
+
+def write_rows(path: Path, rows: list[dict[str, Any]]) -> None:
+    atomic.write_text(Path(path), json.dumps({"rows": rows}, indent=2))
 
 
 def read_run(run_dir: Path) -> dict[str, Any]:
@@ -81,6 +101,9 @@ def save_progress(model: Any, out: Path) -> None:
     history = out / "evaluations.npz"
     with contextlib.suppress(OSError, ValueError, KeyError):
         _write_history(staging / "evaluations.npz", *_read_history(history, n))
+    rows = read_rows(out / SELECTION, n)
+    if rows:
+        write_rows(staging / SELECTION, rows)
     if (out / "best").is_dir():
         shutil.copytree(out / "best", staging / "best")
     final = points / str(n)
@@ -163,6 +186,12 @@ def restore_point(point: Path | None, out: Path, upto: int) -> None:
     else:
         with contextlib.suppress(FileNotFoundError):
             (out / "evaluations.npz").unlink()
+    rows = [] if point is None else read_rows(point / SELECTION, upto)
+    if rows:
+        write_rows(out / SELECTION, rows)
+    else:
+        with contextlib.suppress(FileNotFoundError):
+            (out / SELECTION).unlink()
     shutil.rmtree(out / "best", ignore_errors=True)
     if point is not None and (point / "best").is_dir():
         shutil.copytree(point / "best", out / "best")
@@ -181,8 +210,8 @@ def _write_history(path: Path, timesteps, results, lengths) -> None:
 
 
 def continue_evaluations(evaluation: Any, path: Path) -> None:
-    """Give a resumed run's EvalCallback the evaluations so far, so ``best/`` is
-    replaced only by a better model and ``evaluations.npz`` keeps its history."""
+    """Give a resumed run's EvalCallback the evaluations so far, so
+    ``evaluations.npz`` keeps its history (``best/`` is the model selection's)."""
     if not path.exists():
         return
     with np.load(path) as data:

@@ -1,10 +1,12 @@
-"""Train an SB3 agent (PPO by default, SAC or TQC with ``--algo``) on an auv-gym env,
-from scratch or residual on a classical controller.
+"""Train an SB3 agent (PPO by default, SAC, TQC or RecurrentPPO with ``--algo``) on an
+auv-gym env, from scratch or residual on a classical controller.
 
     python -m training.train --env AUVDepth-v0 --base ct-aftc-dzc --seed 0 --out runs/residual-s0
     python -m training.train --env AUVDepth-v1 --base ct-aftc-tuned --residual-mode gains --out runs/g-s0
     python -m training.train --env ROVPositioning-v1 --base afsmc-tuned --algo sac --out runs/rov-sac-s0
     python -m training.train --env AUVDepth-v0 --seed 0 --timesteps 200000 --out runs/scratch-s0
+    python -m training.train --env AUVDepth-v2 --base ct-realistic-tuned --history 4 --out runs/h4-s0
+    python -m training.train --env AUVDepth-v2 --base ct-realistic-tuned --algo recurrentppo --out runs/lstm-s0
     python -m training.train --resume runs/residual-s0 --timesteps 100000
 
 Hyperparameters come from ``training/hyperparams/{algo}.yml`` (rl-zoo3's schema, keyed by env
@@ -12,10 +14,19 @@ id, with ``<id>-residual`` overrides). Residual agents start at the base control
 a ~zero initial mean action, and for SAC/TQC a warm-up of ``learning_starts`` steps
 acting around the base (``warmup_noise``) instead of uniformly at random.
 
+What one observation cannot show (a delay, a drifting bias, a failed thruster) the
+policy sees over time in one of two ways: an observation history (``--history N``, the
+env's ``observation.history``: the N earlier observations, previous actions included,
+follow the current one; recorded in the run's env keywords, so evaluation and export
+use it too) or a recurrent policy (``--algo recurrentppo``, an LSTM whose state starts
+afresh with each episode).
+
 The run folder holds ``run.json`` (resolved hyperparameters, env kwargs, seeds,
 versions, ``format_version``), ``model.zip`` with ``vecnormalize.pkl`` beside it,
-``best/`` (the EvalCallback's best model on the validation suite, with its
-statistics), ``checkpoints/``, ``evaluations.npz``, ``monitor.csv``, TensorBoard logs
+``best/`` (the model with the best validation-suite J among those that succeed as often
+as the base, with its statistics: :mod:`training.agents.selection`), ``selection.json``
+(the benchmark's scores at every evaluation), ``checkpoints/``, ``evaluations.npz`` (the
+agent's own return at every evaluation), ``monitor.csv``, TensorBoard logs
 in ``tb/``, and the resume points ``resume/`` named by ``resume.json``
 (:mod:`training.agents.resume`: a kill at any moment loses at most one checkpoint
 interval).
@@ -46,6 +57,7 @@ from training.agents.algorithms import (
     with_base_warmup,
     zero_mean_init,
 )
+from training.agents.selection import base_success, benchmark_selection
 from training.agents.resume import (
     clean_partials,
     continue_evaluations,
@@ -109,12 +121,14 @@ def train(
     callback: Any = None,
     time_budget_s: float | None = None,
     untuned: bool = False,
+    history: int | None = None,
 ) -> Path:
     """Train one agent into ``out``; returns the run folder. ``overrides`` replace
     hyperparameters of the YAML entry (e.g. a tuning trial's); ``callback`` is an
     extra SB3 callback (e.g. a tuning trial's pruner). ``time_budget_s`` stops the
     run after that much training wall time (for comparisons at equal wall-clock time);
-    ``untuned`` ignores the YAML's tuned ``<id>-residual-<mode>`` entry."""
+    ``untuned`` ignores the YAML's tuned ``<id>-residual-<mode>`` entry; ``history``
+    sets the env's ``observation.history`` (over the YAML's and ``env_kwargs``')."""
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
@@ -143,6 +157,8 @@ def train(
                                      mode=None if untuned else residual_mode),
                   **(overrides or {})}
         env_kwargs = _merge(params.get("env_kwargs") or {}, env_kwargs or {})
+        if history is not None:
+            env_kwargs = _merge(env_kwargs, {"observation": {"history": int(history)}})
         if base is not None:
             env_kwargs.update(base_controller=base, **registry.spec(env_id).residual(residual_mode).kwargs)
     if eval_suite is None:
@@ -161,6 +177,11 @@ def train(
     if resume:
         monitored.results_writer = _appending_monitor(out / "monitor.csv", env_id)
     eval_env, n_eval = make_eval_env(env_id, eval_suite, env_kwargs, eval_cases)
+    suite = load_suite(eval_suite)
+    if "selection" in previous:
+        required_success = previous["selection"]["required_success"]
+    else:
+        required_success = base_success(base, suite, n_eval)
 
     def normalized(point: Path | None):
         """The training env, with the statistics of resume point ``point`` if it has them."""
@@ -216,23 +237,27 @@ def train(
         "eval_cases": n_eval,
         "eval_freq": eval_freq,
         "checkpoint_freq": checkpoint_freq,
+        "selection": {"score": "the validation suite's mean J (the benchmark's weights)",
+                      "required_success": required_success},
         "versions": _versions(),
     }
     write_run(out, record)
     per_env = max(1, eval_freq // n_envs)
+    # The agent's own return, for its learning curve; best/ is chosen by the benchmark's score.
     evaluation = EvalCallback(eval_env, n_eval_episodes=n_eval, eval_freq=per_env, deterministic=True,
-                              best_model_save_path=str(out / "best"), log_path=str(out), verbose=0,
-                              callback_on_new_best=_save_best_normalization(out))
+                              log_path=str(out), verbose=0)
+    selection = benchmark_selection(out, suite, n_eval, env_kwargs, per_env, required_success)
     checkpoints = CheckpointCallback(max(1, checkpoint_freq // n_envs), str(out / "checkpoints"), save_vecnormalize=True)
     saver = save_for_resume(out, max(1, checkpoint_freq // n_envs))
     if resume:
         continue_evaluations(evaluation, out / "evaluations.npz")
         # The schedules are absolute: a resumed run evaluates and saves at the same
         # steps as one that was never stopped.
-        for scheduled in (evaluation, checkpoints, saver, *([callback] if callback is not None else [])):
+        for scheduled in (evaluation, selection, checkpoints, saver, *([callback] if callback is not None else [])):
             scheduled.n_calls = int(model.num_timesteps) // n_envs
     callbacks = CallbackList([
         evaluation,
+        selection,
         checkpoints,
         saver,
         *([callback] if callback is not None else []),
@@ -290,22 +315,6 @@ def _TimeBudget(seconds: float):
     return TimeBudget()
 
 
-def _save_best_normalization(out: Path):
-    """The ``callback_on_new_best`` of the EvalCallback: saves the training env's
-    VecNormalize statistics (the ones the evaluation just used) beside the new best
-    model. Built lazily, so SB3 is imported only when training."""
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    class SaveBestNormalization(BaseCallback):
-        def _on_step(self) -> bool:
-            if isinstance(self.training_env, VecNormalize):
-                self.training_env.save(str(out / "best" / "vecnormalize.pkl"))
-            return True
-
-    return SaveBestNormalization()
-
-
 def _versions() -> dict[str, str]:
     import stable_baselines3
     import torch
@@ -345,6 +354,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--time-budget", type=float, default=None, metavar="SECONDS",
                    help="stop after this much training wall time (equal wall-clock comparisons)")
     p.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON object of gymnasium.make keywords")
+    p.add_argument("--history", type=int, default=None, metavar="N",
+                   help="observe the N earlier observations too (the env's observation.history, 0..32)")
     p.add_argument("--progress-bar", action="store_true")
     p.add_argument("--resume", type=Path, default=None, help="continue the run in this folder")
     p.add_argument("--out", type=Path, default=None)
@@ -356,7 +367,7 @@ def main(argv: list[str] | None = None) -> int:
         args.resume or args.out, env_id=args.env, base=args.base, residual_mode=mode, seed=args.seed,
         timesteps=args.timesteps, algo=args.algo, hyperparams_file=args.hyperparams,
         overrides=hyperparameters.parse_overrides(args.params), time_budget_s=args.time_budget,
-        untuned=args.untuned, eval_suite=args.eval_suite,
+        untuned=args.untuned, history=args.history, eval_suite=args.eval_suite,
         eval_cases=args.eval_cases, eval_freq=args.eval_freq, checkpoint_freq=args.checkpoint_freq,
         progress_bar=args.progress_bar, env_kwargs=args.env_kwargs, resume=args.resume is not None,
     )

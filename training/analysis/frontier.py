@@ -22,7 +22,7 @@ from pathlib import Path
 
 from auv_gym.suite import load_suite
 from training.evaluation.policies import ClassicalPolicy
-from training.tuning.objective import suite_means
+from training.evaluation.rollout import suite_means
 
 
 def frontier_points(journals: list[Path]) -> list[tuple[float, float, str]]:

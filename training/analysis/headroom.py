@@ -33,8 +33,8 @@ import numpy as np
 
 from auv_gym.suite import load_suite
 from training.evaluation.policies import ClassicalPolicy, Policy
-from training.evaluation.rollout import case_metrics, run_case
-from training.tuning.objective import score, suite_means
+from training.evaluation.rollout import case_metrics, run_case, suite_means
+from training.tuning.objective import score
 from training.tuning.spaces import SPACES
 
 

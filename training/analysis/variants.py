@@ -6,7 +6,11 @@ For every run folder: its algorithm, residual mode, base, budget, wall time and
 reward weights, and its validation scores relative to its base controller alone on
 the same cases (mean IAE change, mean TV change, and ``training.tune``'s score).
 Each run's validation suite is the one it was trained with (``run.json``); test
-suites are refused. The final model is scored (``--best`` for the EvalCallback's).
+suites are refused. Each run's validation-selected model (``best/``: the lowest
+validation J among the evaluations that succeed as often as the base,
+:mod:`training.agents.selection`) is scored, the one the test comparison reads; runs
+without ``best/`` score their final model, as ``--final`` does for every run (the
+v3 table of RESULTS.md, from before the selection by J).
 """
 
 from __future__ import annotations
@@ -21,7 +25,8 @@ from training.agents.algorithms import run_algo
 from training.agents.resume import read_run
 from training.atomic import emit_report
 from training.evaluation.policies import ClassicalPolicy, LearnedPolicy
-from training.tuning.objective import score, suite_means
+from training.evaluation.rollout import suite_means
+from training.tuning.objective import score
 
 
 def row(run_dir: Path, best: bool, cache: dict[tuple[str, str], dict[str, float]]) -> dict[str, Any]:
@@ -67,11 +72,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m training.variants", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="+", type=Path, help="run folders (those without a model are skipped)")
-    p.add_argument("--best", action="store_true", help="score the validation-selected model instead of the final one")
+    p.add_argument("--final", action="store_true",
+                   help="score the final model instead of the validation-selected one (best/), as the table did before the selection by J")
     p.add_argument("--out", type=Path, default=None, help="markdown table (a .json beside it holds the rows)")
     args = p.parse_args(argv)
     cache: dict[tuple[str, str], dict[str, float]] = {}
-    rows = [row(r, args.best, cache) for r in args.runs if (r / "model.zip").exists() and (r / "run.json").exists()]
+    rows = [row(r, not args.final, cache) for r in args.runs if (r / "model.zip").exists() and (r / "run.json").exists()]
     emit_report(args.out, markdown(rows), rows)
     return 0
 

@@ -78,7 +78,8 @@ def trial(config: dict[str, Any], settings: dict[str, Any]) -> None:
     from auv_gym.suite import load_suite
     from training.agents.train import train
     from training.evaluation.policies import LearnedPolicy
-    from training.tuning.objective import score, suite_means
+    from training.evaluation.rollout import suite_means
+    from training.tuning.objective import score
 
     torch.set_num_threads(1)
     s = settings
@@ -117,7 +118,9 @@ def _ScoreCallback(suite: Any, cases: int | None, env_kwargs: dict[str, Any], ba
     from ray import tune
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from training.tuning.objective import ModelPolicy, score, suite_means
+    from training.evaluation.policies import ModelPolicy
+    from training.evaluation.rollout import suite_means
+    from training.tuning.objective import score
 
     class ScoreCallback(BaseCallback):
         def _on_step(self) -> bool:
@@ -142,7 +145,7 @@ def run_search(args: argparse.Namespace) -> None:
     from auv_gym.suite import load_suite
     from training.distributed.session import ray_session, storage_uri
     from training.evaluation.policies import ClassicalPolicy
-    from training.tuning.objective import suite_means
+    from training.evaluation.rollout import suite_means
     from training.tuning.study import open_storage, open_study, trial_n_envs
 
     study = open_study(args)  # creates it where it does not exist yet, with the serial path's name

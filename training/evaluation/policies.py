@@ -2,8 +2,10 @@
 
 - :class:`ClassicalPolicy`: a Paper A or B controller alone, i.e. the residual env with
   a zero residual, so the controller runs at 1 kHz inside Rust;
-- :class:`LearnedPolicy`: a trained run folder (PPO, SAC or TQC: its model, its
-  VecNormalize statistics and the env keywords it was trained with);
+- :class:`LearnedPolicy`: a trained run folder (PPO, SAC, TQC or RecurrentPPO: its
+  model, its VecNormalize statistics and the env keywords it was trained with, an
+  observation history included);
+- :class:`ModelPolicy`: a model being trained (a tuning trial's, the model selection's);
 - :class:`ExportPolicy`: an export (``python -m training.export``) evaluated by the Rust
   core: its actions come from ``auv_gym._core.Policy`` (the hand-written MLP of
   ``auv_core::policy``), so neither SB3 nor torch is needed, and ``rollout`` runs a
@@ -69,14 +71,16 @@ class ClassicalPolicy(Policy):
 
 
 class LearnedPolicy(Policy):
-    """A trained run folder (PPO, SAC or TQC: ``run.json`` says which); ``best=True``
-    uses the validation-selected model."""
+    """A trained run folder (PPO, SAC, TQC or RecurrentPPO: ``run.json`` says which);
+    ``best=True`` uses the validation-selected model. A recurrent policy's state starts
+    afresh with every episode."""
 
     def __init__(self, label: str, run_dir: Path, best: bool = True) -> None:
-        from training.agents.algorithms import load_model
+        from training.agents.algorithms import DeterministicActor, load_model
 
         run_dir = Path(run_dir)
         self.model, run, stats = load_model(run_dir, best)
+        self.actor = DeterministicActor(self.model)
         # A run recorded before a key was renamed (residual_mode) makes its env under the new name.
         super().__init__(label=label, env_kwargs=migrate_config(run["env_id"], run["env_kwargs"]))
         self.run_dir = run_dir
@@ -90,11 +94,34 @@ class LearnedPolicy(Policy):
             self.normalizer.training = False
             self.normalizer.norm_reward = False
 
+    def start(self) -> None:
+        self.actor.reset()
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         if self.normalizer is not None:
             obs = self.normalizer.normalize_obs(obs)
-        action, _ = self.model.predict(obs, deterministic=True)
-        return action
+        return self.actor(obs)
+
+
+class ModelPolicy(Policy):
+    """A model being trained, acting deterministically on normalized observations."""
+
+    def __init__(self, model: Any, env_kwargs: dict[str, Any]) -> None:
+        from training.agents.algorithms import DeterministicActor
+
+        super().__init__(label="trial", env_kwargs=env_kwargs)
+        self.model = model
+        self.actor = DeterministicActor(model)
+        venv = model.get_env()
+        self.normalize = getattr(venv, "normalize_obs", None)
+
+    def start(self) -> None:
+        self.actor.reset()
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.normalize is not None:
+            obs = self.normalize(obs)
+        return self.actor(obs)
 
 
 EXPORT_PREFIX = "export:"

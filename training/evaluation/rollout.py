@@ -1,6 +1,7 @@
 """One episode of a policy on a suite case (:func:`run_case`, the same episode for every
-policy) and its per-case metrics (:func:`case_metrics`, scored on the benchmark's
-objective whatever reward the policy was trained on)."""
+policy), its per-case metrics (:func:`case_metrics`, scored on the benchmark's
+objective whatever reward the policy was trained on), and their means over a suite
+(:func:`suite_means`, what the tuner and the model selection read)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import numpy as np
 
 from auv_gym.metrics import tracking_metrics
 from auv_gym.registry import spec
-from auv_gym.suite import Case
+from auv_gym.suite import Case, Suite
 from training.evaluation.policies import Policy
 
 STEADY_HOLD_S = 4.0
@@ -221,3 +222,12 @@ def case_metrics(trace: Trace) -> dict[str, float]:
         "terminated": float(terminated),
     }
 
+
+def suite_means(policy: Policy, suite: Suite, cases: int | None) -> dict[str, float]:
+    """The mean metrics the score reads, over the suite's first ``cases`` cases
+    (``tracking``: IAE plus yaw IAE, plus the weighted attitude IAE under tracking-v2)."""
+    rows = [case_metrics(run_case(policy, case, suite.env_id)) for case in suite.cases[:cases]]
+    keys = ("iae", "iae_yaw", "total_variation", "success", "terminated", "objective", "attitude_cost")
+    out = {k: float(np.mean([r[k] for r in rows])) for k in keys}
+    out["tracking"] = out["iae"] + out["iae_yaw"] + out.pop("attitude_cost")
+    return out

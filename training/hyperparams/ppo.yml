@@ -34,6 +34,12 @@ ROVPositioning-v0-residual: *auv_residual
 ROVPositioning-v1: *rov_ppo
 ROVPositioning-v1-residual: *auv_residual
 
+# Realistic conditions (the v3 suites): the same untuned starting point.
+AUVDepth-v2: *auv_ppo
+AUVDepth-v2-residual: *auv_residual
+ROVPositioning-v2: *rov_ppo
+ROVPositioning-v2-residual: *auv_residual
+
 # --- tuned: AUVDepth-v1-residual-gains
 AUVDepth-v1-residual-gains:
   learning_rate: 3.210577849550394e-05

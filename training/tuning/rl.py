@@ -35,7 +35,9 @@ from training import atomic
 from training.agents import hyperparameters
 from training.agents.algorithms import ALGOS
 from training.evaluation.policies import ClassicalPolicy, LearnedPolicy
-from training.tuning.objective import ModelPolicy, score, suite_means
+from training.evaluation.policies import ModelPolicy
+from training.evaluation.rollout import suite_means
+from training.tuning.objective import score
 from training.tuning.spaces import agent_space, env_space
 from training.tuning.study import TRIAL_ATTRS, open_study, trial_attrs, trial_n_envs
 

@@ -9,7 +9,7 @@ from collections.abc import Callable
 from typing import Any
 
 from auv_gym import registry
-from training.agents.algorithms import OFF_POLICY
+from training.agents.algorithms import OFF_POLICY, RECURRENT
 
 
 def ppo_space(trial: Any) -> dict[str, Any]:
@@ -25,6 +25,13 @@ def ppo_space(trial: Any) -> dict[str, Any]:
         "ent_coef": trial.suggest_float("ent_coef", 1e-8, 1e-2, log=True),
         "policy_kwargs": {"net_arch": [64, 64], "log_std_init": trial.suggest_float("log_std_init", -4.0, -0.5)},
     }
+
+
+def recurrent_space(trial: Any) -> dict[str, Any]:
+    """PPO's space with the LSTM's width (RecurrentPPO)."""
+    out = ppo_space(trial)
+    out["policy_kwargs"]["lstm_hidden_size"] = trial.suggest_categorical("lstm_hidden_size", [32, 64, 128])
+    return out
 
 
 def off_policy_space(trial: Any) -> dict[str, Any]:
@@ -66,8 +73,11 @@ def _force_scale(env_id: str, fraction: float) -> list[float]:
 
 
 def agent_space(algo: str) -> Callable[[Any], dict[str, Any]]:
-    """The hyperparameter space of ``algo``: :func:`off_policy_space` for SAC and TQC, else PPO's."""
-    return off_policy_space if algo in OFF_POLICY else ppo_space
+    """The hyperparameter space of ``algo``: :func:`off_policy_space` for SAC and TQC,
+    :func:`recurrent_space` for RecurrentPPO, else PPO's."""
+    if algo in OFF_POLICY:
+        return off_policy_space
+    return recurrent_space if algo in RECURRENT else ppo_space
 
 
 Space = Callable[[Any], dict[str, Any]]
