@@ -281,3 +281,25 @@ def test_severity_curves_on_one_case(tmp_path):
     v1, v2 = (json.loads((tmp_path / f"{k}.json").read_text()) for k in ("v1", "v2"))
     assert all(b["objective"] > a["objective"] and b["iae"] == a["iae"] for a, b in zip(v1, v2))
     assert "scored under tracking-v2" in (tmp_path / "v2.md").read_text()
+
+
+def test_each_study_draws_its_own_startup_trials_unless_seeded_alike():
+    import argparse
+
+    import optuna
+
+    from training.tuning.study import sampler_seed
+
+    def args(env, shared=False):
+        return argparse.Namespace(study=None, env=env, algo="ppo", residual_mode="gains", base="b", seed=0,
+                                  shared_seed=shared)
+
+    def first_trial(seed):
+        study = optuna.create_study(sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=5))
+        return study.ask().suggest_float("learning_rate", 1e-5, 1e-3, log=True)
+
+    auv, rov = sampler_seed(args("AUVDepth-v1")), sampler_seed(args("ROVPositioning-v1"))
+    assert auv != rov and first_trial(auv) != first_trial(rov)
+    assert sampler_seed(args("AUVDepth-v1")) == auv, "the same study, the same stream"
+    assert sampler_seed(args("AUVDepth-v1", True)) == sampler_seed(args("ROVPositioning-v1", True)) == 0
+    assert sampler_seed(args("AUVDepth-v1"), 1000) == (auv + 1000) % 2**32

@@ -146,7 +146,7 @@ def run_search(args: argparse.Namespace) -> None:
     from training.distributed.session import ray_session, storage_uri
     from training.evaluation.policies import ClassicalPolicy
     from training.evaluation.rollout import suite_means
-    from training.tuning.study import open_storage, open_study, trial_n_envs
+    from training.tuning.study import open_storage, open_study, sampler_seed, trial_n_envs
 
     study = open_study(args)  # creates it where it does not exist yet, with the serial path's name
     done = len([t for t in study.trials if t.state.is_finished()])
@@ -162,7 +162,7 @@ def run_search(args: argparse.Namespace) -> None:
         SearchSpace(args.algo, args.env, args.residual_mode), metric="score", mode="min",
         # Seeded like the serial sampler, offset by the trials already done so that a
         # resumed search does not draw its first points again.
-        sampler=optuna.samplers.TPESampler(seed=args.seed + done, n_startup_trials=args.startup),
+        sampler=optuna.samplers.TPESampler(seed=sampler_seed(args, done), n_startup_trials=args.startup),
         study_name=study.study_name, storage=open_storage(str(args.storage)),
     )
     scheduler = MedianStoppingRule(time_attr="timesteps", metric="score", mode="min",

@@ -39,7 +39,7 @@ from training.evaluation.policies import ModelPolicy
 from training.evaluation.rollout import suite_means
 from training.tuning.objective import score
 from training.tuning.spaces import agent_space, env_space
-from training.tuning.study import TRIAL_ATTRS, open_study, trial_attrs, trial_n_envs
+from training.tuning.study import TRIAL_ATTRS, open_study, sampler_seed, trial_attrs, trial_n_envs
 
 STRONGEST_BASE = {"AUVDepth-v1": "ct-aftc-tuned", "ROVPositioning-v1": "afsmc-tuned"}
 """The strongest classical baseline on each env's v2 test suite (RESULTS.md)."""
@@ -114,10 +114,11 @@ def write_best(args: argparse.Namespace, study: Any) -> dict[str, Any]:
         "provenance": {
             "study": study.study_name, "suite": args.suite, "base": args.base, "trial": best.number,
             "score": round(best.value, 4), "trials": len(study.trials), "timesteps_per_trial": args.timesteps,
-            "seed": args.seed, "date": datetime.date.today().isoformat(),
+            "seed": args.seed, "sampler_seed": sampler_seed(args), "date": datetime.date.today().isoformat(),
             "command": (f"python -m training.tune --env {args.env} --algo {args.algo} --residual-mode "
                         f"{args.residual_mode} --base {args.base} --trials {len(study.trials)} --timesteps "
-                        f"{args.timesteps} --startup {args.startup} --seed {args.seed}"),
+                        f"{args.timesteps} --startup {args.startup} --seed {args.seed}"
+                        + (" --shared-seed" if args.shared_seed else "")),
         },
     }
     key = f"{args.env}-residual-{args.residual_mode}"
@@ -145,6 +146,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--timesteps", type=int, default=200_000, help="training steps per trial")
     p.add_argument("--startup", type=int, default=5, help="random trials before TPE, and before pruning")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--shared-seed", action="store_true",
+                   help="seed the sampler with --seed alone, as for every study before 2026-12-25 (by default the "
+                        "study's name is mixed in, so two studies do not draw the same startup trials)")
     p.add_argument("--jobs", type=int, default=1, help="worker processes sharing the study (--ray: trials at once)")
     p.add_argument("--ray", action="store_true", help="run the trials on Ray Tune (training.distributed.tune)")
     p.add_argument("--address", default=None, help="--ray: a Ray cluster (default: RAY_ADDRESS, else local)")

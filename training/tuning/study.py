@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +63,16 @@ def study_name(args: argparse.Namespace) -> str:
     return args.study or f"{args.env}/{args.algo}/{args.residual_mode}/{args.base}"
 
 
+def sampler_seed(args: argparse.Namespace, offset: int = 0) -> int:
+    """The TPE sampler's seed: ``--seed`` plus ``offset`` (a worker's, or the trials a
+    resumed Ray search has done), plus a number drawn from the study's name, so two
+    studies (two envs, algorithms or modes) do not draw the same startup trials. With
+    ``--shared-seed`` the name is left out: every study seeded alike, as the tuned
+    entries of ``training/hyperparams`` from before 2026-12-25 were."""
+    own = 0 if getattr(args, "shared_seed", False) else zlib.crc32(study_name(args).encode())
+    return (args.seed + offset + own) % 2**32
+
+
 def open_study(args: argparse.Namespace, worker: int = 0) -> Any:
     """The study of ``training.tune``'s parsed arguments, created where it does not exist
     yet; ``worker`` offsets the sampler's seed."""
@@ -72,7 +83,7 @@ def open_study(args: argparse.Namespace, worker: int = 0) -> Any:
         study_name=study_name(args), storage=open_storage(args.storage), load_if_exists=True,
         direction="minimize",
         # Each worker its own sampler stream: with one seed they would draw the same trials.
-        sampler=optuna.samplers.TPESampler(seed=args.seed + 1000 * worker, n_startup_trials=args.startup),
+        sampler=optuna.samplers.TPESampler(seed=sampler_seed(args, 1000 * worker), n_startup_trials=args.startup),
         pruner=optuna.pruners.MedianPruner(n_startup_trials=args.startup, n_warmup_steps=args.timesteps // 3),
     )
 
