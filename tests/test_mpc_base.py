@@ -167,6 +167,30 @@ def test_tune_mpc_on_a_tiny_grid_writes_a_preset_only_where_it_beats_the_base(tm
         mpc.main([*argv[:8], "--grid", "[]"])
 
 
+def test_the_fast_budget_writes_its_own_preset_and_needs_its_real_time_factor(tmp_path):
+    from training.tuning import mpc
+
+    presets = tmp_path / "tuned.json"
+    presets.write_text(auv_gym._core.tuned_presets())
+    argv = ["--env", "AUVDepth-v2", "--suite", "depth-val-v3", "--cases", "1", "--workers", "1", "--budget", "fast",
+            "--grid", json.dumps(TINY_GRID), "--presets", str(presets), "--write"]
+    rc = mpc.main(argv)
+    depth = json.loads(presets.read_text())["Depth"]
+    before = json.loads(auv_gym._core.tuned_presets())["Depth"]
+    assert depth.get("mpc-realistic-tuned") == before.get("mpc-realistic-tuned"), "the default budget's is kept"
+    if rc == 0:
+        entry = depth["mpc-fast-realistic-tuned"]
+        assert entry["mpc"] == TINY_GRID[0] and entry["provenance"]["budget"] == "fast"
+        assert entry["provenance"]["scores"]["real_time_factor"] >= mpc.FAST_RTF
+        assert "--budget fast" in entry["provenance"]["command"]
+    else:
+        assert rc == 1 and depth.get("mpc-fast-realistic-tuned") == before.get("mpc-fast-realistic-tuned")
+    point = {"total_variation": 1.0, "terminated": 0.0, "attitude_violation": 0.0, "success": 1.0, "tracking": 1.0,
+             "real_time_factor": 19.0}
+    assert mpc.feasible(point, point) and not mpc.feasible(point, point, mpc.FAST_RTF)
+    assert mpc.feasible({**point, "real_time_factor": 20.0}, point, mpc.FAST_RTF)
+
+
 @pytest.mark.parametrize("env_id", [i for i in WITH_MPC if SPECS[i].realistic])
 def test_a_tuned_mpc_preset_replays_its_validation_case_bit_for_bit(env_id):
     from auv_gym.suite import load_suite

@@ -15,6 +15,12 @@ beat the tuned base alone. Only validation suites are accepted.
 ``rust/auv-core/presets/tuned.json``: the base's controller section and the planner
 settings, with provenance; a rebuild makes it a ``base_controller`` name. Where no point
 is feasible and better than the base, nothing is written.
+
+``--budget fast`` tunes the training-time MPC instead: the grid ``FAST_GRID`` of cheaper
+planners (at most a quarter of the default's rollout steps per plan), a point feasible
+only if it also runs at a real-time factor of at least ``FAST_RTF`` (simulated time over
+the wall time of its episodes, each case in one process on one core), stored as
+``mpc-fast<suffix>``.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import argparse
 import datetime
 import json
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -58,6 +65,23 @@ GRID: list[dict[str, Any]] = [
 knots every 4 steps): the tail, the noise, the horizon, and smoother, smaller
 perturbations (less TV)."""
 
+FAST_GRID: list[dict[str, Any]] = [
+    {"samples": 4, "tail": 10},
+    {"samples": 4, "tail": 10, "noise": 0.1},
+    {"samples": 4, "tail": 10, "noise": 0.05, "knot_spacing": 10},
+    {"samples": 4, "horizon": 20},
+    {"samples": 8, "tail": 0},
+    {"samples": 8, "tail": 0, "noise": 0.1},
+    {"samples": 8, "horizon": 5, "tail": 5},
+    {"samples": 8, "horizon": 5, "tail": 5, "noise": 0.05, "knot_spacing": 10},
+]
+"""The fast budget's planner settings: 4 samples over a horizon and tail of 20 agent
+steps, or 8 over 10 (the default plans 16 over 20)."""
+FAST_RTF = 20.0
+"""The real-time factor the fast budget must reach: a residual base and teacher in training."""
+BUDGETS = {"default": ("mpc", GRID, 0.0), "fast": ("mpc-fast", FAST_GRID, FAST_RTF)}
+"""Per ``--budget``: the preset's name (before the env's suffix), its grid and the least real-time factor."""
+
 METRICS = ("iae", "iae_yaw", "attitude_cost", "total_variation", "success", "terminated", "attitude_violation",
            "objective")
 CONSTRAINTS = ("total_variation", "terminated", "attitude_violation")
@@ -68,8 +92,12 @@ def case_row(args: tuple[str, dict[str, Any] | None, Suite, int]) -> dict[str, f
     """The metrics of one case under ``base`` with the MPC ``mpc`` (None: the base alone)."""
     base, mpc, suite, k = args
     policy = ClassicalPolicy(base, **({"mpc": mpc} if mpc is not None else {}))
-    m = case_metrics(run_case(policy, suite.cases[k], suite.env_id))
-    return {key: float(m[key]) for key in METRICS}
+    start = time.perf_counter()
+    trace = run_case(policy, suite.cases[k], suite.env_id)
+    seconds = time.perf_counter() - start
+    m = case_metrics(trace)
+    return {**{key: float(m[key]) for key in METRICS}, "seconds": seconds,
+            "simulated": float(trace.time[-1]) if len(trace.time) else 0.0}
 
 
 def scores(base: str, mpc: dict[str, Any] | None, suite: Suite, cases: int, workers: int) -> dict[str, Any]:
@@ -85,13 +113,16 @@ def scores(base: str, mpc: dict[str, Any] | None, suite: Suite, cases: int, work
     out: dict[str, Any] = {key: float(np.mean([r[key] for r in rows])) for key in METRICS}
     out["tracking"] = out["iae"] + out["iae_yaw"] + out.pop("attitude_cost")
     out["case_objectives"] = {str(suite.cases[k].seed): r["objective"] for k, r in enumerate(rows)}
+    # Each case ran in one process on one core: the real-time factor of one core.
+    out["real_time_factor"] = sum(r["simulated"] for r in rows) / max(sum(r["seconds"] for r in rows), 1e-12)
     return out
 
 
-def feasible(point: dict[str, float], reference: dict[str, float]) -> bool:
-    """No more TV, terminations or attitude violations, and no lower success, than ``reference``."""
+def feasible(point: dict[str, float], reference: dict[str, float], min_rtf: float = 0.0) -> bool:
+    """No more TV, terminations or attitude violations, and no lower success, than
+    ``reference``, at a real-time factor of at least ``min_rtf``."""
     return (all(point[k] <= reference[k] for k in CONSTRAINTS) and point["success"] >= reference["success"]
-            and bool(np.isfinite(point["tracking"])))
+            and bool(np.isfinite(point["tracking"])) and point["real_time_factor"] >= min_rtf)
 
 
 def paper_controller(env_id: str, base: str) -> str:
@@ -101,10 +132,11 @@ def paper_controller(env_id: str, base: str) -> str:
     return json.loads(_core.tuned_presets())[registry.spec(env_id).core][base]["base_controller"]
 
 
-def tune(env_id: str, suite: Suite, cases: int, workers: int,
-         grid: list[dict[str, Any]]) -> tuple[str, dict[str, dict[str, Any]], list[dict[str, Any]]]:
+def tune(env_id: str, suite: Suite, cases: int, workers: int, grid: list[dict[str, Any]],
+         min_rtf: float = 0.0) -> tuple[str, dict[str, dict[str, Any]], list[dict[str, Any]]]:
     """The base; the scores of the base alone (``"base"``) and of its paper gains
-    (``"paper"``, the constraints); each grid point's settings and scores."""
+    (``"paper"``, the constraints); each grid point's settings and scores (feasible at
+    a real-time factor of at least ``min_rtf``)."""
     from training.analysis.bound import STRONGEST
 
     base = STRONGEST[env_id]
@@ -113,10 +145,11 @@ def tune(env_id: str, suite: Suite, cases: int, workers: int,
     points = []
     for mpc in grid:
         s = scores(base, mpc, suite, cases, workers)
-        points.append({"mpc": mpc, "scores": s, "feasible": feasible(s, reference["paper"])})
+        points.append({"mpc": mpc, "scores": s, "feasible": feasible(s, reference["paper"], min_rtf)})
         print(f"  {json.dumps(mpc):40s} tracking {s['tracking']:.4f}  J {s['objective']:.4f}  "
               f"TV {s['total_variation']:.0f}  success {s['success']:.3f}  terminated {s['terminated']:.3f}  "
-              f"attitude {s['attitude_violation']:.3f}  feasible {points[-1]['feasible']}", flush=True)
+              f"attitude {s['attitude_violation']:.3f}  RTF {s['real_time_factor']:.1f}  "
+              f"feasible {points[-1]['feasible']}", flush=True)
     return base, reference, points
 
 
@@ -133,14 +166,16 @@ def grid_of(points: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def write_preset(env_id: str, base: str, best: dict[str, Any], reference: dict[str, dict[str, float]], suite: Suite,
-                 cases: int, points: list[dict[str, Any]], path: Path = PRESETS_FILE) -> str:
-    """Stores ``mpc<suffix>``: the base preset's controller with the best planner."""
+                 cases: int, points: list[dict[str, Any]], path: Path = PRESETS_FILE, budget: str = "default") -> str:
+    """Stores ``mpc<suffix>`` (``mpc-fast<suffix>`` for the fast budget): the base
+    preset's controller with the best planner."""
     spec = registry.spec(env_id)
     data = json.loads(path.read_text())
     family = data.setdefault(spec.core, {})
     if base not in family:
         raise SystemExit(f"the base {base!r} is not a tuned preset in {path}")
-    name = f"mpc{spec.preset_suffix}"
+    prefix, default_grid, min_rtf = BUDGETS[budget]
+    name = f"{prefix}{spec.preset_suffix}"
     family[name] = {
         "base_controller": family[base]["base_controller"],
         "controller": family[base]["controller"],
@@ -153,14 +188,17 @@ def write_preset(env_id: str, base: str, best: dict[str, Any], reference: dict[s
             "env_id": env_id,
             "objective": "mean IAE (+ yaw IAE, + weighted attitude IAE under tracking-v2) over a grid of planner "
                          "settings, subject to mean TV, terminations, success and cases past the attitude limit "
-                         "no worse than the paper gains' of the base's controller, and better than the base alone",
+                         "no worse than the paper gains' of the base's controller, and better than the base alone"
+                         + (f", at a real-time factor of at least {min_rtf:g} on one core" if min_rtf else ""),
+            "budget": budget,
             "grid": grid_of(points),
             "date": datetime.date.today().isoformat(),
             "scores": best["scores"],
             "base_scores": reference["base"],
             "paper_gains": reference["paper"],
             "command": f"python -m training.tune_mpc --env {env_id} --suite {suite.name} --cases {cases} --write"
-                       + ("" if grid_of(points) == GRID else f" --grid '{json.dumps(grid_of(points))}'"),
+                       + ("" if budget == "default" else f" --budget {budget}")
+                       + ("" if grid_of(points) == default_grid else f" --grid '{json.dumps(grid_of(points))}'"),
         },
     }
     atomic.write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
@@ -174,7 +212,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--suite", required=True, help="a validation suite (name with '-val-') or a JSON file")
     p.add_argument("--cases", type=int, default=12, help="N cases, stratified over the suite's conditions")
     p.add_argument("--workers", type=int, default=2, help="cases run at once (processes)")
-    p.add_argument("--grid", default=None, help="a JSON list of planner settings instead of GRID (smoke runs)")
+    p.add_argument("--budget", default="default", choices=sorted(BUDGETS),
+                   help=f"default: the evaluation MPC (mpc<suffix>); fast: the training-time one, at a real-time "
+                        f"factor of at least {FAST_RTF:g} (mpc-fast<suffix>)")
+    p.add_argument("--grid", default=None, help="a JSON list of planner settings instead of the budget's grid (smoke runs)")
     p.add_argument("--write", action="store_true", help=f"store the best planner in {PRESETS_FILE.name}")
     p.add_argument("--presets", type=Path, default=PRESETS_FILE, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
@@ -186,10 +227,11 @@ def main(argv: list[str] | None = None) -> int:
     cases = min(args.cases, len(suite.cases))
     from training.analysis.bound import stratified
 
-    grid = GRID if args.grid is None else json.loads(args.grid)
+    _, budget_grid, min_rtf = BUDGETS[args.budget]
+    grid = budget_grid if args.grid is None else json.loads(args.grid)
     if not (isinstance(grid, list) and grid and all(isinstance(g, dict) for g in grid)):
         p.error("--grid must be a non-empty JSON list of planner settings (objects)")
-    base, reference, points = tune(args.env, stratified(suite, cases), cases, args.workers, grid)
+    base, reference, points = tune(args.env, stratified(suite, cases), cases, args.workers, grid, min_rtf)
     for name, r in reference.items():
         print(f"{name} ({base if name == 'base' else paper_controller(args.env, base)}) alone: tracking "
               f"{r['tracking']:.4f}  J {r['objective']:.4f}  TV {r['total_variation']:.0f}  "
@@ -201,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"best: {json.dumps(best['mpc'])} tracking {best['scores']['tracking']:.4f} "
           f"({100 * (best['scores']['tracking'] / reference['base']['tracking'] - 1):+.1f} % on the base alone)")
     if args.write:
-        name = write_preset(args.env, base, best, reference, suite, cases, points, args.presets)
+        name = write_preset(args.env, base, best, reference, suite, cases, points, args.presets, args.budget)
         print(f"wrote {name} to {args.presets}")
     return 0
 
