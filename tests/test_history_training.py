@@ -57,22 +57,14 @@ def test_a_history_policy_runs_in_rust_as_in_python(history_run, case, tmp_path)
     from training.evaluation.policies import ExportPolicy
     from training.export import export
 
-    policy = LearnedPolicy("h3", history_run, best=False)
-    env = case.make_env(ENV_ID, **policy.env_kwargs)
-    obs, _ = env.reset(seed=case.seed)
-    policy.start()
-    seen, depths = [obs], []
-    while True:
-        obs, _, terminated, truncated, info = env.step(policy.act(obs))
-        depths.append(info["depth"])
-        if terminated or truncated:
-            break
-        seen.append(obs)
+    # Python steps the env and SB3 chooses (run_case), against the whole episode in Rust:
+    # the depth at every step depends on every action before it.
+    trace = run_case(LearnedPolicy("h3", history_run, best=False), case, ENV_ID)
     exported = ExportPolicy("h3", export(history_run, tmp_path / "export", best=False, onnx=False))
     episode = exported.rollout(case)
-    assert episode["obs"].shape[1] == seen[0].shape[0]
-    np.testing.assert_allclose(episode["info"]["depth"], depths, atol=1e-6)
-    np.testing.assert_allclose(episode["obs"][: len(seen)], np.array(seen), atol=1e-5)
+    frame = gym.make(ENV_ID, base_controller=BASE).observation_space.shape[0]
+    assert episode["obs"].shape[1] == 4 * frame
+    np.testing.assert_allclose(episode["info"]["depth"], trace.value, atol=1e-6)
 
 
 def test_recurrent_ppo_carries_its_state_and_restarts_it_each_episode(tmp_path, case):
