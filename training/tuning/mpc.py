@@ -17,7 +17,7 @@ settings, with provenance; a rebuild makes it a ``base_controller`` name. Where 
 is feasible and better than the base, nothing is written.
 
 ``--budget fast`` tunes the training-time MPC instead: the grid ``FAST_GRID`` of cheaper
-planners (at most a quarter of the default's rollout steps per plan), a point feasible
+planners (half the default's samples or fewer), a point feasible
 only if it also runs at a real-time factor of at least ``FAST_RTF`` (simulated time over
 the wall time of its episodes, each case in one process on one core), stored as
 ``mpc-fast<suffix>``.
@@ -74,9 +74,13 @@ FAST_GRID: list[dict[str, Any]] = [
     {"samples": 8, "tail": 0, "noise": 0.1},
     {"samples": 8, "horizon": 5, "tail": 5},
     {"samples": 8, "horizon": 5, "tail": 5, "noise": 0.05, "knot_spacing": 10},
+    {"samples": 8, "tail": 10},
+    {"samples": 8, "horizon": 20},
+    {"samples": 8, "horizon": 20, "tail": 10},
+    {"samples": 8, "tail": 10, "noise": 0.05, "knot_spacing": 20},
 ]
-"""The fast budget's planner settings: 4 samples over a horizon and tail of 20 agent
-steps, or 8 over 10 (the default plans 16 over 20)."""
+"""The fast budget's planner settings: 4 or 8 samples over a horizon and tail of 10 to
+30 agent steps (the default plans 16 over 20); the real-time factor decides."""
 FAST_RTF = 20.0
 """The real-time factor the fast budget must reach: a residual base and teacher in training."""
 BUDGETS = {"default": ("mpc", GRID, 0.0), "fast": ("mpc-fast", FAST_GRID, FAST_RTF)}
