@@ -78,6 +78,9 @@ FAST_GRID: list[dict[str, Any]] = [
     {"samples": 8, "horizon": 20},
     {"samples": 8, "horizon": 20, "tail": 10},
     {"samples": 8, "tail": 10, "noise": 0.05, "knot_spacing": 20},
+    {"samples": 8, "tail": 10, "noise": 0.025, "knot_spacing": 20},
+    {"samples": 8, "horizon": 5, "tail": 5, "noise": 0.025, "knot_spacing": 20},
+    {"samples": 4, "tail": 10, "noise": 0.025, "knot_spacing": 20},
 ]
 """The fast budget's planner settings: 4 or 8 samples over a horizon and tail of 10 to
 30 agent steps (the default plans 16 over 20); the real-time factor decides."""
