@@ -178,18 +178,22 @@ def test_an_mpc_bases_episode_replays_on_its_base_alone(env_id):
     from training.analysis.bound_starts import config_of, mpc_start
 
     suite = load_suite({"AUVDepth-v2": "depth-val-v3", "ROVPositioning-v2": "rov-val-v3"}[env_id])
-    case = dataclasses.replace(suite.cases[1], config={**suite.cases[1].config, "episode_time": 1.5})
-    tuned = next(p for p in SPECS[env_id].predictive if p != "mpc")
-    start = mpc_start(case, env_id, tuned)
-    dim = gym.make(env_id).action_space.shape[0]
-    assert start.actions.shape == (len(start.trace.rewards), dim) and len(start.trace.rewards) > 10
-    assert np.array_equal(start.actions, start.actions.astype(np.float32).astype(np.float64))
-    # The MPC acts (its residual is not zero); the replay on its base matched bit for bit
-    # (mpc_start raises otherwise).
-    assert np.abs(start.actions).max() > 0 and start.total == sum(start.trace.rewards.tolist())
-    # The tuned MPC's base is the strongest classical controller; the untuned one's is not.
+    # 3 s: the fast AUV MPC's horizon and tail (30 steps, 1.5 s) find nothing to change on
+    # this case in a shorter episode.
+    case = dataclasses.replace(suite.cases[1], config={**suite.cases[1].config, "episode_time": 3.0})
+    tuned = [p for p in SPECS[env_id].predictive if p != "mpc"]
+    assert {"mpc-realistic-tuned", "mpc-fast-realistic-tuned"} <= set(tuned)
     strongest = {"AUVDepth-v2": "ct-realistic-tuned", "ROVPositioning-v2": "afsmc-realistic-tuned"}[env_id]
-    assert config_of(case, env_id, start.base_kwargs) == config_of(case, env_id, {"base_controller": strongest})
+    dim = gym.make(env_id).action_space.shape[0]
+    for preset in tuned:
+        start = mpc_start(case, env_id, preset)
+        assert start.actions.shape == (len(start.trace.rewards), dim) and len(start.trace.rewards) > 10
+        assert np.array_equal(start.actions, start.actions.astype(np.float32).astype(np.float64))
+        # The MPC acts (its residual is not zero); the replay on its base matched bit for
+        # bit (mpc_start raises otherwise).
+        assert np.abs(start.actions).max() > 0 and start.total == sum(start.trace.rewards.tolist()), preset
+        # Each tuned MPC's base is the strongest classical controller; the untuned one's is not.
+        assert config_of(case, env_id, start.base_kwargs) == config_of(case, env_id, {"base_controller": strongest})
     assert config_of(case, env_id, {"base_controller": "mpc", "mpc": None}) != config_of(
         case, env_id, {"base_controller": strongest})
 
@@ -200,7 +204,7 @@ def test_the_bound_names_an_unknown_mpc_start():
     with pytest.raises(SystemExit, match="not MPC bases of AUVDepth-v2"):
         bound.main(["--env", "AUVDepth-v2", "--starts", "ct", "--cases", "1"])
     assert bound.mpc_starts("AUVDepth-v2", "none") == ()
-    assert bound.mpc_starts("AUVDepth-v2", None) == ("mpc", "mpc-realistic-tuned")
+    assert bound.mpc_starts("AUVDepth-v2", None) == ("mpc", "mpc-fast-realistic-tuned", "mpc-realistic-tuned")
 
 
 def test_the_timing_command_prints_one_line_per_env(capsys, monkeypatch):
